@@ -1,0 +1,1 @@
+//! Optimal vertical COM profile (in progress).

@@ -1,0 +1,16 @@
+//! Offline planner numerics for Aerobot's fast height variation.
+//!
+//! Model-independent building blocks of the offline planner:
+//!
+//! - [`poly`]: the 7th-order joint polynomials of the trajectory optimisation (coefficient
+//!   layout, basis `Omega(t)` and derivatives in normalised time, boundary-condition rows,
+//!   minimum-jerk initial guesses).
+//! - [`sqp`]: a reusable SQP solver for least-squares objectives with nonlinear equality and
+//!   inequality constraints; QP subproblems are solved by clarabel.
+//! - [`com_profile`]: the optimal vertical centre-of-mass profile (the "COM solver").
+//!
+//! The crate does no I/O and reads no clock; wall time is measured by callers.
+
+pub mod com_profile;
+pub mod poly;
+pub mod sqp;
