@@ -1,0 +1,337 @@
+//! Planar spatial algebra in the sagittal plane.
+//!
+//! Everything lives in the x–z plane; rotations are about +y, and a positive angle tilts +z
+//! toward +x. With that convention the cross product of the out-of-plane unit vector with an
+//! in-plane vector is `ŷ × (x, z) = (z, −x)`.
+//!
+//! Spatial vectors have three components ordered (angular, x, z):
+//! - [`Motion`] `(ω, vₓ, v_z)`: angular velocity about +y and the linear velocity of the body
+//!   point that coincides with the frame origin (Featherstone's spatial velocity);
+//! - [`Force`] `(n, fₓ, f_z)`: moment about +y at the frame origin and the force.
+//!
+//! The dynamics algorithms of this crate express every spatial quantity in the world frame at the
+//! world origin (Featherstone's "absolute coordinates"), so no frame transforms are needed in the
+//! recursions; the body-to-world placement [`Se2`] is only used to place joints and points.
+
+use nalgebra::{Matrix3, Vector2};
+
+/// `ŷ × r` for an in-plane vector `r = (x, z)`: `(z, −x)`.
+#[inline]
+pub fn y_cross(r: Vector2<f64>) -> Vector2<f64> {
+    Vector2::new(r.y, -r.x)
+}
+
+/// A spatial motion vector (twist or spatial acceleration): `(ω, vₓ, v_z)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    /// Angular component about +y (rad/s or rad/s²).
+    pub w: f64,
+    /// Linear component of the point at the frame origin (m/s or m/s²).
+    pub v: Vector2<f64>,
+}
+
+impl Motion {
+    /// The zero motion.
+    pub const ZERO: Motion = Motion {
+        w: 0.0,
+        v: Vector2::new(0.0, 0.0),
+    };
+
+    /// Builds a motion from its angular and linear (x, z) parts.
+    #[inline]
+    pub fn new(w: f64, vx: f64, vz: f64) -> Self {
+        Motion {
+            w,
+            v: Vector2::new(vx, vz),
+        }
+    }
+
+    /// Linear velocity of the body point at world position `p`: `v + ω ŷ × p`.
+    #[inline]
+    pub fn linear_at(&self, p: Vector2<f64>) -> Vector2<f64> {
+        self.v + self.w * y_cross(p)
+    }
+
+    /// Spatial cross product for motions, `self × m` (Featherstone's `crm(self) m`).
+    #[inline]
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion::new(
+            0.0,
+            self.w * m.v.y - m.w * self.v.y,
+            -self.w * m.v.x + m.w * self.v.x,
+        )
+    }
+
+    /// Spatial cross product for forces, `self ×* f` (Featherstone's `crf(self) f`).
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force::new(
+            self.v.y * f.f.x - self.v.x * f.f.y,
+            self.w * f.f.y,
+            -self.w * f.f.x,
+        )
+    }
+
+    /// The power pairing `self · f = ω n + v · f`.
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.w * f.n + self.v.dot(&f.f)
+    }
+
+    /// `self · scale`.
+    #[inline]
+    pub fn scale(&self, s: f64) -> Motion {
+        Motion {
+            w: self.w * s,
+            v: self.v * s,
+        }
+    }
+}
+
+impl core::ops::Add for Motion {
+    type Output = Motion;
+    #[inline]
+    fn add(self, o: Motion) -> Motion {
+        Motion {
+            w: self.w + o.w,
+            v: self.v + o.v,
+        }
+    }
+}
+
+impl core::ops::AddAssign for Motion {
+    #[inline]
+    fn add_assign(&mut self, o: Motion) {
+        self.w += o.w;
+        self.v += o.v;
+    }
+}
+
+/// A spatial force (wrench) at the frame origin: `(n, fₓ, f_z)`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Force {
+    /// Moment about +y at the frame origin (N m).
+    pub n: f64,
+    /// Force (N).
+    pub f: Vector2<f64>,
+}
+
+impl Force {
+    /// The zero force.
+    pub const ZERO: Force = Force {
+        n: 0.0,
+        f: Vector2::new(0.0, 0.0),
+    };
+
+    /// Builds a force from its moment and linear (x, z) parts.
+    #[inline]
+    pub fn new(n: f64, fx: f64, fz: f64) -> Self {
+        Force {
+            n,
+            f: Vector2::new(fx, fz),
+        }
+    }
+
+    /// The spatial force at the origin of a pure force `f` applied at world point `p`:
+    /// moment `(p × f)_y = p_z f_x − p_x f_z`.
+    #[inline]
+    pub fn at_point(f: Vector2<f64>, p: Vector2<f64>) -> Self {
+        Force {
+            n: p.y * f.x - p.x * f.y,
+            f,
+        }
+    }
+}
+
+impl core::ops::Add for Force {
+    type Output = Force;
+    #[inline]
+    fn add(self, o: Force) -> Force {
+        Force {
+            n: self.n + o.n,
+            f: self.f + o.f,
+        }
+    }
+}
+
+impl core::ops::AddAssign for Force {
+    #[inline]
+    fn add_assign(&mut self, o: Force) {
+        self.n += o.n;
+        self.f += o.f;
+    }
+}
+
+impl core::ops::SubAssign for Force {
+    #[inline]
+    fn sub_assign(&mut self, o: Force) {
+        self.n -= o.n;
+        self.f -= o.f;
+    }
+}
+
+/// A planar spatial inertia as a symmetric 3 × 3 matrix acting on [`Motion`] to give the
+/// momentum [`Force`] (same component order).
+///
+/// For a body of mass `m`, COM `c` and rotational inertia `I_c` about its COM, expressed at the
+/// world origin:
+/// `[[I_c + m|c|², m c_z, −m c_x], [m c_z, m, 0], [−m c_x, 0, m]]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia(pub Matrix3<f64>);
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Inertia(Matrix3::zeros())
+    }
+}
+
+impl Inertia {
+    /// The zero inertia (a massless body).
+    pub fn zero() -> Self {
+        Self::default()
+    }
+
+    /// Inertia of a body with mass `m` (kg), COM `c` (m, in the expressing frame) and
+    /// rotational inertia `i_c` about its COM (kg m²).
+    pub fn from_mass_com(m: f64, c: Vector2<f64>, i_c: f64) -> Self {
+        Inertia(Matrix3::new(
+            i_c + m * c.norm_squared(),
+            m * c.y,
+            -m * c.x,
+            m * c.y,
+            m,
+            0.0,
+            -m * c.x,
+            0.0,
+            m,
+        ))
+    }
+
+    /// `I m`: the momentum (or the inertial force) of motion `m`.
+    #[inline]
+    pub fn mul_motion(&self, m: &Motion) -> Force {
+        let r = self.0 * nalgebra::Vector3::new(m.w, m.v.x, m.v.y);
+        Force::new(r.x, r.y, r.z)
+    }
+
+    /// Mass (kg).
+    #[inline]
+    pub fn mass(&self) -> f64 {
+        self.0[(1, 1)]
+    }
+
+    /// First mass moment `m c` (kg m).
+    #[inline]
+    pub fn mass_moment(&self) -> Vector2<f64> {
+        Vector2::new(-self.0[(2, 0)], self.0[(1, 0)])
+    }
+}
+
+impl core::ops::AddAssign for Inertia {
+    #[inline]
+    fn add_assign(&mut self, o: Inertia) {
+        self.0 += o.0;
+    }
+}
+
+/// A rigid placement in the plane: a rotation about +y by `angle` and a translation.
+///
+/// Maps a point from the child frame to the parent frame: `p_parent = R(angle) p_child +
+/// translation`, with `R(θ) (x, z) = (x cos θ + z sin θ, −x sin θ + z cos θ)` (so the child's
+/// +z axis points along `(sin θ, cos θ)`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Se2 {
+    /// Rotation angle about +y (rad).
+    pub angle: f64,
+    /// Cosine of `angle` (cached).
+    pub cos: f64,
+    /// Sine of `angle` (cached).
+    pub sin: f64,
+    /// Translation (m).
+    pub translation: Vector2<f64>,
+}
+
+impl Default for Se2 {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Se2 {
+    /// The identity placement.
+    pub const IDENTITY: Se2 = Se2 {
+        angle: 0.0,
+        cos: 1.0,
+        sin: 0.0,
+        translation: Vector2::new(0.0, 0.0),
+    };
+
+    /// A placement from its angle (rad) and translation (m).
+    pub fn new(angle: f64, translation: Vector2<f64>) -> Self {
+        let (sin, cos) = angle.sin_cos();
+        Se2 {
+            angle,
+            cos,
+            sin,
+            translation,
+        }
+    }
+
+    /// Rotates an in-plane vector from the child to the parent orientation.
+    #[inline]
+    pub fn rotate(&self, r: Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(
+            self.cos * r.x + self.sin * r.y,
+            -self.sin * r.x + self.cos * r.y,
+        )
+    }
+
+    /// Maps a point from the child to the parent frame.
+    #[inline]
+    pub fn act(&self, p: Vector2<f64>) -> Vector2<f64> {
+        self.rotate(p) + self.translation
+    }
+
+    /// Composition `self * other` (apply `other` first, then `self`).
+    #[inline]
+    pub fn compose(&self, other: &Se2) -> Se2 {
+        Se2::new(self.angle + other.angle, self.act(other.translation))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn z_axis_tilts_toward_x_for_positive_angle() {
+        let p = Se2::new(0.3, Vector2::zeros());
+        let z = p.rotate(Vector2::new(0.0, 1.0));
+        assert!((z.x - 0.3f64.sin()).abs() < 1e-15 && (z.y - 0.3f64.cos()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn inertia_momentum_matches_point_mass() {
+        let c = Vector2::new(0.3, -0.7);
+        let inertia = Inertia::from_mass_com(2.0, c, 0.1);
+        let v = Motion::new(1.5, 0.2, -0.4);
+        let h = inertia.mul_motion(&v);
+        let vc = v.linear_at(c);
+        // linear momentum m v_c; angular momentum I_c ω + (c × m v_c)_y
+        assert!((h.f - 2.0 * vc).norm() < 1e-14);
+        let l = 0.1 * 1.5 + (c.y * 2.0 * vc.x - c.x * 2.0 * vc.y);
+        assert!((h.n - l).abs() < 1e-14);
+        assert!((inertia.mass_moment() - 2.0 * c).norm() < 1e-15);
+    }
+
+    #[test]
+    fn cross_products_are_dual() {
+        // (v × m) · f = −m · (v ×* f)
+        let v = Motion::new(0.7, -1.1, 0.4);
+        let m = Motion::new(-0.3, 0.5, 2.0);
+        let f = Force::new(1.2, -0.8, 0.9);
+        let lhs = v.cross_motion(&m).dot(&f);
+        let rhs = -m.dot(&v.cross_force(&f));
+        assert!((lhs - rhs).abs() < 1e-14);
+    }
+}
