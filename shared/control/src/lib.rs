@@ -1,0 +1,6 @@
+//! Task-space inverse dynamics (TSID) control for Aerobot.
+//!
+//! Currently provides the dense quadratic-programming solvers ([`solvers`]) that the 1 kHz
+//! TSID controller uses every tick.
+
+pub mod solvers;
