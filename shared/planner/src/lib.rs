@@ -11,6 +11,9 @@
 //!
 //! The crate does no I/O and reads no clock; wall time is measured by callers.
 
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
 pub mod com_profile;
 pub mod poly;
+mod qp;
 pub mod sqp;

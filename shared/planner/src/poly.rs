@@ -114,13 +114,13 @@ pub fn accumulate_row(
 pub fn monomials(s: f64, order: usize) -> [f64; N_COEFF] {
     let mut out = [0.0; N_COEFF];
     let mut pow = 1.0; // s^(k - order)
-    for k in order..N_COEFF {
+    for (k, slot) in out.iter_mut().enumerate().skip(order) {
         // falling factorial k (k-1) ... (k-order+1)
         let mut fac = 1.0;
         for i in 0..order {
             fac *= (k - i) as f64;
         }
-        out[k] = fac * pow;
+        *slot = fac * pow;
         pow *= s;
     }
     out
@@ -514,8 +514,8 @@ impl<const J: usize> JointSplines<J> {
     /// [`PolyError::NonFiniteTime`] if `t` is not finite.
     pub fn eval_jerk(&self, t: f64, qddd: &mut [f64; J]) -> Result<(), PolyError> {
         let b3 = self.basis.basis_d3(t)?;
-        for j in 0..J {
-            qddd[j] = dot(&self.coeffs[j], &b3);
+        for (out, c) in qddd.iter_mut().zip(&self.coeffs) {
+            *out = dot(c, &b3);
         }
         Ok(())
     }
@@ -585,7 +585,10 @@ mod tests {
         // d/dt s^7 = 7 s^6 / T at s = 1.
         assert!((basis.basis_d1(2.0).unwrap()[7] - 3.5).abs() < 1e-14);
         // Named derivative functions agree with the generic one.
-        assert_eq!(basis.basis_d3(0.3).unwrap(), basis.basis_derivative(0.3, 3).unwrap());
+        assert_eq!(
+            basis.basis_d3(0.3).unwrap(),
+            basis.basis_derivative(0.3, 3).unwrap()
+        );
         assert_eq!(basis.basis_derivative(0.3, 8).unwrap(), [0.0; N_COEFF]);
     }
 
@@ -632,7 +635,11 @@ mod tests {
         assert_eq!(back, s);
         assert!(matches!(
             JointSplines::<5>::from_flat(basis, &x[..39]),
-            Err(PolyError::Dimension { what: "x", expected: 40, got: 39 })
+            Err(PolyError::Dimension {
+                what: "x",
+                expected: 40,
+                got: 39
+            })
         ));
         let mut bad = x;
         bad[17] = f64::NAN;
@@ -757,13 +764,22 @@ mod tests {
         };
         let zs = fit_boundary(&basis, start, end, FitKind::ZeroEndJerk).unwrap();
         assert!(jerk_energy(&zs, &basis) > e0);
-        for (alpha, beta) in [(0.1, 0.0), (-0.1, 0.0), (0.0, 0.1), (0.0, -0.1), (0.05, -0.07)] {
+        for (alpha, beta) in [
+            (0.1, 0.0),
+            (-0.1, 0.0),
+            (0.0, 0.1),
+            (0.0, -0.1),
+            (0.05, -0.07),
+        ] {
             let d = null(alpha, beta);
             let mut p = c;
             for k in 0..N_COEFF {
                 p[k] += d[k];
             }
-            assert!(jerk_energy(&p, &basis) > e0, "perturbation ({alpha},{beta})");
+            assert!(
+                jerk_energy(&p, &basis) > e0,
+                "perturbation ({alpha},{beta})"
+            );
         }
     }
 
@@ -773,7 +789,10 @@ mod tests {
         assert!(PolyBasis::new(f64::NAN).is_err());
         assert!(PolyBasis::new(f64::INFINITY).is_err());
         let basis = PolyBasis::new(1.0).unwrap();
-        assert!(matches!(basis.basis(f64::NAN), Err(PolyError::NonFiniteTime(_))));
+        assert!(matches!(
+            basis.basis(f64::NAN),
+            Err(PolyError::NonFiniteTime(_))
+        ));
         let bad = BoundaryState {
             q: 0.0,
             qd: f64::NAN,
@@ -788,7 +807,11 @@ mod tests {
         let s = [BoundaryState::default()];
         assert!(matches!(
             boundary_system(&basis, &s, &s, &mut a, &mut b),
-            Err(PolyError::Dimension { what: "a (columns)", expected: 8, got: 7 })
+            Err(PolyError::Dimension {
+                what: "a (columns)",
+                expected: 8,
+                got: 7
+            })
         ));
     }
 }
