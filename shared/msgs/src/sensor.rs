@@ -1,0 +1,69 @@
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::{Header, NC, NQ, NU, NV};
+
+/// Bits of [`SensorSample::contact_flags`] and [`crate::StateEstimate::contact_flags`].
+pub mod contact_flags {
+    /// The drive wheel touches the ground.
+    pub const WHEEL_IN_CONTACT: u32 = 1 << 0;
+    /// The castor touches the ground.
+    pub const CASTOR_IN_CONTACT: u32 = 1 << 1;
+    /// The wheel contact is sliding (friction force on the Coulomb cone boundary).
+    pub const WHEEL_SLIPPING: u32 = 1 << 2;
+}
+
+/// Bits of [`SensorSample::status_flags`].
+pub mod sensor_status {
+    /// Physics applies the safe-mode torques (no valid command for too long).
+    pub const SAFE_MODE: u32 = 1 << 0;
+    /// No command answered the previous sensor sample in time for this tick.
+    pub const COMMAND_MISSING: u32 = 1 << 1;
+    /// The latest command was rejected (non-finite, wrong mode, stale).
+    pub const COMMAND_REJECTED: u32 = 1 << 2;
+}
+
+/// The external disturbance physics actually applied during the tick. 40 bytes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("aerobot::AppliedDisturbance")]
+pub struct AppliedDisturbance {
+    /// Applied force in the world frame `[f_x, f_z]`, N.
+    pub force: [f64; 2],
+    /// Application point in the world frame `[x, z]`, m.
+    pub point: [f64; 2],
+    /// 1 while a disturbance is being applied, 0 otherwise.
+    pub active: u32,
+    /// `id` of the [`crate::Disturbance`] request being applied (0 if none).
+    pub id: u32,
+}
+
+/// Published by physics every tick: the measured robot state. 320 bytes.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("aerobot::SensorSample")]
+pub struct SensorSample {
+    /// Common header; `source_seq` = seq of the command applied during this tick.
+    pub header: Header,
+    /// Generalised positions, `[NQ]`, m / rad (layout in [`crate::idx`]).
+    pub q: [f64; NQ],
+    /// Generalised velocities, `[NV]`, m/s / rad/s.
+    pub v: [f64; NV],
+    /// Joint torques actually applied after saturation, `[NU]` (actuated order), N·m.
+    pub tau_applied: [f64; NU],
+    /// Contact forces `[wheel f_z, wheel f_x, castor f_z]`, N.
+    pub contact_force: [f64; NC],
+    /// Contact state bits, see [`contact_flags`].
+    pub contact_flags: u32,
+    /// Explicit padding (keep zero).
+    pub _pad0: u32,
+    /// Disturbance applied during this tick.
+    pub disturbance: AppliedDisturbance,
+    /// Status bits, see [`sensor_status`].
+    pub status_flags: u32,
+    /// Explicit padding (keep zero).
+    pub _pad1: u32,
+    /// Number of ticks since start without a fresh command.
+    pub missed_commands: u64,
+    /// Number of commands rejected since start.
+    pub rejected_commands: u64,
+}
