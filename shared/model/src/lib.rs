@@ -18,6 +18,7 @@
 
 pub mod aerobot;
 pub mod algorithms;
+pub mod closed_chain;
 pub mod data;
 pub mod linalg;
 pub mod model;
@@ -37,6 +38,7 @@ pub use algorithms::kinematics::{
     frame_jacobian, point_classical_acceleration, point_jacobian, point_velocity,
 };
 pub use algorithms::statics::{StaticEquilibrium, StaticsError, static_equilibrium};
+pub use closed_chain::{ClosedChain, ClosureError};
 pub use data::{CONTACT_ROWS, Data};
 pub use model::{Body, BodyInertia, Frame, Joint, JointKind, JointLimits, Model, RootJoint};
 pub use urdf::{LoadOptions, UrdfError, model_from_str};
