@@ -27,7 +27,7 @@ fn cold_problems() -> Vec<QpProblem> {
 fn bench(c: &mut Criterion) {
     let dims = tsid_dims();
     let cold = cold_problems();
-    let seq = drift_sequence(11, 1000);
+    let seq: Vec<QpProblem> = drift_sequence(11, 1000).into_iter().map(|k| k.problem).collect();
 
     let mut g = c.benchmark_group("qp_n18_meq12_min24");
     {

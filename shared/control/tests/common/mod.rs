@@ -192,11 +192,12 @@ pub fn kkt_scale(p: &QpProblem, x: &DVector<f64>) -> f64 {
     1.0 + p.g.amax() + p.h.amax() * x.amax() + p.b_eq.amax() + p.d_ineq.amax()
 }
 
-/// A slowly drifting sequence of `len` TSID-shaped problems (one per 1 ms tick): the
-/// gradient rotates, `h`, `a_eq`, `b_eq` oscillate by a few percent and the bounds loosen
-/// and tighten slightly, so the optimum moves and the active set changes along the way
-/// while consecutive problems stay close (the warm-start situation).
-pub fn drift_sequence(seed: u64, len: usize) -> Vec<QpProblem> {
+/// A slowly drifting sequence of `len` TSID-shaped problems (one per 1 ms tick) with a known
+/// optimum at every tick: `h`, `a_eq` and `c_ineq` oscillate by a few percent, `x*` moves
+/// on a smooth curve, and six rows cycle between active (multiplier `phi_i(t) > 0`, zero
+/// slack) and inactive (slack `-phi_i(t)`, zero multiplier), so the active set changes
+/// many times while consecutive problems stay close (the warm-start situation).
+pub fn drift_sequence(seed: u64, len: usize) -> Vec<Known> {
     use rand::SeedableRng;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let dims = tsid_dims();
@@ -205,11 +206,27 @@ pub fn drift_sequence(seed: u64, len: usize) -> Vec<QpProblem> {
     let e = random_matrix(&mut rng, n, n);
     let e = &e.transpose() * &e * (0.05 * base.h.amax() / n as f64);
     let f = random_matrix(&mut rng, me, n) * (0.02 * base.a_eq.amax());
-    let fb = DVector::from_fn(me, |_, _| uniform(&mut rng, -0.1, 0.1));
-    let gnorm = base.g.norm().max(1.0);
-    let u1 = DVector::from_fn(n, |_, _| uniform(&mut rng, -1.0, 1.0)).normalize() * gnorm;
-    let u2 = DVector::from_fn(n, |_, _| uniform(&mut rng, -1.0, 1.0)).normalize() * gnorm;
-    let phase: Vec<f64> = (0..mi).map(|_| uniform(&mut rng, 0.0, 6.283)).collect();
+    let gmat = random_matrix(&mut rng, mi, n) * 0.02;
+    let x0 = DVector::from_fn(n, |_, _| uniform(&mut rng, -5.0, 5.0));
+    let xv = DVector::from_fn(n, |_, _| uniform(&mut rng, -0.5, 0.5));
+    let lam0 = DVector::from_fn(me, |_, _| uniform(&mut rng, -10.0, 10.0));
+    let lamv = DVector::from_fn(me, |_, _| uniform(&mut rng, -1.0, 1.0));
+    // phi_i(t) = amp_i sin(w_i t + ph_i) + off_i
+    let mut amp = vec![0.0; mi];
+    let mut off = vec![0.0; mi];
+    let mut w = vec![0.0; mi];
+    let mut ph = vec![0.0; mi];
+    for i in 0..mi {
+        if i < 6 {
+            amp[i] = uniform(&mut rng, 0.5, 2.0);
+            off[i] = uniform(&mut rng, -0.3, 0.3) * amp[i];
+        } else {
+            amp[i] = uniform(&mut rng, 0.0, 0.05);
+            off[i] = -uniform(&mut rng, 0.1, 2.0);
+        }
+        w[i] = uniform(&mut rng, 0.5, 1.5);
+        ph[i] = uniform(&mut rng, 0.0, std::f64::consts::TAU);
+    }
     let period = 400.0;
     (0..len)
         .map(|k| {
@@ -217,12 +234,29 @@ pub fn drift_sequence(seed: u64, len: usize) -> Vec<QpProblem> {
             let mut p = base.clone();
             p.h += &e * (1.0 + t.sin());
             p.a_eq += &f * (0.7 * t).sin();
-            p.b_eq += &fb * (1.3 * t).cos();
-            p.g += &u1 * t.cos() * 0.8 + &u2 * (0.6 * t).sin() * 0.8;
+            p.c_ineq += &gmat * (1.1 * t).cos();
+            let x = &x0 + &xv * (0.8 * t).sin();
+            let lam = &lam0 + &lamv * (1.3 * t).cos();
+            let mut mu = DVector::zeros(mi);
+            let mut slack = DVector::zeros(mi);
+            let mut active = Vec::new();
             for i in 0..mi {
-                p.d_ineq[i] -= 0.05 * (1.0 - (0.9 * t + phase[i]).cos());
+                let phi = amp[i] * (w[i] * t + ph[i]).sin() + off[i];
+                if phi > 0.0 {
+                    mu[i] = phi;
+                    active.push(i);
+                } else {
+                    slack[i] = -phi;
+                }
             }
-            p
+            p.b_eq = &p.a_eq * &x;
+            p.d_ineq = &p.c_ineq * &x - slack;
+            p.g = -(&p.h * &x) + p.a_eq.transpose() * lam + p.c_ineq.transpose() * mu;
+            Known {
+                problem: p,
+                x,
+                active,
+            }
         })
         .collect()
 }

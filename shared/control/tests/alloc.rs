@@ -1,0 +1,187 @@
+//! Counting global allocator: `ActiveSetSolver::solve` must not touch the heap, for
+//! thousands of solves on changing data, warm and cold, including degenerate problems and
+//! every error path.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use aerobot_control::solvers::{
+    ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpError, QpProblem, QpSolver,
+};
+use common::{Degeneracy, drift_sequence, known_problem, tsid_dims};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Counts allocations (alloc, alloc_zeroed, realloc) per thread, so the test harness's
+/// other threads do not disturb the measurement.
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    // try_with: the counter may already be gone while the thread shuts down.
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocs() -> u64 {
+    ALLOCS.with(|c| c.get())
+}
+
+// SAFETY: every method forwards to `System` with the caller's arguments unchanged.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: forwarded contract.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        // SAFETY: forwarded contract.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        // SAFETY: forwarded contract.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded contract.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Problems with changing data: a drifting sequence, unrelated random (also degenerate)
+/// problems, and problems that fail (infeasible, rank deficient, NaN, not convex).
+fn workload() -> (Vec<QpProblem>, usize) {
+    let dims = tsid_dims();
+    let mut v: Vec<QpProblem> = drift_sequence(3, 300).into_iter().map(|k| k.problem).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    for i in 0..60 {
+        let deg = Degeneracy {
+            duplicate: i % 2 == 0,
+            parallel: i % 3 == 0,
+            zero_rows: i % 4 == 0,
+            eq_space_rows: i % 5 == 0,
+            weakly_active: i % 6 == 0,
+            over_active: i % 7 == 0,
+        };
+        v.push(known_problem(&mut rng, dims, deg).problem);
+    }
+    let good = v.len();
+    let base = v[0].clone();
+    let mut infeasible = base.clone();
+    let row = infeasible.c_ineq.row(0).clone_owned();
+    infeasible.c_ineq.set_row(1, &(-row));
+    infeasible.d_ineq[1] = -infeasible.d_ineq[0] + 0.5;
+    let mut rank = base.clone();
+    let row = rank.a_eq.row(0).clone_owned();
+    rank.a_eq.set_row(5, &(row * 2.0));
+    let mut nan = base.clone();
+    nan.c_ineq[(3, 4)] = f64::NAN;
+    let mut nonconvex = base.clone();
+    nonconvex.h *= -1.0;
+    v.extend([infeasible, rank, nan, nonconvex]);
+    (v, good)
+}
+
+#[test]
+fn active_set_solve_allocates_nothing() {
+    let dims = tsid_dims();
+    let (problems, good) = workload();
+    let cold_settings = ActiveSetSettings {
+        warm_start: false,
+        ..ActiveSetSettings::default()
+    };
+    let mut warm = ActiveSetSolver::new(dims);
+    let mut cold = ActiveSetSolver::with_settings(dims, cold_settings).unwrap();
+    let mut checksum = 0.0;
+    let (mut ok, mut warm_hits, mut errors) = (0u32, 0u32, 0u32);
+
+    let before = allocs();
+    for round in 0..5 {
+        for (i, p) in problems.iter().enumerate() {
+            let solver: &mut dyn QpSolver = if (i + round) % 4 == 0 { &mut cold } else { &mut warm };
+            match solver.solve(p) {
+                Ok(sol) => {
+                    assert!(i < good, "problem {i} should fail");
+                    checksum += sol.objective;
+                    ok += 1;
+                    if sol.warm_started {
+                        warm_hits += 1;
+                    }
+                }
+                Err(e) => {
+                    assert!(i >= good, "problem {i} failed: {e}");
+                    assert!(matches!(
+                        e,
+                        QpError::Infeasible
+                            | QpError::RankDeficientEqualities { .. }
+                            | QpError::NonFinite { .. }
+                            | QpError::NotPositiveDefinite { .. }
+                    ));
+                    errors += 1;
+                }
+            }
+        }
+        warm.set_warm_start(&[0, 3, 5]).unwrap();
+        warm.clear_warm_start();
+        assert!(problems[0].validate().is_ok());
+        checksum += problems[0].kkt_residuals(warm.solution()).max();
+    }
+    let after = allocs();
+
+    assert!(checksum.is_finite());
+    assert_eq!(ok as usize, 5 * good);
+    assert_eq!(errors, 5 * 4);
+    assert!(warm_hits > 1000, "warm path exercised only {warm_hits} times");
+    assert_eq!(after - before, 0, "ActiveSetSolver::solve allocated {} times", after - before);
+}
+
+#[test]
+fn counter_sees_allocations() {
+    // The measurement itself works: a Vec allocation is counted.
+    let before = allocs();
+    let v: Vec<u64> = std::hint::black_box(Vec::with_capacity(16));
+    let after = allocs();
+    drop(v);
+    assert_eq!(after - before, 1);
+}
+
+#[test]
+fn clarabel_allocations_per_solve_are_measured() {
+    // Clarabel is the fallback: record what it allocates per re-solve after the build.
+    let dims = tsid_dims();
+    let seq: Vec<QpProblem> = drift_sequence(5, 60).into_iter().map(|k| k.problem).collect();
+    let mut s = ClarabelSolver::new(dims);
+    let before_build = allocs();
+    s.solve(&seq[0]).unwrap();
+    let build = allocs() - before_build;
+    let mut per_solve = Vec::with_capacity(seq.len());
+    for p in &seq[1..] {
+        let b = allocs();
+        s.solve(p).unwrap();
+        per_solve.push(allocs() - b);
+    }
+    let max = per_solve.iter().copied().max().unwrap_or(0);
+    let total: u64 = per_solve.iter().sum();
+    eprintln!(
+        "clarabel: {build} allocations in the first solve (build), then per re-solve max {max}, \
+         mean {:.1}",
+        total as f64 / per_solve.len() as f64
+    );
+    assert!(build > 0, "the first solve builds the Clarabel solver");
+    // Clarabel 0.11.1 allocates exactly one block (~400 bytes) per re-solve: its internal
+    // timers (`clarabel::timers`, a HashMap per nested timer) are reset by
+    // `DefaultInfo::reset` -> `Timers::reset_timer("solve")`, which drops the nested
+    // "IP iteration" map, re-created by the first `timeit!` of the next solve. Not
+    // configurable. Everything this wrapper does per solve (copy + update_P/q/A/b) is
+    // allocation-free, so more than one allocation would be a regression here.
+    assert!(max <= 1, "clarabel re-solve allocated {max} times");
+}
