@@ -1,1 +1,1117 @@
-//! Optimal vertical COM profile (in progress).
+//! Optimal vertical centre-of-mass profile (the paper's "COM solver").
+//!
+//! Finds the COM height `z(t)` from `z0` to `z1` over `[0, T]` with zero velocity,
+//! acceleration and jerk at both ends that minimises `integral_0^T zdd^2 dt` (plus a small
+//! snap regulariser, [`ComProfileConfig::snap_weight`], which makes the problem well posed)
+//! subject to
+//!
+//! - no lift-off: `zdd >= -g + liftoff_margin` (the contacts must stay loaded: the ground
+//!   reaction `m (g + zdd)` stays above `m * liftoff_margin`),
+//! - `|zdd| <= accel_max`.
+//!
+//! The horizontal COM is held at `x0` (`xd = xdd = 0`).
+//!
+//! # Parametrisation
+//!
+//! The snap `d^4 z/dt^4` is piecewise constant on `N` equal segments, so `z` is a C^3
+//! piecewise quartic, exactly evaluable at any `t` and exactly satisfying the end conditions.
+//! On each segment `zdd` is a quadratic; the acceleration bounds are imposed on its three
+//! Bernstein coefficients, which by the convex-hull property bounds `zdd` on the **whole**
+//! segment (slightly conservative, the gap vanishes as `N` grows), and `integral zdd^2` is an
+//! exact quadratic form. The QP (clarabel, sparse: knot states and snaps as variables with the
+//! exact segment transition as equalities) is posed in normalised time `s = t / T`, so its
+//! matrices depend only on `N`: one clarabel solver is set up per [`ComProfileSolver`] and
+//! each solve only updates the right-hand side `b`. After the QP, the snaps are corrected by
+//! a minimum-norm 4x4 solve so that the end state holds to rounding, and the result is checked
+//! against the bounds exactly (per-segment extremum of the quadratic). The bounds are imposed
+//! in the QP tightened by [`BOUND_BACKOFF`] to leave room for that correction.
+//!
+//! Two named profiles ([`ComProfileKind`]): `Fast` (accelerated, same horizon as the TO,
+//! default 0.9 s) and `Slow` (decelerated: longer, lower acceleration bound, default 1.6 s).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT, ZeroConeT,
+};
+use thiserror::Error;
+
+use crate::qp::clarabel_settings;
+
+/// Capacity of [`ComProfile`] in segments.
+pub const MAX_SEGMENTS: usize = 256;
+/// Tightening of the acceleration bounds inside the QP, m/s^2 (covers the end-state correction
+/// and the QP tolerance).
+pub const BOUND_BACKOFF: f64 = 1e-6;
+/// Default gravity, m/s^2.
+pub const GRAVITY: f64 = 9.81;
+/// Default snap-regulariser weight of [`ComProfileConfig::snap_weight`], s^4.
+pub const SNAP_WEIGHT_DEFAULT: f64 = 1e-6;
+
+/// Which named profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ComProfileKind {
+    /// Decelerated height change: longer duration, lower acceleration bound.
+    Slow,
+    /// Accelerated height change over the TO horizon.
+    Fast,
+}
+
+/// Duration and acceleration bound of one named profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComProfileLimits {
+    /// Duration `T` in s (> 0).
+    pub duration: f64,
+    /// Bound on `|zdd|` in m/s^2 (> 0).
+    pub accel_max: f64,
+}
+
+/// Configuration of the COM solver; validated by [`ComProfileSolver::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComProfileConfig {
+    /// `Slow`: default 1.6 s and 3 m/s^2 (a 0.3 m change needs about 1.1 m/s^2 peak).
+    pub slow: ComProfileLimits,
+    /// `Fast`: default 0.9 s (the TO horizon, 10 waypoints at 0.1 s) and 8 m/s^2 (a 0.3 m
+    /// change needs about 3.6 m/s^2 peak).
+    pub fast: ComProfileLimits,
+    /// No-lift-off margin: `zdd >= -gravity + liftoff_margin`, m/s^2, in `[0, gravity)`.
+    /// Default 2 m/s^2, i.e. the contacts keep at least ~20 % of the static load.
+    pub liftoff_margin: f64,
+    /// Gravity, m/s^2 (> 0). Default [`GRAVITY`].
+    pub gravity: f64,
+    /// Number of constant-snap segments `N`, in `8..=MAX_SEGMENTS`. Default 64 (14 ms segments
+    /// for the fast profile).
+    pub n_segments: usize,
+    /// Weight `w` (s^4) of a snap regulariser: the objective is
+    /// `integral zdd^2 dt + w integral (d^4 z/dt^4)^2 dt`, finite and `>= 0`.
+    ///
+    /// Why: `integral zdd^2` alone only "sees" position and velocity boundary conditions; its
+    /// infimum under the full zero-acceleration/zero-jerk ends is the cubic with acceleration
+    /// jumps at the ends, which the piecewise-constant-snap profile approaches with one-segment
+    /// boundary layers (jerk spikes of ~70 m/s^3 for 0.3 m in 0.9 s). The snap term makes all
+    /// eight boundary conditions part of a well-posed problem (Euler-Lagrange of 8th order) and
+    /// widens the boundary layers to about `w^(1/4)` (30 ms for the default): with it the
+    /// profile converges as `N` grows (without it the acceleration does not). Cost for a
+    /// 0.3 m rise in 0.9 s: `integral zdd^2` +19 % over `w = 0`, peak jerk 38 instead of
+    /// 240 m/s^3. Default [`SNAP_WEIGHT_DEFAULT`].
+    pub snap_weight: f64,
+}
+
+impl Default for ComProfileConfig {
+    fn default() -> Self {
+        Self {
+            slow: ComProfileLimits {
+                duration: 1.6,
+                accel_max: 3.0,
+            },
+            fast: ComProfileLimits {
+                duration: 0.9,
+                accel_max: 8.0,
+            },
+            liftoff_margin: 2.0,
+            gravity: GRAVITY,
+            n_segments: 64,
+            snap_weight: SNAP_WEIGHT_DEFAULT,
+        }
+    }
+}
+
+impl ComProfileConfig {
+    /// Limits of a named profile.
+    #[must_use]
+    pub fn limits(&self, kind: ComProfileKind) -> ComProfileLimits {
+        match kind {
+            ComProfileKind::Slow => self.slow,
+            ComProfileKind::Fast => self.fast,
+        }
+    }
+
+    /// Checks every field (comparisons written so that NaN fails).
+    ///
+    /// # Errors
+    /// The first invalid field.
+    pub fn validate(&self) -> Result<(), ComConfigError> {
+        let check = |ok: bool, field: &'static str, value: f64, expected: &'static str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(ComConfigError {
+                    field,
+                    value,
+                    expected,
+                })
+            }
+        };
+        check(
+            (8..=MAX_SEGMENTS).contains(&self.n_segments),
+            "n_segments",
+            self.n_segments as f64,
+            "in 8..=256",
+        )?;
+        check(
+            self.gravity > 0.0 && self.gravity.is_finite(),
+            "gravity",
+            self.gravity,
+            "finite > 0",
+        )?;
+        check(
+            self.liftoff_margin >= 0.0 && self.liftoff_margin < self.gravity,
+            "liftoff_margin",
+            self.liftoff_margin,
+            "in [0, gravity)",
+        )?;
+        check(
+            self.snap_weight >= 0.0 && self.snap_weight.is_finite(),
+            "snap_weight",
+            self.snap_weight,
+            "finite >= 0 s^4",
+        )?;
+        for (limits, duration, accel) in [
+            (self.slow, "slow.duration", "slow.accel_max"),
+            (self.fast, "fast.duration", "fast.accel_max"),
+        ] {
+            check(
+                limits.duration > 0.0 && limits.duration.is_finite(),
+                duration,
+                limits.duration,
+                "finite > 0 s",
+            )?;
+            check(
+                limits.accel_max > 10.0 * BOUND_BACKOFF && limits.accel_max.is_finite(),
+                accel,
+                limits.accel_max,
+                "finite > 1e-5 m/s^2",
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// An invalid [`ComProfileConfig`] field.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[error("COM profile config `{field}` = {value}: expected {expected}")]
+pub struct ComConfigError {
+    /// The field name.
+    pub field: &'static str,
+    /// The rejected value.
+    pub value: f64,
+    /// What was expected.
+    pub expected: &'static str,
+}
+
+/// Why [`ComProfileSolver::solve`] (or [`ComProfile::from_snap`]) failed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ComSolveError {
+    /// An input was NaN or infinite.
+    #[error("`{what}` must be finite, got {value}")]
+    NonFinite {
+        /// Which argument.
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// The requested height change cannot be done within the duration and bounds.
+    #[error(
+        "{kind:?} COM profile infeasible: height change {delta_z:.3} m in {duration} s with \
+         zdd in [{accel_min}, {accel_max}] m/s^2 (even bang-bang reaches only {reachable:.3} m; \
+         the smooth zero-jerk profile needs more)"
+    )]
+    Infeasible {
+        /// Requested profile.
+        kind: ComProfileKind,
+        /// `z1 - z0`, m.
+        delta_z: f64,
+        /// Duration, s.
+        duration: f64,
+        /// Lower acceleration bound, m/s^2.
+        accel_min: f64,
+        /// Upper acceleration bound, m/s^2.
+        accel_max: f64,
+        /// Largest height change of a bang-bang acceleration profile within the bounds, m.
+        reachable: f64,
+    },
+    /// Clarabel ended without a solution.
+    #[error("COM QP failed with clarabel status {0:?}")]
+    Qp(SolverStatus),
+    /// Clarabel rejected the QP data (indicates a bug).
+    #[error("COM QP setup failed: {0}")]
+    QpSetup(String),
+    /// The corrected profile violates a bound (numerical failure; indicates a bug).
+    #[error("COM profile violates the acceleration bounds after correction: zdd in [{min}, {max}]")]
+    BoundViolation {
+        /// Minimum zdd found, m/s^2.
+        min: f64,
+        /// Maximum zdd found, m/s^2.
+        max: f64,
+    },
+    /// `snap` passed to [`ComProfile::from_snap`] has an unsupported length.
+    #[error("snap has {0} segments, expected 1..=256")]
+    SegmentCount(usize),
+    /// A duration was not finite and > 0.
+    #[error("duration must be finite and > 0 s, got {0}")]
+    InvalidDuration(f64),
+}
+
+/// Why [`ComProfile::eval`] failed.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum ComEvalError {
+    /// The time argument was NaN or infinite.
+    #[error("time `t` must be finite, got {0}")]
+    NonFiniteTime(f64),
+}
+
+/// COM reference at one instant (m, m/s, m/s^2; world frame, x forward, z up).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ComRef {
+    /// Horizontal position, m.
+    pub x: f64,
+    /// Height, m.
+    pub z: f64,
+    /// Horizontal velocity, m/s.
+    pub xd: f64,
+    /// Vertical velocity, m/s.
+    pub zd: f64,
+    /// Horizontal acceleration, m/s^2.
+    pub xdd: f64,
+    /// Vertical acceleration, m/s^2.
+    pub zdd: f64,
+}
+
+/// A solved COM profile: fixed capacity ([`MAX_SEGMENTS`]), `Copy`, evaluation
+/// allocation-free. The defining data are `kind, x0, z0, duration` and the per-segment snaps
+/// ([`ComProfile::snap`]); the knot states are derived from them (see
+/// [`ComProfile::from_snap`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ComProfile {
+    kind: ComProfileKind,
+    x0: f64,
+    z0: f64,
+    z1: f64,
+    duration: f64,
+    n_segments: usize,
+    /// Physical snap per segment, m/s^4.
+    snap: [f64; MAX_SEGMENTS],
+    /// State `[z, zd, zdd, zddd]` at each knot `t_k = k T / N`.
+    knots: [[f64; 4]; MAX_SEGMENTS + 1],
+}
+
+impl ComProfile {
+    /// Rebuilds a profile from its defining data (e.g. received over the wire): integrates the
+    /// snaps exactly from rest at `z0`. `z1` is the integrated end height.
+    ///
+    /// # Errors
+    /// [`ComSolveError::NonFinite`], [`ComSolveError::InvalidDuration`],
+    /// [`ComSolveError::SegmentCount`].
+    pub fn from_snap(
+        kind: ComProfileKind,
+        x0: f64,
+        z0: f64,
+        duration: f64,
+        snap: &[f64],
+    ) -> Result<Self, ComSolveError> {
+        check_finite("x0", x0)?;
+        check_finite("z0", z0)?;
+        if !(duration > 0.0 && duration.is_finite()) {
+            return Err(ComSolveError::InvalidDuration(duration));
+        }
+        if snap.is_empty() || snap.len() > MAX_SEGMENTS {
+            return Err(ComSolveError::SegmentCount(snap.len()));
+        }
+        for &s in snap {
+            check_finite("snap", s)?;
+        }
+        let mut out = Self {
+            kind,
+            x0,
+            z0,
+            z1: z0,
+            duration,
+            n_segments: snap.len(),
+            snap: [0.0; MAX_SEGMENTS],
+            knots: [[0.0; 4]; MAX_SEGMENTS + 1],
+        };
+        out.snap[..snap.len()].copy_from_slice(snap);
+        out.integrate();
+        out.z1 = out.knots[out.n_segments][0];
+        Ok(out)
+    }
+
+    fn integrate(&mut self) {
+        let h = self.segment_duration();
+        self.knots[0] = [self.z0, 0.0, 0.0, 0.0];
+        for k in 0..self.n_segments {
+            self.knots[k + 1] = segment_state(self.knots[k], self.snap[k], h);
+        }
+    }
+
+    /// Which named profile.
+    #[must_use]
+    pub fn kind(&self) -> ComProfileKind {
+        self.kind
+    }
+
+    /// Duration `T`, s.
+    #[must_use]
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// Held horizontal COM position, m.
+    #[must_use]
+    pub fn x0(&self) -> f64 {
+        self.x0
+    }
+
+    /// Start height, m.
+    #[must_use]
+    pub fn start_height(&self) -> f64 {
+        self.z0
+    }
+
+    /// End height, m.
+    #[must_use]
+    pub fn end_height(&self) -> f64 {
+        self.z1
+    }
+
+    /// Number of segments `N`.
+    #[must_use]
+    pub fn n_segments(&self) -> usize {
+        self.n_segments
+    }
+
+    /// Segment duration `T / N`, s.
+    #[must_use]
+    pub fn segment_duration(&self) -> f64 {
+        self.duration / self.n_segments as f64
+    }
+
+    /// Snap per segment (length `N`), m/s^4.
+    #[must_use]
+    pub fn snap(&self) -> &[f64] {
+        &self.snap[..self.n_segments]
+    }
+
+    /// COM reference at `t` (s): the profile on `[0, T]`, the start state at rest for
+    /// `t < 0`, the end state at rest for `t > T`. Allocation-free.
+    ///
+    /// # Errors
+    /// [`ComEvalError::NonFiniteTime`] if `t` is not finite.
+    pub fn eval(&self, t: f64) -> Result<ComRef, ComEvalError> {
+        if !t.is_finite() {
+            return Err(ComEvalError::NonFiniteTime(t));
+        }
+        let mut out = ComRef {
+            x: self.x0,
+            ..ComRef::default()
+        };
+        if t <= 0.0 {
+            out.z = self.z0;
+            return Ok(out);
+        }
+        if t >= self.duration {
+            out.z = self.z1;
+            return Ok(out);
+        }
+        let h = self.segment_duration();
+        let k = ((t / h) as usize).min(self.n_segments - 1);
+        let tau = t - k as f64 * h;
+        let [z, zd, zdd, _] = segment_state(self.knots[k], self.snap[k], tau);
+        out.z = z;
+        out.zd = zd;
+        out.zdd = zdd;
+        Ok(out)
+    }
+
+    /// Exact `(min, max)` of `zdd` over the profile, m/s^2.
+    #[must_use]
+    pub fn accel_range(&self) -> (f64, f64) {
+        let h = self.segment_duration();
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        for k in 0..self.n_segments {
+            let [_, _, a, j] = self.knots[k];
+            let s = self.snap[k];
+            let mut visit = |v: f64| {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            };
+            visit(a);
+            visit(self.knots[k + 1][2]);
+            if s != 0.0 {
+                let tau = -j / s;
+                if tau > 0.0 && tau < h {
+                    visit(a + j * tau + 0.5 * s * tau * tau);
+                }
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Peak `|zdd|`, m/s^2.
+    #[must_use]
+    pub fn peak_abs_accel(&self) -> f64 {
+        let (lo, hi) = self.accel_range();
+        lo.abs().max(hi.abs())
+    }
+}
+
+/// State `[z, zd, zdd, zddd]` after `tau` seconds of constant `snap` from `x`.
+fn segment_state(x: [f64; 4], snap: f64, tau: f64) -> [f64; 4] {
+    let [z, v, a, j] = x;
+    let t2 = tau * tau;
+    let t3 = t2 * tau;
+    [
+        z + v * tau + a * t2 / 2.0 + j * t3 / 6.0 + snap * t3 * tau / 24.0,
+        v + a * tau + j * t2 / 2.0 + snap * t3 / 6.0,
+        a + j * tau + snap * t2 / 2.0,
+        j + snap * tau,
+    ]
+}
+
+fn check_finite(what: &'static str, value: f64) -> Result<(), ComSolveError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ComSolveError::NonFinite { what, value })
+    }
+}
+
+/// The COM solver: a clarabel QP set up once for `n_segments` (its matrices do not depend on
+/// the request), re-solved with a new right-hand side per request.
+pub struct ComProfileSolver {
+    config: ComProfileConfig,
+    solver: DefaultSolver<f64>,
+    /// Nonzeros of `P` without the snap regulariser, and the positions of the `U_k` diagonal.
+    p_base: Vec<f64>,
+    p_nz: Vec<f64>,
+    u_diag: Vec<usize>,
+    b: Vec<f64>,
+    n_eq: usize,
+    /// Scratch for the end-state correction: end-state sensitivity to each segment's snap.
+    sens: Vec<[f64; 4]>,
+}
+
+impl core::fmt::Debug for ComProfileSolver {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ComProfileSolver")
+            .field("config", &self.config)
+            .field("n_eq", &self.n_eq)
+            .field("m", &self.b.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// Variable layout of the normalised-time QP for `n` segments: knot `k` holds
+/// `[z, V, A, Jt]` at `4k..4k+4` (`V = dz/ds`, `A = d2z/ds2`, `Jt = hs d3z/ds3`), segment `k`
+/// holds `U = hs^2 d4z/ds4` at `4(n+1) + k`.
+struct Layout {
+    n: usize,
+}
+
+impl Layout {
+    fn z(&self, k: usize) -> usize {
+        4 * k
+    }
+    fn v(&self, k: usize) -> usize {
+        4 * k + 1
+    }
+    fn a(&self, k: usize) -> usize {
+        4 * k + 2
+    }
+    fn j(&self, k: usize) -> usize {
+        4 * k + 3
+    }
+    fn u(&self, k: usize) -> usize {
+        4 * (self.n + 1) + k
+    }
+    fn n_var(&self) -> usize {
+        5 * self.n + 4
+    }
+}
+
+/// Rows of the acceleration-bound constraints (two per Bernstein coefficient): interior knots
+/// `1..n` then segment midpoint coefficients `0..n`.
+fn n_bound_points(n: usize) -> usize {
+    (n - 1) + n
+}
+
+impl ComProfileSolver {
+    /// Sets up the QP for `config.n_segments`.
+    ///
+    /// # Errors
+    /// [`ComConfigError`] naming an invalid field. (A clarabel setup failure, which would be a
+    /// bug, is reported as a config error on `n_segments`.)
+    pub fn new(config: ComProfileConfig) -> Result<Self, ComConfigError> {
+        config.validate()?;
+        let n = config.n_segments;
+        let l = Layout { n };
+        let hs = 1.0 / n as f64;
+        // ---- Objective: N * sum_k hs [A, Jt, U] Qt [A, Jt, U]^T  (= integral of A^2 ds).
+        let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+        let mut p_push = |r: usize, c: usize, v: f64| {
+            let (r, c) = if r <= c { (r, c) } else { (c, r) };
+            pi.push(r);
+            pj.push(c);
+            pv.push(v);
+        };
+        for k in 0..n {
+            let (a, j, u) = (l.a(k), l.j(k), l.u(k));
+            p_push(a, a, 2.0);
+            p_push(a, j, 1.0);
+            p_push(a, u, 1.0 / 3.0);
+            p_push(j, j, 2.0 / 3.0);
+            p_push(j, u, 0.25);
+            p_push(u, u, 0.1);
+        }
+        let n_var = l.n_var();
+        let p = CscMatrix::new_from_triplets(n_var, n_var, pi, pj, pv);
+        let mut u_diag = Vec::with_capacity(n);
+        for k in 0..n {
+            let col = l.u(k);
+            let idx = (p.colptr[col]..p.colptr[col + 1]).find(|&i| p.rowval[i] == col);
+            match idx {
+                Some(i) => u_diag.push(i),
+                None => {
+                    return Err(ComConfigError {
+                        field: "n_segments",
+                        value: n as f64,
+                        expected: "a size for which the objective pattern builds (bug)",
+                    });
+                }
+            }
+        }
+        let p_base = p.nzval.clone();
+        let q = vec![0.0; n_var];
+        // ---- Constraints.
+        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+        let mut row = 0;
+        let mut a_push = |r: usize, c: usize, v: f64| {
+            ai.push(r);
+            aj.push(c);
+            av.push(v);
+        };
+        // Start and end states (b set per solve).
+        for k in [0, n] {
+            for var in [l.z(k), l.v(k), l.a(k), l.j(k)] {
+                a_push(row, var, 1.0);
+                row += 1;
+            }
+        }
+        // Exact segment transitions (b = 0).
+        for k in 0..n {
+            let (z0, v0, a0, j0, u) = (l.z(k), l.v(k), l.a(k), l.j(k), l.u(k));
+            let (z1, v1, a1, j1) = (l.z(k + 1), l.v(k + 1), l.a(k + 1), l.j(k + 1));
+            // z1 = z0 + hs V0 + hs^2 (A0/2 + Jt0/6 + U/24)
+            a_push(row, z1, 1.0);
+            a_push(row, z0, -1.0);
+            a_push(row, v0, -hs);
+            a_push(row, a0, -hs * hs / 2.0);
+            a_push(row, j0, -hs * hs / 6.0);
+            a_push(row, u, -hs * hs / 24.0);
+            row += 1;
+            // V1 = V0 + hs (A0 + Jt0/2 + U/6)
+            a_push(row, v1, 1.0);
+            a_push(row, v0, -1.0);
+            a_push(row, a0, -hs);
+            a_push(row, j0, -hs / 2.0);
+            a_push(row, u, -hs / 6.0);
+            row += 1;
+            // A1 = A0 + Jt0 + U/2
+            a_push(row, a1, 1.0);
+            a_push(row, a0, -1.0);
+            a_push(row, j0, -1.0);
+            a_push(row, u, -0.5);
+            row += 1;
+            // Jt1 = Jt0 + U
+            a_push(row, j1, 1.0);
+            a_push(row, j0, -1.0);
+            a_push(row, u, -1.0);
+            row += 1;
+        }
+        let n_eq = row;
+        // Bernstein coefficients of A on each segment: knots A_k (interior), midpoints
+        // A_k + Jt_k / 2; each bounded above (row +) and below (row -).
+        for k in 1..n {
+            a_push(row, l.a(k), 1.0);
+            a_push(row + 1, l.a(k), -1.0);
+            row += 2;
+        }
+        for k in 0..n {
+            a_push(row, l.a(k), 1.0);
+            a_push(row, l.j(k), 0.5);
+            a_push(row + 1, l.a(k), -1.0);
+            a_push(row + 1, l.j(k), -0.5);
+            row += 2;
+        }
+        let m = row;
+        debug_assert_eq!(m - n_eq, 2 * n_bound_points(n));
+        let a = CscMatrix::new_from_triplets(m, n_var, ai, aj, av);
+        let b = vec![0.0; m];
+        let cones: [SupportedConeT<f64>; 2] = [ZeroConeT(n_eq), NonnegativeConeT(m - n_eq)];
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel_settings(1e-8, 200))
+            .map_err(|_| ComConfigError {
+                field: "n_segments",
+                value: n as f64,
+                expected: "a size clarabel accepts",
+            })?;
+        Ok(Self {
+            config,
+            solver,
+            p_nz: p_base.clone(),
+            p_base,
+            u_diag,
+            b,
+            n_eq,
+            sens: vec![[0.0; 4]; n],
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &ComProfileConfig {
+        &self.config
+    }
+
+    /// Solves the named profile `kind` from height `z0` to `z1` (m) with the horizontal COM held
+    /// at `x0` (m).
+    ///
+    /// # Errors
+    /// [`ComSolveError::NonFinite`] for non-finite inputs, [`ComSolveError::Infeasible`] if the
+    /// height change cannot be made within the kind's duration and bounds, QP failures.
+    pub fn solve(
+        &mut self,
+        kind: ComProfileKind,
+        x0: f64,
+        z0: f64,
+        z1: f64,
+    ) -> Result<ComProfile, ComSolveError> {
+        check_finite("x0", x0)?;
+        check_finite("z0", z0)?;
+        check_finite("z1", z1)?;
+        let limits = self.config.limits(kind);
+        let n = self.config.n_segments;
+        let l = Layout { n };
+        let t = limits.duration;
+        let accel_max = limits.accel_max;
+        let accel_min = (-self.config.gravity + self.config.liftoff_margin).max(-accel_max);
+        let delta_z = z1 - z0;
+        // Necessary condition: a bang-bang profile with the same bounds.
+        let (up, down) = (accel_max, -accel_min);
+        let reachable = 0.5 * up * down * t * t / (up + down);
+        let infeasible = ComSolveError::Infeasible {
+            kind,
+            delta_z,
+            duration: t,
+            accel_min,
+            accel_max,
+            reachable,
+        };
+        if delta_z.abs() > reachable {
+            return Err(infeasible);
+        }
+        // ---- Right-hand side.
+        self.b.fill(0.0);
+        self.b[0] = z0;
+        self.b[4] = z1;
+        let t2 = t * t;
+        let hi = (accel_max - BOUND_BACKOFF) * t2;
+        let lo = (accel_min + BOUND_BACKOFF) * t2;
+        let mut row = self.n_eq;
+        for _ in 0..n_bound_points(n) {
+            self.b[row] = hi;
+            self.b[row + 1] = -lo;
+            row += 2;
+        }
+        // Objective: N T^3 (integral zdd^2 + w integral snap^2) = base + w N^4 / T^4 sum U_k^2.
+        self.p_nz.copy_from_slice(&self.p_base);
+        let nf = n as f64;
+        let snap_diag = 2.0 * self.config.snap_weight * nf.powi(4) / (t2 * t2);
+        for &i in &self.u_diag {
+            self.p_nz[i] += snap_diag;
+        }
+        self.solver
+            .update_P(&self.p_nz)
+            .and_then(|()| self.solver.update_b(&self.b))
+            .map_err(|e| ComSolveError::QpSetup(e.to_string()))?;
+        self.solver.solve();
+        match self.solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return Err(infeasible);
+            }
+            other => return Err(ComSolveError::Qp(other)),
+        }
+        // ---- Physical snaps: d4z/dt4 = U / (hs^2 T^4).
+        let hs = 1.0 / n as f64;
+        let scale = 1.0 / (hs * hs * t2 * t2);
+        let mut snap = [0.0; MAX_SEGMENTS];
+        for (k, s) in snap.iter_mut().enumerate().take(n) {
+            *s = self.solver.solution.x[l.u(k)] * scale;
+            check_finite("QP snap", *s)?;
+        }
+        // ---- Minimum-norm correction of the snaps so that the end state is exact.
+        let h = t / n as f64;
+        for (k, row) in self.sens.iter_mut().enumerate() {
+            let r0 = t - k as f64 * h;
+            let r1 = t - (k + 1) as f64 * h;
+            *row = [
+                (r0.powi(4) - r1.powi(4)) / 24.0,
+                (r0.powi(3) - r1.powi(3)) / 6.0,
+                (r0 * r0 - r1 * r1) / 2.0,
+                h,
+            ];
+        }
+        let mut profile = ComProfile {
+            kind,
+            x0,
+            z0,
+            z1,
+            duration: t,
+            n_segments: n,
+            snap,
+            knots: [[0.0; 4]; MAX_SEGMENTS + 1],
+        };
+        for _ in 0..2 {
+            profile.integrate();
+            let end = profile.knots[n];
+            let res = [z1 - end[0], -end[1], -end[2], -end[3]];
+            // delta = S^T (S S^T)^-1 res with S the 4 x N sensitivity.
+            let mut gram = nalgebra::Matrix4::<f64>::zeros();
+            for s in &self.sens {
+                for i in 0..4 {
+                    for j in 0..4 {
+                        gram[(i, j)] += s[i] * s[j];
+                    }
+                }
+            }
+            let Some(w) = gram
+                .lu()
+                .solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3]))
+            else {
+                return Err(ComSolveError::QpSetup(
+                    "singular end-state sensitivity (bug)".to_string(),
+                ));
+            };
+            for (s, row) in profile.snap.iter_mut().zip(&self.sens) {
+                *s += row[0] * w[0] + row[1] * w[1] + row[2] * w[2] + row[3] * w[3];
+            }
+        }
+        profile.integrate();
+        let (min, max) = profile.accel_range();
+        if min < accel_min - 1e-9 || max > accel_max + 1e-9 || !(min.is_finite() && max.is_finite())
+        {
+            return Err(ComSolveError::BoundViolation { min, max });
+        }
+        Ok(profile)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solver() -> ComProfileSolver {
+        ComProfileSolver::new(ComProfileConfig::default()).unwrap()
+    }
+
+    #[test]
+    fn boundary_conditions_hold_and_state_is_held_outside() {
+        let mut s = solver();
+        for (kind, z0, z1) in [
+            (ComProfileKind::Fast, 0.55, 0.85),
+            (ComProfileKind::Fast, 0.85, 0.55),
+            (ComProfileKind::Slow, 0.6, 0.8),
+            (ComProfileKind::Slow, 0.7, 0.7),
+        ] {
+            let p = s.solve(kind, 0.02, z0, z1).unwrap();
+            let t = p.duration();
+            assert_eq!(p.kind(), kind);
+            let end = p.knots[p.n_segments()];
+            assert!((end[0] - z1).abs() < 1e-9, "z(T) {}", end[0]);
+            for v in &end[1..] {
+                assert!(v.abs() < 1e-9, "end derivative {v}");
+            }
+            // Continuity of the evaluation into the end state.
+            let near = p.eval(t - 1e-9).unwrap();
+            assert!((near.z - z1).abs() < 1e-9 && near.zd.abs() < 1e-8 && near.zdd.abs() < 1e-6);
+            let start = p.eval(1e-9).unwrap();
+            assert!((start.z - z0).abs() < 1e-12 && start.zdd.abs() < 1e-6);
+            for tt in [-1.0, 0.0] {
+                let r = p.eval(tt).unwrap();
+                assert_eq!((r.x, r.z, r.zd, r.zdd), (0.02, z0, 0.0, 0.0));
+            }
+            for tt in [t, t + 5.0] {
+                let r = p.eval(tt).unwrap();
+                assert_eq!((r.x, r.z, r.zd, r.zdd), (0.02, z1, 0.0, 0.0));
+            }
+            // Jerk is continuous and zero at both ends by construction: check at t = 0+, T-.
+            assert_eq!(p.knots[0][3], 0.0);
+            assert!(p.knots[p.n_segments()][3].abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn eval_matches_finite_differences_and_is_monotone_for_a_rise() {
+        let mut s = solver();
+        let p = s.solve(ComProfileKind::Fast, 0.0, 0.55, 0.85).unwrap();
+        let eps = 1e-6;
+        for i in 1..90 {
+            let t = i as f64 * 0.01 + 0.0003;
+            let (lo, mid, hi) = (p.eval(t - eps).unwrap(), p.eval(t).unwrap(), p.eval(t + eps).unwrap());
+            assert!(((hi.z - lo.z) / (2.0 * eps) - mid.zd).abs() < 1e-6);
+            assert!(((hi.zd - lo.zd) / (2.0 * eps) - mid.zdd).abs() < 1e-5);
+            assert!(mid.zd >= -1e-9, "rise must not go down at t = {t}");
+        }
+    }
+
+    #[test]
+    fn bounds_hold_on_a_dense_1ms_grid() {
+        let mut s = solver();
+        let cfg = *s.config();
+        for kind in [ComProfileKind::Fast, ComProfileKind::Slow] {
+            let lim = cfg.limits(kind);
+            let lower = (-cfg.gravity + cfg.liftoff_margin).max(-lim.accel_max);
+            for (z0, z1) in [(0.5, 0.9), (0.9, 0.5)] {
+                let p = s.solve(kind, 0.0, z0, z1).unwrap();
+                let steps = (lim.duration * 1000.0).round() as usize;
+                let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+                for i in 0..=steps {
+                    let r = p.eval(i as f64 * 1e-3).unwrap();
+                    min = min.min(r.zdd);
+                    max = max.max(r.zdd);
+                    assert!(r.zdd <= lim.accel_max + 1e-9, "{kind:?} zdd {} at {i} ms", r.zdd);
+                    assert!(r.zdd >= lower - 1e-9, "{kind:?} zdd {} at {i} ms", r.zdd);
+                }
+                let (emin, emax) = p.accel_range();
+                assert!(emin <= min + 1e-12 && emax >= max - 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn tight_bounds_become_active_and_hold() {
+        // Unconstrained, a 0.4 m rise in 0.9 s decelerates at about FREE_MIN; a lift-off margin
+        // of 7 m/s^2 (bound -2.81) must become active and hold.
+        let free = solver().solve(ComProfileKind::Fast, 0.0, 0.5, 0.9).unwrap();
+        let (free_min, free_max) = free.accel_range();
+        assert!(free_min < -2.81 - 0.3, "unconstrained min {free_min}");
+        let config = ComProfileConfig {
+            liftoff_margin: 7.0,
+            ..ComProfileConfig::default()
+        };
+        let mut s = ComProfileSolver::new(config).unwrap();
+        let p = s.solve(ComProfileKind::Fast, 0.0, 0.5, 0.9).unwrap();
+        let (min, max) = p.accel_range();
+        assert!(min >= -2.81 - 1e-9 && max <= 8.0 + 1e-9);
+        assert!(min < -2.81 + 1e-3, "lift-off bound should be active, min {min}");
+        assert!(max > free_max, "a limited deceleration needs a harder push, {max} vs {free_max}");
+    }
+
+    #[test]
+    fn minimises_acceleration_energy() {
+        // Against a C^3 competitor with the same boundary conditions (the degree-7 smoothstep,
+        // zero derivatives up to jerk at both ends), the QP profile has lower integral zdd^2.
+        let mut s = solver();
+        let (z0, z1) = (0.6, 0.8);
+        let p = s.solve(ComProfileKind::Fast, 0.0, z0, z1).unwrap();
+        let t = p.duration();
+        let energy = |f: &dyn Fn(f64) -> f64| {
+            let n = 9000;
+            let h = t / n as f64;
+            (0..n).map(|i| f((i as f64 + 0.5) * h).powi(2) * h).sum::<f64>()
+        };
+        let e_qp = energy(&|tt| p.eval(tt).unwrap().zdd);
+        // smoothstep7(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7; zdd = dz (420 s^2 - 1680 s^3 + 2100 s^4 - 840 s^5) / T^2
+        let e_ss = energy(&|tt| {
+            let s = tt / t;
+            (z1 - z0) * (420.0 * s * s - 1680.0 * s.powi(3) + 2100.0 * s.powi(4) - 840.0 * s.powi(5))
+                / (t * t)
+        });
+        assert!(e_qp < e_ss, "QP {e_qp} vs smoothstep {e_ss}");
+    }
+
+    #[test]
+    fn mesh_refinement_converges_with_the_snap_weight() {
+        // With the default snap weight the continuous problem is well posed: N = 64 is close
+        // to N = 256. Without it the acceleration depends on the mesh (boundary layers of one
+        // segment), which is why the weight exists.
+        let solve = |n: usize, w: f64| {
+            let cfg = ComProfileConfig {
+                n_segments: n,
+                snap_weight: w,
+                ..ComProfileConfig::default()
+            };
+            ComProfileSolver::new(cfg)
+                .unwrap()
+                .solve(ComProfileKind::Fast, 0.0, 0.55, 0.85)
+                .unwrap()
+        };
+        let max_diff = |p: &ComProfile, q: &ComProfile| {
+            let (mut dz, mut da) = (0.0f64, 0.0f64);
+            for i in 0..=900 {
+                let (a, b) = (p.eval(i as f64 * 1e-3).unwrap(), q.eval(i as f64 * 1e-3).unwrap());
+                dz = dz.max((a.z - b.z).abs());
+                da = da.max((a.zdd - b.zdd).abs());
+            }
+            (dz, da)
+        };
+        let (dz, da) = max_diff(&solve(64, SNAP_WEIGHT_DEFAULT), &solve(256, SNAP_WEIGHT_DEFAULT));
+        assert!(dz < 3e-4 && da < 0.05, "default weight: dz {dz}, dzdd {da}");
+        let (_, da0) = max_diff(&solve(64, 0.0), &solve(256, 0.0));
+        assert!(da0 > 1.0, "without the weight the acceleration is mesh dependent: {da0}");
+    }
+
+    /// The objective the QP minimises, evaluated on a profile: integral zdd^2 (exact per
+    /// segment by 3-point Gauss, exact for the quartic integrand) + w integral snap^2.
+    fn objective(p: &ComProfile, w: f64) -> f64 {
+        let h = p.segment_duration();
+        let nodes = [
+            (0.5 - 0.5 * (0.6f64).sqrt(), 5.0 / 18.0),
+            (0.5, 8.0 / 18.0),
+            (0.5 + 0.5 * (0.6f64).sqrt(), 5.0 / 18.0),
+        ];
+        let mut acc = 0.0;
+        for k in 0..p.n_segments() {
+            for (x, wt) in nodes {
+                let a = segment_state(p.knots[k], p.snap()[k], x * h)[2];
+                acc += wt * h * a * a;
+            }
+            acc += w * h * p.snap()[k].powi(2);
+        }
+        acc
+    }
+
+    #[test]
+    fn perturbations_keeping_the_constraints_increase_the_objective() {
+        let mut s = solver();
+        let p = s.solve(ComProfileKind::Slow, 0.0, 0.6, 0.8).unwrap();
+        let j0 = objective(&p, SNAP_WEIGHT_DEFAULT);
+        let n = p.n_segments();
+        let (t, h) = (p.duration(), p.segment_duration());
+        // End-state sensitivity rows (see `solve`) and a projector onto their null space.
+        let mut e = nalgebra::DMatrix::zeros(4, n);
+        for k in 0..n {
+            let (r0, r1) = (t - k as f64 * h, t - (k + 1) as f64 * h);
+            e[(0, k)] = (r0.powi(4) - r1.powi(4)) / 24.0;
+            e[(1, k)] = (r0.powi(3) - r1.powi(3)) / 6.0;
+            e[(2, k)] = (r0 * r0 - r1 * r1) / 2.0;
+            e[(3, k)] = h;
+        }
+        let gram_inv = (&e * e.transpose()).try_inverse().unwrap();
+        for seed in 0..6 {
+            let dir = nalgebra::DVector::from_fn(n, |i, _| ((i * 7 + seed * 13) as f64).sin());
+            let null = &dir - e.transpose() * (&gram_inv * (&e * &dir));
+            let size = 1e-3 * p.snap().iter().map(|v| v.abs()).fold(0.0, f64::max) / null.amax();
+            for scale in [size, -size] {
+                let snap: Vec<f64> =
+                    p.snap().iter().zip(null.iter()).map(|(a, d)| a + scale * d).collect();
+                let q = ComProfile::from_snap(p.kind(), 0.0, 0.6, t, &snap).unwrap();
+                assert!((q.end_height() - 0.8).abs() < 1e-9);
+                let (lo, hi) = q.accel_range();
+                assert!(lo >= -3.0 && hi <= 3.0, "perturbation left the feasible set");
+                assert!(objective(&q, SNAP_WEIGHT_DEFAULT) > j0, "seed {seed} scale {scale}");
+            }
+        }
+    }
+
+    #[test]
+    fn slow_has_smaller_peak_than_fast() {
+        let mut s = solver();
+        let fast = s.solve(ComProfileKind::Fast, 0.0, 0.55, 0.85).unwrap();
+        let slow = s.solve(ComProfileKind::Slow, 0.0, 0.55, 0.85).unwrap();
+        assert!(slow.duration() > fast.duration());
+        assert!(
+            slow.peak_abs_accel() < 0.5 * fast.peak_abs_accel(),
+            "slow {} fast {}",
+            slow.peak_abs_accel(),
+            fast.peak_abs_accel()
+        );
+    }
+
+    #[test]
+    fn infeasible_requests_are_typed_errors() {
+        let mut s = solver();
+        // Bang-bang check: 3 m in 0.9 s is beyond any profile with |zdd| <= 8.
+        match s.solve(ComProfileKind::Fast, 0.0, 0.5, 3.5) {
+            Err(ComSolveError::Infeasible { kind, reachable, .. }) => {
+                assert_eq!(kind, ComProfileKind::Fast);
+                assert!(reachable < 3.0);
+            }
+            other => panic!("expected Infeasible, got {other:?}"),
+        }
+        // Within the bang-bang limit but not for a smooth zero-jerk profile: the QP decides.
+        let config = ComProfileConfig {
+            fast: ComProfileLimits {
+                duration: 0.9,
+                accel_max: 1.0,
+            },
+            ..ComProfileConfig::default()
+        };
+        let mut tight = ComProfileSolver::new(config).unwrap();
+        // Bang-bang with +-1 m/s^2 over 0.9 s reaches 0.2025 m; the jerk-free ends cost about
+        // 1 m/s^2 * 2 segments * T / 2 ~ 0.013 m, so ask for 0.2 m.
+        let err = tight.solve(ComProfileKind::Fast, 0.0, 0.5, 0.7).unwrap_err();
+        assert!(matches!(err, ComSolveError::Infeasible { reachable, .. } if reachable > 0.2));
+        // 0.18 m is feasible with these bounds.
+        let ok = tight.solve(ComProfileKind::Fast, 0.0, 0.5, 0.68).unwrap();
+        assert!(ok.peak_abs_accel() <= 1.0 + 1e-9);
+    }
+
+    #[test]
+    fn invalid_config_and_inputs_are_rejected() {
+        let base = ComProfileConfig::default();
+        let cases = [
+            (ComProfileConfig { n_segments: 300, ..base }, "n_segments"),
+            (ComProfileConfig { liftoff_margin: f64::NAN, ..base }, "liftoff_margin"),
+            (ComProfileConfig { liftoff_margin: 9.81, ..base }, "liftoff_margin"),
+            (ComProfileConfig { gravity: -1.0, ..base }, "gravity"),
+            (
+                ComProfileConfig {
+                    slow: ComProfileLimits { duration: f64::NAN, accel_max: 3.0 },
+                    ..base
+                },
+                "slow.duration",
+            ),
+            (
+                ComProfileConfig {
+                    fast: ComProfileLimits { duration: 0.9, accel_max: 0.0 },
+                    ..base
+                },
+                "fast.accel_max",
+            ),
+        ];
+        for (cfg, field) in cases {
+            let err = ComProfileSolver::new(cfg).unwrap_err();
+            assert_eq!(err.field, field);
+        }
+        let mut s = solver();
+        assert!(matches!(
+            s.solve(ComProfileKind::Fast, 0.0, f64::NAN, 0.7),
+            Err(ComSolveError::NonFinite { what: "z0", .. })
+        ));
+        let p = s.solve(ComProfileKind::Fast, 0.0, 0.6, 0.7).unwrap();
+        assert!(matches!(p.eval(f64::NAN), Err(ComEvalError::NonFiniteTime(v)) if v.is_nan()));
+        assert!(p.eval(f64::INFINITY).is_err());
+    }
+
+    #[test]
+    fn from_snap_reproduces_a_solved_profile() {
+        let mut s = solver();
+        let p = s.solve(ComProfileKind::Slow, 0.1, 0.6, 0.75).unwrap();
+        let q = ComProfile::from_snap(p.kind(), p.x0(), p.start_height(), p.duration(), p.snap())
+            .unwrap();
+        assert!((q.end_height() - 0.75).abs() < 1e-9);
+        for i in 0..=160 {
+            let t = i as f64 * 0.01;
+            let (a, b) = (p.eval(t).unwrap(), q.eval(t).unwrap());
+            assert!((a.z - b.z).abs() < 1e-9 && (a.zdd - b.zdd).abs() < 1e-9);
+        }
+        assert_eq!(
+            ComProfile::from_snap(ComProfileKind::Slow, 0.0, 0.6, 1.0, &[]),
+            Err(ComSolveError::SegmentCount(0))
+        );
+        assert!(matches!(
+            ComProfile::from_snap(ComProfileKind::Slow, 0.0, 0.6, 1.0, &[f64::INFINITY]),
+            Err(ComSolveError::NonFinite { what: "snap", .. })
+        ));
+    }
+}
