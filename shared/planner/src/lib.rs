@@ -14,6 +14,9 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 pub mod com_profile;
+pub mod final_pose;
 pub mod poly;
 mod qp;
+pub mod sample;
 pub mod sqp;
+pub mod to;
