@@ -3,4 +3,6 @@
 //! Currently provides the dense quadratic-programming solvers ([`solvers`]) that the 1 kHz
 //! TSID controller uses every tick.
 
+pub mod inverse_dynamics;
+pub mod joint_control;
 pub mod solvers;
