@@ -27,7 +27,10 @@ fn cold_problems() -> Vec<QpProblem> {
 fn bench(c: &mut Criterion) {
     let dims = tsid_dims();
     let cold = cold_problems();
-    let seq: Vec<QpProblem> = drift_sequence(11, 1000).into_iter().map(|k| k.problem).collect();
+    let seq: Vec<QpProblem> = drift_sequence(11, 1000)
+        .into_iter()
+        .map(|k| k.problem)
+        .collect();
 
     let mut g = c.benchmark_group("qp_n18_meq12_min24");
     {
@@ -60,7 +63,11 @@ fn bench(c: &mut Criterion) {
         g.bench_function("clarabel/cold", |b| {
             b.iter(|| {
                 i = (i + 1) % cold.len();
-                black_box(QpSolver::solve(&mut s, black_box(&cold[i])).map(|r| r.objective).ok())
+                black_box(
+                    QpSolver::solve(&mut s, black_box(&cold[i]))
+                        .map(|r| r.objective)
+                        .ok(),
+                )
             })
         });
     }
@@ -70,7 +77,11 @@ fn bench(c: &mut Criterion) {
         g.bench_function("clarabel/seq", |b| {
             b.iter(|| {
                 i = (i + 1) % seq.len();
-                black_box(QpSolver::solve(&mut s, black_box(&seq[i])).map(|r| r.objective).ok())
+                black_box(
+                    QpSolver::solve(&mut s, black_box(&seq[i]))
+                        .map(|r| r.objective)
+                        .ok(),
+                )
             })
         });
     }

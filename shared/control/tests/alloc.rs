@@ -61,7 +61,10 @@ static GLOBAL: Counting = Counting;
 /// problems, and problems that fail (infeasible, rank deficient, NaN, not convex).
 fn workload() -> (Vec<QpProblem>, usize) {
     let dims = tsid_dims();
-    let mut v: Vec<QpProblem> = drift_sequence(3, 300).into_iter().map(|k| k.problem).collect();
+    let mut v: Vec<QpProblem> = drift_sequence(3, 300)
+        .into_iter()
+        .map(|k| k.problem)
+        .collect();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     for i in 0..60 {
         let deg = Degeneracy {
@@ -107,7 +110,11 @@ fn active_set_solve_allocates_nothing() {
     let before = allocs();
     for round in 0..5 {
         for (i, p) in problems.iter().enumerate() {
-            let solver: &mut dyn QpSolver = if (i + round) % 4 == 0 { &mut cold } else { &mut warm };
+            let solver: &mut dyn QpSolver = if (i + round) % 4 == 0 {
+                &mut cold
+            } else {
+                &mut warm
+            };
             match solver.solve(p) {
                 Ok(sol) => {
                     assert!(i < good, "problem {i} should fail");
@@ -140,8 +147,16 @@ fn active_set_solve_allocates_nothing() {
     assert!(checksum.is_finite());
     assert_eq!(ok as usize, 5 * good);
     assert_eq!(errors, 5 * 4);
-    assert!(warm_hits > 1000, "warm path exercised only {warm_hits} times");
-    assert_eq!(after - before, 0, "ActiveSetSolver::solve allocated {} times", after - before);
+    assert!(
+        warm_hits > 1000,
+        "warm path exercised only {warm_hits} times"
+    );
+    assert_eq!(
+        after - before,
+        0,
+        "ActiveSetSolver::solve allocated {} times",
+        after - before
+    );
 }
 
 #[test]
@@ -158,7 +173,10 @@ fn counter_sees_allocations() {
 fn clarabel_allocations_per_solve_are_measured() {
     // Clarabel is the fallback: record what it allocates per re-solve after the build.
     let dims = tsid_dims();
-    let seq: Vec<QpProblem> = drift_sequence(5, 60).into_iter().map(|k| k.problem).collect();
+    let seq: Vec<QpProblem> = drift_sequence(5, 60)
+        .into_iter()
+        .map(|k| k.problem)
+        .collect();
     let mut s = ClarabelSolver::new(dims);
     let before_build = allocs();
     s.solve(&seq[0]).unwrap();

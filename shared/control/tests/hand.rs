@@ -28,7 +28,10 @@ fn solvers(d: QpDims) -> Vec<Box<dyn QpSolver>> {
 fn assert_close(a: &DVector<f64>, b: &[f64], tol: f64, what: &str) {
     assert_eq!(a.len(), b.len(), "{what}: length");
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert!((x - y).abs() <= tol * (1.0 + y.abs()), "{what}[{i}]: {x} vs {y}");
+        assert!(
+            (x - y).abs() <= tol * (1.0 + y.abs()),
+            "{what}[{i}]: {x} vs {y}"
+        );
     }
 }
 
@@ -74,7 +77,9 @@ fn equality_constrained_matches_closed_form_kkt() {
     p.h = DMatrix::from_row_slice(
         4,
         4,
-        &[4.0, 1.0, 0.0, 0.5, 1.0, 3.0, 0.2, 0.0, 0.0, 0.2, 2.0, 0.3, 0.5, 0.0, 0.3, 1.0],
+        &[
+            4.0, 1.0, 0.0, 0.5, 1.0, 3.0, 0.2, 0.0, 0.0, 0.2, 2.0, 0.3, 0.5, 0.0, 0.3, 1.0,
+        ],
     );
     p.g = DVector::from_column_slice(&[1.0, -2.0, 0.5, 3.0]);
     p.a_eq = DMatrix::from_row_slice(2, 4, &[1.0, 1.0, 1.0, 1.0, 1.0, -1.0, 2.0, 0.0]);
@@ -258,7 +263,11 @@ fn degenerate_constraints() {
         let name = s.name();
         // An interior-point method approaches a weakly active row (zero slack and zero
         // multiplier) only like sqrt(gap): Clarabel is ~1e-5 off in x1 here.
-        let (tol_x, tol_kkt) = if name == "clarabel" { (1e-4, 1e-5) } else { (1e-12, 1e-12) };
+        let (tol_x, tol_kkt) = if name == "clarabel" {
+            (1e-4, 1e-5)
+        } else {
+            (1e-12, 1e-12)
+        };
         let sol = s.solve(&p).unwrap();
         assert_close(&sol.x, &[1.0, 2.0, 0.0], tol_x, name);
         let r = p.kkt_residuals(sol);

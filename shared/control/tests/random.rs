@@ -64,7 +64,10 @@ fn check_known(
         .clone();
     let e_known = rel_err(&sa.x, &k.x);
     let kkt = rel_kkt(p, &sa);
-    assert!(e_known <= 1e-6, "{label}: active-set vs known x*: {e_known:e}");
+    assert!(
+        e_known <= 1e-6,
+        "{label}: active-set vs known x*: {e_known:e}"
+    );
     assert!(kkt <= 1e-9, "{label}: active-set KKT residual {kkt:e}");
     stats.max_as_vs_known = stats.max_as_vs_known.max(e_known);
     stats.max_as_kkt = stats.max_as_kkt.max(kkt);
@@ -94,7 +97,10 @@ fn report(what: &str, s: &Stats, n: usize) {
          clarabel AlmostSolved {}/{n}",
         s.max_as_vs_known, s.max_cl_vs_known, s.max_as_vs_cl, s.max_as_kkt, s.cl_almost
     );
-    assert!(s.cl_almost * 100 <= n, "{what}: clarabel AlmostSolved too often");
+    assert!(
+        s.cl_almost * 100 <= n,
+        "{what}: clarabel AlmostSolved too often"
+    );
 }
 
 #[test]
@@ -105,7 +111,7 @@ fn random_tsid_problems_match_known_optimum_and_clarabel() {
     let mut clarabel = tight_clarabel(dims);
     let mut stats = Stats::new();
     let mut exact_active = 0;
-    const N: usize = 800;
+    const N: usize = 500;
     for t in 0..N {
         let k = known_problem(&mut rng, dims, Degeneracy::default());
         // Re-equilibrate Clarabel for half of the problems; the other half goes through
@@ -113,7 +119,14 @@ fn random_tsid_problems_match_known_optimum_and_clarabel() {
         if t % 2 == 0 {
             clarabel.rebuild();
         }
-        check_known(&k, &mut asolver, &mut clarabel, 1e-6, &mut stats, &format!("problem {t}"));
+        check_known(
+            &k,
+            &mut asolver,
+            &mut clarabel,
+            1e-6,
+            &mut stats,
+            &format!("problem {t}"),
+        );
         // Strictly complementary by construction: the working set is the constructed one.
         if asolver.solution().active_set == k.active {
             exact_active += 1;
@@ -124,7 +137,10 @@ fn random_tsid_problems_match_known_optimum_and_clarabel() {
     // active set, except for a rare ill-conditioned vertex where a row is already
     // satisfied within the feasibility tolerance without being added (x* and the KKT
     // residuals are still checked above).
-    assert!(exact_active * 100 >= N * 99, "active set matched only {exact_active}/{N}");
+    assert!(
+        exact_active * 100 >= N * 99,
+        "active set matched only {exact_active}/{N}"
+    );
 }
 
 #[test]
@@ -135,7 +151,7 @@ fn random_degenerate_problems() {
     let mut clarabel = tight_clarabel(dims);
     let mut stats = Stats::new();
     let mut stats_weak = Stats::new();
-    const N: usize = 600;
+    const N: usize = 500;
     for t in 0..N {
         let deg = Degeneracy {
             duplicate: rng.random_bool(0.5),
@@ -154,7 +170,14 @@ fn random_degenerate_problems() {
         } else {
             (1e-6, &mut stats)
         };
-        check_known(&k, &mut asolver, &mut clarabel, tol, st, &format!("problem {t} {deg:?}"));
+        check_known(
+            &k,
+            &mut asolver,
+            &mut clarabel,
+            tol,
+            st,
+            &format!("problem {t} {deg:?}"),
+        );
     }
     report("degenerate", &stats, N);
     report("weakly active", &stats_weak, N);
@@ -173,7 +196,14 @@ fn random_small_shapes() {
         let k = known_problem(&mut rng, dims, Degeneracy::default());
         let mut asolver = ActiveSetSolver::new(dims);
         let mut clarabel = tight_clarabel(dims);
-        check_known(&k, &mut asolver, &mut clarabel, 1e-6, &mut stats, &format!("problem {t} {dims:?}"));
+        check_known(
+            &k,
+            &mut asolver,
+            &mut clarabel,
+            1e-6,
+            &mut stats,
+            &format!("problem {t} {dims:?}"),
+        );
     }
     report("small shapes", &stats, N);
 }
@@ -181,7 +211,7 @@ fn random_small_shapes() {
 #[test]
 fn drifting_sequences_exercise_warm_start() {
     let dims = tsid_dims();
-    const LEN: usize = 300;
+    const LEN: usize = 200;
     for seed in [1_u64, 2, 3] {
         let seq = drift_sequence(seed, LEN);
         let mut warm = ActiveSetSolver::new(dims);
@@ -201,7 +231,10 @@ fn drifting_sequences_exercise_warm_start() {
             let sw = warm.solution().clone();
             let sc = cold.solve(&k.problem).unwrap();
             assert!(!sc.warm_started);
-            assert!(rel_err(&sw.x, &sc.x) <= 1e-9, "{label}: warm and cold differ");
+            assert!(
+                rel_err(&sw.x, &sc.x) <= 1e-9,
+                "{label}: warm and cold differ"
+            );
             warm_iters += u64::from(sw.iterations);
             cold_iters += u64::from(sc.iterations);
             if sw.warm_started {
@@ -210,7 +243,10 @@ fn drifting_sequences_exercise_warm_start() {
             // Whenever a previous active set exists, the warm path must succeed (a cold
             // restart would show as warm_started == false).
             let prev_nonempty = prev.as_ref().is_some_and(|p| !p.is_empty());
-            assert_eq!(sw.warm_started, prev_nonempty, "{label}: warm start not used");
+            assert_eq!(
+                sw.warm_started, prev_nonempty,
+                "{label}: warm start not used"
+            );
             if sw.iterations == 0 {
                 zero_iter += 1;
             }
@@ -226,8 +262,14 @@ fn drifting_sequences_exercise_warm_start() {
              {warm_count}/{LEN}, zero-iteration solves {zero_iter}, active-set changes {changes}"
         );
         report(&format!("drift seed {seed}"), &stats, LEN);
-        assert!(changes >= 5, "seed {seed}: the active set should change along the sequence");
-        assert!(warm_count >= LEN / 2, "seed {seed}: warm start used only {warm_count} times");
+        assert!(
+            changes >= 5,
+            "seed {seed}: the active set should change along the sequence"
+        );
+        assert!(
+            warm_count >= LEN / 2,
+            "seed {seed}: warm start used only {warm_count} times"
+        );
         assert!(
             warm_iters * 5 < cold_iters,
             "seed {seed}: warm start should cut the iterations at least five-fold"

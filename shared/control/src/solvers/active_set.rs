@@ -34,6 +34,7 @@
 
 use nalgebra::DMatrix;
 
+use super::QpSolver;
 use super::error::{QpError, SettingsError, WarmStartError};
 use super::linalg::{
     apply_q, apply_qt, axpy, cholesky_lower, dot, givens, inverse_transpose_lower, qr_colpiv,
@@ -41,7 +42,6 @@ use super::linalg::{
 };
 use super::problem::{QpDims, QpProblem};
 use super::solution::{QpSolution, QpStatus};
-use super::QpSolver;
 
 /// Relative pivot threshold of the reduced-Hessian Cholesky factorisation: a pivot
 /// `<= PD_TOL * max_i (Z^T h Z)_ii` is reported as [`QpError::NotPositiveDefinite`].
@@ -161,6 +161,8 @@ pub struct ActiveSetSolver {
     usable: Vec<bool>,
     /// Scratch, m_in.
     tmp_m: Vec<f64>,
+    /// Squared row norms of c_ineq, m_in.
+    cnorm2: Vec<f64>,
 
     // --- Goldfarb–Idnani state ---
     /// J = L^{-T} Q, nr x nr.
@@ -228,6 +230,7 @@ impl ActiveSetSolver {
             row_scale: vec![0.0; mi],
             usable: vec![false; mi],
             tmp_m: vec![0.0; mi],
+            cnorm2: vec![0.0; mi],
             jm: DMatrix::zeros(nr, nr),
             rm: DMatrix::zeros(nr, nr),
             y: vec![0.0; nr],
@@ -311,16 +314,18 @@ impl ActiveSetSolver {
         let nr = self.nr;
         {
             let w = self.qr.as_mut_slice();
-            for k in 0..me {
-                let mut s = 0.0;
-                for i in 0..n {
-                    let v = p.a_eq[(k, i)];
-                    w[k * n + i] = v;
-                    s += v * v;
+            let a = p.a_eq.as_slice();
+            for i in 0..n {
+                for k in 0..me {
+                    w[k * n + i] = a[i * me + k];
                 }
+            }
+            for k in 0..me {
+                let col = &mut w[k * n..(k + 1) * n];
+                let s = dot(col, col);
                 let scale = if s > 0.0 { 1.0 / s.sqrt() } else { 1.0 };
                 self.eq_scale[k] = scale;
-                for v in w[k * n..(k + 1) * n].iter_mut() {
+                for v in col.iter_mut() {
                     *v *= scale;
                 }
             }
@@ -454,18 +459,22 @@ impl ActiveSetSolver {
         }
         let cz = self.cz.as_mut_slice();
         let nmat = self.nmat.as_mut_slice();
+        // Squared row norms of C (into cnorm2) and of C Z (into row_scale), accumulated
+        // column by column so the rows form independent chains.
+        self.cnorm2.fill(0.0);
+        for k in 0..n {
+            for (acc, v) in self.cnorm2.iter_mut().zip(&cs[k * mi..(k + 1) * mi]) {
+                *acc += v * v;
+            }
+        }
+        self.row_scale.fill(0.0);
+        for c in 0..nr {
+            for (acc, v) in self.row_scale.iter_mut().zip(&cz[c * mi..(c + 1) * mi]) {
+                *acc += v * v;
+            }
+        }
         for i in 0..mi {
-            let mut cn2 = 0.0;
-            for k in 0..n {
-                let v = cs[k * mi + i];
-                cn2 += v * v;
-            }
-            let mut rn2 = 0.0;
-            for c in 0..nr {
-                let v = cz[c * mi + i];
-                rn2 += v * v;
-            }
-            let (cnorm, rnorm) = (cn2.sqrt(), rn2.sqrt());
+            let (cnorm, rnorm) = (self.cnorm2[i].sqrt(), self.row_scale[i].sqrt());
             let d = p.d_ineq[i];
             let b = d - self.tmp_m[i];
             if rnorm == 0.0 || rnorm <= tol_dep * cnorm {
@@ -808,10 +817,14 @@ impl ActiveSetSolver {
         }
         let g = p.g.as_slice();
         sol.objective = 0.5 * dot(x, r) + dot(g, x);
+        axpy(1.0, g, r);
+        // Only the active rows carry a multiplier.
         let cs = p.c_ineq.as_slice();
-        let mult = sol.mult_ineq.as_slice();
-        for i in 0..n {
-            r[i] += g[i] - dot(&cs[i * mi..(i + 1) * mi], mult);
+        for &i in &self.active {
+            let mu = sol.mult_ineq[i];
+            for (k, rk) in r.iter_mut().enumerate() {
+                *rk -= cs[k * mi + i] * mu;
+            }
         }
         // a_eq^T mult_eq = r. With D = diag(eq_scale) and (D a_eq)^T P = Q R:
         // R P^T (D^{-1} mult_eq) = Q1^T r.

@@ -27,10 +27,10 @@ use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver as _, SolverStatus, SupportedConeT,
 };
 
+use super::QpSolver;
 use super::error::{QpError, SettingsError};
 use super::problem::{QpDims, QpProblem};
 use super::solution::{QpSolution, QpStatus};
-use super::QpSolver;
 
 /// Default activity tolerance: an inequality with slack `<= ACTIVE_TOL * (1 + |d_i|)` is
 /// reported in [`QpSolution::active_set`].
@@ -103,11 +103,9 @@ impl ClarabelSolver {
         settings.input_sparse_dropzeros = false;
         // Clarabel's own validation only checks the string/boolean selectors of the linear
         // solver (its error type is not nameable outside the crate).
-        settings
-            .validate()
-            .map_err(|_| SettingsError::Clarabel {
-                reason: "invalid `direct_kkt_solver` / `direct_solve_method`",
-            })?;
+        settings.validate().map_err(|_| SettingsError::Clarabel {
+            reason: "invalid `direct_kkt_solver` / `direct_solve_method`",
+        })?;
         Ok(Self::build(dims, settings))
     }
 
@@ -217,11 +215,18 @@ impl ClarabelSolver {
                     self.a_rowval.clone(),
                     self.a_nz.clone(),
                 );
-                let s = DefaultSolver::new(&p, &self.q, &a, &self.b, &self.cones, self.settings.clone())
-                    .map_err(|_| QpError::NumericalFailure {
-                        solver: "clarabel",
-                        reason: "clarabel rejected the problem data at setup",
-                    })?;
+                let s = DefaultSolver::new(
+                    &p,
+                    &self.q,
+                    &a,
+                    &self.b,
+                    &self.cones,
+                    self.settings.clone(),
+                )
+                .map_err(|_| QpError::NumericalFailure {
+                    solver: "clarabel",
+                    reason: "clarabel rejected the problem data at setup",
+                })?;
                 if !s.is_data_update_allowed() {
                     return Err(QpError::NumericalFailure {
                         solver: "clarabel",

@@ -87,7 +87,7 @@ pub enum QpError {
         /// Column of the first non-finite entry (0 for vectors).
         col: usize,
     },
-    /// `h` is not symmetric: `|h[(row, col)] - h[(col, row)]| > 1e-10 * max|h|`.
+    /// `h` is not symmetric: `|h[(row, col)] - h[(col, row)]| > 1e-10 * max_i |h[(i, i)]|`.
     #[error("`h` is not symmetric at ({row}, {col}): the lower triangle must mirror the upper")]
     NotSymmetric {
         /// Row of the first asymmetric entry (row > col).

@@ -29,7 +29,7 @@ pub(crate) fn qr_colpiv(
         let mut best_norm = -1.0;
         for j in k..cols {
             let col = &w[j * rows + k..(j + 1) * rows];
-            let s: f64 = col.iter().map(|v| v * v).sum();
+            let s = dot(col, col);
             colnorm[j] = s;
             if s > best_norm {
                 best_norm = s;
@@ -46,7 +46,7 @@ pub(crate) fn qr_colpiv(
         let (head, tail) = w.split_at_mut((k + 1) * rows);
         let col = &mut head[k * rows..];
         let alpha = col[k];
-        let sigma: f64 = col[k + 1..].iter().map(|v| v * v).sum();
+        let sigma = dot(&col[k + 1..], &col[k + 1..]);
         if sigma == 0.0 {
             // Already upper triangular in this column (possibly a zero column): H = I.
             tau[k] = 0.0;
@@ -65,11 +65,7 @@ pub(crate) fn qr_colpiv(
             let v = &col[k + 1..rows];
             for j in (k + 1)..cols {
                 let cj = &mut tail[(j - k - 1) * rows..(j - k) * rows];
-                let mut s = cj[k];
-                for (a, b) in v.iter().zip(&cj[k + 1..]) {
-                    s += a * b;
-                }
-                s *= t;
+                let s = t * (cj[k] + dot(v, &cj[k + 1..]));
                 cj[k] -= s;
                 for (c, a) in cj[k + 1..].iter_mut().zip(v) {
                     *c -= s * a;
@@ -86,11 +82,7 @@ fn apply_reflector(w: &[f64], rows: usize, k: usize, t: f64, y: &mut [f64]) {
         return;
     }
     let v = &w[k * rows + k + 1..(k + 1) * rows];
-    let mut s = y[k];
-    for (a, b) in v.iter().zip(&y[k + 1..rows]) {
-        s += a * b;
-    }
-    s *= t;
+    let s = t * (y[k] + dot(v, &y[k + 1..rows]));
     y[k] -= s;
     for (c, a) in y[k + 1..rows].iter_mut().zip(v) {
         *c -= s * a;
@@ -197,13 +189,28 @@ pub(crate) fn rotate_columns(m: &mut [f64], rows: usize, p: usize, q: usize, c: 
 }
 
 /// Dot product of two equal-length slices.
+///
+/// Four independent partial sums: a single running sum would be one long chain of
+/// dependent additions (4 cycles each), which dominated the solve time for these short
+/// vectors. The summation order differs from a naive loop only in rounding.
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut s = 0.0;
-    for (x, y) in a.iter().zip(b) {
-        s += x * y;
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut acc = [0.0_f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
     }
-    s
+    let mut tail = 0.0;
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        tail += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// `y += alpha * x` on equal-length slices.

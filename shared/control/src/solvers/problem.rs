@@ -6,7 +6,8 @@ use super::error::{DimsError, QpBlock, QpError};
 use super::solution::QpSolution;
 
 /// Relative tolerance of the symmetry check of `h` in [`QpProblem::validate`]:
-/// `|h[(i, j)] - h[(j, i)]| <= SYMMETRY_TOL * max|h|`.
+/// `|h[(i, j)] - h[(j, i)]| <= SYMMETRY_TOL * max_i |h[(i, i)]|` (for a positive
+/// semidefinite `h` the largest diagonal entry bounds every entry).
 pub const SYMMETRY_TOL: f64 = 1e-10;
 
 /// Dimensions of a dense QP, fixed when a problem or a solver is built.
@@ -198,11 +199,14 @@ impl QpProblem {
         check_finite(QpBlock::IneqMatrix, &self.c_ineq)?;
         check_finite(QpBlock::IneqVector, &self.d_ineq)?;
         let n = dims.n;
-        let hmax = self.h.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        let tol = SYMMETRY_TOL * hmax;
+        let h = self.h.as_slice();
+        let dmax = (0..n).fold(0.0_f64, |m, i| m.max(h[i * n + i].abs()));
+        let tol = SYMMETRY_TOL * dmax;
         for j in 0..n {
-            for i in (j + 1)..n {
-                if (self.h[(i, j)] - self.h[(j, i)]).abs() > tol {
+            let col = &h[j * n..(j + 1) * n];
+            for (i, &lower) in col.iter().enumerate().skip(j + 1) {
+                // lower = h[(i, j)], mirrored entry h[(j, i)] in column i.
+                if (lower - h[i * n + j]).abs() > tol {
                     return Err(QpError::NotSymmetric { row: i, col: j });
                 }
             }
@@ -237,14 +241,26 @@ impl QpProblem {
     pub fn kkt_residuals(&self, sol: &QpSolution) -> KktResiduals {
         let (n, me, mi) = (self.dims.n, self.dims.m_eq, self.dims.m_in);
         assert_eq!(sol.x.len(), n, "kkt_residuals: x must have length n");
-        assert_eq!(sol.mult_eq.len(), me, "kkt_residuals: mult_eq must have length m_eq");
-        assert_eq!(sol.mult_ineq.len(), mi, "kkt_residuals: mult_ineq must have length m_in");
+        assert_eq!(
+            sol.mult_eq.len(),
+            me,
+            "kkt_residuals: mult_eq must have length m_eq"
+        );
+        assert_eq!(
+            sol.mult_ineq.len(),
+            mi,
+            "kkt_residuals: mult_ineq must have length m_in"
+        );
         let x = &sol.x;
         let mut stationarity = 0.0_f64;
         for i in 0..n {
             let mut r = self.g[i];
             for j in 0..n {
-                let hij = if i <= j { self.h[(i, j)] } else { self.h[(j, i)] };
+                let hij = if i <= j {
+                    self.h[(i, j)]
+                } else {
+                    self.h[(j, i)]
+                };
                 r += hij * x[j];
             }
             for k in 0..me {
@@ -284,28 +300,26 @@ impl QpProblem {
     }
 }
 
-fn check_finite<R, C, S>(
-    block: QpBlock,
-    m: &nalgebra::Matrix<f64, R, C, S>,
-) -> Result<(), QpError>
+fn check_finite<R, C, S>(block: QpBlock, m: &nalgebra::Matrix<f64, R, C, S>) -> Result<(), QpError>
 where
     R: nalgebra::Dim,
     C: nalgebra::Dim,
-    S: nalgebra::RawStorage<f64, R, C>,
+    S: nalgebra::RawStorage<f64, R, C> + nalgebra::IsContiguous,
 {
-    let (rows, cols) = m.shape();
-    for j in 0..cols {
-        for i in 0..rows {
-            if !m[(i, j)].is_finite() {
-                return Err(QpError::NonFinite {
-                    block,
-                    row: i,
-                    col: j,
-                });
-            }
-        }
+    let rows = m.nrows();
+    // Column-major contiguous storage: a branch-free scan first, the position only on error.
+    let data = m.as_slice();
+    // A branch-free OR-reduction vectorises, unlike an early-exit `all`.
+    let bad = data.iter().fold(false, |acc, v| acc | !v.is_finite());
+    if !bad {
+        return Ok(());
     }
-    Ok(())
+    let k = data.iter().position(|v| !v.is_finite()).unwrap_or(0);
+    Err(QpError::NonFinite {
+        block,
+        row: k % rows.max(1),
+        col: k / rows.max(1),
+    })
 }
 
 #[cfg(test)]
@@ -333,7 +347,10 @@ mod tests {
             Err(DimsError::TooManyEqualities { m_eq: 4, n: 3 })
         );
         let d = QpDims::new(18, 12, 24).unwrap();
-        assert_eq!((d.n(), d.m_eq(), d.m_in(), d.nullspace_dim()), (18, 12, 24, 6));
+        assert_eq!(
+            (d.n(), d.m_eq(), d.m_in(), d.nullspace_dim()),
+            (18, 12, 24, 6)
+        );
     }
 
     #[test]

@@ -81,7 +81,9 @@ pub fn known_problem(rng: &mut ChaCha8Rng, dims: QpDims, deg: Degeneracy) -> Kno
 
     // h = A^T A + 2 reg I with badly scaled columns (units of qdd, tau, lambda differ).
     let k = rng.random_range(nr.max(1)..=(2 * n));
-    let col_scale: Vec<f64> = (0..n).map(|_| 10f64.powf(uniform(rng, -1.0, 1.0))).collect();
+    let col_scale: Vec<f64> = (0..n)
+        .map(|_| 10f64.powf(uniform(rng, -1.0, 1.0)))
+        .collect();
     let a = DMatrix::from_fn(k, n, |_, j| uniform(rng, -1.0, 1.0) * col_scale[j]);
     let reg = 10f64.powf(uniform(rng, -5.0, -2.0));
     p.h = a.transpose() * &a + DMatrix::identity(n, n) * (2.0 * reg);
@@ -94,8 +96,16 @@ pub fn known_problem(rng: &mut ChaCha8Rng, dims: QpDims, deg: Degeneracy) -> Kno
 
     let mut c = random_matrix(rng, mi, n);
     let mut active: Vec<usize> = Vec::new();
-    let max_act = if deg.over_active { (nr + 3).min(mi) } else { nr.min(mi) };
-    let n_act = if max_act == 0 { 0 } else { rng.random_range(0..=max_act) };
+    let max_act = if deg.over_active {
+        (nr + 3).min(mi)
+    } else {
+        nr.min(mi)
+    };
+    let n_act = if max_act == 0 {
+        0
+    } else {
+        rng.random_range(0..=max_act)
+    };
     let mut idx: Vec<usize> = (0..mi).collect();
     for i in (1..idx.len()).rev() {
         let j = rng.random_range(0..=i);
