@@ -5,6 +5,8 @@
 //!
 //! Run: `cargo bench -p aerobot-control --bench qp -- --measurement-time 3`.
 
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
 #[path = "../tests/common/mod.rs"]
 mod common;
 

@@ -2,6 +2,8 @@
 //! thousands of solves on changing data, warm and cold, including degenerate problems and
 //! every error path.
 
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};

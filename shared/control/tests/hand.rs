@@ -1,6 +1,8 @@
 //! Small hand-made problems with known solutions, error cases and degenerate constraints,
 //! run through both solvers via the `QpSolver` trait.
 
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
 mod common;
 
 use aerobot_control::solvers::{
@@ -48,7 +50,8 @@ fn box_problem(p: [f64; 2]) -> QpProblem {
 #[test]
 fn box_constrained_2d() {
     // (target, expected x, expected multipliers, expected active rows)
-    let cases: [([f64; 2], [f64; 2], [f64; 4], &[usize]); 4] = [
+    type Case = ([f64; 2], [f64; 2], [f64; 4], &'static [usize]);
+    let cases: [Case; 4] = [
         ([2.0, 0.5], [1.0, 0.5], [0.0, 1.0, 0.0, 0.0], &[1]),
         ([0.3, -0.2], [0.3, -0.2], [0.0; 4], &[]),
         ([-3.0, 4.0], [-1.0, 1.0], [2.0, 0.0, 0.0, 3.0], &[0, 3]),

@@ -2,6 +2,8 @@
 //! solver against the construction and against Clarabel (tight tolerances), including
 //! degenerate constraint sets and slowly drifting sequences that exercise the warm start.
 
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
 mod common;
 
 use aerobot_control::solvers::{
@@ -250,10 +252,10 @@ fn drifting_sequences_exercise_warm_start() {
             if sw.iterations == 0 {
                 zero_iter += 1;
             }
-            if let Some(prev) = &prev {
-                if *prev != sw.active_set {
-                    changes += 1;
-                }
+            if let Some(prev) = &prev
+                && *prev != sw.active_set
+            {
+                changes += 1;
             }
             prev = Some(sw.active_set.clone());
         }

@@ -837,9 +837,8 @@ impl ActiveSetSolver {
             }
             r[i] = s / w[i * n + i];
         }
-        for k in 0..me {
-            let orig = self.qr_perm[k];
-            sol.mult_eq[orig] = r[k] * self.eq_scale[orig];
+        for (&orig, &rk) in self.qr_perm.iter().zip(r.iter()) {
+            sol.mult_eq[orig] = rk * self.eq_scale[orig];
         }
         sol.active_set.clear();
         sol.active_set.extend_from_slice(&self.active);

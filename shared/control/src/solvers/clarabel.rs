@@ -75,14 +75,15 @@ impl ClarabelSolver {
     /// 1e-8 defaults left up to 3.5e-3 relative error in `x` on random TSID-shaped
     /// problems; 1e-10 costs about one more iteration, ~10 instead of ~9).
     pub fn default_settings() -> DefaultSettings<f64> {
-        let mut s = DefaultSettings::<f64>::default();
-        s.tol_gap_abs = 1e-10;
-        s.tol_gap_rel = 1e-10;
-        s.tol_feas = 1e-10;
-        s.verbose = false;
-        s.presolve_enable = false;
-        s.input_sparse_dropzeros = false;
-        s
+        DefaultSettings::<f64> {
+            tol_gap_abs: 1e-10,
+            tol_gap_rel: 1e-10,
+            tol_feas: 1e-10,
+            verbose: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
+            ..DefaultSettings::default()
+        }
     }
 
     /// A solver for `dims` with [`default_settings`](Self::default_settings).

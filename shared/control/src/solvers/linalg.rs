@@ -91,15 +91,15 @@ fn apply_reflector(w: &[f64], rows: usize, k: usize, t: f64, y: &mut [f64]) {
 
 /// `y <- Q^T y` with `Q` from [`qr_colpiv`].
 pub(crate) fn apply_qt(w: &[f64], rows: usize, cols: usize, tau: &[f64], y: &mut [f64]) {
-    for k in 0..cols {
-        apply_reflector(w, rows, k, tau[k], y);
+    for (k, &t) in tau.iter().enumerate().take(cols) {
+        apply_reflector(w, rows, k, t, y);
     }
 }
 
 /// `y <- Q y` with `Q` from [`qr_colpiv`].
 pub(crate) fn apply_q(w: &[f64], rows: usize, cols: usize, tau: &[f64], y: &mut [f64]) {
-    for k in (0..cols).rev() {
-        apply_reflector(w, rows, k, tau[k], y);
+    for (k, &t) in tau.iter().enumerate().take(cols).rev() {
+        apply_reflector(w, rows, k, t, y);
     }
 }
 
@@ -222,6 +222,7 @@ pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use nalgebra::DMatrix;

@@ -158,7 +158,9 @@ impl QpProblem {
     /// Checks the shapes against `dims` (a solver's dimensions).
     fn check_dims_against(&self, dims: QpDims) -> Result<(), QpError> {
         let (n, me, mi) = (dims.n, dims.m_eq, dims.m_in);
-        let checks: [(QpBlock, (usize, usize), (usize, usize)); 6] = [
+        // (block, expected shape, actual shape)
+        type ShapeCheck = (QpBlock, (usize, usize), (usize, usize));
+        let checks: [ShapeCheck; 6] = [
             (QpBlock::Hessian, (n, n), self.h.shape()),
             (QpBlock::Gradient, (n, 1), self.g.shape()),
             (QpBlock::EqMatrix, (me, n), self.a_eq.shape()),
@@ -323,6 +325,7 @@ where
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -360,7 +363,8 @@ mod tests {
 
     #[test]
     fn validate_names_the_non_finite_block() {
-        let cases: [(QpBlock, fn(&mut QpProblem)); 6] = [
+        type Poison = fn(&mut QpProblem);
+        let cases: [(QpBlock, Poison); 6] = [
             (QpBlock::Hessian, |p| p.h[(1, 2)] = f64::NAN),
             (QpBlock::Gradient, |p| p.g[2] = f64::INFINITY),
             (QpBlock::EqMatrix, |p| p.a_eq[(0, 1)] = f64::NEG_INFINITY),

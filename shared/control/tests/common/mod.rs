@@ -6,7 +6,7 @@
 //! `g = -h x* + a_eq^T lambda + c_ineq^T mu` with `mu >= 0` supported on the active rows.
 //! Then `x*` satisfies the KKT conditions of a strictly convex QP and is its unique optimum.
 
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used)]
 
 use aerobot_control::solvers::{QpDims, QpProblem};
 use nalgebra::{DMatrix, DVector};
@@ -129,23 +129,23 @@ pub fn known_problem(rng: &mut ChaCha8Rng, dims: QpDims, deg: Degeneracy) -> Kno
     // Degenerate rows are placed on free indices, overwriting their random content.
     let mut fixed_rows: Vec<(usize, f64)> = Vec::new(); // (row, slack) for eq-space rows
     if !active.is_empty() {
-        if deg.duplicate {
-            if let Some(t) = free_iter.next() {
-                let src = active[rng.random_range(0..active.len())];
-                let row = c.row(src).clone_owned();
-                c.set_row(t, &row);
-                is_act[t] = true;
-                active.push(t);
-            }
+        if deg.duplicate
+            && let Some(t) = free_iter.next()
+        {
+            let src = active[rng.random_range(0..active.len())];
+            let row = c.row(src).clone_owned();
+            c.set_row(t, &row);
+            is_act[t] = true;
+            active.push(t);
         }
-        if deg.parallel {
-            if let Some(t) = free_iter.next() {
-                let src = active[rng.random_range(0..active.len())];
-                let row = c.row(src) * uniform(rng, 0.2, 5.0);
-                c.set_row(t, &row);
-                is_act[t] = true;
-                active.push(t);
-            }
+        if deg.parallel
+            && let Some(t) = free_iter.next()
+        {
+            let src = active[rng.random_range(0..active.len())];
+            let row = c.row(src) * uniform(rng, 0.2, 5.0);
+            c.set_row(t, &row);
+            is_act[t] = true;
+            active.push(t);
         }
     }
     if deg.zero_rows {
