@@ -17,7 +17,7 @@ use std::time::Instant;
 use aerobot_control::solvers::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpProblem, QpSolver,
 };
-use common::{Degeneracy, drift_sequence, known_problem, tsid_dims};
+use common::{Degeneracy, drift_sequence, known_problem, tsid_dims, tsid_structured};
 use hdrhistogram::Histogram;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -122,6 +122,27 @@ fn main() {
             hot,
         );
     }
+    // The controller-like sparse rows (m_in = 28), a drifting sequence.
+    let structured: Vec<QpProblem> = (0..2000)
+        .map(|t| tsid_structured(4242, t as f64 / 2000.0))
+        .collect();
+    let sdims = structured[0].dims();
+    let mut s = ActiveSetSolver::with_settings(sdims, cold_settings).expect("valid settings");
+    run(
+        "structured m_in=28 cold [hot]",
+        &mut s,
+        &structured,
+        solves,
+        true,
+    );
+    let mut s = ActiveSetSolver::new(sdims);
+    run(
+        "structured m_in=28 warm [hot]",
+        &mut s,
+        &structured,
+        solves,
+        true,
+    );
     if std::env::args().nth(2).as_deref() == Some("active-only") {
         return;
     }

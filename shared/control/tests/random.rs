@@ -10,7 +10,10 @@ use aerobot_control::solvers::{
     ActiveSetSettings, ActiveSetSolver, ClarabelSolver, QpDims, QpError, QpProblem, QpSolution,
     QpStatus,
 };
-use common::{Degeneracy, Known, drift_sequence, kkt_scale, known_problem, rel_err, tsid_dims};
+use common::{
+    Degeneracy, Known, drift_sequence, kkt_scale, known_problem, rel_err, tsid_dims,
+    tsid_structured,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -298,4 +301,66 @@ fn infeasible_random_problems_agree() {
         clarabel.rebuild();
         assert_eq!(clarabel.solve(p).err(), Some(QpError::Infeasible));
     }
+}
+
+#[test]
+fn tsid_structured_problems_match_clarabel() {
+    // Sparse controller-like rows (two-sided bounds = pairs of opposite normals, friction
+    // cone, normal-force floors): the active-set solver against Clarabel and the KKT
+    // conditions; then a drifting sequence of the same structure for the warm start.
+    let dims = QpDims::new(18, 12, 28).unwrap();
+    let mut asolver = ActiveSetSolver::new(dims);
+    let mut clarabel = tight_clarabel(dims);
+    let (mut max_err, mut max_kkt, mut active_total, mut almost) = (0.0_f64, 0.0_f64, 0, 0);
+    const N: u64 = 150;
+    for seed in 0..N {
+        let p = tsid_structured(seed, 0.0);
+        let sa = asolver
+            .solve(&p)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"))
+            .clone();
+        max_kkt = max_kkt.max(rel_kkt(&p, &sa));
+        active_total += sa.active_set.len();
+        clarabel.rebuild();
+        let sc = clarabel.solve(&p).unwrap();
+        if sc.status == QpStatus::AlmostSolved {
+            almost += 1;
+            continue;
+        }
+        let e = rel_err(&sa.x, &sc.x);
+        max_err = max_err.max(e);
+        assert!(e <= 1e-6, "seed {seed}: vs clarabel {e:e}");
+    }
+    eprintln!(
+        "structured: max rel err AS-CL {max_err:.2e}, AS KKT {max_kkt:.2e}, mean active \
+         {:.2}, clarabel AlmostSolved {almost}/{N}",
+        active_total as f64 / N as f64
+    );
+    assert!(max_kkt <= 1e-9);
+    assert!(almost * 100 <= N);
+    assert!(
+        active_total as u64 >= N,
+        "the bounds should bind in most instances"
+    );
+
+    let mut warm = ActiveSetSolver::new(dims);
+    let (mut changes, mut iters) = (0, 0u32);
+    let mut prev: Vec<usize> = Vec::new();
+    for t in 0..200 {
+        let p = tsid_structured(4242, t as f64 / 200.0);
+        let sw = warm.solve(&p).unwrap().clone();
+        let sc = clarabel.solve(&p).unwrap();
+        assert!(rel_err(&sw.x, &sc.x) <= 1e-6, "tick {t}");
+        assert!(rel_kkt(&p, &sw) <= 1e-9, "tick {t}");
+        if t > 0 && sw.active_set != prev {
+            changes += 1;
+        }
+        iters += sw.iterations;
+        prev = sw.active_set.clone();
+    }
+    eprintln!("structured drift: {changes} active-set changes, {iters} iterations in 200 ticks");
+    assert!(
+        changes >= 2,
+        "the active set should change along the structured sequence"
+    );
 }

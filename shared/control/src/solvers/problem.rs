@@ -12,7 +12,7 @@ pub const SYMMETRY_TOL: f64 = 1e-10;
 
 /// Dimensions of a dense QP, fixed when a problem or a solver is built.
 ///
-/// * `n`: number of variables (TSID: `qdd` [9] + `tau` [6] + `lambda` [3] = 18),
+/// * `n`: number of variables (TSID: `qdd` (9) + `tau` (6) + `lambda` (3) = 18),
 /// * `m_eq`: number of equality rows (TSID: 9 dynamics + 3 contact = 12), `m_eq <= n`,
 /// * `m_in`: number of inequality rows `C x >= d` (TSID: 16 to 28).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -270,3 +270,87 @@ pub fn drift_sequence(seed: u64, len: usize) -> Vec<Known> {
         })
         .collect()
 }
+
+/// A TSID-structured problem (no known optimum; compare solvers): `x = (qdd 9, tau 6,
+/// lambda 3 = [wheel f_z, wheel f_x, castor f_z])`, equalities
+/// `[M -S^T -Jc^T; Jc 0 0] x = [-h; -Jcdot v]`, objective from stacked random task rows
+/// plus regularisation, and the controller's sparse inequality rows: torque bounds (12),
+/// normal forces `>= 30 N` (2), wheel friction cone `|f_x| <= 0.8 f_z` (2), actuated-joint
+/// acceleration bounds (12) — 28 rows. `phase` in [0, 1) moves the data smoothly (for
+/// warm-start sequences); the equalities are built around a strictly feasible point, so
+/// every instance is feasible.
+pub fn tsid_structured(seed: u64, phase: f64) -> QpProblem {
+    use rand::SeedableRng;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let dims = QpDims::new(18, 12, 28).unwrap();
+    let mut p = QpProblem::new(dims);
+    let s = (std::f64::consts::TAU * phase).sin();
+    let c = (std::f64::consts::TAU * phase).cos();
+    let b = random_matrix(&mut rng, 9, 9);
+    let b2 = random_matrix(&mut rng, 9, 9) * 0.1;
+    let bm = &b + &b2 * s;
+    let mass = &bm * bm.transpose() + DMatrix::identity(9, 9) * 0.05;
+    let jc = random_matrix(&mut rng, 3, 9) + random_matrix(&mut rng, 3, 9) * (0.05 * c);
+    let mut a_eq = DMatrix::zeros(12, 18);
+    a_eq.view_mut((0, 0), (9, 9)).copy_from(&mass);
+    for k in 0..6 {
+        a_eq[(3 + k, 9 + k)] = -1.0;
+    }
+    a_eq.view_mut((0, 15), (9, 3)).copy_from(&(-jc.transpose()));
+    a_eq.view_mut((9, 0), (3, 9)).copy_from(&jc);
+    // Strictly feasible point.
+    let mut x0 = DVector::zeros(18);
+    for k in 0..9 {
+        x0[k] = uniform(&mut rng, -2.0, 2.0) + 0.5 * s;
+    }
+    for k in 9..15 {
+        x0[k] = uniform(&mut rng, -20.0, 20.0);
+    }
+    x0[15] = uniform(&mut rng, 150.0, 300.0);
+    x0[16] = uniform(&mut rng, -0.4, 0.4) * x0[15];
+    x0[17] = uniform(&mut rng, 80.0, 150.0);
+    p.b_eq = &a_eq * &x0;
+    p.a_eq = a_eq;
+    // Objective: 8 task rows on qdd, weak regularisation of tau and lambda.
+    let mut a = DMatrix::zeros(8 + 18, 18);
+    let jt = random_matrix(&mut rng, 8, 9) * 3.0;
+    a.view_mut((0, 0), (8, 9)).copy_from(&jt);
+    for k in 0..18 {
+        a[(8 + k, k)] = if k < 9 { 0.1 } else { 1e-2 };
+    }
+    let target = DVector::from_fn(8 + 18, |i, _| {
+        if i < 8 {
+            uniform(&mut rng, -40.0, 40.0) * (1.0 + 0.5 * c)
+        } else {
+            0.0
+        }
+    });
+    let reg = 1e-6;
+    p.h = a.transpose() * &a + DMatrix::identity(18, 18) * (2.0 * reg);
+    p.h = (&p.h + p.h.transpose()) * 0.5;
+    p.g = -(a.transpose() * target);
+    // Inequalities.
+    let mut row = 0;
+    let mut put = |p: &mut QpProblem, coeffs: &[(usize, f64)], d: f64| {
+        for &(j, v) in coeffs {
+            p.c_ineq[(row, j)] = v;
+        }
+        p.d_ineq[row] = d;
+        row += 1;
+    };
+    for k in 0..6 {
+        let lim = uniform(&mut rng, 25.0, 60.0);
+        put(&mut p, &[(9 + k, 1.0)], -lim);
+        put(&mut p, &[(9 + k, -1.0)], -lim);
+    }
+    put(&mut p, &[(15, 1.0)], 30.0);
+    put(&mut p, &[(17, 1.0)], 30.0);
+    put(&mut p, &[(16, -1.0), (15, 0.8)], 0.0);
+    put(&mut p, &[(16, 1.0), (15, 0.8)], 0.0);
+    for k in 3..9 {
+        let lim = uniform(&mut rng, 5.0, 30.0);
+        put(&mut p, &[(k, 1.0)], -lim);
+        put(&mut p, &[(k, -1.0)], -lim);
+    }
+    p
+}
