@@ -6,3 +6,4 @@
 pub mod inverse_dynamics;
 pub mod joint_control;
 pub mod solvers;
+pub mod tsid;
