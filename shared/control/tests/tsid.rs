@@ -1,6 +1,6 @@
 //! TSID: the QP solution satisfies the constraints, gives the statics at rest, agrees between
 //! the two solvers, and falls back safely when infeasible.
-use aerobot_control::solvers::{ActiveSetSolver, ClarabelSolver, QpSolver};
+use aerobot_control::solvers::{ActiveSetSolver, ClarabelSolver};
 use aerobot_control::tsid::constraints::rows;
 use aerobot_control::tsid::controller::{SolvePath, TsidController, TsidFault};
 use aerobot_control::tsid::formulation::{TsidReference, TsidSettings, dims};
