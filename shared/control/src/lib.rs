@@ -1,9 +1,14 @@
-//! Task-space inverse dynamics (TSID) control for Aerobot.
+//! Aerobot's 1 kHz controllers, pure (no I/O, no clock: time is an argument):
 //!
-//! Currently provides the dense quadratic-programming solvers ([`solvers`]) that the 1 kHz
-//! TSID controller uses every tick.
+//! - [`inverse_dynamics`]: QR-projected inverse dynamics (paper eq. 13–14) and joint PD;
+//! - [`joint_control`]: `hold` and `track-to` (following a TO joint plan);
+//! - [`tsid`]: task-space inverse dynamics (paper eq. 15–17) — tasks, constraints,
+//!   formulation, controller;
+//! - [`solvers`]: the dense QP solvers TSID uses (active set, clarabel);
+//! - [`supervisor`]: the modes with bumpless switching.
 
 pub mod inverse_dynamics;
 pub mod joint_control;
 pub mod solvers;
+pub mod supervisor;
 pub mod tsid;
