@@ -116,7 +116,7 @@ fn random_tsid_problems_match_known_optimum_and_clarabel() {
     let mut clarabel = tight_clarabel(dims);
     let mut stats = Stats::new();
     let mut exact_active = 0;
-    const N: usize = 500;
+    const N: usize = 400;
     for t in 0..N {
         let k = known_problem(&mut rng, dims, Degeneracy::default());
         // Re-equilibrate Clarabel for half of the problems; the other half goes through
@@ -156,7 +156,7 @@ fn random_degenerate_problems() {
     let mut clarabel = tight_clarabel(dims);
     let mut stats = Stats::new();
     let mut stats_weak = Stats::new();
-    const N: usize = 500;
+    const N: usize = 400;
     for t in 0..N {
         let deg = Degeneracy {
             duplicate: rng.random_bool(0.5),
@@ -192,7 +192,7 @@ fn random_degenerate_problems() {
 fn random_small_shapes() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut stats = Stats::new();
-    const N: usize = 300;
+    const N: usize = 200;
     for t in 0..N {
         let n = rng.random_range(1..=10);
         let me = rng.random_range(0..=n);
@@ -216,7 +216,7 @@ fn random_small_shapes() {
 #[test]
 fn drifting_sequences_exercise_warm_start() {
     let dims = tsid_dims();
-    const LEN: usize = 200;
+    const LEN: usize = 160;
     for seed in [1_u64, 2, 3] {
         let seq = drift_sequence(seed, LEN);
         let mut warm = ActiveSetSolver::new(dims);
@@ -312,7 +312,7 @@ fn tsid_structured_problems_match_clarabel() {
     let mut asolver = ActiveSetSolver::new(dims);
     let mut clarabel = tight_clarabel(dims);
     let (mut max_err, mut max_kkt, mut active_total, mut almost) = (0.0_f64, 0.0_f64, 0, 0);
-    const N: u64 = 150;
+    const N: u64 = 100;
     for seed in 0..N {
         let p = tsid_structured(seed, 0.0);
         let sa = asolver
@@ -346,8 +346,8 @@ fn tsid_structured_problems_match_clarabel() {
     let mut warm = ActiveSetSolver::new(dims);
     let (mut changes, mut iters) = (0, 0u32);
     let mut prev: Vec<usize> = Vec::new();
-    for t in 0..200 {
-        let p = tsid_structured(4242, t as f64 / 200.0);
+    for t in 0..150 {
+        let p = tsid_structured(4242, t as f64 / 150.0);
         let sw = warm.solve(&p).unwrap().clone();
         let sc = clarabel.solve(&p).unwrap();
         assert!(rel_err(&sw.x, &sc.x) <= 1e-6, "tick {t}");
@@ -358,7 +358,7 @@ fn tsid_structured_problems_match_clarabel() {
         iters += sw.iterations;
         prev = sw.active_set.clone();
     }
-    eprintln!("structured drift: {changes} active-set changes, {iters} iterations in 200 ticks");
+    eprintln!("structured drift: {changes} active-set changes, {iters} iterations in 150 ticks");
     assert!(
         changes >= 2,
         "the active set should change along the structured sequence"

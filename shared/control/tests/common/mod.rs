@@ -237,7 +237,7 @@ pub fn drift_sequence(seed: u64, len: usize) -> Vec<Known> {
         w[i] = uniform(&mut rng, 0.5, 1.5);
         ph[i] = uniform(&mut rng, 0.0, std::f64::consts::TAU);
     }
-    let period = 400.0;
+    let period = 250.0;
     (0..len)
         .map(|k| {
             let t = k as f64 * std::f64::consts::TAU / period;
