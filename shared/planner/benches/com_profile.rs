@@ -14,10 +14,17 @@ fn bench(c: &mut Criterion) {
             ..ComProfileConfig::default()
         };
         let mut solver = ComProfileSolver::new(config).unwrap();
-        for (name, kind) in [("fast", ComProfileKind::Fast), ("slow", ComProfileKind::Slow)] {
+        for (name, kind) in [
+            ("fast", ComProfileKind::Fast),
+            ("slow", ComProfileKind::Slow),
+        ] {
             group.bench_function(format!("solve_{name}_n{n}"), |b| {
                 b.iter(|| {
-                    black_box(solver.solve(kind, 0.0, black_box(0.55), black_box(0.85)).unwrap())
+                    black_box(
+                        solver
+                            .solve(kind, 0.0, black_box(0.55), black_box(0.85))
+                            .unwrap(),
+                    )
                 });
             });
         }

@@ -6,7 +6,7 @@
 #[path = "../tests/common/random_nlp.rs"]
 mod random_nlp;
 
-use aerobot_planner::sqp::{SqpSettings, SqpSolver};
+use aerobot_planner::sqp::{HessianApprox, SqpSettings, SqpSolver};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DVector;
 use random_nlp::RandomNlp;
@@ -19,8 +19,14 @@ fn bench(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(10));
     let mut problem = RandomNlp::new(42, 40, 60, 10, 400);
     let x0 = DVector::zeros(40);
-    for (name, reuse) in [("reuse_qp", true), ("rebuild_qp", false)] {
+    let variants = [
+        ("gn_reuse_qp", HessianApprox::GaussNewton, true),
+        ("gn_rebuild_qp", HessianApprox::GaussNewton, false),
+        ("bfgs_reuse_qp", HessianApprox::DampedBfgs, true),
+    ];
+    for (name, hessian, reuse) in variants {
         let mut solver = SqpSolver::new(SqpSettings {
+            hessian,
             reuse_qp_solver: reuse,
             ..SqpSettings::default()
         })

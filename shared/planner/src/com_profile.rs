@@ -18,10 +18,12 @@
 //! On each segment `zdd` is a quadratic; the acceleration bounds are imposed on its three
 //! Bernstein coefficients, which by the convex-hull property bounds `zdd` on the **whole**
 //! segment (slightly conservative, the gap vanishes as `N` grows), and `integral zdd^2` is an
-//! exact quadratic form. The QP (clarabel, sparse: knot states and snaps as variables with the
-//! exact segment transition as equalities) is posed in normalised time `s = t / T`, so its
-//! matrices depend only on `N`: one clarabel solver is set up per [`ComProfileSolver`] and
-//! each solve only updates the right-hand side `b`. After the QP, the snaps are corrected by
+//! exact quadratic form. The QP (clarabel, sparse: knot accelerations and jerks and segment
+//! snaps as variables, the exact segment transitions as equalities, the height and velocity
+//! end conditions as two summed rows) is posed in normalised time `s = t / T`, so its
+//! constraint matrix depends only on `N`: one clarabel solver is set up per
+//! [`ComProfileSolver`] and each solve only updates `b` and the snap-regulariser diagonal of
+//! `P` (which scales with `T^-4`). After the QP, the snaps are corrected by
 //! a minimum-norm 4x4 solve so that the end state holds to rounding, and the result is checked
 //! against the bounds exactly (per-segment extremum of the quadratic). The bounds are imposed
 //! in the QP tightened by [`BOUND_BACKOFF`] to leave room for that correction.
@@ -500,33 +502,31 @@ impl core::fmt::Debug for ComProfileSolver {
     }
 }
 
-/// Variable layout of the normalised-time QP for `n` segments: knot `k` holds
-/// `[z, V, A, Jt]` at `4k..4k+4` (`V = dz/ds`, `A = d2z/ds2`, `Jt = hs d3z/ds3`), segment `k`
-/// holds `U = hs^2 d4z/ds4` at `4(n+1) + k`.
+/// Variable layout of the normalised-time QP for `n` segments: knot `k` holds `[A, Jt]` at
+/// `2k, 2k + 1` (`A = d2z/ds2`, `Jt = hs d3z/ds3`, `hs = 1/n`), segment `k` holds
+/// `U = hs^2 d4z/ds4` at `2(n+1) + k`. Height and velocity are not variables: their end
+/// conditions are two dense rows (sums over all segments).
 struct Layout {
     n: usize,
 }
 
 impl Layout {
-    fn z(&self, k: usize) -> usize {
-        4 * k
-    }
-    fn v(&self, k: usize) -> usize {
-        4 * k + 1
-    }
     fn a(&self, k: usize) -> usize {
-        4 * k + 2
+        2 * k
     }
     fn j(&self, k: usize) -> usize {
-        4 * k + 3
+        2 * k + 1
     }
     fn u(&self, k: usize) -> usize {
-        4 * (self.n + 1) + k
+        2 * (self.n + 1) + k
     }
     fn n_var(&self) -> usize {
-        5 * self.n + 4
+        3 * self.n + 2
     }
 }
+
+/// Row of the height end condition in the QP (`b` set per solve).
+const ROW_HEIGHT: usize = 0;
 
 /// Rows of the acceleration-bound constraints (two per Bernstein coefficient): interior knots
 /// `1..n` then segment midpoint coefficients `0..n`.
@@ -544,7 +544,6 @@ impl ComProfileSolver {
         config.validate()?;
         let n = config.n_segments;
         let l = Layout { n };
-        let hs = 1.0 / n as f64;
         // ---- Objective: N * sum_k hs [A, Jt, U] Qt [A, Jt, U]^T  (= integral of A^2 ds).
         let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
         let mut p_push = |r: usize, c: usize, v: f64| {
@@ -589,40 +588,41 @@ impl ComProfileSolver {
             aj.push(c);
             av.push(v);
         };
-        // Start and end states (b set per solve).
-        for k in [0, n] {
-            for var in [l.z(k), l.v(k), l.a(k), l.j(k)] {
-                a_push(row, var, 1.0);
-                row += 1;
-            }
-        }
-        // Exact segment transitions (b = 0).
+        // Height and velocity end conditions, from the exact transitions (all in s-units):
+        //   V_{k+1} = V_k + hs (A_k + Jt_k/2 + U_k/6),  V_0 = 0
+        //   z_{k+1} = z_k + hs V_k + hs^2 (A_k/2 + Jt_k/6 + U_k/24)
+        // so  V_N / hs           = sum_k (A_k + Jt_k/2 + U_k/6)                       = 0
+        // and (z_N - z_0) / hs^2 = sum_k (n-1-k)(A_k + Jt_k/2 + U_k/6)
+        //                                + (A_k/2 + Jt_k/6 + U_k/24)                  = dz n^2.
+        // The height row is divided by n to keep its coefficients O(1).
+        let nf = n as f64;
         for k in 0..n {
-            let (z0, v0, a0, j0, u) = (l.z(k), l.v(k), l.a(k), l.j(k), l.u(k));
-            let (z1, v1, a1, j1) = (l.z(k + 1), l.v(k + 1), l.a(k + 1), l.j(k + 1));
-            // z1 = z0 + hs V0 + hs^2 (A0/2 + Jt0/6 + U/24)
-            a_push(row, z1, 1.0);
-            a_push(row, z0, -1.0);
-            a_push(row, v0, -hs);
-            a_push(row, a0, -hs * hs / 2.0);
-            a_push(row, j0, -hs * hs / 6.0);
-            a_push(row, u, -hs * hs / 24.0);
-            row += 1;
-            // V1 = V0 + hs (A0 + Jt0/2 + U/6)
-            a_push(row, v1, 1.0);
-            a_push(row, v0, -1.0);
-            a_push(row, a0, -hs);
-            a_push(row, j0, -hs / 2.0);
-            a_push(row, u, -hs / 6.0);
-            row += 1;
-            // A1 = A0 + Jt0 + U/2
-            a_push(row, a1, 1.0);
+            let w = (n - 1 - k) as f64;
+            a_push(ROW_HEIGHT, l.a(k), (w + 0.5) / nf);
+            a_push(ROW_HEIGHT, l.j(k), (w / 2.0 + 1.0 / 6.0) / nf);
+            a_push(ROW_HEIGHT, l.u(k), (w / 6.0 + 1.0 / 24.0) / nf);
+            a_push(ROW_HEIGHT + 1, l.a(k), 1.0);
+            a_push(ROW_HEIGHT + 1, l.j(k), 0.5);
+            a_push(ROW_HEIGHT + 1, l.u(k), 1.0 / 6.0);
+        }
+        row += 2;
+        // Rest at both ends: A = Jt = 0.
+        for k in [0, n] {
+            a_push(row, l.a(k), 1.0);
+            a_push(row + 1, l.j(k), 1.0);
+            row += 2;
+        }
+        // Exact acceleration and jerk transitions (b = 0).
+        for k in 0..n {
+            let (a0, j0, u) = (l.a(k), l.j(k), l.u(k));
+            // A_{k+1} = A_k + Jt_k + U_k/2
+            a_push(row, l.a(k + 1), 1.0);
             a_push(row, a0, -1.0);
             a_push(row, j0, -1.0);
             a_push(row, u, -0.5);
             row += 1;
-            // Jt1 = Jt0 + U
-            a_push(row, j1, 1.0);
+            // Jt_{k+1} = Jt_k + U_k
+            a_push(row, l.j(k + 1), 1.0);
             a_push(row, j0, -1.0);
             a_push(row, u, -1.0);
             row += 1;
@@ -647,8 +647,13 @@ impl ComProfileSolver {
         let a = CscMatrix::new_from_triplets(m, n_var, ai, aj, av);
         let b = vec![0.0; m];
         let cones: [SupportedConeT<f64>; 2] = [ZeroConeT(n_eq), NonnegativeConeT(m - n_eq)];
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel_settings(1e-8, 200))
-            .map_err(|_| ComConfigError {
+        // Iterative refinement roughly doubles the solve time (profiled: refinement solves and
+        // residual products dominate); it is not needed here because the snaps are corrected
+        // to the exact end state afterwards and the bounds are verified exactly.
+        let mut settings = clarabel_settings(1e-8, 200);
+        settings.iterative_refinement_enable = false;
+        let solver =
+            DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|_| ComConfigError {
                 field: "n_segments",
                 value: n as f64,
                 expected: "a size clarabel accepts",
@@ -710,8 +715,7 @@ impl ComProfileSolver {
         }
         // ---- Right-hand side.
         self.b.fill(0.0);
-        self.b[0] = z0;
-        self.b[4] = z1;
+        self.b[ROW_HEIGHT] = delta_z * n as f64;
         let t2 = t * t;
         let hi = (accel_max - BOUND_BACKOFF) * t2;
         let lo = (accel_min + BOUND_BACKOFF) * t2;
@@ -856,7 +860,11 @@ mod tests {
         let eps = 1e-6;
         for i in 1..90 {
             let t = i as f64 * 0.01 + 0.0003;
-            let (lo, mid, hi) = (p.eval(t - eps).unwrap(), p.eval(t).unwrap(), p.eval(t + eps).unwrap());
+            let (lo, mid, hi) = (
+                p.eval(t - eps).unwrap(),
+                p.eval(t).unwrap(),
+                p.eval(t + eps).unwrap(),
+            );
             assert!(((hi.z - lo.z) / (2.0 * eps) - mid.zd).abs() < 1e-6);
             assert!(((hi.zd - lo.zd) / (2.0 * eps) - mid.zdd).abs() < 1e-5);
             assert!(mid.zd >= -1e-9, "rise must not go down at t = {t}");
@@ -878,7 +886,11 @@ mod tests {
                     let r = p.eval(i as f64 * 1e-3).unwrap();
                     min = min.min(r.zdd);
                     max = max.max(r.zdd);
-                    assert!(r.zdd <= lim.accel_max + 1e-9, "{kind:?} zdd {} at {i} ms", r.zdd);
+                    assert!(
+                        r.zdd <= lim.accel_max + 1e-9,
+                        "{kind:?} zdd {} at {i} ms",
+                        r.zdd
+                    );
                     assert!(r.zdd >= lower - 1e-9, "{kind:?} zdd {} at {i} ms", r.zdd);
                 }
                 let (emin, emax) = p.accel_range();
@@ -902,8 +914,14 @@ mod tests {
         let p = s.solve(ComProfileKind::Fast, 0.0, 0.5, 0.9).unwrap();
         let (min, max) = p.accel_range();
         assert!(min >= -2.81 - 1e-9 && max <= 8.0 + 1e-9);
-        assert!(min < -2.81 + 1e-3, "lift-off bound should be active, min {min}");
-        assert!(max > free_max, "a limited deceleration needs a harder push, {max} vs {free_max}");
+        assert!(
+            min < -2.81 + 1e-3,
+            "lift-off bound should be active, min {min}"
+        );
+        assert!(
+            max > free_max,
+            "a limited deceleration needs a harder push, {max} vs {free_max}"
+        );
     }
 
     #[test]
@@ -917,13 +935,16 @@ mod tests {
         let energy = |f: &dyn Fn(f64) -> f64| {
             let n = 9000;
             let h = t / n as f64;
-            (0..n).map(|i| f((i as f64 + 0.5) * h).powi(2) * h).sum::<f64>()
+            (0..n)
+                .map(|i| f((i as f64 + 0.5) * h).powi(2) * h)
+                .sum::<f64>()
         };
         let e_qp = energy(&|tt| p.eval(tt).unwrap().zdd);
         // smoothstep7(s) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7; zdd = dz (420 s^2 - 1680 s^3 + 2100 s^4 - 840 s^5) / T^2
         let e_ss = energy(&|tt| {
             let s = tt / t;
-            (z1 - z0) * (420.0 * s * s - 1680.0 * s.powi(3) + 2100.0 * s.powi(4) - 840.0 * s.powi(5))
+            (z1 - z0)
+                * (420.0 * s * s - 1680.0 * s.powi(3) + 2100.0 * s.powi(4) - 840.0 * s.powi(5))
                 / (t * t)
         });
         assert!(e_qp < e_ss, "QP {e_qp} vs smoothstep {e_ss}");
@@ -948,16 +969,25 @@ mod tests {
         let max_diff = |p: &ComProfile, q: &ComProfile| {
             let (mut dz, mut da) = (0.0f64, 0.0f64);
             for i in 0..=900 {
-                let (a, b) = (p.eval(i as f64 * 1e-3).unwrap(), q.eval(i as f64 * 1e-3).unwrap());
+                let (a, b) = (
+                    p.eval(i as f64 * 1e-3).unwrap(),
+                    q.eval(i as f64 * 1e-3).unwrap(),
+                );
                 dz = dz.max((a.z - b.z).abs());
                 da = da.max((a.zdd - b.zdd).abs());
             }
             (dz, da)
         };
-        let (dz, da) = max_diff(&solve(64, SNAP_WEIGHT_DEFAULT), &solve(256, SNAP_WEIGHT_DEFAULT));
+        let (dz, da) = max_diff(
+            &solve(64, SNAP_WEIGHT_DEFAULT),
+            &solve(256, SNAP_WEIGHT_DEFAULT),
+        );
         assert!(dz < 3e-4 && da < 0.05, "default weight: dz {dz}, dzdd {da}");
         let (_, da0) = max_diff(&solve(64, 0.0), &solve(256, 0.0));
-        assert!(da0 > 1.0, "without the weight the acceleration is mesh dependent: {da0}");
+        assert!(
+            da0 > 1.0,
+            "without the weight the acceleration is mesh dependent: {da0}"
+        );
     }
 
     /// The objective the QP minimises, evaluated on a profile: integral zdd^2 (exact per
@@ -1002,13 +1032,23 @@ mod tests {
             let null = &dir - e.transpose() * (&gram_inv * (&e * &dir));
             let size = 1e-3 * p.snap().iter().map(|v| v.abs()).fold(0.0, f64::max) / null.amax();
             for scale in [size, -size] {
-                let snap: Vec<f64> =
-                    p.snap().iter().zip(null.iter()).map(|(a, d)| a + scale * d).collect();
+                let snap: Vec<f64> = p
+                    .snap()
+                    .iter()
+                    .zip(null.iter())
+                    .map(|(a, d)| a + scale * d)
+                    .collect();
                 let q = ComProfile::from_snap(p.kind(), 0.0, 0.6, t, &snap).unwrap();
                 assert!((q.end_height() - 0.8).abs() < 1e-9);
                 let (lo, hi) = q.accel_range();
-                assert!(lo >= -3.0 && hi <= 3.0, "perturbation left the feasible set");
-                assert!(objective(&q, SNAP_WEIGHT_DEFAULT) > j0, "seed {seed} scale {scale}");
+                assert!(
+                    lo >= -3.0 && hi <= 3.0,
+                    "perturbation left the feasible set"
+                );
+                assert!(
+                    objective(&q, SNAP_WEIGHT_DEFAULT) > j0,
+                    "seed {seed} scale {scale}"
+                );
             }
         }
     }
@@ -1032,7 +1072,9 @@ mod tests {
         let mut s = solver();
         // Bang-bang check: 3 m in 0.9 s is beyond any profile with |zdd| <= 8.
         match s.solve(ComProfileKind::Fast, 0.0, 0.5, 3.5) {
-            Err(ComSolveError::Infeasible { kind, reachable, .. }) => {
+            Err(ComSolveError::Infeasible {
+                kind, reachable, ..
+            }) => {
                 assert_eq!(kind, ComProfileKind::Fast);
                 assert!(reachable < 3.0);
             }
@@ -1049,7 +1091,9 @@ mod tests {
         let mut tight = ComProfileSolver::new(config).unwrap();
         // Bang-bang with +-1 m/s^2 over 0.9 s reaches 0.2025 m; the jerk-free ends cost about
         // 1 m/s^2 * 2 segments * T / 2 ~ 0.013 m, so ask for 0.2 m.
-        let err = tight.solve(ComProfileKind::Fast, 0.0, 0.5, 0.7).unwrap_err();
+        let err = tight
+            .solve(ComProfileKind::Fast, 0.0, 0.5, 0.7)
+            .unwrap_err();
         assert!(matches!(err, ComSolveError::Infeasible { reachable, .. } if reachable > 0.2));
         // 0.18 m is feasible with these bounds.
         let ok = tight.solve(ComProfileKind::Fast, 0.0, 0.5, 0.68).unwrap();
@@ -1060,20 +1104,50 @@ mod tests {
     fn invalid_config_and_inputs_are_rejected() {
         let base = ComProfileConfig::default();
         let cases = [
-            (ComProfileConfig { n_segments: 300, ..base }, "n_segments"),
-            (ComProfileConfig { liftoff_margin: f64::NAN, ..base }, "liftoff_margin"),
-            (ComProfileConfig { liftoff_margin: 9.81, ..base }, "liftoff_margin"),
-            (ComProfileConfig { gravity: -1.0, ..base }, "gravity"),
             (
                 ComProfileConfig {
-                    slow: ComProfileLimits { duration: f64::NAN, accel_max: 3.0 },
+                    n_segments: 300,
+                    ..base
+                },
+                "n_segments",
+            ),
+            (
+                ComProfileConfig {
+                    liftoff_margin: f64::NAN,
+                    ..base
+                },
+                "liftoff_margin",
+            ),
+            (
+                ComProfileConfig {
+                    liftoff_margin: 9.81,
+                    ..base
+                },
+                "liftoff_margin",
+            ),
+            (
+                ComProfileConfig {
+                    gravity: -1.0,
+                    ..base
+                },
+                "gravity",
+            ),
+            (
+                ComProfileConfig {
+                    slow: ComProfileLimits {
+                        duration: f64::NAN,
+                        accel_max: 3.0,
+                    },
                     ..base
                 },
                 "slow.duration",
             ),
             (
                 ComProfileConfig {
-                    fast: ComProfileLimits { duration: 0.9, accel_max: 0.0 },
+                    fast: ComProfileLimits {
+                        duration: 0.9,
+                        accel_max: 0.0,
+                    },
                     ..base
                 },
                 "fast.accel_max",

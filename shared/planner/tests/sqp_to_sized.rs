@@ -48,7 +48,10 @@ fn fd_check(problem: &mut RandomNlp, x: &DVector<f64>) {
 }
 
 /// Solves and verifies the KKT conditions independently with the returned multipliers.
-fn solve_and_verify(problem: &mut RandomNlp, solver: &mut SqpSolver) -> aerobot_planner::sqp::SqpSolution {
+fn solve_and_verify(
+    problem: &mut RandomNlp,
+    solver: &mut SqpSolver,
+) -> aerobot_planner::sqp::SqpSolution {
     let d = problem.dims();
     let x0 = DVector::zeros(d.n);
     let out = solver.solve(problem, &x0).unwrap();
