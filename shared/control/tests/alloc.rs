@@ -142,7 +142,7 @@ fn active_set_solve_allocates_nothing() {
         warm.set_warm_start(&[0, 3, 5]).unwrap();
         warm.clear_warm_start();
         assert!(problems[0].validate().is_ok());
-        checksum += problems[0].kkt_residuals(warm.solution()).max();
+        checksum += problems[0].kkt_residuals(warm.solution()).unwrap().max();
     }
     let after = allocs();
 

@@ -101,7 +101,7 @@ fn equality_constrained_matches_closed_form_kkt() {
         let sol = s.solve(&p).unwrap();
         assert_close(&sol.x, sol_kkt.rows(0, 4).as_slice(), 1e-8, name);
         assert_close(&sol.mult_eq, sol_kkt.rows(4, 2).as_slice(), 1e-7, name);
-        assert!(p.kkt_residuals(sol).max() < 1e-8, "{name}");
+        assert!(p.kkt_residuals(sol).unwrap().max() < 1e-8, "{name}");
     }
 }
 
@@ -273,7 +273,7 @@ fn degenerate_constraints() {
         };
         let sol = s.solve(&p).unwrap();
         assert_close(&sol.x, &[1.0, 2.0, 0.0], tol_x, name);
-        let r = p.kkt_residuals(sol);
+        let r = p.kkt_residuals(sol).unwrap();
         assert!(r.max() < tol_kkt, "{name}: {r:?}");
         // Total force on x0 <= 1 (any split among the copies) is 1.
         let m = &sol.mult_ineq;
@@ -299,7 +299,7 @@ fn nearly_parallel_but_feasible_rows_are_solved() {
     for s in solvers(d).iter_mut() {
         let name = s.name();
         let sol = s.solve(&p).unwrap();
-        let r = p.kkt_residuals(sol);
+        let r = p.kkt_residuals(sol).unwrap();
         assert!(r.primal_ineq < 1e-7 && r.dual_ineq < 1e-9, "{name}: {r:?}");
         assert!(r.stationarity < 1e-7, "{name}: {r:?}");
     }
@@ -318,7 +318,7 @@ fn edge_dimensions() {
     let mut s = ActiveSetSolver::new(d);
     let sol = s.solve(&p).unwrap();
     assert_close(&sol.x, &[1.0, 1.0], 1e-12, "m_eq = n");
-    assert!(p.kkt_residuals(sol).max() < 1e-12);
+    assert!(p.kkt_residuals(sol).unwrap().max() < 1e-12);
     p.d_ineq[0] = 1.5;
     assert_eq!(s.solve(&p).err(), Some(QpError::Infeasible));
 

@@ -30,7 +30,7 @@ fn tight_clarabel(d: QpDims) -> ClarabelSolver {
 
 /// KKT residuals relative to the data scale.
 fn rel_kkt(p: &QpProblem, sol: &QpSolution) -> f64 {
-    p.kkt_residuals(sol).max() / kkt_scale(p, &sol.x)
+    p.kkt_residuals(sol).unwrap().max() / kkt_scale(p, &sol.x)
 }
 
 struct Stats {

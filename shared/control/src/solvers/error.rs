@@ -2,7 +2,8 @@
 
 use std::fmt;
 
-/// A named data block of a [`QpProblem`](super::QpProblem), used in error messages.
+/// A named data block of a [`QpProblem`](super::QpProblem) (or of a
+/// [`QpSolution`](super::QpSolution) checked against one), used in error messages.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum QpBlock {
     /// Hessian `h` (n x n).
@@ -17,10 +18,17 @@ pub enum QpBlock {
     IneqMatrix,
     /// Inequality lower bound `d_ineq` (m_in).
     IneqVector,
+    /// Solution `x` (n).
+    SolutionX,
+    /// Solution `mult_eq` (m_eq).
+    SolutionMultEq,
+    /// Solution `mult_ineq` (m_in).
+    SolutionMultIneq,
 }
 
 impl QpBlock {
-    /// The field name of the block in [`QpProblem`](super::QpProblem).
+    /// The field name of the block in [`QpProblem`](super::QpProblem) or
+    /// [`QpSolution`](super::QpSolution).
     pub const fn field_name(self) -> &'static str {
         match self {
             Self::Hessian => "h",
@@ -29,6 +37,9 @@ impl QpBlock {
             Self::EqVector => "b_eq",
             Self::IneqMatrix => "c_ineq",
             Self::IneqVector => "d_ineq",
+            Self::SolutionX => "x",
+            Self::SolutionMultEq => "mult_eq",
+            Self::SolutionMultIneq => "mult_ineq",
         }
     }
 }

@@ -216,13 +216,14 @@ impl QpProblem {
         Ok(())
     }
 
-    /// Objective `0.5 x^T h x + g^T x` (upper triangle of `h` read). `x` must have length n.
+    /// Objective `0.5 x^T h x + g^T x` (upper triangle of `h` read), `x` of length n.
     ///
-    /// # Panics
-    /// If `x.len() != n` (a programming error, not a data error).
-    pub fn objective(&self, x: &DVector<f64>) -> f64 {
+    /// Errors: [`QpError::DimensionMismatch`] for a misshaped problem block or `x`
+    /// ([`QpBlock::SolutionX`]).
+    pub fn objective(&self, x: &DVector<f64>) -> Result<f64, QpError> {
+        self.check_dims()?;
         let n = self.dims.n;
-        assert_eq!(x.len(), n, "objective: x must have length n");
+        check_len(QpBlock::SolutionX, n, x.len())?;
         let mut quad = 0.0;
         for j in 0..n {
             let mut col = 0.0;
@@ -232,27 +233,19 @@ impl QpProblem {
             // off-diagonal terms twice, diagonal once
             quad += x[j] * (2.0 * col + self.h[(j, j)] * x[j]);
         }
-        0.5 * quad + self.g.dot(x)
+        Ok(0.5 * quad + self.g.dot(x))
     }
 
-    /// KKT residuals of `sol` for this problem (allocation-free; shapes must match
-    /// [`dims`](Self::dims), which the solvers guarantee for their own solutions).
+    /// KKT residuals of `sol` for this problem (allocation-free).
     ///
-    /// # Panics
-    /// If the solution's vectors do not have the lengths n, m_eq, m_in.
-    pub fn kkt_residuals(&self, sol: &QpSolution) -> KktResiduals {
+    /// Errors: [`QpError::DimensionMismatch`] for a misshaped problem block or solution
+    /// vector (the solvers' own solutions always match their dimensions).
+    pub fn kkt_residuals(&self, sol: &QpSolution) -> Result<KktResiduals, QpError> {
+        self.check_dims()?;
         let (n, me, mi) = (self.dims.n, self.dims.m_eq, self.dims.m_in);
-        assert_eq!(sol.x.len(), n, "kkt_residuals: x must have length n");
-        assert_eq!(
-            sol.mult_eq.len(),
-            me,
-            "kkt_residuals: mult_eq must have length m_eq"
-        );
-        assert_eq!(
-            sol.mult_ineq.len(),
-            mi,
-            "kkt_residuals: mult_ineq must have length m_in"
-        );
+        check_len(QpBlock::SolutionX, n, sol.x.len())?;
+        check_len(QpBlock::SolutionMultEq, me, sol.mult_eq.len())?;
+        check_len(QpBlock::SolutionMultIneq, mi, sol.mult_ineq.len())?;
         let x = &sol.x;
         let mut stationarity = 0.0_f64;
         for i in 0..n {
@@ -292,13 +285,27 @@ impl QpProblem {
             dual_ineq = dual_ineq.max(-z);
             complementarity = complementarity.max((z * slack).abs());
         }
-        KktResiduals {
+        Ok(KktResiduals {
             stationarity,
             primal_eq,
             primal_ineq,
             dual_ineq,
             complementarity,
-        }
+        })
+    }
+}
+
+fn check_len(block: QpBlock, expected: usize, len: usize) -> Result<(), QpError> {
+    if expected == len {
+        Ok(())
+    } else {
+        Err(QpError::DimensionMismatch {
+            block,
+            expected_rows: expected,
+            expected_cols: 1,
+            rows: len,
+            cols: 1,
+        })
     }
 }
 
@@ -417,9 +424,16 @@ mod tests {
         p.g = DVector::from_vec(vec![1.0, -1.0, 0.5]);
         let x = DVector::from_vec(vec![0.3, -0.7, 1.1]);
         let full = 0.5 * (x.transpose() * &p.h * &x)[(0, 0)] + p.g.dot(&x);
-        assert!((p.objective(&x) - full).abs() < 1e-14);
+        assert!((p.objective(&x).unwrap() - full).abs() < 1e-14);
         // Garbage in the strict lower triangle does not change the objective.
         p.h[(1, 0)] = 100.0;
-        assert!((p.objective(&x) - full).abs() < 1e-14);
+        assert!((p.objective(&x).unwrap() - full).abs() < 1e-14);
+        assert!(matches!(
+            p.objective(&DVector::zeros(2)),
+            Err(QpError::DimensionMismatch {
+                block: QpBlock::SolutionX,
+                ..
+            })
+        ));
     }
 }
