@@ -506,3 +506,70 @@ fn nan_initial_point_and_eval_errors_are_errors() {
     ));
     assert!(err.to_string().contains("model refused"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// Elastic mode on a feasible problem: min (x - 0.5)^2 s.t. x^2 = 1 from x0 = 1e-3, where the
+// linearisation 2 x0 p = 1 - x0^2 needs p ~ 500, outside the step box: the normal QP is
+// infeasible and the elastic QP must still make progress.
+
+struct Circle1d;
+
+impl NlpProblem for Circle1d {
+    fn dims(&self) -> NlpDims {
+        NlpDims {
+            n: 1,
+            n_res: 1,
+            n_eq: 1,
+            n_ineq: 0,
+        }
+    }
+    fn residuals(
+        &mut self,
+        x: &DVector<f64>,
+        r: &mut DVector<f64>,
+        jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<(), EvalError> {
+        r[0] = x[0] - 0.5;
+        if let Some(j) = jac {
+            j[(0, 0)] = 1.0;
+        }
+        Ok(())
+    }
+    fn equalities(
+        &mut self,
+        x: &DVector<f64>,
+        c: &mut DVector<f64>,
+        jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<(), EvalError> {
+        c[0] = x[0] * x[0] - 1.0;
+        if let Some(j) = jac {
+            j[(0, 0)] = 2.0 * x[0];
+        }
+        Ok(())
+    }
+    fn inequalities(
+        &mut self,
+        _x: &DVector<f64>,
+        _g: &mut DVector<f64>,
+        _jac: Option<&mut DMatrix<f64>>,
+    ) -> Result<(), EvalError> {
+        Ok(())
+    }
+}
+
+#[test]
+fn elastic_mode_recovers_from_an_inconsistent_linearisation() {
+    let out = solver(SqpSettings::default())
+        .solve(&mut Circle1d, &DVector::from_vec(vec![1e-3]))
+        .unwrap();
+    assert_eq!(out.report.status, SqpStatus::Converged, "{:?}", out.report);
+    assert!(out.report.elastic_steps >= 1, "{:?}", out.report);
+    assert!((out.x[0] - 1.0).abs() < 1e-8, "x = {}", out.x[0]);
+    // Multiplier: d/dx [0.5 (x-0.5)^2 + l (x^2 - 1)] = 0 at x = 1 -> l = -0.25.
+    assert!((out.lambda_eq[0] + 0.25).abs() < 1e-6);
+    // At exactly x0 = 0 the violation is stationary: that is reported, not hidden.
+    assert!(matches!(
+        solver(SqpSettings::default()).solve(&mut Circle1d, &DVector::from_vec(vec![0.0])),
+        Err(SqpError::LocallyInfeasible { .. })
+    ));
+}

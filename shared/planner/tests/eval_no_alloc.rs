@@ -1,0 +1,87 @@
+//! The evaluations meant for playback at 1 kHz (`ComProfile::eval`, `JointSplines::eval`)
+//! allocate nothing: counted by a global allocator (per thread, so parallel tests do not
+//! interfere).
+
+#![allow(clippy::unwrap_used)]
+
+use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
+use aerobot_planner::poly::{BoundaryState, FitKind, JointSplines, PolyBasis};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
+
+#[test]
+fn com_profile_eval_does_not_allocate() {
+    let profile = ComProfileSolver::new(ComProfileConfig::default())
+        .unwrap()
+        .solve(ComProfileKind::Fast, 0.0, 0.55, 0.85)
+        .unwrap();
+    let before = allocations();
+    let mut acc = 0.0;
+    for i in 0..2000 {
+        let r = profile.eval(i as f64 * 1e-3 - 0.5).unwrap();
+        acc += r.z + r.zdd;
+    }
+    let copy = profile; // Copy, on the stack
+    acc += copy.eval(0.3).unwrap().z;
+    assert_eq!(allocations() - before, 0);
+    assert!(acc.is_finite());
+}
+
+#[test]
+fn joint_spline_eval_does_not_allocate() {
+    let basis = PolyBasis::new(0.9).unwrap();
+    let start = [BoundaryState::at_rest(0.1); 5];
+    let end = [BoundaryState::at_rest(-0.4); 5];
+    let splines = JointSplines::fit(basis, &start, &end, FitKind::MinJerk).unwrap();
+    let (mut q, mut qd, mut qdd) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+    let before = allocations();
+    for i in 0..1000 {
+        splines
+            .eval_clamped(i as f64 * 1e-3, &mut q, &mut qd, &mut qdd)
+            .unwrap();
+    }
+    assert_eq!(allocations() - before, 0);
+    assert!((q[0] + 0.4).abs() < 1e-12);
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let before = allocations();
+    let v = vec![1.0f64; 16];
+    assert!(
+        allocations() > before,
+        "counting allocator is not installed"
+    );
+    assert_eq!(v.len(), 16);
+}
