@@ -78,10 +78,10 @@ fn joint_spline_eval_does_not_allocate() {
 #[test]
 fn the_counter_sees_allocations() {
     let before = allocations();
-    let v = vec![1.0f64; 16];
+    let v: Vec<f64> = std::hint::black_box(Vec::with_capacity(16));
     assert!(
         allocations() > before,
         "counting allocator is not installed"
     );
-    assert_eq!(v.len(), 16);
+    assert_eq!(v.capacity(), 16);
 }
