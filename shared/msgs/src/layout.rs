@@ -4,7 +4,8 @@ use core::mem::{align_of, size_of};
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{
-    ActuatorCommand, ControllerStatus, Disturbance, Header, Heartbeat, SensorSample, StateEstimate,
+    ActuatorCommand, ControllerStatus, Disturbance, Header, Heartbeat, MotionCommand, Plan,
+    PlanRequest, SensorSample, StateEstimate,
 };
 
 /// Version of the wire layout. Bump it on any change to a field, its type or its order in any
@@ -50,6 +51,9 @@ impl_wire_message! {
     Disturbance => "aerobot::Disturbance",
     ControllerStatus => "aerobot::ControllerStatus",
     Heartbeat => "aerobot::Heartbeat",
+    MotionCommand => "aerobot::MotionCommand",
+    PlanRequest => "aerobot::PlanRequest",
+    Plan => "aerobot::Plan",
 }
 
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
@@ -86,7 +90,10 @@ pub const fn layout_hash() -> u64 {
     h = fnv_type::<ActuatorCommand>(h);
     h = fnv_type::<Disturbance>(h);
     h = fnv_type::<ControllerStatus>(h);
-    fnv_type::<Heartbeat>(h)
+    h = fnv_type::<Heartbeat>(h);
+    h = fnv_type::<MotionCommand>(h);
+    h = fnv_type::<PlanRequest>(h);
+    fnv_type::<Plan>(h)
 }
 
 #[cfg(test)]

@@ -28,6 +28,7 @@ mod estimate;
 mod header;
 mod heartbeat;
 mod layout;
+mod plan;
 mod sensor;
 pub mod topics;
 
@@ -41,6 +42,10 @@ pub use estimate::{StateEstimate, estimate_flags};
 pub use header::Header;
 pub use heartbeat::{Heartbeat, ProcessId, ProcessState};
 pub use layout::{LAYOUT_VERSION, WireMessage, layout_hash};
+pub use plan::{
+    MotionCommand, MotionMethod, MotionTarget, PLAN_COEFFS, PLAN_JOINTS, PLAN_MAX_SEGMENTS,
+    PLAN_MESSAGE_LEN, Plan, PlanKind, PlanRequest, PlanStatus, ProfileName,
+};
 pub use sensor::{AppliedDisturbance, SensorSample, contact_flags, sensor_status};
 
 /// Number of generalised position coordinates (`q`).

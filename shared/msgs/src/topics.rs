@@ -17,12 +17,14 @@ pub const HEARTBEAT: &str = "aerobot/heartbeat";
 pub const PLAN_REQUEST: &str = "aerobot/plan_request";
 /// Plans (sample type defined in a later issue).
 pub const PLAN: &str = "aerobot/plan";
+/// `aerobot-ctl` → controller: [`crate::MotionCommand`].
+pub const MOTION: &str = "aerobot/motion";
 
 /// Suffix of the event service paired with every publish-subscribe topic.
 pub const EVENT_SUFFIX: &str = "/event";
 
 /// Every topic name, for tools that list or clean up services.
-pub const ALL: [&str; 8] = [
+pub const ALL: [&str; 9] = [
     SENSOR,
     ESTIMATE,
     COMMAND,
@@ -31,4 +33,5 @@ pub const ALL: [&str; 8] = [
     HEARTBEAT,
     PLAN_REQUEST,
     PLAN,
+    MOTION,
 ];
