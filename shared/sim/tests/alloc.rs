@@ -1,0 +1,86 @@
+//! `Simulator::step` allocates nothing after construction: a counting global allocator checks
+//! it over contact, slip, lift-off, flight and error paths.
+#![allow(clippy::unwrap_used)] // tests may unwrap
+mod common;
+use aerobot_sim::{ExternalForce, SimConfig};
+use common::*;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: defers to the system allocator; only counts calls on the current thread.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+#[test]
+fn stepping_does_not_allocate() {
+    let (q_ref, tau_ff, _) = sitting();
+    let mut lifted = q_ref;
+    lifted[1] += 0.02;
+    let mut sim = simulator(SimConfig::default(), &lifted);
+    let hip = sim.frame_id("torso").unwrap();
+    let before = allocations();
+    let (mut flight, mut contact, mut slipped, mut castor_off) = (0, 0, false, false);
+    for k in 0..900 {
+        let tau = pd(&tau_ff, &q_ref, sim.q(), sim.v());
+        // Drop, rest, a backward push that slips the wheel, a forward one that lifts the castor.
+        let force = match k {
+            300..450 => [-160.0, 0.0],
+            600..750 => [220.0, 0.0],
+            _ => [0.0, 0.0],
+        };
+        let push = [ExternalForce {
+            frame: hip,
+            point: [0.05, 0.1],
+            force,
+        }];
+        let out = sim.step(&tau, &push).unwrap();
+        flight += out.free_substeps;
+        contact += 4 - out.free_substeps;
+        slipped |= out.contact.wheel_slipping;
+        castor_off |= out.contact.wheel && !out.contact.castor;
+        let _ = sim.frame_point(hip, [0.05, 0.1]);
+    }
+    assert!(sim.step(&[f64::NAN; 6], &[]).is_err());
+    let bad = [ExternalForce {
+        frame: 999,
+        ..ExternalForce::default()
+    }];
+    assert!(sim.step(&tau_ff, &bad).is_err());
+    let allocated = allocations() - before;
+    assert_eq!(allocated, 0, "step allocated {allocated} times");
+    // The counter does see allocations.
+    let probe: Vec<u8> = Vec::with_capacity(8);
+    drop(std::hint::black_box(probe));
+    assert_eq!(allocations() - before, 1);
+    assert!(
+        flight > 100 && contact > 1000 && slipped && castor_off,
+        "{flight} {contact} {slipped} {castor_off}"
+    );
+}
