@@ -48,8 +48,10 @@ pub struct SupervisorSettings {
     pub blend: f64,
     /// Joint PD gains (hold and track-to).
     pub gains: PdGains,
-    /// TSID formulation (paper or improved).
-    pub tsid: TsidSettings,
+    /// TSID formulation of the paper's method.
+    pub tsid_paper: TsidSettings,
+    /// TSID formulation of the improved method (torso and posture tasks).
+    pub tsid_improved: TsidSettings,
 }
 
 impl Default for SupervisorSettings {
@@ -58,7 +60,8 @@ impl Default for SupervisorSettings {
             settle: 0.3,
             blend: 0.02,
             gains: PdGains::PAPER,
-            tsid: TsidSettings::paper(),
+            tsid_paper: TsidSettings::paper(),
+            tsid_improved: TsidSettings::improved(),
         }
     }
 }
@@ -100,7 +103,8 @@ pub struct Supervisor {
     model: Model,
     contacts: ContactModel,
     joint: JointController,
-    tsid: TsidController,
+    tsid_paper: TsidController,
+    tsid_improved: TsidController,
     chain: ClosedChain,
     settings: SupervisorSettings,
     mode: Mode,
@@ -128,7 +132,8 @@ impl Supervisor {
             model: model.clone(),
             contacts: contacts.clone(),
             joint: JointController::new(model, contacts, q_hold, settings.gains)?,
-            tsid: TsidController::new(model, contacts, q_hold, settings.tsid)?,
+            tsid_paper: TsidController::new(model, contacts, q_hold, settings.tsid_paper)?,
+            tsid_improved: TsidController::new(model, contacts, q_hold, settings.tsid_improved)?,
             chain: ClosedChain::new(model, contacts, q_hold),
             settings,
             mode: Mode::Hold,
@@ -174,12 +179,14 @@ impl Supervisor {
     }
 
     /// Starts following `profile` at time `t`; the posture reference moves from `q_start` to
-    /// `q_end` with the profile's height progress.
+    /// `q_end` with the profile's height progress. `improved` selects the TSID with the torso
+    /// and posture tasks.
     pub fn start_com_profile(
         &mut self,
         profile: ComProfile,
         q_start: [f64; NQ],
         q_end: [f64; NQ],
+        improved: bool,
         t: f64,
     ) {
         self.motion = Some(Motion::Com {
@@ -187,6 +194,7 @@ impl Supervisor {
             t0: t,
             q_start,
             q_end,
+            improved,
         });
         self.switch(Mode::TrackCom, t);
     }
@@ -233,6 +241,7 @@ impl Supervisor {
                 t0,
                 q_start,
                 q_end,
+                improved,
             }) => {
                 let tau_rel = t - t0;
                 out.progress = (tau_rel / profile.duration()).clamp(0.0, 1.0);
@@ -261,7 +270,12 @@ impl Supervisor {
                             torso_angle: 0.0,
                             posture,
                         };
-                        let o = self.tsid.update(tau_rel, q, v, &reference);
+                        let tsid = if improved {
+                            &mut self.tsid_improved
+                        } else {
+                            &mut self.tsid_paper
+                        };
+                        let o = tsid.update(tau_rel, q, v, &reference);
                         out.fault = o.path == SolvePath::Fallback;
                         out.tau = o.tau;
                         out.tsid = Some(o);
