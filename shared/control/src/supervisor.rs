@@ -34,6 +34,7 @@ enum Motion {
         t0: f64,
         q_start: [f64; NQ],
         q_end: [f64; NQ],
+        improved: bool,
     },
 }
 
