@@ -1,0 +1,220 @@
+//! `aerobot-ctl stand|sit|height H [--method to|tsid|tsid-improved] [--profile slow|fast]
+//! [--at SIM_SECONDS]`: builds a [`MotionCommand`] and publishes it to the controller.
+
+use aerobot_msgs::{MotionCommand, MotionMethod, MotionTarget, ProfileName, topics};
+use aerobot_transport::{
+    OpenError, PubSubQos, PublishError, PublisherError, Transport, TransportConfig,
+};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::time::{Duration, Instant};
+
+/// Start a motion on the running controller.
+#[derive(Debug, Parser)]
+#[command(name = "aerobot-ctl", version)]
+pub struct Cli {
+    /// The motion.
+    #[command(subcommand)]
+    pub target: Target,
+    /// How to execute it.
+    #[arg(long, value_enum, global = true, default_value_t = Method::To)]
+    pub method: Method,
+    /// COM profile for the TSID methods.
+    #[arg(long, value_enum, global = true, default_value_t = Profile::Slow)]
+    pub profile: Profile,
+    /// Start at this simulated time (s); default: as soon as the controller receives it.
+    #[arg(long, global = true, allow_hyphen_values = true)]
+    pub at: Option<f64>,
+    /// Motion id (echoed in the controller's log).
+    #[arg(long, global = true, default_value_t = 1)]
+    pub id: u32,
+    /// How long to wait for the controller to be listening (s).
+    #[arg(long, global = true, default_value_t = 2.0)]
+    pub connect_timeout: f64,
+}
+
+/// Where to go.
+#[derive(Debug, Clone, Copy, Subcommand)]
+pub enum Target {
+    /// Stand up to the tallest static pose.
+    Stand,
+    /// Sit down to the sitting pose.
+    Sit,
+    /// Go to the most stable pose with the hip at this height (m).
+    Height {
+        /// Hip height (m).
+        height: f64,
+    },
+}
+
+/// Execution method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Method {
+    /// TO joint plan, inverse dynamics + PD.
+    To,
+    /// TSID on a COM profile (the paper's tasks).
+    Tsid,
+    /// TSID with torso and posture tasks.
+    TsidImproved,
+}
+
+/// COM profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Profile {
+    /// Decelerated.
+    Slow,
+    /// Accelerated.
+    Fast,
+}
+
+/// Why no command was sent.
+#[derive(Debug, thiserror::Error)]
+pub enum CtlError {
+    /// A number is out of range.
+    #[error("{what} = {value}: expected {expected}")]
+    Value {
+        /// Argument.
+        what: &'static str,
+        /// Value.
+        value: f64,
+        /// Expectation.
+        expected: &'static str,
+    },
+    /// iceoryx2 set-up.
+    #[error(transparent)]
+    Open(#[from] OpenError),
+    /// Publisher creation.
+    #[error(transparent)]
+    Publisher(#[from] PublisherError),
+    /// Publishing.
+    #[error(transparent)]
+    Publish(#[from] PublishError),
+    /// Nobody listens.
+    #[error(
+        "no controller is listening on {topic} after {timeout_s} s (is aerobot-controller running with the same AEROBOT_IOX_PREFIX?)"
+    )]
+    NoController {
+        /// Topic.
+        topic: &'static str,
+        /// Timeout.
+        timeout_s: f64,
+    },
+}
+
+/// Builds the command (validated).
+pub fn motion_command(cli: &Cli) -> Result<MotionCommand, CtlError> {
+    let (target, height) = match cli.target {
+        Target::Stand => (MotionTarget::Stand, 0.0),
+        Target::Sit => (MotionTarget::Sit, 0.0),
+        Target::Height { height } => {
+            if !(height.is_finite() && height > 0.0 && height < 3.0) {
+                return Err(CtlError::Value {
+                    what: "height",
+                    value: height,
+                    expected: "a finite hip height in (0, 3) m",
+                });
+            }
+            (MotionTarget::Height, height)
+        }
+    };
+    let at_sim_ns = match cli.at {
+        None => 0,
+        Some(at) if at.is_finite() && at >= 0.0 => (at * 1e9).round() as u64,
+        Some(at) => {
+            return Err(CtlError::Value {
+                what: "--at",
+                value: at,
+                expected: "a finite simulated time >= 0 s",
+            });
+        }
+    };
+    Ok(MotionCommand {
+        id: cli.id,
+        target: target.into(),
+        method: match cli.method {
+            Method::To => MotionMethod::To,
+            Method::Tsid => MotionMethod::Tsid,
+            Method::TsidImproved => MotionMethod::TsidImproved,
+        }
+        .into(),
+        profile: match cli.profile {
+            Profile::Slow => ProfileName::Slow,
+            Profile::Fast => ProfileName::Fast,
+        }
+        .into(),
+        height,
+        at_sim_ns,
+        ..MotionCommand::default()
+    })
+}
+
+/// Sends the command; returns a JSON line describing it.
+pub fn run(cli: &Cli) -> Result<String, CtlError> {
+    let cmd = motion_command(cli)?;
+    if !(cli.connect_timeout.is_finite() && cli.connect_timeout > 0.0) {
+        return Err(CtlError::Value {
+            what: "--connect-timeout",
+            value: cli.connect_timeout,
+            expected: "a finite time > 0 s",
+        });
+    }
+    let transport = Transport::open(&TransportConfig::new("ctl"))?;
+    let qos = PubSubQos {
+        subscriber_max_buffer_size: 64,
+        ..PubSubQos::default()
+    };
+    let mut publisher = transport.publisher::<MotionCommand>(topics::MOTION, &qos)?;
+    let deadline = Instant::now() + Duration::from_secs_f64(cli.connect_timeout);
+    while publisher.subscriber_count() == 0 {
+        if Instant::now() >= deadline {
+            return Err(CtlError::NoController {
+                topic: topics::MOTION,
+                timeout_s: cli.connect_timeout,
+            });
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    publisher.publish(&cmd)?;
+    Ok(format!(
+        "{{\"sent\": \"motion\", \"id\": {}, \"target\": {:?}, \"method\": {:?}, \"profile\": {:?}, \"height\": {}, \"at_s\": {}}}",
+        cmd.id,
+        format!("{:?}", cli.target).to_lowercase(),
+        format!("{:?}", cli.method).to_lowercase(),
+        format!("{:?}", cli.profile).to_lowercase(),
+        cmd.height,
+        cmd.at_sim_ns as f64 * 1e-9
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<MotionCommand, String> {
+        let cli = Cli::try_parse_from(args).map_err(|e| e.to_string())?;
+        motion_command(&cli).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn builds_commands_and_rejects_bad_values() {
+        let c = parse(&[
+            "aerobot-ctl",
+            "stand",
+            "--method",
+            "tsid",
+            "--profile",
+            "fast",
+            "--at",
+            "1.5",
+        ])
+        .unwrap();
+        assert_eq!(c.target, u32::from(MotionTarget::Stand));
+        assert_eq!(c.method, u32::from(MotionMethod::Tsid));
+        assert_eq!(c.profile, u32::from(ProfileName::Fast));
+        assert_eq!(c.at_sim_ns, 1_500_000_000);
+        let e = parse(&["aerobot-ctl", "height", "NaN"]).unwrap_err();
+        assert!(e.contains("height = NaN"), "{e}");
+        let e = parse(&["aerobot-ctl", "sit", "--at=-1"]).unwrap_err();
+        assert!(e.contains("--at = -1"), "{e}");
+        assert!(parse(&["aerobot-ctl", "jump"]).is_err());
+    }
+}
