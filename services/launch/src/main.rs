@@ -1,0 +1,115 @@
+//! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime]`: one scenario, end to end.
+//! `aerobot-launch check SCENARIO.toml`: validate only.
+use aerobot_launch::scenario::Scenario;
+use aerobot_launch::{LaunchOptions, install_signal_handlers, run};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "aerobot-launch",
+    version,
+    about = "Runs an Aerobot scenario with the whole process set"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Run a scenario.
+    Run {
+        /// Scenario file (launch/scenarios/*.toml).
+        scenario: PathBuf,
+        /// Output folder (the run writes OUT/<name>/).
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Folder of the aerobot-* binaries (default: this binary's folder).
+        #[arg(long)]
+        bin_dir: Option<PathBuf>,
+        /// Robot description.
+        #[arg(long, default_value = "launch/aerobot.urdf")]
+        urdf: PathBuf,
+        /// Wall-clock 1 kHz instead of the scenario's clock.
+        #[arg(long)]
+        realtime: bool,
+        /// Wall-time limit of the run (s).
+        #[arg(long)]
+        timeout: Option<f64>,
+    },
+    /// Validate a scenario without starting anything.
+    Check {
+        /// Scenario file.
+        scenario: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Cmd::Check { scenario } => match Scenario::load(&scenario) {
+            Ok(s) => {
+                println!(
+                    "{}: ok ({} s, {:?}, {} motions, {} pushes)",
+                    scenario.display(),
+                    s.duration,
+                    s.clock,
+                    s.motion.len(),
+                    s.push.len()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("aerobot-launch: error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Run {
+            scenario,
+            out,
+            bin_dir,
+            urdf,
+            realtime,
+            timeout,
+        } => {
+            install_signal_handlers();
+            let bin_dir = bin_dir
+                .or_else(|| {
+                    std::env::current_exe()
+                        .ok()
+                        .and_then(|p| p.parent().map(|d| d.to_path_buf()))
+                })
+                .unwrap_or_else(|| PathBuf::from("target/release"));
+            let opts = LaunchOptions {
+                scenario,
+                out,
+                bin_dir,
+                urdf,
+                realtime,
+                timeout,
+            };
+            match run(&opts) {
+                Ok(report) => {
+                    println!(
+                        "{{\"run\": \"{}\", \"recording\": \"{}\", \"wall_s\": {:.2}, \"recorder\": {}}}",
+                        report.dir.display(),
+                        report.recording.display(),
+                        report.wall_s,
+                        report
+                            .recorder_summary
+                            .as_deref()
+                            .map(str::trim)
+                            .unwrap_or("null")
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("aerobot-launch: error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+    }
+}
