@@ -271,12 +271,13 @@ impl Simulator {
             };
             saturated[k] = tau_applied[k] != tau[k];
         }
-        let (q0, v0, mode0, ref0, stale0) = (
+        let (q0, v0, mode0, ref0, stale0, impulse0) = (
             self.q,
             self.v,
             self.mode,
             self.rolling_ref,
             self.rolling_ref_stale,
+            self.last_impulse,
         );
         let mut sums = StepSums::default();
         let h = self.config.substep();
@@ -303,6 +304,7 @@ impl Simulator {
             self.mode = mode0;
             self.rolling_ref = ref0;
             self.rolling_ref_stale = stale0;
+            self.last_impulse = impulse0;
             self.kinematics_current = false;
             return Err(e);
         }

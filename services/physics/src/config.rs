@@ -1,0 +1,278 @@
+//! Command line and the validated run configuration.
+
+use crate::pose::StartPose;
+use aerobot_runtime::{DEFAULT_URDF, RtConfig};
+use aerobot_sim::MAX_SUBSTEPS;
+use aerobot_transport::TransportConfig;
+use clap::{Parser, ValueEnum};
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// iceoryx2 node name of the physics process.
+pub const NODE_NAME: &str = "physics";
+
+/// How simulated time relates to the wall clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ClockMode {
+    /// One tick per period of the wall clock (absolute-time sleeps); a command that is not
+    /// there within `--command-timeout-ms` is replaced by the last one and counted as missed.
+    Realtime,
+    /// As fast as the loop closes: publish sensor k, wait for the command answering k, step.
+    /// Deterministic.
+    Lockstep,
+}
+
+/// `aerobot-physics`: Aerobot's planar physics. Publishes `SensorSample` on `aerobot/sensor`
+/// every tick, applies `ActuatorCommand` (`aerobot/command`) and `Disturbance`
+/// (`aerobot/disturbance`).
+#[derive(Debug, Clone, Parser)]
+#[command(name = "aerobot-physics", version, about)]
+pub struct Args {
+    /// Robot description (checked against the sensor-sample layout at start-up).
+    #[arg(long, default_value = DEFAULT_URDF)]
+    pub urdf: PathBuf,
+    /// Clock: `realtime` (wall-clock paced) or `lockstep` (waits for each command).
+    #[arg(long, value_enum, default_value_t = ClockMode::Lockstep)]
+    pub clock: ClockMode,
+    /// Tick rate (Hz): one sensor sample and one simulator step per tick.
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate_hz: f64,
+    /// Integration substeps per tick.
+    #[arg(long, default_value_t = 4)]
+    pub substeps: usize,
+    /// Simulated time to run (s); the process publishes the final state and exits 0. Default:
+    /// until SIGINT/SIGTERM.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Start configuration: `sitting` or a JSON file `{"q": [9 numbers]}`.
+    #[arg(long, default_value = "sitting")]
+    pub start_pose: String,
+    /// Realtime: how long after publishing a sensor sample its command may arrive (ms).
+    /// Default: 80 % of the period.
+    #[arg(long)]
+    pub command_timeout_ms: Option<f64>,
+    /// Lockstep: how long to wait for a command before giving up with an error (ms).
+    #[arg(long, default_value_t = 2000)]
+    pub lockstep_timeout_ms: u64,
+    /// iceoryx2 config file (default: $AEROBOT_IOX_CONFIG, else the built-in launch/iceoryx2.toml).
+    #[arg(long)]
+    pub iceoryx_config: Option<PathBuf>,
+    /// iceoryx2 prefix (default: $AEROBOT_IOX_PREFIX, else the config's).
+    #[arg(long)]
+    pub iceoryx_prefix: Option<String>,
+    /// iceoryx2 root directory (default: $AEROBOT_IOX_ROOT, else the config's).
+    #[arg(long)]
+    pub iceoryx_root: Option<PathBuf>,
+    /// Pin the process to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Run under SCHED_FIFO at this priority (1..=99).
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+    pub fifo_priority: Option<i32>,
+    /// Lock all memory (mlockall).
+    #[arg(long)]
+    pub lock_memory: bool,
+    /// Write this file once the ports are open (for a launcher's readiness check).
+    #[arg(long)]
+    pub ready_file: Option<PathBuf>,
+    /// Before the first tick, wait until this file exists (a launcher's "go").
+    #[arg(long)]
+    pub start_file: Option<PathBuf>,
+}
+
+/// Everything [`crate::run`] needs, validated.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// URDF file.
+    pub urdf: PathBuf,
+    /// Clock mode.
+    pub clock: ClockMode,
+    /// Tick period (ns); the simulator's `dt` is exactly this.
+    pub period_ns: u64,
+    /// Substeps per tick.
+    pub substeps: usize,
+    /// Ticks to run (`None`: until a stop signal).
+    pub ticks: Option<u64>,
+    /// Start configuration.
+    pub start_pose: StartPose,
+    /// Realtime: command deadline after the sensor sample.
+    pub command_timeout: Duration,
+    /// Lockstep: longest wait for a command.
+    pub lockstep_timeout: Duration,
+    /// Transport options.
+    pub transport: TransportConfig,
+    /// Real-time options.
+    pub rt: RtConfig,
+    /// Readiness file written once the ports are open.
+    pub ready_file: Option<PathBuf>,
+    /// File whose appearance starts the first tick.
+    pub start_file: Option<PathBuf>,
+}
+
+/// An invalid command-line value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// `--rate-hz` out of range.
+    #[error("--rate-hz {0}: expected a finite rate in [1, 20000] Hz")]
+    Rate(f64),
+    /// `--substeps` out of range.
+    #[error("--substeps {0}: expected 1..={MAX_SUBSTEPS}")]
+    Substeps(usize),
+    /// `--duration` invalid.
+    #[error("--duration {0}: expected a finite number of seconds >= 0")]
+    Duration(f64),
+    /// `--command-timeout-ms` invalid.
+    #[error(
+        "--command-timeout-ms {value}: expected a value in (0, {period_ms}] ms (at most one period)"
+    )]
+    CommandTimeout {
+        /// The value.
+        value: f64,
+        /// The period (ms).
+        period_ms: f64,
+    },
+    /// `--lockstep-timeout-ms 0`.
+    #[error("--lockstep-timeout-ms 0: expected > 0")]
+    LockstepTimeout,
+}
+
+impl RunConfig {
+    /// Validates `args`.
+    pub fn from_args(args: &Args) -> Result<RunConfig, ConfigError> {
+        if !(args.rate_hz.is_finite() && (1.0..=20_000.0).contains(&args.rate_hz)) {
+            return Err(ConfigError::Rate(args.rate_hz));
+        }
+        let period_ns = (1e9 / args.rate_hz).round() as u64;
+        if !(1..=MAX_SUBSTEPS).contains(&args.substeps) {
+            return Err(ConfigError::Substeps(args.substeps));
+        }
+        let ticks = match args.duration {
+            None => None,
+            Some(d) if d.is_finite() && d >= 0.0 => {
+                Some((d * 1e9 / period_ns as f64).round() as u64)
+            }
+            Some(d) => return Err(ConfigError::Duration(d)),
+        };
+        let period_ms = period_ns as f64 * 1e-6;
+        let command_timeout = match args.command_timeout_ms {
+            None => Duration::from_nanos(period_ns * 4 / 5),
+            Some(ms) if ms > 0.0 && ms <= period_ms => Duration::from_secs_f64(ms * 1e-3),
+            Some(value) => return Err(ConfigError::CommandTimeout { value, period_ms }),
+        };
+        if args.lockstep_timeout_ms == 0 {
+            return Err(ConfigError::LockstepTimeout);
+        }
+        let mut transport = TransportConfig::new(NODE_NAME);
+        if let Some(f) = &args.iceoryx_config {
+            transport = transport.with_config_file(f);
+        }
+        if let Some(p) = &args.iceoryx_prefix {
+            transport = transport.with_prefix(p);
+        }
+        if let Some(r) = &args.iceoryx_root {
+            transport = transport.with_root_path(r);
+        }
+        Ok(RunConfig {
+            urdf: args.urdf.clone(),
+            clock: args.clock,
+            period_ns,
+            substeps: args.substeps,
+            ticks,
+            start_pose: StartPose::parse(&args.start_pose),
+            command_timeout,
+            lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
+            transport,
+            rt: RtConfig {
+                cpu: args.cpu,
+                fifo_priority: args.fifo_priority,
+                lock_memory: args.lock_memory,
+            },
+            ready_file: args.ready_file.clone(),
+            start_file: args.start_file.clone(),
+        })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn parse(extra: &[&str]) -> Result<RunConfig, ConfigError> {
+        let mut argv = vec!["aerobot-physics"];
+        argv.extend_from_slice(extra);
+        RunConfig::from_args(&Args::try_parse_from(argv).unwrap())
+    }
+
+    #[test]
+    fn defaults() {
+        let c = parse(&[]).unwrap();
+        assert_eq!(c.period_ns, 1_000_000);
+        assert_eq!(c.clock, ClockMode::Lockstep);
+        assert_eq!(c.substeps, 4);
+        assert_eq!(c.ticks, None);
+        assert_eq!(c.command_timeout, Duration::from_micros(800));
+        assert_eq!(c.start_pose, StartPose::Sitting);
+        assert_eq!(c.urdf, PathBuf::from("launch/aerobot.urdf"));
+        assert_eq!(c.transport.node_name, NODE_NAME);
+    }
+
+    #[test]
+    fn every_option() {
+        let c = parse(&[
+            "--clock",
+            "realtime",
+            "--rate-hz",
+            "500",
+            "--substeps",
+            "8",
+            "--duration",
+            "1.5",
+            "--start-pose",
+            "pose.json",
+            "--command-timeout-ms",
+            "1.5",
+            "--iceoryx-prefix",
+            "aerobot_x_",
+            "--cpu",
+            "1",
+            "--fifo-priority",
+            "80",
+            "--lock-memory",
+        ])
+        .unwrap();
+        assert_eq!(c.clock, ClockMode::Realtime);
+        assert_eq!(c.period_ns, 2_000_000);
+        assert_eq!(c.ticks, Some(750));
+        assert_eq!(c.start_pose, StartPose::File("pose.json".into()));
+        assert_eq!(c.command_timeout, Duration::from_micros(1500));
+        assert_eq!(c.transport.prefix.as_deref(), Some("aerobot_x_"));
+        assert_eq!(
+            c.rt,
+            RtConfig {
+                cpu: Some(1),
+                fifo_priority: Some(80),
+                lock_memory: true
+            }
+        );
+    }
+
+    #[test]
+    fn rejects_out_of_range_values_naming_the_option() {
+        assert_eq!(
+            parse(&["--rate-hz", "0"]).unwrap_err(),
+            ConfigError::Rate(0.0)
+        );
+        assert!(parse(&["--rate-hz", "NaN"]).is_err());
+        assert_eq!(
+            parse(&["--substeps", "0"]).unwrap_err(),
+            ConfigError::Substeps(0)
+        );
+        let err = parse(&["--duration=-1"]).unwrap_err();
+        assert!(err.to_string().starts_with("--duration -1"), "{err}");
+        let err = parse(&["--command-timeout-ms", "2"]).unwrap_err();
+        assert!(err.to_string().contains("at most one period"), "{err}");
+        assert!(Args::try_parse_from(["aerobot-physics", "--fifo-priority", "0"]).is_err());
+        assert!(Args::try_parse_from(["aerobot-physics", "--clock", "fast"]).is_err());
+    }
+}

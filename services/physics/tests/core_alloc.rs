@@ -1,0 +1,188 @@
+//! The per-tick logic (`PhysicsCore`: commands, disturbances, step, sensor sample) allocates
+//! nothing after construction — checked with a counting global allocator — and follows the
+//! seq / missed / rejected bookkeeping of the protocol.
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod common;
+
+use aerobot_msgs::{
+    ActuatorCommand, Disturbance, DisturbanceProfile, Header, StartMode, sensor_status,
+};
+use aerobot_physics::{CommandOutcome, CommandReject, PhysicsCore};
+use aerobot_sim::{SimConfig, Simulator};
+use common::*;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: defers to the system allocator; only counts calls on the current thread.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+fn core() -> PhysicsCore {
+    let (model, contacts) = aerobot();
+    let (q, _) = sitting();
+    let sim = Simulator::new(model, contacts, SimConfig::default(), &q).unwrap();
+    PhysicsCore::new(sim, 1_000_000)
+}
+
+fn command(seq: u64, source_seq: u64, tau: [f64; 6]) -> ActuatorCommand {
+    ActuatorCommand {
+        header: Header {
+            seq,
+            source_seq,
+            ..Header::default()
+        },
+        tau,
+        ..ActuatorCommand::default()
+    }
+}
+
+fn push(id: u32, link: &str) -> Disturbance {
+    let mut d = Disturbance {
+        id,
+        profile: DisturbanceProfile::Sine.into(),
+        force: [40.0, 0.0],
+        frequency_hz: 5.0,
+        start: StartMode::AfterReceipt.into(),
+        start_ns: 2_000_000,
+        duration_ns: 100_000_000,
+        ..Disturbance::default()
+    };
+    d.set_link_name(link).unwrap();
+    d
+}
+
+#[test]
+fn ticks_do_not_allocate() {
+    let (_, tau) = sitting();
+    let mut core = core();
+    let good = push(1, "torso");
+    let bad = push(2, "tail");
+    let before = allocations();
+    for k in 0..300u64 {
+        let sample = core.sensor_sample();
+        core.sample_published();
+        assert_eq!(sample.header.seq, k + 1);
+        if k == 10 {
+            core.offer_disturbance(&good).unwrap();
+            assert!(core.offer_disturbance(&bad).is_err());
+        }
+        if k % 7 == 3 {
+            let mut nan = tau;
+            nan[1] = f64::NAN;
+            assert!(core.offer_command(&command(1000 + k, k + 1, nan)).is_err());
+        }
+        // Every 5th tick the answer is missing.
+        if k % 5 != 4 {
+            assert_eq!(
+                core.offer_command(&command(k + 1, k + 1, tau)),
+                Ok(CommandOutcome::Fresh)
+            );
+        }
+        core.step().unwrap();
+    }
+    let allocated = allocations() - before;
+    assert_eq!(allocated, 0, "{allocated} allocations in 300 ticks");
+    assert_eq!(core.missed_commands(), 60);
+    assert_eq!(core.rejected_commands(), 43);
+    assert_eq!(core.rejected_disturbances(), 1);
+    let probe: Vec<u8> = Vec::with_capacity(4);
+    drop(std::hint::black_box(probe));
+    assert_eq!(allocations() - before, 1, "the counter sees allocations");
+}
+
+#[test]
+fn sample_bookkeeping_follows_the_protocol() {
+    let (q0, tau) = sitting();
+    let mut core = core();
+    let s = core.sensor_sample();
+    assert_eq!(
+        (s.header.seq, s.header.sim_time_ns, s.header.source_seq),
+        (1, 0, 0)
+    );
+    assert_eq!(s.q, q0);
+    // No answer: the step runs with zero torque and is counted as missed.
+    core.step().unwrap();
+    let s = core.sensor_sample();
+    assert_eq!((s.header.seq, s.header.sim_time_ns), (2, 1_000_000));
+    assert_eq!(s.tau_applied, [0.0; 6]);
+    assert_eq!(s.missed_commands, 1);
+    assert_ne!(s.status_flags & sensor_status::COMMAND_MISSING, 0);
+    // A stale answer (to sample 1) updates the torques but is not this tick's answer.
+    assert_eq!(
+        core.offer_command(&command(1, 1, tau)),
+        Ok(CommandOutcome::Stale)
+    );
+    assert!(!core.has_fresh_command());
+    core.step().unwrap();
+    let s = core.sensor_sample();
+    assert_eq!(s.tau_applied, tau);
+    assert_eq!(s.header.source_seq, 1);
+    assert_eq!(s.missed_commands, 2);
+    // A command for a future sample, and one with an unknown mode, are rejected.
+    assert!(matches!(
+        core.offer_command(&command(2, 9, tau)),
+        Err(CommandReject::FutureSource {
+            source_seq: 9,
+            newest: 3,
+            ..
+        })
+    ));
+    let mut bad_mode = command(3, 3, tau);
+    bad_mode.mode = 17;
+    let err = core.offer_command(&bad_mode).unwrap_err();
+    assert!(err.to_string().contains("`mode`"), "{err}");
+    assert_ne!(
+        core.sensor_sample().status_flags & sensor_status::COMMAND_REJECTED,
+        0
+    );
+    core.sample_published();
+    assert_eq!(
+        core.sensor_sample().status_flags & sensor_status::COMMAND_REJECTED,
+        0
+    );
+    // The fresh answer drives the step; the sample after it names it.
+    assert_eq!(
+        core.offer_command(&command(4, 3, tau)),
+        Ok(CommandOutcome::Fresh)
+    );
+    core.step().unwrap();
+    let s = core.sensor_sample();
+    assert_eq!(
+        (
+            s.header.seq,
+            s.header.source_seq,
+            s.missed_commands,
+            s.rejected_commands
+        ),
+        (4, 4, 2, 2)
+    );
+    assert_eq!(s.status_flags & sensor_status::COMMAND_MISSING, 0);
+}

@@ -1,0 +1,280 @@
+//! The physics process in-process: `run` in a thread, a fake controller (and disturbance
+//! injector) in another, over iceoryx2 with a unique prefix.
+#![allow(clippy::unwrap_used)] // tests may unwrap
+
+mod common;
+
+use aerobot_msgs::{
+    ActuatorCommand, Disturbance, DisturbanceProfile, Header, SensorSample, StartMode,
+    contact_flags, sensor_status, topics,
+};
+use aerobot_physics::{RunEnd, RunError, run};
+use aerobot_transport::{Transport, TransportConfig, WaitStrategy};
+use common::*;
+use std::time::{Duration, Instant};
+
+/// A controller answering every sensor sample with the static torques + a joint PD, until it
+/// sees sample `last_seq`. With `push` it sends that disturbance (and one on an unknown link)
+/// when it sees sample 1, before answering. Returns every sample received.
+fn fake_controller(prefix: &str, last_seq: u64, push: Option<Disturbance>) -> Vec<SensorSample> {
+    let (q_ref, tau_ff) = sitting();
+    let t = Transport::open(&TransportConfig::new("fake_controller").with_prefix(prefix)).unwrap();
+    let qos = aerobot_physics::run::qos();
+    let mut sensor = t.subscriber::<SensorSample>(topics::SENSOR, &qos).unwrap();
+    let mut command = t
+        .publisher::<ActuatorCommand>(topics::COMMAND, &qos)
+        .unwrap();
+    let mut disturb = t
+        .publisher::<Disturbance>(topics::DISTURBANCE, &qos)
+        .unwrap();
+    let mut samples = Vec::new();
+    let mut seq = 0;
+    loop {
+        let Some(s) = sensor
+            .wait_for(Duration::from_secs(5), WaitStrategy::Block)
+            .unwrap()
+        else {
+            panic!("no sensor sample for 5 s after {} samples", samples.len());
+        };
+        samples.push(s);
+        if s.header.seq == last_seq {
+            return samples;
+        }
+        if s.header.seq == 1
+            && let Some(d) = push
+        {
+            disturb.publish(&d).unwrap();
+            let mut unknown = d;
+            unknown.id = d.id + 1;
+            unknown.set_link_name("tail").unwrap();
+            disturb.publish(&unknown).unwrap();
+        }
+        let mut tau = tau_ff;
+        let kp = [400.0, 1000.0, 3000.0, 2000.0, 300.0, 300.0];
+        let kd = [20.0, 150.0, 80.0, 60.0, 8.0, 8.0];
+        for k in 0..6 {
+            tau[k] += kp[k] * (q_ref[k + 3] - s.q[k + 3]) - kd[k] * s.v[k + 3];
+        }
+        seq += 1;
+        command
+            .publish(&ActuatorCommand {
+                header: Header {
+                    seq,
+                    sim_time_ns: s.header.sim_time_ns,
+                    source_seq: s.header.seq,
+                    wall_ns: 0,
+                },
+                tau,
+                ..ActuatorCommand::default()
+            })
+            .unwrap();
+    }
+}
+
+/// Samples with duplicates (republished while the controller was connecting) removed;
+/// asserts the seqs never go back.
+fn dedup(samples: &[SensorSample]) -> Vec<SensorSample> {
+    let mut out: Vec<SensorSample> = Vec::new();
+    for s in samples {
+        match out.last() {
+            Some(last) if last.header.seq == s.header.seq => {
+                assert_eq!(last.q, s.q, "a republished sample is the same")
+            }
+            Some(last) => assert!(
+                s.header.seq > last.header.seq,
+                "seq went back: {} after {}",
+                s.header.seq,
+                last.header.seq
+            ),
+            None => {}
+        }
+        if out.last().is_none_or(|l| l.header.seq != s.header.seq) {
+            out.push(*s);
+        }
+    }
+    out
+}
+
+#[test]
+fn lockstep_200_ticks_with_a_controller_holds_the_pose() {
+    let prefix = unique_prefix("ls");
+    let config = run_config(&prefix, &["--clock", "lockstep", "--duration", "0.2"]);
+    let physics = std::thread::spawn(move || run(&config));
+    let samples = fake_controller(&prefix, 201, None);
+    let summary = physics.join().unwrap().unwrap();
+    assert_eq!(summary.end, RunEnd::Duration);
+    assert_eq!(summary.steps, 200);
+    assert_eq!(summary.sim_time_ns, 200_000_000);
+    assert_eq!(summary.missed_commands, 0);
+    assert_eq!(summary.rejected_commands, 0);
+
+    let samples = dedup(&samples);
+    let seqs: Vec<u64> = samples.iter().map(|s| s.header.seq).collect();
+    assert_eq!(
+        seqs,
+        (1..=201).collect::<Vec<u64>>(),
+        "every tick published once, in order"
+    );
+    let (q0, tau_static) = sitting();
+    for (k, s) in samples.iter().enumerate() {
+        assert_eq!(s.header.sim_time_ns, k as u64 * 1_000_000);
+        assert!(s.header.wall_ns > 0);
+        assert_eq!(s.missed_commands, 0);
+        assert_eq!(s.status_flags & sensor_status::COMMAND_MISSING, 0);
+        if k > 0 {
+            // The command that answered the previous sample (the controller's seq k).
+            assert_eq!(s.header.source_seq, k as u64);
+            let both = contact_flags::WHEEL_IN_CONTACT | contact_flags::CASTOR_IN_CONTACT;
+            assert_eq!(s.contact_flags, both, "sample {}", s.header.seq);
+            let weight = s.contact_force[0] + s.contact_force[2];
+            assert!(
+                (weight - 46.8 * 9.81).abs() < 1e-6,
+                "normal forces carry the weight: {weight}"
+            );
+        }
+    }
+    let last = samples.last().unwrap();
+    for (i, (q, q0)) in last.q.iter().zip(q0).enumerate() {
+        assert!((q - q0).abs() < 1e-9, "q[{i}] moved: {q} vs {q0}");
+    }
+    for (tau, tau_static) in last.tau_applied.iter().zip(tau_static) {
+        assert!((tau - tau_static).abs() < 1e-6, "{tau} vs {tau_static}");
+    }
+    finish(&prefix);
+}
+
+#[test]
+fn disturbances_act_in_their_window_and_unknown_links_are_rejected() {
+    let prefix = unique_prefix("ds");
+    let config = run_config(&prefix, &["--clock", "lockstep", "--duration", "0.2"]);
+    let mut push = Disturbance {
+        id: 7,
+        profile: DisturbanceProfile::Step.into(),
+        point: [0.0, 0.0],
+        force: [25.0, 0.0],
+        start: StartMode::AtSimTime.into(),
+        start_ns: 50_000_000,
+        duration_ns: 100_000_000,
+        ..Disturbance::default()
+    };
+    push.set_link_name("torso").unwrap();
+    let physics = std::thread::spawn(move || run(&config));
+    let samples = dedup(&fake_controller(&prefix, 201, Some(push)));
+    let summary = physics.join().unwrap().unwrap();
+    assert_eq!(
+        summary.rejected_disturbances, 1,
+        "the 'tail' link is unknown"
+    );
+    // Where the torso origin (the hip) is in the sitting pose.
+    let (model, _) = aerobot();
+    let mut data = aerobot_model::Data::new(&model);
+    aerobot_model::forward_kinematics(&model, &mut data, &sitting().0);
+    let hip = data.o_m_f[model.frame_id("torso").unwrap()].translation;
+    // Sample k reports the step that started at (k - 2) ms.
+    for s in &samples {
+        let started_ms = s.header.seq as i64 - 2;
+        let acting = (50..150).contains(&started_ms);
+        let d = s.disturbance;
+        assert_eq!(d.active == 1, acting, "sample {}: {d:?}", s.header.seq);
+        if acting {
+            assert_eq!(d.id, 7);
+            assert_eq!(d.force, [25.0, 0.0]);
+            // At the hip (which the 25 N push moves by well under a centimetre).
+            assert!(
+                (d.point[0] - hip.x).abs() < 0.01 && (d.point[1] - hip.y).abs() < 0.01,
+                "{d:?} vs {hip}"
+            );
+        } else {
+            assert_eq!(d, Default::default());
+        }
+    }
+    // The push moved the robot forward a little, then the PD brought it back toward rest.
+    let moved = samples
+        .iter()
+        .map(|s| (s.q[0] - samples[0].q[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 1e-5, "the push did nothing: {moved}");
+    finish(&prefix);
+}
+
+#[test]
+fn lockstep_without_a_controller_fails_naming_the_peer() {
+    let prefix = unique_prefix("to");
+    let config = run_config(
+        &prefix,
+        &["--clock", "lockstep", "--lockstep-timeout-ms", "300"],
+    );
+    let start = Instant::now();
+    let err = run(&config).unwrap_err();
+    assert!(start.elapsed() >= Duration::from_millis(300));
+    assert!(matches!(err, RunError::PeerTimeout { seq: 1, .. }), "{err}");
+    let text = err.to_string();
+    assert!(
+        text.contains("aerobot/command") && text.contains("controller"),
+        "{text}"
+    );
+    finish(&prefix);
+}
+
+#[test]
+fn realtime_without_a_controller_counts_every_tick_as_missed() {
+    let prefix = unique_prefix("rt");
+    let config = run_config(&prefix, &["--clock", "realtime", "--duration", "0.05"]);
+    let start = Instant::now();
+    let summary = run(&config).unwrap();
+    let elapsed = start.elapsed();
+    assert_eq!(summary.end, RunEnd::Duration);
+    assert_eq!(summary.steps, 50);
+    assert_eq!(summary.missed_commands, 50);
+    assert!(
+        elapsed >= Duration::from_millis(50),
+        "paced by the wall clock: {elapsed:?}"
+    );
+    assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
+    finish(&prefix);
+}
+
+#[test]
+fn a_urdf_that_does_not_match_the_layout_is_refused() {
+    let prefix = unique_prefix("ul");
+    let text = std::fs::read_to_string(urdf()).unwrap();
+    // Renaming a joint breaks the sample layout.
+    let broken = text.replace("\"thigh_joint\"", "\"knee_joint\"");
+    let path = std::env::temp_dir().join(format!("{prefix}robot.urdf"));
+    std::fs::write(&path, broken).unwrap();
+    let mut config = run_config(&prefix, &[]);
+    config.urdf = path.clone();
+    let err = run(&config).unwrap_err();
+    let _ = std::fs::remove_file(&path);
+    assert!(matches!(err, RunError::Model(_)), "{err}");
+    assert!(err.to_string().contains("thigh_joint"), "{err}");
+    finish(&prefix);
+}
+
+#[test]
+fn writes_the_ready_file_and_waits_for_the_start_file() {
+    let prefix = unique_prefix("rf");
+    let dir = std::env::temp_dir();
+    let ready = dir.join(format!("{prefix}ready"));
+    let go = dir.join(format!("{prefix}go"));
+    let mut config = run_config(&prefix, &["--clock", "realtime", "--duration", "0.01"]);
+    config.ready_file = Some(ready.clone());
+    config.start_file = Some(go.clone());
+    let physics = std::thread::spawn(move || run(&config));
+    let start = Instant::now();
+    while !ready.exists() {
+        assert!(start.elapsed() < Duration::from_secs(10), "no ready file");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(
+        !physics.is_finished(),
+        "physics must wait for the start file"
+    );
+    std::fs::write(&go, b"go\n").unwrap();
+    let summary = physics.join().unwrap().unwrap();
+    assert_eq!(summary.steps, 10);
+    let _ = std::fs::remove_file(&ready);
+    let _ = std::fs::remove_file(&go);
+    finish(&prefix);
+}
