@@ -34,6 +34,7 @@ enum Motion {
         t0: f64,
         q_start: [f64; NQ],
         q_end: [f64; NQ],
+        x_end: f64,
         improved: bool,
     },
 }
@@ -107,6 +108,7 @@ pub struct Supervisor {
     tsid_paper: TsidController,
     tsid_improved: TsidController,
     chain: ClosedChain,
+    data: aerobot_model::Data,
     settings: SupervisorSettings,
     mode: Mode,
     motion: Option<Motion>,
@@ -136,6 +138,7 @@ impl Supervisor {
             tsid_paper: TsidController::new(model, contacts, q_hold, settings.tsid_paper)?,
             tsid_improved: TsidController::new(model, contacts, q_hold, settings.tsid_improved)?,
             chain: ClosedChain::new(model, contacts, q_hold),
+            data: aerobot_model::Data::new(model),
             settings,
             mode: Mode::Hold,
             motion: None,
@@ -190,11 +193,25 @@ impl Supervisor {
         improved: bool,
         t: f64,
     ) {
+        // The end pose's COM x, on the closed chain anchored at the start.
+        let mut q_closed = q_end;
+        self.chain
+            .set_rolling_reference(&self.model, &self.contacts, &q_start);
+        let x_end = match self
+            .chain
+            .solve_position(&self.model, &self.contacts, &mut q_closed)
+        {
+            Ok(()) => {
+                aerobot_model::center_of_mass_position(&self.model, &mut self.data, &q_closed).x
+            }
+            Err(_) => profile.x0(),
+        };
         self.motion = Some(Motion::Com {
             profile,
             t0: t,
             q_start,
             q_end,
+            x_end,
             improved,
         });
         self.switch(Mode::TrackCom, t);
@@ -242,6 +259,7 @@ impl Supervisor {
                 t0,
                 q_start,
                 q_end,
+                x_end,
                 improved,
             }) => {
                 let tau_rel = t - t0;
@@ -262,11 +280,22 @@ impl Supervisor {
                         for i in 0..NQ {
                             posture[i] = q_start[i] + s * (q_end[i] - q_start[i]);
                         }
+                        // The paper holds the horizontal COM at its start (eq. 2c). The improved
+                        // method moves it to the end pose's COM x with the same time scaling as
+                        // the height, so that the wheel is not driven to keep a COM x that the
+                        // end posture does not have.
+                        let (x, xd, xdd) = match (improved, dz.abs() > 1e-9) {
+                            (true, true) => {
+                                let dx = x_end - r.x;
+                                (r.x + s * dx, r.zd / dz * dx, r.zdd / dz * dx)
+                            }
+                            _ => (r.x, r.xd, r.xdd),
+                        };
                         let reference = TsidReference {
                             com: ComReference {
-                                pos: [r.x, r.z],
-                                vel: [r.xd, r.zd],
-                                acc: [r.xdd, r.zdd],
+                                pos: [x, r.z],
+                                vel: [xd, r.zd],
+                                acc: [xdd, r.zdd],
                             },
                             torso_angle: 0.0,
                             posture,
