@@ -1,0 +1,155 @@
+//! Command line of `aerobot-record` (parsed by `main.rs`, run here).
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use aerobot_transport::{OpenError, Transport, TransportConfig};
+use clap::{Parser, Subcommand};
+
+use crate::{ExportError, RecordError, RecordOptions, export_csv, run};
+
+/// iceoryx2 node name of the recorder.
+pub const NODE_NAME: &str = "recorder";
+
+/// `aerobot-record`: record every Aerobot topic to MCAP, export recordings to CSV.
+#[derive(Debug, Parser)]
+#[command(name = "aerobot-record", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Record every topic into an MCAP file until SIGINT/SIGTERM or --duration-s; prints a
+    /// one-line JSON summary and writes it to FILE.summary.json.
+    Run {
+        /// Output MCAP file.
+        #[arg(long, value_name = "FILE.mcap")]
+        out: PathBuf,
+        /// Stop after this many seconds of wall time (> 0).
+        #[arg(long, value_name = "S", value_parser = parse_duration_s)]
+        duration_s: Option<Duration>,
+        /// Created once every topic is subscribed (the launcher waits for it).
+        #[arg(long, value_name = "PATH")]
+        ready_file: Option<PathBuf>,
+    },
+    /// Write one CSV per topic (DIR/sensor.csv, ...) from a recording.
+    Export {
+        /// The recording.
+        #[arg(value_name = "FILE.mcap")]
+        mcap: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, value_name = "DIR")]
+        csv: PathBuf,
+    },
+}
+
+/// Parses `--duration-s`: a finite number of seconds > 0.
+pub fn parse_duration_s(s: &str) -> Result<Duration, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if !v.is_finite() || v <= 0.0 {
+        return Err(format!("{s} s: expected a finite duration > 0"));
+    }
+    Duration::try_from_secs_f64(v).map_err(|e| format!("{s} s: {e}"))
+}
+
+/// Failure of [`execute`].
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The transport could not be opened.
+    #[error(transparent)]
+    Open(#[from] OpenError),
+    /// Recording failed.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+    /// Export failed.
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    /// Printing the summary failed.
+    #[error("cannot write to stdout: {0}")]
+    Stdout(std::io::Error),
+}
+
+/// Runs `cli`, printing its one-line JSON result to `out`.
+pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<(), CliError> {
+    match &cli.command {
+        Command::Run {
+            out: file,
+            duration_s,
+            ready_file,
+        } => {
+            let transport = Transport::open(&TransportConfig::new(NODE_NAME))?;
+            let mut opts = RecordOptions::new(file.clone());
+            opts.duration = *duration_s;
+            opts.ready_file = ready_file.clone();
+            let summary = run(&transport, &opts)?;
+            writeln!(out, "{}", summary.to_json()).map_err(CliError::Stdout)?;
+        }
+        Command::Export { mcap, csv } => {
+            let files = export_csv(mcap, csv)?;
+            let list: Vec<serde_json::Value> = files
+                .iter()
+                .map(|f| {
+                    serde_json::json!({
+                        "topic": f.topic.name(),
+                        "path": f.path.display().to_string(),
+                        "rows": f.rows,
+                    })
+                })
+                .collect();
+            writeln!(out, "{}", serde_json::json!({ "files": list })).map_err(CliError::Stdout)?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn duration_must_be_finite_and_positive() {
+        assert_eq!(parse_duration_s("2.5"), Ok(Duration::from_millis(2500)));
+        for bad in ["0", "-1", "NaN", "inf", "abc", ""] {
+            let err = parse_duration_s(bad).unwrap_err();
+            assert!(
+                err.contains("expected a finite duration > 0") || err.contains("not a number"),
+                "{bad}: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn cli_parses_both_subcommands() {
+        let cli = Cli::try_parse_from([
+            "aerobot-record",
+            "run",
+            "--out",
+            "x.mcap",
+            "--duration-s",
+            "3",
+            "--ready-file",
+            "r",
+        ])
+        .unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(
+            cli.command,
+            Command::Run { duration_s: Some(d), .. } if d == Duration::from_secs(3)
+        ));
+        let cli = Cli::try_parse_from(["aerobot-record", "export", "x.mcap", "--csv", "d"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(cli.command, Command::Export { .. }));
+        assert!(
+            Cli::try_parse_from(["aerobot-record", "run", "--out", "x", "--duration-s", "0"])
+                .is_err()
+        );
+    }
+}

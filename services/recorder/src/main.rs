@@ -1,0 +1,24 @@
+//! `aerobot-record`: records every Aerobot topic to an MCAP file, exports recordings to CSV.
+//!
+//! - `aerobot-record run --out FILE.mcap [--duration-s S] [--ready-file PATH]`
+//! - `aerobot-record export FILE.mcap --csv DIR`
+//!
+//! Exit status: 0 on success and on a requested stop (SIGINT/SIGTERM), 1 on an error (printed
+//! to stderr, naming the file), 2 on a command-line error.
+
+use std::process::ExitCode;
+
+use aerobot_recorder::cli::{Cli, execute};
+use clap::Parser;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    aerobot_runtime::init_tracing();
+    match execute(&cli, &mut std::io::stdout().lock()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("aerobot-record: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

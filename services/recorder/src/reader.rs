@@ -1,0 +1,214 @@
+//! [`read_recording`]: an MCAP file written by `aerobot-record` → typed samples.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use aerobot_msgs::{
+    ActuatorCommand, ControllerStatus, Disturbance, Heartbeat, MotionCommand, Plan, PlanRequest,
+    SensorSample, StateEstimate,
+};
+
+use crate::codec::{FieldError, JsonField};
+use crate::messages::Topic;
+use crate::writer::MESSAGE_ENCODING;
+
+/// Every sample of a recording, per topic, in the order they were recorded (the order the
+/// recorder received them; within a topic that is publication order).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Recording {
+    /// `aerobot/sensor`: physics, one per tick.
+    pub sensor: Vec<SensorSample>,
+    /// `aerobot/estimate`: estimator, one per sensor sample.
+    pub estimate: Vec<StateEstimate>,
+    /// `aerobot/command`: controller → physics.
+    pub command: Vec<ActuatorCommand>,
+    /// `aerobot/disturbance`: push requests.
+    pub disturbance: Vec<Disturbance>,
+    /// `aerobot/controller_status`: one per controller tick.
+    pub controller_status: Vec<ControllerStatus>,
+    /// `aerobot/heartbeat`: every process.
+    pub heartbeat: Vec<Heartbeat>,
+    /// `aerobot/plan_request`: controller → planner.
+    pub plan_request: Vec<PlanRequest>,
+    /// `aerobot/plan`: planner → controller.
+    pub plan: Vec<Plan>,
+    /// `aerobot/motion`: `aerobot-ctl` → controller.
+    pub motion: Vec<MotionCommand>,
+    /// Messages on channels this build does not know (channel topic → count); they are
+    /// skipped, not decoded.
+    pub skipped: BTreeMap<String, u64>,
+}
+
+impl Recording {
+    /// Number of samples of `topic`.
+    pub fn len(&self, topic: Topic) -> usize {
+        match topic {
+            Topic::Sensor => self.sensor.len(),
+            Topic::Estimate => self.estimate.len(),
+            Topic::Command => self.command.len(),
+            Topic::Disturbance => self.disturbance.len(),
+            Topic::ControllerStatus => self.controller_status.len(),
+            Topic::Heartbeat => self.heartbeat.len(),
+            Topic::PlanRequest => self.plan_request.len(),
+            Topic::Plan => self.plan.len(),
+            Topic::Motion => self.motion.len(),
+        }
+    }
+
+    /// Total number of decoded samples.
+    pub fn total(&self) -> usize {
+        Topic::ALL.iter().map(|&t| self.len(t)).sum()
+    }
+
+    /// Calls `f` with the CSV cells of every sample of `topic`, in order (one call per row;
+    /// the cells match [`Topic::csv_columns`]).
+    pub fn for_each_row(&self, topic: Topic, mut f: impl FnMut(&[String])) {
+        fn rows<T: JsonField>(samples: &[T], f: &mut impl FnMut(&[String])) {
+            let mut cells = Vec::new();
+            for s in samples {
+                cells.clear();
+                s.cells(&mut cells);
+                f(&cells);
+            }
+        }
+        match topic {
+            Topic::Sensor => rows(&self.sensor, &mut f),
+            Topic::Estimate => rows(&self.estimate, &mut f),
+            Topic::Command => rows(&self.command, &mut f),
+            Topic::Disturbance => rows(&self.disturbance, &mut f),
+            Topic::ControllerStatus => rows(&self.controller_status, &mut f),
+            Topic::Heartbeat => rows(&self.heartbeat, &mut f),
+            Topic::PlanRequest => rows(&self.plan_request, &mut f),
+            Topic::Plan => rows(&self.plan, &mut f),
+            Topic::Motion => rows(&self.motion, &mut f),
+        }
+    }
+}
+
+/// Failure of [`read_recording`].
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    /// The file could not be read.
+    #[error("cannot read recording {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not valid MCAP (bad magic, truncated, CRC mismatch, ...).
+    #[error("{path} is not a valid MCAP file: {source}")]
+    Mcap {
+        /// The file.
+        path: PathBuf,
+        /// The MCAP reader's error.
+        source: mcap::McapError,
+    },
+    /// A known channel uses another message encoding than `json`.
+    #[error("{path}: channel {channel} has message encoding {encoding:?}; expected \"json\"")]
+    Encoding {
+        /// The file.
+        path: PathBuf,
+        /// The channel topic.
+        channel: String,
+        /// Its message encoding.
+        encoding: String,
+    },
+    /// A message body is not JSON.
+    #[error("{path}: message {index} of {channel} is not valid JSON: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The channel topic.
+        channel: &'static str,
+        /// 0-based index of the message within its channel.
+        index: usize,
+        /// serde_json's error.
+        source: serde_json::Error,
+    },
+    /// A message body does not have the sample's fields.
+    #[error("{path}: message {index} of {channel}: {source}")]
+    Field {
+        /// The file.
+        path: PathBuf,
+        /// The channel topic.
+        channel: &'static str,
+        /// 0-based index of the message within its channel.
+        index: usize,
+        /// Which field is wrong.
+        source: FieldError,
+    },
+}
+
+fn push<T: JsonField>(
+    out: &mut Vec<T>,
+    value: &serde_json::Value,
+    path: &Path,
+    topic: Topic,
+) -> Result<(), ReadError> {
+    let sample = T::from_json(value).map_err(|source| ReadError::Field {
+        path: path.to_path_buf(),
+        channel: topic.channel(),
+        index: out.len(),
+        source,
+    })?;
+    out.push(sample);
+    Ok(())
+}
+
+/// Reads a recording written by `aerobot-record run` (or [`crate::RecordingWriter`]) back into
+/// typed samples. The whole file is read into memory and every message is decoded (CRCs are
+/// checked), so a corrupt or foreign file fails with an error naming the file, the channel,
+/// the message index and the field.
+///
+/// Messages on channels other than the nine `/aerobot/...` topics are counted in
+/// [`Recording::skipped`].
+pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
+    let bytes = std::fs::read(path).map_err(|source| ReadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let stream = mcap::MessageStream::new(&bytes).map_err(|source| ReadError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut rec = Recording::default();
+    for message in stream {
+        let message = message.map_err(|source| ReadError::Mcap {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let Some(topic) = Topic::from_channel(&message.channel.topic) else {
+            *rec.skipped
+                .entry(message.channel.topic.clone())
+                .or_insert(0) += 1;
+            continue;
+        };
+        if message.channel.message_encoding != MESSAGE_ENCODING {
+            return Err(ReadError::Encoding {
+                path: path.to_path_buf(),
+                channel: message.channel.topic.clone(),
+                encoding: message.channel.message_encoding.clone(),
+            });
+        }
+        let value: serde_json::Value =
+            serde_json::from_slice(&message.data).map_err(|source| ReadError::Json {
+                path: path.to_path_buf(),
+                channel: topic.channel(),
+                index: rec.len(topic),
+                source,
+            })?;
+        match topic {
+            Topic::Sensor => push(&mut rec.sensor, &value, path, topic)?,
+            Topic::Estimate => push(&mut rec.estimate, &value, path, topic)?,
+            Topic::Command => push(&mut rec.command, &value, path, topic)?,
+            Topic::Disturbance => push(&mut rec.disturbance, &value, path, topic)?,
+            Topic::ControllerStatus => push(&mut rec.controller_status, &value, path, topic)?,
+            Topic::Heartbeat => push(&mut rec.heartbeat, &value, path, topic)?,
+            Topic::PlanRequest => push(&mut rec.plan_request, &value, path, topic)?,
+            Topic::Plan => push(&mut rec.plan, &value, path, topic)?,
+            Topic::Motion => push(&mut rec.motion, &value, path, topic)?,
+        }
+    }
+    Ok(rec)
+}

@@ -1,0 +1,499 @@
+//! The recording process: subscribe to every topic, hand samples to the writer thread, count.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use aerobot_msgs::{
+    ActuatorCommand, ControllerStatus, Disturbance, Heartbeat, MotionCommand, Plan, PlanRequest,
+    ProcessId, ProcessState, SensorSample, StateEstimate,
+};
+use aerobot_transport::{
+    PubSubQos, Publisher, PublisherError, ReceiveError, Subscriber, SubscriberError, Transport,
+    WaitError, WaitStrategy,
+};
+use crossbeam_channel::{Receiver, Sender, TrySendError};
+
+use crate::messages::{Sample, TOPIC_COUNT, Topic, TopicMessage};
+use crate::seq::{GapCounter, TopicStats};
+use crate::writer::{RecordingWriter, WriteError, WriteSummary};
+
+/// Default capacity of the queue between the receiving loop and the writer thread, samples
+/// (≈ 12 MB, 8 s of the four 1 kHz topics).
+pub const CHANNEL_CAPACITY: usize = 32_768;
+/// Longest sleep of the receiving loop when nothing is queued: it blocks on the sensor
+/// topic's listener (woken by every physics tick) for at most this long, then drains every
+/// topic.
+pub const IDLE_WAIT: Duration = Duration::from_millis(1);
+/// Period of the recorder's own [`Heartbeat`].
+pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(100);
+/// Most samples taken from one subscriber per pass, so one busy topic cannot starve the others.
+pub const MAX_BATCH: usize = 1024;
+
+/// Most passes over the subscribers after a stop (each takes what is queued; publishers that
+/// keep publishing cannot hold the recorder up).
+pub const FINAL_DRAIN_PASSES: usize = 8;
+
+/// Subscriber queue the recorder asks for on `topic`, samples: 2048 (2 s at 1 kHz) on the
+/// 1 kHz topics, 64 for plans (≈ 2.9 kB each), 256 elsewhere.
+pub fn recorder_buffer(topic: Topic) -> usize {
+    match topic {
+        Topic::Sensor | Topic::Estimate | Topic::Command | Topic::ControllerStatus => 2048,
+        Topic::Plan => 64,
+        _ => 256,
+    }
+}
+
+/// QoS the recorder opens (or creates) `topic` with: [`PubSubQos::default`] with a
+/// [`recorder_buffer`]-sample subscriber queue.
+///
+/// iceoryx2 fixes a topic's largest subscriber queue when the first process creates it; the
+/// others may ask for less (every Aerobot process asks for the default 4), not more. The
+/// launcher therefore starts the recorder first and waits for its ready file: the recorder
+/// creates every topic with room for its deep queues, and nothing is lost even when it is
+/// descheduled for a while. If a topic already exists with a smaller limit, the recorder falls
+/// back to [`PubSubQos::default`] (warning) and relies on draining every [`IDLE_WAIT`].
+pub fn recorder_qos(topic: Topic) -> PubSubQos {
+    PubSubQos {
+        subscriber_max_buffer_size: recorder_buffer(topic),
+        ..PubSubQos::default()
+    }
+}
+
+/// Options of [`run`].
+#[derive(Debug, Clone)]
+pub struct RecordOptions {
+    /// Output MCAP file (created or truncated; missing directories are created).
+    pub out: PathBuf,
+    /// Stop after this much wall time; `None`: until SIGINT/SIGTERM (or [`Self::stop`]).
+    pub duration: Option<Duration>,
+    /// Created (empty) once every subscriber exists; removed first if it is left over.
+    pub ready_file: Option<PathBuf>,
+    /// Capacity of the queue to the writer thread, samples (≥ 1).
+    pub channel_capacity: usize,
+    /// An additional stop request (tests, embedding): the loop ends once it is `true`.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+impl RecordOptions {
+    /// Record into `out` until stopped, no ready file, [`CHANNEL_CAPACITY`].
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        RecordOptions {
+            out: out.into(),
+            duration: None,
+            ready_file: None,
+            channel_capacity: CHANNEL_CAPACITY,
+            stop: None,
+        }
+    }
+}
+
+/// What a recording run did: per-topic counters and the files written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordSummary {
+    /// The MCAP file.
+    pub file: PathBuf,
+    /// The JSON summary file, [`summary_path`] of `file`.
+    pub summary_file: PathBuf,
+    /// Counters per topic, indexed by [`Topic::index`].
+    pub topics: [TopicStats; TOPIC_COUNT],
+    /// Messages written to the file per topic.
+    pub written: WriteSummary,
+    /// Topics the recorder could only open with the default 4-sample queue (see
+    /// [`recorder_qos`]).
+    pub shallow_topics: Vec<&'static str>,
+}
+
+impl RecordSummary {
+    /// The one-line summary: `{"topics": {"aerobot/sensor": {"received": N, "gaps": G,
+    /// "missing": M, "restarts": R, "dropped": D, "written": W}, ...}, "file": ...,
+    /// "written": total, "shallow_topics": [...]}`.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut topics = serde_json::Map::new();
+        for t in Topic::ALL {
+            let s = &self.topics[t.index()];
+            topics.insert(
+                t.name().to_owned(),
+                serde_json::json!({
+                    "received": s.received,
+                    "gaps": s.gaps,
+                    "missing": s.missing,
+                    "restarts": s.restarts,
+                    "dropped": s.dropped,
+                    "written": self.written.messages[t.index()],
+                }),
+            );
+        }
+        serde_json::json!({
+            "topics": topics,
+            "file": self.file.display().to_string(),
+            "written": self.written.total(),
+            "shallow_topics": self.shallow_topics,
+        })
+    }
+}
+
+/// `FILE.mcap` → `FILE.summary.json` (any other extension is replaced the same way).
+pub fn summary_path(out: &Path) -> PathBuf {
+    out.with_extension("summary.json")
+}
+
+/// Failure of [`run`].
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// `channel_capacity` is 0.
+    #[error("RecordOptions::channel_capacity is 0; expected >= 1")]
+    ZeroCapacity,
+    /// A topic could not be subscribed to.
+    #[error("cannot subscribe: {0}")]
+    Subscribe(#[from] SubscriberError),
+    /// The recorder's heartbeat publisher could not be created.
+    #[error("cannot publish the recorder heartbeat: {0}")]
+    Heartbeat(#[from] PublisherError),
+    /// Receiving from a topic failed.
+    #[error(transparent)]
+    Receive(#[from] ReceiveError),
+    /// Waiting on the sensor topic failed.
+    #[error(transparent)]
+    Wait(WaitError),
+    /// The ready file could not be created (or a stale one removed).
+    #[error("cannot create ready file {path}: {source}")]
+    ReadyFile {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The MCAP file could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// The summary file could not be written.
+    #[error("cannot write summary file {path}: {source}")]
+    Summary {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The writer thread could not be started.
+    #[error("cannot start the MCAP writer thread: {0}")]
+    Spawn(std::io::Error),
+    /// The writer thread panicked (a bug).
+    #[error("the MCAP writer thread for {path} panicked")]
+    WriterPanicked {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
+/// Opens `topic` with [`recorder_qos`], falling back to [`PubSubQos::default`] when the topic
+/// exists with smaller limits. Returns the subscriber and the QoS that worked.
+fn open_subscriber<T: TopicMessage>(
+    transport: &Transport,
+) -> Result<(Subscriber<T>, PubSubQos), SubscriberError> {
+    let topic = T::TOPIC;
+    let deep = recorder_qos(topic);
+    match transport.subscriber::<T>(topic.name(), &deep) {
+        Ok(s) => Ok((s, deep)),
+        Err(first @ SubscriberError::Service { .. }) => {
+            let shallow = PubSubQos::default();
+            let s = transport.subscriber::<T>(topic.name(), &shallow)?;
+            tracing::warn!(
+                topic = topic.name(),
+                error = %first,
+                "topic exists with a smaller subscriber queue; recording it with a {}-sample \
+                 queue (start the recorder before the other processes to lose nothing)",
+                shallow.subscriber_max_buffer_size
+            );
+            Ok((s, shallow))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+struct Subscribers {
+    sensor: Subscriber<SensorSample>,
+    estimate: Subscriber<StateEstimate>,
+    command: Subscriber<ActuatorCommand>,
+    disturbance: Subscriber<Disturbance>,
+    controller_status: Subscriber<ControllerStatus>,
+    heartbeat: Subscriber<Heartbeat>,
+    plan_request: Subscriber<PlanRequest>,
+    plan: Subscriber<Plan>,
+    motion: Subscriber<MotionCommand>,
+    qos: [PubSubQos; TOPIC_COUNT],
+}
+
+impl Subscribers {
+    fn open(transport: &Transport) -> Result<Self, SubscriberError> {
+        let mut qos = [PubSubQos::default(); TOPIC_COUNT];
+        macro_rules! open {
+            ($t:ty) => {{
+                let (s, q) = open_subscriber::<$t>(transport)?;
+                qos[<$t as TopicMessage>::TOPIC.index()] = q;
+                s
+            }};
+        }
+        Ok(Subscribers {
+            sensor: open!(SensorSample),
+            estimate: open!(StateEstimate),
+            command: open!(ActuatorCommand),
+            disturbance: open!(Disturbance),
+            controller_status: open!(ControllerStatus),
+            heartbeat: open!(Heartbeat),
+            plan_request: open!(PlanRequest),
+            plan: open!(Plan),
+            motion: open!(MotionCommand),
+            qos,
+        })
+    }
+
+    fn shallow_topics(&self) -> Vec<&'static str> {
+        Topic::ALL
+            .into_iter()
+            .filter(|t| self.qos[t.index()].subscriber_max_buffer_size < recorder_buffer(*t))
+            .map(Topic::name)
+            .collect()
+    }
+}
+
+/// The receiving side: counters, the queue to the writer, the newest sim time.
+struct Sink {
+    tx: Sender<Sample>,
+    counter: GapCounter,
+    writer_gone: bool,
+    last_sim_time_ns: u64,
+}
+
+impl Sink {
+    fn accept<T: TopicMessage>(&mut self, sample: T, wrap: fn(T) -> Sample) {
+        let topic = T::TOPIC;
+        let h = *sample.header();
+        self.counter.observe(topic, sample.stream_key(), h.seq);
+        if topic == Topic::Sensor {
+            self.last_sim_time_ns = h.sim_time_ns;
+        }
+        match self.tx.try_send(wrap(sample)) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) => self.counter.dropped(topic, 1),
+            Err(TrySendError::Disconnected(_)) => {
+                // The writer thread ended on an I/O error; `run` reports it.
+                self.counter.dropped(topic, 1);
+                self.writer_gone = true;
+            }
+        }
+    }
+
+    /// Takes up to [`MAX_BATCH`] queued samples from `sub`; returns how many.
+    fn drain<T: TopicMessage>(
+        &mut self,
+        sub: &mut Subscriber<T>,
+        wrap: fn(T) -> Sample,
+    ) -> Result<usize, ReceiveError> {
+        let mut n = 0;
+        while n < MAX_BATCH {
+            match sub.try_receive()? {
+                Some(s) => {
+                    self.accept(s, wrap);
+                    n += 1;
+                }
+                None => break,
+            }
+        }
+        Ok(n)
+    }
+
+    fn drain_all(&mut self, subs: &mut Subscribers) -> Result<usize, ReceiveError> {
+        Ok(self.drain(&mut subs.sensor, Sample::Sensor)?
+            + self.drain(&mut subs.estimate, Sample::Estimate)?
+            + self.drain(&mut subs.command, Sample::Command)?
+            + self.drain(&mut subs.disturbance, Sample::Disturbance)?
+            + self.drain(&mut subs.controller_status, Sample::ControllerStatus)?
+            + self.drain(&mut subs.heartbeat, Sample::Heartbeat)?
+            + self.drain(&mut subs.plan_request, Sample::PlanRequest)?
+            + self.drain(&mut subs.plan, |p| Sample::Plan(Box::new(p)))?
+            + self.drain(&mut subs.motion, Sample::Motion)?)
+    }
+}
+
+fn writer_loop(
+    mut writer: RecordingWriter,
+    rx: Receiver<Sample>,
+) -> Result<WriteSummary, WriteError> {
+    while let Ok(sample) = rx.recv() {
+        writer.write(&sample)?;
+    }
+    writer.finish()
+}
+
+fn join_writer(
+    handle: JoinHandle<Result<WriteSummary, WriteError>>,
+    path: &Path,
+) -> Result<WriteSummary, RecordError> {
+    match handle.join() {
+        Ok(result) => Ok(result?),
+        Err(_) => Err(RecordError::WriterPanicked {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+struct HeartbeatTx {
+    publisher: Publisher<Heartbeat>,
+    seq: u64,
+    next: Instant,
+}
+
+impl HeartbeatTx {
+    fn beat(&mut self, sim_time_ns: u64, state: ProcessState) {
+        self.seq += 1;
+        let seq = self.seq;
+        let result = self.publisher.publish_with(|hb| {
+            hb.header.seq = seq;
+            hb.header.sim_time_ns = sim_time_ns;
+            hb.process = ProcessId::Recorder.into();
+            hb.state = state.into();
+        });
+        if let Err(e) = result {
+            tracing::warn!(error = %e, "recorder heartbeat not published");
+        }
+    }
+}
+
+/// Records every topic of `transport`'s iceoryx2 instance into `opts.out` until SIGINT/SIGTERM,
+/// `opts.duration` or `opts.stop`, then drains what is queued, finishes the MCAP file, writes
+/// [`RecordSummary::to_json`] to [`summary_path`] and returns the summary.
+///
+/// The receiving loop never touches the disk: it copies each sample into a bounded queue read
+/// by a writer thread (JSON + MCAP + zstd); a full queue drops the sample and counts it. It
+/// also publishes the recorder's [`Heartbeat`] every [`HEARTBEAT_PERIOD`].
+///
+/// Errors: the output file cannot be created or written ([`RecordError::Write`], naming the
+/// file), subscribing/receiving fails, the ready or summary file cannot be written.
+pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary, RecordError> {
+    if opts.channel_capacity == 0 {
+        return Err(RecordError::ZeroCapacity);
+    }
+    if let Some(ready) = &opts.ready_file {
+        match std::fs::remove_file(ready) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(source) => {
+                return Err(RecordError::ReadyFile {
+                    path: ready.clone(),
+                    source,
+                });
+            }
+        }
+    }
+    let writer = RecordingWriter::create(&opts.out)?;
+    let (tx, rx) = crossbeam_channel::bounded(opts.channel_capacity);
+    let handle = std::thread::Builder::new()
+        .name("mcap-writer".to_owned())
+        .spawn(move || writer_loop(writer, rx))
+        .map_err(RecordError::Spawn)?;
+
+    let mut sink = Sink {
+        tx,
+        counter: GapCounter::new(),
+        writer_gone: false,
+        last_sim_time_ns: 0,
+    };
+    // From here on, errors must still stop the writer thread (drop `sink.tx`) and join it.
+    let outcome = record_loop(transport, opts, &mut sink);
+    let Sink { tx, counter, .. } = sink;
+    drop(tx);
+    let written = join_writer(handle, &opts.out);
+    let shallow_topics = outcome?;
+    let written = written?;
+
+    let summary = RecordSummary {
+        file: opts.out.clone(),
+        summary_file: summary_path(&opts.out),
+        topics: *counter.stats(),
+        written,
+        shallow_topics,
+    };
+    let mut text = summary.to_json().to_string();
+    text.push('\n');
+    std::fs::write(&summary.summary_file, text).map_err(|source| RecordError::Summary {
+        path: summary.summary_file.clone(),
+        source,
+    })?;
+    Ok(summary)
+}
+
+fn record_loop(
+    transport: &Transport,
+    opts: &RecordOptions,
+    sink: &mut Sink,
+) -> Result<Vec<&'static str>, RecordError> {
+    let mut subs = Subscribers::open(transport)?;
+    let hb_qos = subs.qos[Topic::Heartbeat.index()];
+    let start = Instant::now();
+    let mut heartbeat = HeartbeatTx {
+        publisher: transport.publisher::<Heartbeat>(Topic::Heartbeat.name(), &hb_qos)?,
+        seq: 0,
+        next: start,
+    };
+    if let Some(ready) = &opts.ready_file {
+        std::fs::write(ready, b"").map_err(|source| RecordError::ReadyFile {
+            path: ready.clone(),
+            source,
+        })?;
+    }
+    tracing::info!(
+        file = %opts.out.display(),
+        topics = TOPIC_COUNT,
+        "recording"
+    );
+    let deadline = opts.duration.map(|d| start + d);
+    let external_stop = || {
+        opts.stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::Relaxed))
+    };
+
+    loop {
+        let n = sink.drain_all(&mut subs)?;
+        if sink.writer_gone {
+            break;
+        }
+        let now = Instant::now();
+        if now >= heartbeat.next {
+            heartbeat.beat(sink.last_sim_time_ns, ProcessState::Running);
+            heartbeat.next += HEARTBEAT_PERIOD;
+            if heartbeat.next < now {
+                heartbeat.next = now + HEARTBEAT_PERIOD;
+            }
+        }
+        if deadline.is_some_and(|d| now >= d) || external_stop() {
+            break;
+        }
+        if n > 0 {
+            if transport.stop_requested() {
+                break;
+            }
+            continue;
+        }
+        // Nothing queued: sleep until the next physics tick (or IDLE_WAIT).
+        match subs.sensor.wait_for(IDLE_WAIT, WaitStrategy::Block) {
+            Ok(Some(s)) => sink.accept(s, Sample::Sensor),
+            Ok(None) => {}
+            Err(WaitError::Interrupted) => break,
+            Err(WaitError::Receive(e)) => return Err(e.into()),
+            Err(e) => return Err(RecordError::Wait(e)),
+        }
+    }
+    // Whatever arrived before the stop is still written.
+    heartbeat.beat(sink.last_sim_time_ns, ProcessState::Stopping);
+    for _ in 0..FINAL_DRAIN_PASSES {
+        if sink.writer_gone || sink.drain_all(&mut subs)? == 0 {
+            break;
+        }
+    }
+    tracing::info!(file = %opts.out.display(), "recording stopped");
+    Ok(subs.shallow_topics())
+}
