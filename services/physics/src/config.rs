@@ -80,7 +80,7 @@ pub struct Args {
     pub start_file: Option<PathBuf>,
 }
 
-/// Everything [`crate::run`] needs, validated.
+/// Everything [`crate::run()`] needs, validated.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
     /// URDF file.
