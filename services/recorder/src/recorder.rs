@@ -46,18 +46,24 @@ pub fn recorder_buffer(topic: Topic) -> usize {
     }
 }
 
+/// Smaller subscriber queues the recorder falls back to, deepest first, when a topic already
+/// exists with a smaller limit than [`recorder_buffer`] (64 is what the physics process and its
+/// peers use, 4 is [`PubSubQos::default`]).
+pub const FALLBACK_BUFFERS: [usize; 4] = [256, 64, 16, 4];
+
 /// QoS the recorder opens (or creates) `topic` with: [`PubSubQos::default`] with a
-/// [`recorder_buffer`]-sample subscriber queue.
+/// `buffer`-sample subscriber queue.
 ///
 /// iceoryx2 fixes a topic's largest subscriber queue when the first process creates it; the
-/// others may ask for less (every Aerobot process asks for the default 4), not more. The
-/// launcher therefore starts the recorder first and waits for its ready file: the recorder
-/// creates every topic with room for its deep queues, and nothing is lost even when it is
-/// descheduled for a while. If a topic already exists with a smaller limit, the recorder falls
-/// back to [`PubSubQos::default`] (warning) and relies on draining every [`IDLE_WAIT`].
-pub fn recorder_qos(topic: Topic) -> PubSubQos {
+/// others may ask for less, not more. The launcher therefore starts the recorder first and
+/// waits for its ready file: the recorder creates every topic with room for its deep queues
+/// ([`recorder_buffer`]), and nothing is lost even when it is descheduled for a while. If a
+/// topic already exists with a smaller limit, the recorder takes the deepest of
+/// [`FALLBACK_BUFFERS`] it allows (warning, listed in [`RecordSummary::shallow_topics`]) and
+/// relies on draining at least every [`IDLE_WAIT`].
+pub fn recorder_qos(buffer: usize) -> PubSubQos {
     PubSubQos {
-        subscriber_max_buffer_size: recorder_buffer(topic),
+        subscriber_max_buffer_size: buffer,
         ..PubSubQos::default()
     }
 }
@@ -101,14 +107,23 @@ pub struct RecordSummary {
     pub topics: [TopicStats; TOPIC_COUNT],
     /// Messages written to the file per topic.
     pub written: WriteSummary,
-    /// Topics the recorder could only open with the default 4-sample queue (see
-    /// [`recorder_qos`]).
-    pub shallow_topics: Vec<&'static str>,
+    /// Subscriber queue obtained per topic, samples (indexed by [`Topic::index`]).
+    pub queues: [usize; TOPIC_COUNT],
 }
 
 impl RecordSummary {
+    /// Topics whose queue is shallower than [`recorder_buffer`] (they existed before the
+    /// recorder, see [`recorder_qos`]).
+    pub fn shallow_topics(&self) -> Vec<&'static str> {
+        Topic::ALL
+            .into_iter()
+            .filter(|t| self.queues[t.index()] < recorder_buffer(*t))
+            .map(Topic::name)
+            .collect()
+    }
+
     /// The one-line summary: `{"topics": {"aerobot/sensor": {"received": N, "gaps": G,
-    /// "missing": M, "restarts": R, "dropped": D, "written": W}, ...}, "file": ...,
+    /// "missing": M, "restarts": R, "dropped": D, "written": W, "queue": Q}, ...}, "file": ...,
     /// "written": total, "shallow_topics": [...]}`.
     pub fn to_json(&self) -> serde_json::Value {
         let mut topics = serde_json::Map::new();
@@ -123,6 +138,7 @@ impl RecordSummary {
                     "restarts": s.restarts,
                     "dropped": s.dropped,
                     "written": self.written.messages[t.index()],
+                    "queue": self.queues[t.index()],
                 }),
             );
         }
@@ -130,7 +146,7 @@ impl RecordSummary {
             "topics": topics,
             "file": self.file.display().to_string(),
             "written": self.written.total(),
-            "shallow_topics": self.shallow_topics,
+            "shallow_topics": self.shallow_topics(),
         })
     }
 }
@@ -188,29 +204,37 @@ pub enum RecordError {
     },
 }
 
-/// Opens `topic` with [`recorder_qos`], falling back to [`PubSubQos::default`] when the topic
-/// exists with smaller limits. Returns the subscriber and the QoS that worked.
+/// Opens `topic` with the deepest queue it allows: [`recorder_buffer`], else the first of
+/// [`FALLBACK_BUFFERS`] that works. Returns the subscriber and the QoS used.
 fn open_subscriber<T: TopicMessage>(
     transport: &Transport,
 ) -> Result<(Subscriber<T>, PubSubQos), SubscriberError> {
     let topic = T::TOPIC;
-    let deep = recorder_qos(topic);
-    match transport.subscriber::<T>(topic.name(), &deep) {
-        Ok(s) => Ok((s, deep)),
-        Err(first @ SubscriberError::Service { .. }) => {
-            let shallow = PubSubQos::default();
-            let s = transport.subscriber::<T>(topic.name(), &shallow)?;
-            tracing::warn!(
-                topic = topic.name(),
-                error = %first,
-                "topic exists with a smaller subscriber queue; recording it with a {}-sample \
-                 queue (start the recorder before the other processes to lose nothing)",
-                shallow.subscriber_max_buffer_size
-            );
-            Ok((s, shallow))
+    let wanted = recorder_buffer(topic);
+    let first = recorder_qos(wanted);
+    let mut error = match transport.subscriber::<T>(topic.name(), &first) {
+        Ok(s) => return Ok((s, first)),
+        Err(e @ SubscriberError::Service { .. }) => e,
+        Err(e) => return Err(e),
+    };
+    for buffer in FALLBACK_BUFFERS.into_iter().filter(|&b| b < wanted) {
+        let qos = recorder_qos(buffer);
+        match transport.subscriber::<T>(topic.name(), &qos) {
+            Ok(s) => {
+                tracing::warn!(
+                    topic = topic.name(),
+                    error = %error,
+                    "topic exists with a smaller subscriber queue limit; recording it with a \
+                     {buffer}-sample queue (start the recorder before the other processes to \
+                     get {wanted})"
+                );
+                return Ok((s, qos));
+            }
+            Err(e @ SubscriberError::Service { .. }) => error = e,
+            Err(e) => return Err(e),
         }
-        Err(e) => Err(e),
     }
+    Err(error)
 }
 
 struct Subscribers {
@@ -250,12 +274,8 @@ impl Subscribers {
         })
     }
 
-    fn shallow_topics(&self) -> Vec<&'static str> {
-        Topic::ALL
-            .into_iter()
-            .filter(|t| self.qos[t.index()].subscriber_max_buffer_size < recorder_buffer(*t))
-            .map(Topic::name)
-            .collect()
+    fn queues(&self) -> [usize; TOPIC_COUNT] {
+        self.qos.map(|q| q.subscriber_max_buffer_size)
     }
 }
 
@@ -406,7 +426,7 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
     let Sink { tx, counter, .. } = sink;
     drop(tx);
     let written = join_writer(handle, &opts.out);
-    let shallow_topics = outcome?;
+    let queues = outcome?;
     let written = written?;
 
     let summary = RecordSummary {
@@ -414,7 +434,7 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
         summary_file: summary_path(&opts.out),
         topics: *counter.stats(),
         written,
-        shallow_topics,
+        queues,
     };
     let mut text = summary.to_json().to_string();
     text.push('\n');
@@ -429,7 +449,7 @@ fn record_loop(
     transport: &Transport,
     opts: &RecordOptions,
     sink: &mut Sink,
-) -> Result<Vec<&'static str>, RecordError> {
+) -> Result<[usize; TOPIC_COUNT], RecordError> {
     let mut subs = Subscribers::open(transport)?;
     let hb_qos = subs.qos[Topic::Heartbeat.index()];
     let start = Instant::now();
@@ -495,5 +515,5 @@ fn record_loop(
         }
     }
     tracing::info!(file = %opts.out.display(), "recording stopped");
-    Ok(subs.shallow_topics())
+    Ok(subs.queues())
 }

@@ -112,10 +112,10 @@ fn two_thousand_sensor_samples_at_full_speed_arrive_without_gaps_or_drops() {
     let hb = summary.topics[Topic::Heartbeat.index()];
     assert_eq!((hb.gaps, hb.dropped), (0, 0));
     assert!(hb.received >= 10, "{hb:?}");
-    assert!(
-        summary.shallow_topics.is_empty(),
-        "{:?}",
-        summary.shallow_topics
+    assert!(summary.shallow_topics().is_empty(), "{:?}", summary.queues);
+    assert_eq!(
+        summary.queues[Topic::Sensor.index()],
+        recorder_buffer(Topic::Sensor)
     );
 
     // The file agrees.
@@ -155,16 +155,24 @@ fn two_thousand_sensor_samples_at_full_speed_arrive_without_gaps_or_drops() {
 }
 
 #[test]
-fn lost_samples_show_up_as_gaps_and_a_late_recorder_falls_back_to_the_default_queue() {
+fn lost_samples_show_up_as_gaps_and_a_late_recorder_takes_the_deepest_queue_left() {
     let prefix = prefix("gp");
     let dir = temp_dir("gp");
     let out = dir.join("gaps.mcap");
     {
-        // The topic exists before the recorder, with the default 4-sample queue.
+        // The estimate topic exists before the recorder, with the default 4-sample queue...
         let t = Transport::open(&TransportConfig::new("estimator").with_prefix(&prefix)).unwrap();
         let qos = PubSubQos::default();
         let mut est = t
             .publisher::<StateEstimate>(topics::ESTIMATE, &qos)
+            .unwrap();
+        // ... and the command topic as the physics process creates it (64-sample queues).
+        let physics_qos = PubSubQos {
+            subscriber_max_buffer_size: 64,
+            ..qos
+        };
+        let _cmd = t
+            .subscriber::<ActuatorCommand>(topics::COMMAND, &physics_qos)
             .unwrap();
         let recorder = start_recorder(&prefix, out.clone(), dir.join("ready"));
         // A publisher that skips seqs 4..=6 and restarts at 1.
@@ -174,7 +182,15 @@ fn lost_samples_show_up_as_gaps_and_a_late_recorder_falls_back_to_the_default_qu
         }
         std::thread::sleep(Duration::from_millis(100));
         let summary = recorder.finish();
-        assert_eq!(summary.shallow_topics, vec![topics::ESTIMATE]);
+        assert_eq!(
+            summary.shallow_topics(),
+            vec![topics::ESTIMATE, topics::COMMAND],
+            "{:?}",
+            summary.queues
+        );
+        assert_eq!(summary.queues[Topic::Estimate.index()], 4);
+        assert_eq!(summary.queues[Topic::Command.index()], 64);
+        assert_eq!(summary.queues[Topic::Sensor.index()], 2048);
         assert_eq!(
             summary.topics[Topic::Estimate.index()],
             TopicStats {
@@ -188,6 +204,7 @@ fn lost_samples_show_up_as_gaps_and_a_late_recorder_falls_back_to_the_default_qu
         let json = summary.to_json();
         assert_eq!(json["topics"]["aerobot/estimate"]["missing"], 3);
         assert_eq!(json["shallow_topics"][0], topics::ESTIMATE);
+        assert_eq!(json["topics"]["aerobot/command"]["queue"], 64);
     }
     let rec = read_recording(&out).unwrap();
     let seqs: Vec<u64> = rec.estimate.iter().map(|e| e.header.seq).collect();
