@@ -38,8 +38,9 @@ pub use export::{CsvFile, ExportError, export_csv, write_topic_csv};
 pub use messages::{Sample, TOPIC_COUNT, Topic, TopicMessage, joint_coeffs};
 pub use reader::{ReadError, Recording, read_recording};
 pub use recorder::{
-    CHANNEL_CAPACITY, FALLBACK_BUFFERS, FINAL_DRAIN_PASSES, HEARTBEAT_PERIOD, IDLE_WAIT, MAX_BATCH,
-    RecordError, RecordOptions, RecordSummary, recorder_buffer, recorder_qos, run, summary_path,
+    CHANNEL_CAPACITY, DEEP_QUEUE, FALLBACK_BUFFERS, FINAL_DRAIN_PASSES, HEARTBEAT_PERIOD,
+    IDLE_WAIT, IDLE_WAIT_SHALLOW, MAX_BATCH, RecordError, RecordOptions, RecordSummary,
+    recorder_buffer, recorder_qos, run, summary_path,
 };
 pub use seq::{GapCounter, HEARTBEAT_STREAMS, SeqEvent, SeqTracker, TopicStats};
 pub use writer::{

@@ -25,8 +25,13 @@ use crate::writer::{RecordingWriter, WriteError, WriteSummary};
 pub const CHANNEL_CAPACITY: usize = 32_768;
 /// Longest sleep of the receiving loop when nothing is queued: it blocks on the sensor
 /// topic's listener (woken by every physics tick) for at most this long, then drains every
-/// topic.
-pub const IDLE_WAIT: Duration = Duration::from_millis(1);
+/// topic. 5 ms fill at most 5 samples of a 1 kHz topic into queues of ≥ [`DEEP_QUEUE`].
+pub const IDLE_WAIT: Duration = Duration::from_millis(5);
+/// [`IDLE_WAIT`] when some topic only has a queue shallower than [`DEEP_QUEUE`] (it existed
+/// before the recorder with a small limit, e.g. 4): drain every millisecond.
+pub const IDLE_WAIT_SHALLOW: Duration = Duration::from_millis(1);
+/// Queue depth from which [`IDLE_WAIT`] is safe, samples.
+pub const DEEP_QUEUE: usize = 16;
 /// Period of the recorder's own [`Heartbeat`].
 pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(100);
 /// Most samples taken from one subscriber per pass, so one busy topic cannot starve the others.
@@ -60,7 +65,7 @@ pub const FALLBACK_BUFFERS: [usize; 4] = [256, 64, 16, 4];
 /// ([`recorder_buffer`]), and nothing is lost even when it is descheduled for a while. If a
 /// topic already exists with a smaller limit, the recorder takes the deepest of
 /// [`FALLBACK_BUFFERS`] it allows (warning, listed in [`RecordSummary::shallow_topics`]) and
-/// relies on draining at least every [`IDLE_WAIT`].
+/// relies on draining at least every [`IDLE_WAIT_SHALLOW`].
 pub fn recorder_qos(buffer: usize) -> PubSubQos {
     PubSubQos {
         subscriber_max_buffer_size: buffer,
@@ -470,6 +475,15 @@ fn record_loop(
         "recording"
     );
     let deadline = opts.duration.map(|d| start + d);
+    let idle_wait = if subs
+        .qos
+        .iter()
+        .any(|q| q.subscriber_max_buffer_size < DEEP_QUEUE)
+    {
+        IDLE_WAIT_SHALLOW
+    } else {
+        IDLE_WAIT
+    };
     let external_stop = || {
         opts.stop
             .as_ref()
@@ -498,8 +512,8 @@ fn record_loop(
             }
             continue;
         }
-        // Nothing queued: sleep until the next physics tick (or IDLE_WAIT).
-        match subs.sensor.wait_for(IDLE_WAIT, WaitStrategy::Block) {
+        // Nothing queued: sleep until the next physics tick (or `idle_wait`).
+        match subs.sensor.wait_for(idle_wait, WaitStrategy::Block) {
             Ok(Some(s)) => sink.accept(s, Sample::Sensor),
             Ok(None) => {}
             Err(WaitError::Interrupted) => break,

@@ -1,0 +1,83 @@
+//! Writer-thread throughput: how many samples per second `RecordingWriter` turns into JSON +
+//! zstd MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command, controller
+//! status), and the resulting file size per simulated second.
+//!
+//! `cargo run --release -p aerobot-recorder --example writer_throughput -- [TICKS]`
+
+use std::time::Instant;
+
+use aerobot_msgs::{ActuatorCommand, ControllerStatus, SensorSample, StateEstimate};
+use aerobot_recorder::{RecordingWriter, Sample, read_recording};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let ticks: u64 = match std::env::args().nth(1) {
+        Some(a) => a.parse()?,
+        None => 20_000,
+    };
+    let path = std::env::temp_dir().join(format!(
+        "aerobot-writer-throughput-{}.mcap",
+        std::process::id()
+    ));
+    let mut w = RecordingWriter::create(&path)?;
+    let start = Instant::now();
+    for seq in 1..=ticks {
+        let t = seq as f64 * 1e-3;
+        let header = aerobot_msgs::Header {
+            seq,
+            sim_time_ns: seq * 1_000_000,
+            source_seq: seq.saturating_sub(1),
+            wall_ns: 1_000_000_000 + seq * 1_000_017,
+        };
+        let mut s = SensorSample {
+            header,
+            ..Default::default()
+        };
+        for (i, q) in s.q.iter_mut().enumerate() {
+            *q = (t * (i as f64 + 1.0)).sin();
+        }
+        s.v = s.q.map(|x| x * 0.5);
+        s.contact_force = [299.5 + t.sin(), 1.0, 159.6];
+        let e = StateEstimate {
+            header,
+            q: s.q,
+            v: s.v,
+            a: s.v.map(|x| x * 0.1),
+            com: [-0.108, 0.532 + 0.01 * t.sin()],
+            ..Default::default()
+        };
+        let c = ActuatorCommand {
+            header,
+            tau: [1.0, -49.6, 118.5 + t.cos(), 3.0, 0.1, 0.1],
+            ..Default::default()
+        };
+        let st = ControllerStatus {
+            header,
+            solve_time_ns: 120_000 + seq % 1000,
+            iterations: 9,
+            task_errors: [1e-3 * t.sin(); 8],
+            ..Default::default()
+        };
+        w.write(&Sample::Sensor(s))?;
+        w.write(&Sample::Estimate(e))?;
+        w.write(&Sample::Command(c))?;
+        w.write(&Sample::ControllerStatus(st))?;
+    }
+    let summary = w.finish()?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let bytes = std::fs::metadata(&path)?.len();
+    let n = summary.total();
+    let read_start = Instant::now();
+    let rec = read_recording(&path)?;
+    let read_s = read_start.elapsed().as_secs_f64();
+    println!(
+        "{{\"samples\": {n}, \"write_s\": {elapsed:.3}, \"samples_per_s\": {:.0}, \
+         \"realtime_factor\": {:.1}, \"file_bytes\": {bytes}, \"bytes_per_sim_s\": {:.0}, \
+         \"read_s\": {read_s:.3}, \"read_samples\": {}}}",
+        n as f64 / elapsed,
+        ticks as f64 * 1e-3 / elapsed,
+        bytes as f64 / (ticks as f64 * 1e-3),
+        rec.total(),
+    );
+    std::fs::remove_file(&path)?;
+    Ok(())
+}
