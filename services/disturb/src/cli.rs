@@ -16,6 +16,9 @@ use crate::push::{
 use crate::schedule::{ScheduleError, load_schedule};
 use crate::send::{SendError, SendOptions, SendOutcome, send};
 
+/// Longest accepted `--connect-timeout-s`, s.
+pub const MAX_CONNECT_TIMEOUT_S: f64 = 3600.0;
+
 /// iceoryx2 node name of the injector.
 pub const NODE_NAME: &str = "disturb";
 
@@ -79,8 +82,10 @@ pub enum CliError {
     /// The URDF could not be loaded.
     #[error(transparent)]
     Model(#[from] LoadModelError),
-    /// `--connect-timeout-s` is not a finite number >= 0.
-    #[error("--connect-timeout-s is {0}; expected a finite number of seconds >= 0")]
+    /// `--connect-timeout-s` is not a finite number of seconds in `0..=MAX_CONNECT_TIMEOUT_S`.
+    #[error(
+        "--connect-timeout-s is {0}; expected a finite number of seconds in 0..={MAX_CONNECT_TIMEOUT_S}"
+    )]
     ConnectTimeout(f64),
     /// The push is invalid.
     #[error(transparent)]
@@ -128,10 +133,12 @@ pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<SendOutcome, CliError> 
     let common = match &cli.command {
         Command::Push { common, .. } | Command::Run { common, .. } => common,
     };
-    let timeout = common.connect_timeout_s;
-    if !timeout.is_finite() || timeout < 0.0 {
-        return Err(CliError::ConnectTimeout(timeout));
+    let timeout_s = common.connect_timeout_s;
+    // Written so that NaN fails.
+    if !(0.0..=MAX_CONNECT_TIMEOUT_S).contains(&timeout_s) {
+        return Err(CliError::ConnectTimeout(timeout_s));
     }
+    let connect_timeout = Duration::from_secs_f64(timeout_s);
     let pushes = requests(cli)?;
     if common.dry_run {
         for (i, d) in pushes.iter().enumerate() {
@@ -143,8 +150,74 @@ pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<SendOutcome, CliError> 
     }
     let transport = Transport::open(&TransportConfig::new(NODE_NAME))?;
     let opts = SendOptions {
-        connect_timeout: Duration::from_secs_f64(timeout),
+        connect_timeout,
         ..SendOptions::default()
     };
     Ok(send(&transport, &pushes, &opts, out)?)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../launch/aerobot.urdf");
+
+    fn cli_with(urdf: &str, extra: &[&str]) -> Cli {
+        let mut args = vec![
+            "aerobot-disturb",
+            "push",
+            "--link",
+            "torso",
+            "--point",
+            "hip",
+            "--fx",
+            "300",
+            "--duration",
+            "0.2",
+            "--dry-run",
+            "--urdf",
+            urdf,
+        ];
+        args.extend_from_slice(extra);
+        Cli::try_parse_from(args).unwrap()
+    }
+
+    fn cli(extra: &[&str]) -> Cli {
+        cli_with(URDF, extra)
+    }
+
+    #[test]
+    fn dry_run_prints_one_numbered_line_per_push() {
+        let mut out = Vec::new();
+        let outcome = execute(&cli(&[]), &mut out).unwrap();
+        assert_eq!(outcome, SendOutcome::Sent(1));
+        let line: serde_json::Value = serde_json::from_slice(&out).unwrap();
+        assert_eq!(
+            (line["seq"].as_u64(), line["id"].as_u64()),
+            (Some(1), Some(1))
+        );
+    }
+
+    #[test]
+    fn bad_connect_timeouts_and_interlocks_are_rejected() {
+        for bad in ["nan", "-1", "1e30", "inf"] {
+            let err = execute(&cli(&["--connect-timeout-s", bad]), &mut Vec::new()).unwrap_err();
+            assert!(
+                err.to_string().starts_with("--connect-timeout-s is ")
+                    && err
+                        .to_string()
+                        .ends_with("expected a finite number of seconds in 0..=3600"),
+                "{bad}: {err}"
+            );
+        }
+        let err = execute(&cli(&["--interlock-n", "-5"]), &mut Vec::new()).unwrap_err();
+        assert_eq!(err.to_string(), "--interlock-n is -5 N; expected > 0");
+        let err = execute(&cli_with("/nonexistent.urdf", &[]), &mut Vec::new()).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("cannot read URDF file /nonexistent.urdf"),
+            "{err}"
+        );
+    }
 }
