@@ -308,6 +308,21 @@ pub fn leftovers(prefix: &str) -> Vec<PathBuf> {
     found
 }
 
+/// iceoryx2 0.10 keeps one 4-byte node counter per prefix in `/dev/shm`
+/// (`<prefix>…_node.…global_mgmt`) after every node of that prefix is gone; with a prefix of
+/// its own per run, the launcher removes it once all its processes have exited.
+fn remove_instance_counter(prefix: &str) {
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with(prefix) && name.ends_with("global_mgmt") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
 /// Runs one scenario end to end.
 pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
     let mut scenario = Scenario::load(&opts.scenario)?;
@@ -506,7 +521,7 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
     set.procs = rec;
     set.shutdown(Duration::from_secs(5));
     let wall_s = start.elapsed().as_secs_f64();
-    let summary_path = PathBuf::from(format!("{}.summary.json", recording.display()));
+    let summary_path = recording.with_extension("summary.json");
     let recorder_summary = std::fs::read_to_string(&summary_path).ok();
     if scenario.outputs.csv && recording.exists() {
         inject(
@@ -521,6 +536,7 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
             ],
         )?;
     }
+    remove_instance_counter(&prefix);
     let left = leftovers(&prefix);
     if !left.is_empty() {
         return Err(LaunchError::Leftovers(left));

@@ -172,11 +172,16 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
     }
     if let Some(path) = &config.start_file {
         tracing::info!(file = %path.display(), "physics ready, waiting for the start file");
+        let mut throttles = Throttles::default();
         while !path.exists() {
+            // Take pushes scheduled before the start now: a sample whose publisher has
+            // exited may no longer be readable later.
+            drain_disturbances(&mut core, &mut ports, &mut throttles)?;
             if transport.wait(START_FILE_POLL).is_err() {
                 return Ok(summary(&core, RunEnd::Signal, 0));
             }
         }
+        drain_disturbances(&mut core, &mut ports, &mut throttles)?;
     }
     tracing::info!(
         urdf = %config.urdf.display(),
