@@ -2,7 +2,8 @@
 
 use aerobot_model::aerobot::sitting_pose;
 use aerobot_model::{
-    ContactModel, Data, Model, center_of_mass, compute_all_terms, generalized_gravity, rnea, static_equilibrium, zmp,
+    ContactModel, Data, Model, center_of_mass, compute_all_terms, generalized_gravity, rnea,
+    static_equilibrium, zmp,
 };
 use aerobot_runtime::{DEFAULT_URDF, LoadModelError, load_aerobot};
 use clap::{Args, Parser, Subcommand};
@@ -42,13 +43,28 @@ pub enum Command {
 #[derive(Debug, Args)]
 pub struct EvalArgs {
     /// Configuration, nq comma-separated numbers.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required_unless_present = "states")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required_unless_present = "states"
+    )]
     pub q: Option<Vec<f64>>,
     /// Velocity, nv comma-separated numbers (default zeros).
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, conflicts_with = "states")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "states"
+    )]
     pub v: Option<Vec<f64>>,
     /// Acceleration, nv comma-separated numbers: adds `a`, `rnea` and `zmp_x` to the output.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, conflicts_with = "states")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        conflicts_with = "states"
+    )]
     pub a: Option<Vec<f64>>,
     /// A file of JSON lines `{"q": [...], "v": [...]}` (`"a"` optional); prints a JSON array.
     #[arg(long, conflicts_with = "q")]
@@ -123,7 +139,11 @@ pub fn run(cli: &Cli, out: &mut dyn Write) -> Result<(), CliError> {
 }
 
 fn matrix(m: &DMatrix<f64>) -> Value {
-    json!((0..m.nrows()).map(|r| m.row(r).iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>())
+    json!(
+        (0..m.nrows())
+            .map(|r| m.row(r).iter().copied().collect::<Vec<f64>>())
+            .collect::<Vec<_>>()
+    )
 }
 
 fn info(model: &Model, contacts: &ContactModel) -> Value {
@@ -166,7 +186,12 @@ fn info(model: &Model, contacts: &ContactModel) -> Value {
 }
 
 fn names(model: &Model) -> String {
-    model.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+    model
+        .joints
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn check(model: &Model, what: &str, x: &[f64]) -> Result<(), CliError> {
@@ -189,7 +214,14 @@ fn check(model: &Model, what: &str, x: &[f64]) -> Result<(), CliError> {
 }
 
 /// One evaluated state (the `eval` output object).
-fn eval_state(model: &Model, contacts: &ContactModel, data: &mut Data, q: &[f64], v: &[f64], a: Option<&[f64]>) -> Value {
+fn eval_state(
+    model: &Model,
+    contacts: &ContactModel,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: Option<&[f64]>,
+) -> Value {
     compute_all_terms(model, contacts, data, q, v);
     let mut obj = json!({
         "q": q,
@@ -216,7 +248,11 @@ fn eval(model: &Model, contacts: &ContactModel, args: &EvalArgs) -> Result<Value
     if let Some(path) = &args.states {
         let text = read(path)?;
         let mut out = Vec::new();
-        for (i, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        for (i, line) in text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+        {
             let err = |message: String| CliError::Json {
                 path: path.clone(),
                 line: i + 1,
@@ -226,7 +262,10 @@ fn eval(model: &Model, contacts: &ContactModel, args: &EvalArgs) -> Result<Value
             let vector = |key: &str, required: bool| -> Result<Option<Vec<f64>>, CliError> {
                 match doc.get(key) {
                     None if !required => Ok(None),
-                    None => Err(err(format!("missing field \"{key}\" (an array of {} numbers)", model.nv()))),
+                    None => Err(err(format!(
+                        "missing field \"{key}\" (an array of {} numbers)",
+                        model.nv()
+                    ))),
                     Some(v) => serde_json::from_value::<Vec<f64>>(v.clone())
                         .map(Some)
                         .map_err(|e| err(format!("field \"{key}\": {e}"))),
@@ -252,7 +291,14 @@ fn eval(model: &Model, contacts: &ContactModel, args: &EvalArgs) -> Result<Value
     if let Some(a) = &args.a {
         check(model, "--a", a)?;
     }
-    Ok(eval_state(model, contacts, &mut data, &q, &v, args.a.as_deref()))
+    Ok(eval_state(
+        model,
+        contacts,
+        &mut data,
+        &q,
+        &v,
+        args.a.as_deref(),
+    ))
 }
 
 fn read(path: &Path) -> Result<String, CliError> {
@@ -263,7 +309,12 @@ fn read(path: &Path) -> Result<String, CliError> {
 }
 
 /// Reads a pose: `sitting` or a JSON file `{"q": [...]}`.
-pub fn pose(model: &Model, contacts: &ContactModel, data: &mut Data, pose: &str) -> Result<Vec<f64>, CliError> {
+pub fn pose(
+    model: &Model,
+    contacts: &ContactModel,
+    data: &mut Data,
+    pose: &str,
+) -> Result<Vec<f64>, CliError> {
     if pose == "sitting" {
         return sitting_pose(model, contacts, data)
             .map(|q| q.to_vec())
@@ -279,8 +330,15 @@ pub fn pose(model: &Model, contacts: &ContactModel, data: &mut Data, pose: &str)
     let doc: Value = serde_json::from_str(&text).map_err(|e| err(e.to_string()))?;
     let q: Vec<f64> = doc
         .get("q")
-        .ok_or_else(|| err(format!("missing field \"q\" (an array of {} numbers)", model.nq())))
-        .and_then(|v| serde_json::from_value(v.clone()).map_err(|e| err(format!("field \"q\": {e}"))))?;
+        .ok_or_else(|| {
+            err(format!(
+                "missing field \"q\" (an array of {} numbers)",
+                model.nq()
+            ))
+        })
+        .and_then(|v| {
+            serde_json::from_value(v.clone()).map_err(|e| err(format!("field \"q\": {e}")))
+        })?;
     check(model, &format!("{} q", path.display()), &q)?;
     Ok(q)
 }
@@ -288,7 +346,8 @@ pub fn pose(model: &Model, contacts: &ContactModel, data: &mut Data, pose: &str)
 fn statics(model: &Model, contacts: &ContactModel, which: &str) -> Result<Value, CliError> {
     let mut data = Data::new(model);
     let q = pose(model, contacts, &mut data, which)?;
-    let s = static_equilibrium(model, contacts, &mut data, &q).map_err(|e| CliError::Pose(e.to_string()))?;
+    let s = static_equilibrium(model, contacts, &mut data, &q)
+        .map_err(|e| CliError::Pose(e.to_string()))?;
     let com = aerobot_model::center_of_mass_position(model, &mut data, &q);
     let torques: serde_json::Map<String, Value> = model
         .actuated

@@ -24,14 +24,19 @@ fn keys(v: &Value) -> Vec<String> {
 #[test]
 fn eval_prints_exactly_the_documented_keys() {
     let v = run_args(&["eval", "--q", SITTING, "--v", "0,0,0,1,0,0,0,0,0"]).unwrap();
-    assert_eq!(keys(&v), ["J_c", "J_com", "Jc_dot_v", "M", "com", "g", "h", "q", "v"]);
+    assert_eq!(
+        keys(&v),
+        ["J_c", "J_com", "Jc_dot_v", "M", "com", "g", "h", "q", "v"]
+    );
     assert_eq!(v["M"].as_array().unwrap().len(), 9);
     assert_eq!(v["J_c"].as_array().unwrap().len(), 3);
     assert_eq!(v["J_c"][0].as_array().unwrap().len(), 9);
     let with_a = run_args(&["eval", "--q", SITTING, "--a", "0,0,0,0,0,0,0,0,0"]).unwrap();
     assert_eq!(
         keys(&with_a),
-        ["J_c", "J_com", "Jc_dot_v", "M", "a", "com", "g", "h", "q", "rnea", "v", "zmp_x"]
+        [
+            "J_c", "J_com", "Jc_dot_v", "M", "a", "com", "g", "h", "q", "rnea", "v", "zmp_x"
+        ]
     );
     // At rest, rnea = g and the ZMP is the COM x.
     let (r, g) = (&with_a["rnea"], &with_a["g"]);
@@ -55,7 +60,10 @@ fn eval_states_file_gives_an_array() {
     assert_eq!(v.as_array().unwrap().len(), 2);
     std::fs::write(&file, "{\"q\": [1, 2]}\n").unwrap();
     let e = run_args(&["eval", "--states", file.to_str().unwrap()]).unwrap_err();
-    assert!(e.contains("states.jsonl:1 q has 2 values, expected 9"), "{e}");
+    assert!(
+        e.contains("states.jsonl:1 q has 2 values, expected 9"),
+        "{e}"
+    );
     std::fs::write(&file, "{\"v\": [1]}\n").unwrap();
     let e = run_args(&["eval", "--states", file.to_str().unwrap()]).unwrap_err();
     assert!(e.contains("missing field \"q\""), "{e}");
@@ -82,7 +90,8 @@ fn bad_input_is_named() {
     assert!(e.contains("invalid value 'x'"), "{e}");
     let e = run_args(&["statics", "--pose", "/nonexistent/pose.json"]).unwrap_err();
     assert!(e.contains("/nonexistent/pose.json"), "{e}");
-    let cli = Cli::try_parse_from(["aerobot-model", "--urdf", "/nonexistent.urdf", "info"]).unwrap();
+    let cli =
+        Cli::try_parse_from(["aerobot-model", "--urdf", "/nonexistent.urdf", "info"]).unwrap();
     let e = run(&cli, &mut Vec::new()).unwrap_err().to_string();
     assert!(e.contains("cannot read URDF file /nonexistent.urdf"), "{e}");
 }

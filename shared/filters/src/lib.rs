@@ -218,7 +218,12 @@ mod tests {
             rate_hz: 0.0,
             ..Default::default()
         };
-        assert!(StateFilter::<2>::new(&zero).unwrap_err().to_string().contains("rate_hz"));
+        assert!(
+            StateFilter::<2>::new(&zero)
+                .unwrap_err()
+                .to_string()
+                .contains("rate_hz")
+        );
         assert!(LowPass::<1>::new(-1.0, 1000.0).is_err());
     }
 

@@ -14,10 +14,18 @@ fn bench(c: &mut Criterion) {
     let a = [0.5; 9];
     let tau = [1.0; 9];
     let mut g = c.benchmark_group("aerobot_nv9_sitting");
-    g.bench_function("crba", |b| b.iter(|| black_box(crba(&model, &mut data, black_box(&q))[(0, 0)])));
-    g.bench_function("rnea", |b| b.iter(|| black_box(rnea(&model, &mut data, black_box(&q), &v, &a)[0])));
-    g.bench_function("nonlinear_effects", |b| b.iter(|| black_box(nonlinear_effects(&model, &mut data, black_box(&q), &v)[0])));
-    g.bench_function("aba", |b| b.iter(|| black_box(aba(&model, &mut data, black_box(&q), &v, &tau, None)[0])));
+    g.bench_function("crba", |b| {
+        b.iter(|| black_box(crba(&model, &mut data, black_box(&q))[(0, 0)]))
+    });
+    g.bench_function("rnea", |b| {
+        b.iter(|| black_box(rnea(&model, &mut data, black_box(&q), &v, &a)[0]))
+    });
+    g.bench_function("nonlinear_effects", |b| {
+        b.iter(|| black_box(nonlinear_effects(&model, &mut data, black_box(&q), &v)[0]))
+    });
+    g.bench_function("aba", |b| {
+        b.iter(|| black_box(aba(&model, &mut data, black_box(&q), &v, &tau, None)[0]))
+    });
     g.bench_function("contact_jacobian", |b| {
         b.iter(|| {
             forward_kinematics_with_velocity(&model, &mut data, black_box(&q), &v);
@@ -25,7 +33,9 @@ fn bench(c: &mut Criterion) {
             black_box(data.jc_dot_v[0])
         })
     });
-    g.bench_function("center_of_mass", |b| b.iter(|| black_box(center_of_mass(&model, &mut data, black_box(&q), &v, &a).x)));
+    g.bench_function("center_of_mass", |b| {
+        b.iter(|| black_box(center_of_mass(&model, &mut data, black_box(&q), &v, &a).x))
+    });
     g.bench_function("compute_all_terms", |b| {
         b.iter(|| {
             compute_all_terms(&model, &contacts, &mut data, black_box(&q), &v);

@@ -88,7 +88,9 @@ pub fn check_layout(model: &Model) -> Result<(), LayoutError> {
 
 /// The stabiliser angle could not be solved to put the castor on the ground.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("no stabiliser angle puts the castor on the ground from this pose (castor gap {gap} m after {iterations} Newton steps)")]
+#[error(
+    "no stabiliser angle puts the castor on the ground from this pose (castor gap {gap} m after {iterations} Newton steps)"
+)]
 pub struct CastorContactError {
     /// Remaining castor height above the ground (m).
     pub gap: f64,
@@ -118,7 +120,10 @@ pub fn solve_castor_contact(
         q[STABILISER] -= h;
         let d = (gp - g) / h;
         if !d.is_finite() || d.abs() < 1e-9 {
-            return Err(CastorContactError { gap: g, iterations: it });
+            return Err(CastorContactError {
+                gap: g,
+                iterations: it,
+            });
         }
         q[STABILISER] -= g / d;
         g = gap(data, q);
@@ -126,14 +131,21 @@ pub fn solve_castor_contact(
     if g.abs() < 1e-10 {
         Ok(())
     } else {
-        Err(CastorContactError { gap: g, iterations: 50 })
+        Err(CastorContactError {
+            gap: g,
+            iterations: 50,
+        })
     }
 }
 
 /// The sitting pose every experiment starts from: shank leaning forward by 0.52 rad, thigh
 /// horizontal pointing back, torso upright, arms down, the wheel on the ground at the origin and
 /// the stabiliser solved so that the castor touches the ground (≈ −0.82 rad).
-pub fn sitting_pose(model: &Model, contacts: &ContactModel, data: &mut Data) -> Result<[f64; NQ], CastorContactError> {
+pub fn sitting_pose(
+    model: &Model,
+    contacts: &ContactModel,
+    data: &mut Data,
+) -> Result<[f64; NQ], CastorContactError> {
     let mut q = [0.0; NQ];
     q[BASE_Z] = contacts.wheel_radius;
     q[BASE_PITCH] = 0.52;

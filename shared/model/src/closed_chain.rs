@@ -22,7 +22,9 @@ pub const NB: usize = 3;
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum ClosureError {
     /// Newton did not converge (the joints put the castor out of reach of the ground).
-    #[error("the contact chain cannot be closed: residual {residual:.3e} after {iterations} Newton steps")]
+    #[error(
+        "the contact chain cannot be closed: residual {residual:.3e} after {iterations} Newton steps"
+    )]
     NoConvergence {
         /// Final max-norm residual (m).
         residual: f64,
@@ -91,7 +93,12 @@ impl ClosedChain {
 
     /// Overwrites `q[0..3]` (base x, z, pitch) so that `c(q) = 0` for the joint angles in
     /// `q[3..]`; Newton from the base values given.
-    pub fn solve_position(&mut self, model: &Model, contacts: &ContactModel, q: &mut [f64]) -> Result<(), ClosureError> {
+    pub fn solve_position(
+        &mut self,
+        model: &Model,
+        contacts: &ContactModel,
+        q: &mut [f64],
+    ) -> Result<(), ClosureError> {
         if q.iter().any(|x| !x.is_finite()) {
             return Err(ClosureError::NonFinite("q"));
         }
@@ -101,7 +108,11 @@ impl ClosedChain {
                 return Ok(());
             }
             contact_jacobian(model, contacts, &mut self.data);
-            let step = self.base_block().lu().solve(&res).ok_or(ClosureError::Singular)?;
+            let step = self
+                .base_block()
+                .lu()
+                .solve(&res)
+                .ok_or(ClosureError::Singular)?;
             for k in 0..NB {
                 q[k] -= step[k];
             }
@@ -125,7 +136,13 @@ impl ClosedChain {
 
     /// Overwrites `v[0..3]` so that `J_c(q) v = 0` for the joint velocities in `v[3..]`.
     /// `q` must already be closed.
-    pub fn solve_velocity(&mut self, model: &Model, contacts: &ContactModel, q: &[f64], v: &mut [f64]) -> Result<(), ClosureError> {
+    pub fn solve_velocity(
+        &mut self,
+        model: &Model,
+        contacts: &ContactModel,
+        q: &[f64],
+        v: &mut [f64],
+    ) -> Result<(), ClosureError> {
         if v.iter().any(|x| !x.is_finite()) {
             return Err(ClosureError::NonFinite("v"));
         }
@@ -137,7 +154,11 @@ impl ClosedChain {
                 rhs[r] -= self.data.jc[(r, i)] * v[i];
             }
         }
-        let vb = self.base_block().lu().solve(&rhs).ok_or(ClosureError::Singular)?;
+        let vb = self
+            .base_block()
+            .lu()
+            .solve(&rhs)
+            .ok_or(ClosureError::Singular)?;
         v[..NB].copy_from_slice(vb.as_slice());
         Ok(())
     }
@@ -163,7 +184,11 @@ impl ClosedChain {
                 rhs[r] -= self.data.jc[(r, i)] * a[i];
             }
         }
-        let ab = self.base_block().lu().solve(&rhs).ok_or(ClosureError::Singular)?;
+        let ab = self
+            .base_block()
+            .lu()
+            .solve(&rhs)
+            .ok_or(ClosureError::Singular)?;
         a[..NB].copy_from_slice(ab.as_slice());
         Ok(())
     }

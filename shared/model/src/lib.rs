@@ -26,16 +26,20 @@ pub mod spatial;
 pub mod urdf;
 
 pub use algorithms::com::{
-    center_of_mass, center_of_mass_from_kinematics, center_of_mass_position, jacobian_center_of_mass,
-    jacobian_center_of_mass_from_kinematics, zmp,
+    center_of_mass, center_of_mass_from_kinematics, center_of_mass_position,
+    jacobian_center_of_mass, jacobian_center_of_mass_from_kinematics, zmp,
 };
-pub use algorithms::contact::{ContactModel, ContactModelError, ContactPoints, contact_jacobian, contact_points};
+pub use algorithms::contact::{
+    ContactModel, ContactModelError, ContactPoints, contact_jacobian, contact_points,
+};
 pub use algorithms::dynamics::{
-    aba, crba, crba_from_kinematics, generalized_gravity, nonlinear_effects, nonlinear_effects_from_kinematics, rnea,
+    aba, crba, crba_from_kinematics, generalized_gravity, nonlinear_effects,
+    nonlinear_effects_from_kinematics, rnea,
 };
 pub use algorithms::kinematics::{
-    forward_kinematics, forward_kinematics_with_acceleration, forward_kinematics_with_velocity, frame_classical_acceleration_drift,
-    frame_jacobian, point_classical_acceleration, point_jacobian, point_velocity,
+    forward_kinematics, forward_kinematics_with_acceleration, forward_kinematics_with_velocity,
+    frame_classical_acceleration_drift, frame_jacobian, point_classical_acceleration,
+    point_jacobian, point_velocity,
 };
 pub use algorithms::statics::{StaticEquilibrium, StaticsError, static_equilibrium};
 pub use closed_chain::{ClosedChain, ClosureError};
@@ -46,7 +50,13 @@ pub use urdf::{LoadOptions, UrdfError, model_from_str};
 /// Every term a 1 kHz controller needs at one state, from one kinematics pass: `M` (`data.m`),
 /// `h` (`data.nle`), the COM and its `J̇ q̇` drift (`data.com`), `J_com` (`data.j_com`), and
 /// `J_c`, `J̇_c q̇` (`data.jc`, `data.jc_dot_v`). Pinocchio's `computeAllTerms`.
-pub fn compute_all_terms(model: &Model, contacts: &ContactModel, data: &mut Data, q: &[f64], v: &[f64]) {
+pub fn compute_all_terms(
+    model: &Model,
+    contacts: &ContactModel,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+) {
     forward_kinematics_with_velocity(model, data, q, v);
     crba_from_kinematics(model, data);
     nonlinear_effects_from_kinematics(model, data);

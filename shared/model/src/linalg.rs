@@ -74,6 +74,9 @@ mod tests {
     #[test]
     fn rejects_indefinite() {
         let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert_eq!(cholesky_in_place(&mut a), Err(NotPositiveDefinite { pivot: 1 }));
+        assert_eq!(
+            cholesky_in_place(&mut a),
+            Err(NotPositiveDefinite { pivot: 1 })
+        );
     }
 }

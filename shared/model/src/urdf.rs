@@ -25,7 +25,9 @@ pub enum UrdfError {
         message: String,
     },
     /// A link has no `<inertial>` element.
-    #[error("{source_name}: link '{link}' has no <inertial>: every link needs a mass and an inertia")]
+    #[error(
+        "{source_name}: link '{link}' has no <inertial>: every link needs a mass and an inertia"
+    )]
     MissingInertial {
         /// File name.
         source_name: String,
@@ -125,7 +127,9 @@ pub enum UrdfError {
         second: String,
     },
     /// Links that cannot be reached from the root: they form a loop among themselves.
-    #[error("{source_name}: link '{link}' is part of a kinematic loop (not reachable from the root)")]
+    #[error(
+        "{source_name}: link '{link}' is part of a kinematic loop (not reachable from the root)"
+    )]
     Loop {
         /// File name.
         source_name: String,
@@ -133,7 +137,9 @@ pub enum UrdfError {
         link: String,
     },
     /// The URDF has no link without a parent joint, or more than one.
-    #[error("{source_name}: expected exactly one root link (a link that is no joint's child), found {found:?}")]
+    #[error(
+        "{source_name}: expected exactly one root link (a link that is no joint's child), found {found:?}"
+    )]
     Root {
         /// File name.
         source_name: String,
@@ -175,7 +181,11 @@ impl Default for LoadOptions {
 ///
 /// Joints are numbered depth-first from the root in the URDF's declaration order; with
 /// [`RootJoint::Planar`] three unactuated coordinates `base_x`, `base_z`, `base_pitch` come first.
-pub fn model_from_str(xml: &str, source_name: &str, options: &LoadOptions) -> Result<Model, UrdfError> {
+pub fn model_from_str(
+    xml: &str,
+    source_name: &str,
+    options: &LoadOptions,
+) -> Result<Model, UrdfError> {
     let src = || source_name.to_string();
     let robot = urdf_rs::read_from_string(xml).map_err(|e| UrdfError::Parse {
         source_name: src(),
@@ -196,18 +206,24 @@ pub fn model_from_str(xml: &str, source_name: &str, options: &LoadOptions) -> Re
     let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
     for (ji, j) in robot.joints.iter().enumerate() {
-        let parent = *link_index.get(j.parent.link.as_str()).ok_or_else(|| UrdfError::UnknownLink {
-            source_name: src(),
-            joint: j.name.clone(),
-            role: "parent",
-            link: j.parent.link.clone(),
-        })?;
-        let child = *link_index.get(j.child.link.as_str()).ok_or_else(|| UrdfError::UnknownLink {
-            source_name: src(),
-            joint: j.name.clone(),
-            role: "child",
-            link: j.child.link.clone(),
-        })?;
+        let parent =
+            *link_index
+                .get(j.parent.link.as_str())
+                .ok_or_else(|| UrdfError::UnknownLink {
+                    source_name: src(),
+                    joint: j.name.clone(),
+                    role: "parent",
+                    link: j.parent.link.clone(),
+                })?;
+        let child =
+            *link_index
+                .get(j.child.link.as_str())
+                .ok_or_else(|| UrdfError::UnknownLink {
+                    source_name: src(),
+                    joint: j.name.clone(),
+                    role: "child",
+                    link: j.child.link.clone(),
+                })?;
         if let Some(first) = parent_joint[child] {
             return Err(UrdfError::MultipleParents {
                 source_name: src(),
@@ -219,7 +235,9 @@ pub fn model_from_str(xml: &str, source_name: &str, options: &LoadOptions) -> Re
         parent_joint[child] = Some(ji);
         children[parent].push(ji);
     }
-    let roots: Vec<usize> = (0..robot.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&i| parent_joint[i].is_none())
+        .collect();
     if roots.len() != 1 {
         if roots.is_empty() && !robot.links.is_empty() {
             return Err(UrdfError::Loop {
@@ -258,7 +276,10 @@ pub fn model_from_str(xml: &str, source_name: &str, options: &LoadOptions) -> Re
     };
     let root_body = match options.root {
         RootJoint::Planar => {
-            let base = [("base_x", JointKind::PrismaticX), ("base_z", JointKind::PrismaticZ)];
+            let base = [
+                ("base_x", JointKind::PrismaticX),
+                ("base_z", JointKind::PrismaticZ),
+            ];
             for (i, (name, kind)) in base.into_iter().enumerate() {
                 model.joints.push(Joint {
                     name: name.into(),
@@ -305,7 +326,9 @@ pub fn model_from_str(xml: &str, source_name: &str, options: &LoadOptions) -> Re
             link: robot.links[l].name.clone(),
         });
     }
-    model.actuated = (0..model.joints.len()).filter(|&i| model.joints[i].actuated).collect();
+    model.actuated = (0..model.joints.len())
+        .filter(|&i| model.joints[i].actuated)
+        .collect();
     Ok(model)
 }
 
@@ -478,7 +501,10 @@ fn joint_limits(j: &urdf_rs::Joint, source_name: &str) -> Result<JointLimits, Ur
         }
     };
     if !(l.effort.is_finite() && l.effort > 0.0) {
-        return Err(invalid(format!("limit effort = {}: expected a finite value > 0 N m", l.effort)));
+        return Err(invalid(format!(
+            "limit effort = {}: expected a finite value > 0 N m",
+            l.effort
+        )));
     }
     if !(l.velocity.is_finite() && l.velocity > 0.0) {
         return Err(invalid(format!(
@@ -495,7 +521,10 @@ fn joint_limits(j: &urdf_rs::Joint, source_name: &str) -> Result<JointLimits, Ur
 }
 
 /// Mass, COM (x, z) and the inertia about +y through the COM, in the link frame.
-fn link_inertia_in_link_frame(link: &urdf_rs::Link, source_name: &str) -> Result<BodyInertia, UrdfError> {
+fn link_inertia_in_link_frame(
+    link: &urdf_rs::Link,
+    source_name: &str,
+) -> Result<BodyInertia, UrdfError> {
     let inertial = &link.inertial;
     let mass = inertial.mass.value;
     if !(mass.is_finite() && mass > 0.0) {
@@ -523,7 +552,9 @@ fn link_inertia_in_link_frame(link: &urdf_rs::Link, source_name: &str) -> Result
     for (field, v) in fields {
         finite(source_name, "link", &link.name, field, v)?;
     }
-    let tensor = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let tensor = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
     let [r, p, y] = inertial.origin.rpy.0;
     let rot = Rotation3::from_euler_angles(r, p, y);
     let in_link = rot.matrix() * tensor * rot.matrix().transpose();

@@ -1,6 +1,6 @@
 mod common;
 use aerobot_model::spatial::Force;
-use aerobot_model::{Data, aba, point_jacobian, forward_kinematics, rnea};
+use aerobot_model::{Data, aba, forward_kinematics, point_jacobian, rnea};
 use common::*;
 use nalgebra::{DMatrix, Vector2};
 

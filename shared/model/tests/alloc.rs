@@ -64,7 +64,13 @@ fn algorithms_do_not_allocate_after_data_is_built() {
         forward_kinematics_with_velocity(&model, &mut data, &q, &v);
         contact_jacobian(&model, &contacts, &mut data);
         let _ = contact_points(&contacts, &data).support_segment();
-        frame_jacobian(&model, &data, contacts.castor_frame, nalgebra::Vector2::zeros(), &mut jac);
+        frame_jacobian(
+            &model,
+            &data,
+            contacts.castor_frame,
+            nalgebra::Vector2::zeros(),
+            &mut jac,
+        );
         compute_all_terms(&model, &contacts, &mut data, &q, &v);
         let mut l = data.m.clone_owned();
         std::hint::black_box(&mut l);
@@ -72,5 +78,10 @@ fn algorithms_do_not_allocate_after_data_is_built() {
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     COUNTING.with(|c| c.set(false));
     // The deliberate clone above allocates once per iteration: proves the counter works.
-    assert_eq!(after - before, 100, "the algorithms allocated {} times", after - before - 100);
+    assert_eq!(
+        after - before,
+        100,
+        "the algorithms allocated {} times",
+        after - before - 100
+    );
 }

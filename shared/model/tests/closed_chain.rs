@@ -28,12 +28,17 @@ fn closing_the_chain_along_a_joint_motion_keeps_contacts_and_rolling() {
         let mut v = dv.clone();
         let mut a = da.clone();
         chain.solve_velocity(&model, &contacts, &q, &mut v).unwrap();
-        chain.solve_acceleration(&model, &contacts, &q, &v, &mut a).unwrap();
+        chain
+            .solve_acceleration(&model, &contacts, &q, &v, &mut a)
+            .unwrap();
         forward_kinematics_with_velocity(&model, &mut data, &q, &v);
         contact_jacobian(&model, &contacts, &mut data);
         let jv = &data.jc * DVector::from_column_slice(&v);
         let ja = &data.jc * DVector::from_column_slice(&a) + data.jc_dot_v;
-        assert!(jv.amax() < 1e-12 && ja.amax() < 1e-10, "J v {jv}, J a + Jdot v {ja}");
+        assert!(
+            jv.amax() < 1e-12 && ja.amax() < 1e-10,
+            "J v {jv}, J a + Jdot v {ja}"
+        );
         // The base velocity is the derivative of the closed base position.
         let mut qp = q;
         let mut qm = q;
@@ -45,7 +50,11 @@ fn closing_the_chain_along_a_joint_motion_keeps_contacts_and_rolling() {
         chain.solve_position(&model, &contacts, &mut qm).unwrap();
         for k in 0..3 {
             let fd = (qp[k] - qm[k]) / (2.0 * h);
-            assert!((fd - v[k]).abs() < 1e-6 * v[k].abs().max(1.0), "base {k}: {fd} vs {}", v[k]);
+            assert!(
+                (fd - v[k]).abs() < 1e-6 * v[k].abs().max(1.0),
+                "base {k}: {fd} vs {}",
+                v[k]
+            );
         }
     }
 }

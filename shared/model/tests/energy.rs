@@ -19,8 +19,12 @@ fn kinetic_energy_matches_the_sum_of_link_energies() {
             let Some(b) = frame.body else { continue };
             let c = data.o_m_f[k].act(frame.inertia.com);
             let vel = data.v[b].linear_at(c);
-            ke_links += 0.5 * frame.inertia.mass * vel.norm_squared() + 0.5 * frame.inertia.i_com * data.v[b].w.powi(2);
+            ke_links += 0.5 * frame.inertia.mass * vel.norm_squared()
+                + 0.5 * frame.inertia.i_com * data.v[b].w.powi(2);
         }
-        assert!((ke_matrix - ke_links).abs() < 1e-10 * ke_links.max(1.0), "{ke_matrix} vs {ke_links}");
+        assert!(
+            (ke_matrix - ke_links).abs() < 1e-10 * ke_links.max(1.0),
+            "{ke_matrix} vs {ke_links}"
+        );
     }
 }

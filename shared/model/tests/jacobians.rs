@@ -1,8 +1,9 @@
 //! Jacobians and their `J̇ q̇` terms against central finite differences.
 mod common;
 use aerobot_model::{
-    ContactModel, Data, Model, center_of_mass, contact_jacobian, contact_points, forward_kinematics,
-    forward_kinematics_with_velocity, frame_classical_acceleration_drift, frame_jacobian, jacobian_center_of_mass,
+    ContactModel, Data, Model, center_of_mass, contact_jacobian, contact_points,
+    forward_kinematics, forward_kinematics_with_velocity, frame_classical_acceleration_drift,
+    frame_jacobian, jacobian_center_of_mass,
 };
 use common::*;
 use nalgebra::{DMatrix, Vector2};
@@ -10,7 +11,12 @@ use nalgebra::{DMatrix, Vector2};
 const H: f64 = 1e-6;
 
 /// Central-difference Jacobian of `f: q -> R^m`.
-fn fd_jacobian(model: &Model, q: &[f64], m: usize, mut f: impl FnMut(&[f64]) -> Vec<f64>) -> DMatrix<f64> {
+fn fd_jacobian(
+    model: &Model,
+    q: &[f64],
+    m: usize,
+    mut f: impl FnMut(&[f64]) -> Vec<f64>,
+) -> DMatrix<f64> {
     let mut j = DMatrix::zeros(m, model.nv());
     for i in 0..model.nv() {
         let mut e = vec![0.0; model.nv()];
@@ -29,7 +35,13 @@ fn assert_close(a: &DMatrix<f64>, b: &DMatrix<f64>, what: &str) {
     assert!(err < 1e-6, "{what}: relative error {err:e}\n{a}\n{b}");
 }
 
-fn frame_point(model: &Model, data: &mut Data, frame: usize, local: Vector2<f64>, q: &[f64]) -> Vec<f64> {
+fn frame_point(
+    model: &Model,
+    data: &mut Data,
+    frame: usize,
+    local: Vector2<f64>,
+    q: &[f64],
+) -> Vec<f64> {
     forward_kinematics(model, data, q);
     let p = data.o_m_f[frame].act(local);
     vec![data.o_m_f[frame].angle, p.x, p.y]
@@ -47,7 +59,9 @@ fn frame_jacobians_match_finite_differences() {
             forward_kinematics(&model, &mut data, &q);
             let mut j = DMatrix::zeros(3, model.nv());
             frame_jacobian(&model, &data, frame, local, &mut j);
-            let fd = fd_jacobian(&model, &q, 3, |q| frame_point(&model, &mut data, frame, local, q));
+            let fd = fd_jacobian(&model, &q, 3, |q| {
+                frame_point(&model, &mut data, frame, local, q)
+            });
             assert_close(&j, &fd, &model.frames[frame].name);
         }
     }
@@ -73,12 +87,21 @@ fn frame_acceleration_drift_matches_finite_differences() {
             forward_kinematics_with_velocity(&model, &mut data, &q, &v);
             let (alpha, acc) = frame_classical_acceleration_drift(&model, &data, frame, local);
             let got = DMatrix::from_column_slice(3, 1, &[alpha, acc.x, acc.y]);
-            assert_close(&got, &DMatrix::from_column_slice(3, 1, fd.as_slice()), &model.frames[frame].name);
+            assert_close(
+                &got,
+                &DMatrix::from_column_slice(3, 1, fd.as_slice()),
+                &model.frames[frame].name,
+            );
         }
     }
 }
 
-fn contact_coordinates(model: &Model, contacts: &ContactModel, data: &mut Data, q: &[f64]) -> Vec<f64> {
+fn contact_coordinates(
+    model: &Model,
+    contacts: &ContactModel,
+    data: &mut Data,
+    q: &[f64],
+) -> Vec<f64> {
     forward_kinematics(model, data, q);
     let c = contact_points(contacts, data);
     vec![
@@ -99,7 +122,9 @@ fn contact_jacobian_and_drift_match_finite_differences() {
         contact_jacobian(&model, &contacts, &mut data);
         let jc = data.jc.clone();
         let drift = data.jc_dot_v;
-        let fd = fd_jacobian(&model, &q, 3, |q| contact_coordinates(&model, &contacts, &mut data, q));
+        let fd = fd_jacobian(&model, &q, 3, |q| {
+            contact_coordinates(&model, &contacts, &mut data, q)
+        });
         assert_close(&jc, &fd, "J_c");
         let mut jv = |q: &[f64]| {
             forward_kinematics(&model, &mut data, q);
@@ -134,7 +159,9 @@ fn com_jacobian_and_acceleration_match_finite_differences() {
         let [_, vel, acc] = data.com;
         let jv = &j * nalgebra::DVector::from_column_slice(&v);
         assert!((vel - Vector2::new(jv[0], jv[1])).norm() < 1e-12);
-        let mut jdot_v = |q: &[f64]| jacobian_center_of_mass(&model, &mut data, q) * nalgebra::DVector::from_column_slice(&v);
+        let mut jdot_v = |q: &[f64]| {
+            jacobian_center_of_mass(&model, &mut data, q) * nalgebra::DVector::from_column_slice(&v)
+        };
         let drift = (jdot_v(&add(&q, &v, H)) - jdot_v(&add(&q, &v, -H))) / (2.0 * H);
         let expected = &j * nalgebra::DVector::from_column_slice(&a) + drift;
         let err = (acc - Vector2::new(expected[0], expected[1])).norm() / expected.norm().max(1.0);

@@ -1,5 +1,7 @@
 //! A fixed-base two-link pendulum against its closed-form M, h and g.
-use aerobot_model::{Data, LoadOptions, RootJoint, crba, generalized_gravity, model_from_str, nonlinear_effects};
+use aerobot_model::{
+    Data, LoadOptions, RootJoint, crba, generalized_gravity, model_from_str, nonlinear_effects,
+};
 
 const M1: f64 = 1.3;
 const M2: f64 = 0.8;
@@ -31,7 +33,11 @@ fn two_link_pendulum_matches_closed_form() {
     let model = model_from_str(&urdf(), "pendulum", &options).unwrap();
     assert_eq!(model.nv(), 2);
     let mut data = Data::new(&model);
-    for &(t1, t2, w1, w2) in &[(0.3, -0.7, 1.2, -0.4), (-1.1, 2.0, -0.3, 2.5), (2.5, 0.1, 0.0, 0.0)] {
+    for &(t1, t2, w1, w2) in &[
+        (0.3, -0.7, 1.2, -0.4),
+        (-1.1, 2.0, -0.3, 2.5),
+        (2.5, 0.1, 0.0, 0.0),
+    ] {
         let q = [t1, t2];
         let v = [w1, w2];
         let (s2, c2) = f64::sin_cos(t2);
@@ -49,7 +55,10 @@ fn two_link_pendulum_matches_closed_form() {
         let h1 = -M2 * L1 * C2 * s2 * (2.0 * w1 * w2 + w2 * w2) + g1;
         let h2 = M2 * L1 * C2 * s2 * w1 * w1 + g2;
         let h = nonlinear_effects(&model, &mut data, &q, &v);
-        assert!((h[0] - h1).abs() < 1e-12 && (h[1] - h2).abs() < 1e-12, "{h} vs {h1} {h2}");
+        assert!(
+            (h[0] - h1).abs() < 1e-12 && (h[1] - h2).abs() < 1e-12,
+            "{h} vs {h1} {h2}"
+        );
     }
 }
 

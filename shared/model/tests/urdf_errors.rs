@@ -34,12 +34,25 @@ fn the_shipped_urdf_loads() {
 
 #[test]
 fn axis_not_along_y() {
-    let xml = edit_after(r#"name="thigh_joint""#, r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="1 0 0"/>"#);
+    let xml = edit_after(
+        r#"name="thigh_joint""#,
+        r#"<axis xyz="0 1 0"/>"#,
+        r#"<axis xyz="1 0 0"/>"#,
+    );
     let e = load(&xml).unwrap_err();
-    assert!(matches!(&e, UrdfError::AxisNotY { joint, .. } if joint == "thigh_joint"), "{e:?}");
+    assert!(
+        matches!(&e, UrdfError::AxisNotY { joint, .. } if joint == "thigh_joint"),
+        "{e:?}"
+    );
     assert!(message(&e).contains("thigh_joint") && message(&e).contains("bad.urdf"));
-    let tilted = edit_after(r#"name="torso_joint""#, r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 1 0.1"/>"#);
-    assert!(matches!(load(&tilted), Err(UrdfError::AxisNotY { joint, .. }) if joint == "torso_joint"));
+    let tilted = edit_after(
+        r#"name="torso_joint""#,
+        r#"<axis xyz="0 1 0"/>"#,
+        r#"<axis xyz="0 1 0.1"/>"#,
+    );
+    assert!(
+        matches!(load(&tilted), Err(UrdfError::AxisNotY { joint, .. }) if joint == "torso_joint")
+    );
 }
 
 #[test]
@@ -66,7 +79,10 @@ fn missing_inertial() {
     let mut xml = AEROBOT_URDF.to_string();
     xml.replace_range(a..b, "");
     let e = load(&xml).unwrap_err();
-    assert!(matches!(&e, UrdfError::MissingInertial { link, .. } if link == "head"), "{e:?}");
+    assert!(
+        matches!(&e, UrdfError::MissingInertial { link, .. } if link == "head"),
+        "{e:?}"
+    );
     assert!(message(&e).contains("'head'"));
     // A self-closing link has no inertial either.
     let xml = AEROBOT_URDF.replace("</robot>", r#"<link name="marker"/><joint name="m" type="fixed"><parent link="torso"/><child link="marker"/></joint></robot>"#);
@@ -76,16 +92,25 @@ fn missing_inertial() {
 #[test]
 fn non_positive_or_non_finite_mass() {
     for bad in ["0", "-2.5", "inf", "NaN"] {
-        let xml = edit_after(r#"<link name="head">"#, r#"<mass value="2.5"/>"#, &format!(r#"<mass value="{bad}"/>"#));
+        let xml = edit_after(
+            r#"<link name="head">"#,
+            r#"<mass value="2.5"/>"#,
+            &format!(r#"<mass value="{bad}"/>"#),
+        );
         let e = load(&xml).unwrap_err();
-        assert!(matches!(&e, UrdfError::NonPositiveMass { link, .. } if link == "head"), "{bad}: {e:?}");
+        assert!(
+            matches!(&e, UrdfError::NonPositiveMass { link, .. } if link == "head"),
+            "{bad}: {e:?}"
+        );
     }
 }
 
 #[test]
 fn non_finite_inertia_and_negative_iyy() {
     let xml = edit_after(r#"<link name="thigh">"#, r#"iyy="0.085""#, r#"iyy="nan""#);
-    assert!(matches!(load(&xml), Err(UrdfError::InvalidValue { name, field, .. }) if name == "thigh" && field.ends_with("iyy")));
+    assert!(
+        matches!(load(&xml), Err(UrdfError::InvalidValue { name, field, .. }) if name == "thigh" && field.ends_with("iyy"))
+    );
     let xml = edit_after(r#"<link name="thigh">"#, r#"iyy="0.085""#, r#"iyy="-1""#);
     assert!(matches!(load(&xml), Err(UrdfError::InvalidValue { name, .. }) if name == "thigh"));
 }
@@ -98,7 +123,10 @@ fn loops_are_rejected() {
         r#"<joint name="shortcut" type="revolute"><parent link="shank"/><child link="torso"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
     );
     let e = load(&xml).unwrap_err();
-    assert!(matches!(&e, UrdfError::MultipleParents { link, .. } if link == "torso"), "{e:?}");
+    assert!(
+        matches!(&e, UrdfError::MultipleParents { link, .. } if link == "torso"),
+        "{e:?}"
+    );
     assert!(message(&e).contains("loop"));
     // Two links parenting each other, detached from the root.
     let xml = AEROBOT_URDF.replace(
@@ -109,16 +137,32 @@ fn loops_are_rejected() {
            <joint name="ba" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#,
     );
     let e = load(&xml).unwrap_err();
-    assert!(matches!(&e, UrdfError::Loop { link, .. } if link == "a" || link == "b"), "{e:?}");
+    assert!(
+        matches!(&e, UrdfError::Loop { link, .. } if link == "a" || link == "b"),
+        "{e:?}"
+    );
 }
 
 #[test]
 fn non_planar_origin_and_unknown_links() {
-    let xml = edit_after(r#"name="torso_joint""#, r#"rpy="0 0 0""#, r#"rpy="0.1 0 0""#);
-    assert!(matches!(load(&xml), Err(UrdfError::NonPlanarOrigin { joint, .. }) if joint == "torso_joint"));
-    let xml = edit_after(r#"name="torso_joint""#, r#"<parent link="thigh"/>"#, r#"<parent link="thighh"/>"#);
+    let xml = edit_after(
+        r#"name="torso_joint""#,
+        r#"rpy="0 0 0""#,
+        r#"rpy="0.1 0 0""#,
+    );
+    assert!(
+        matches!(load(&xml), Err(UrdfError::NonPlanarOrigin { joint, .. }) if joint == "torso_joint")
+    );
+    let xml = edit_after(
+        r#"name="torso_joint""#,
+        r#"<parent link="thigh"/>"#,
+        r#"<parent link="thighh"/>"#,
+    );
     let e = load(&xml).unwrap_err();
-    assert!(matches!(&e, UrdfError::UnknownLink { link, role: "parent", .. } if link == "thighh"), "{e:?}");
+    assert!(
+        matches!(&e, UrdfError::UnknownLink { link, role: "parent", .. } if link == "thighh"),
+        "{e:?}"
+    );
 }
 
 #[test]

@@ -2,7 +2,9 @@
 //! algorithm crates): loading the URDF model, logging, real-time scheduling, the wall clock.
 
 use aerobot_model::aerobot::{LayoutError, check_layout};
-use aerobot_model::{ContactModel, ContactModelError, LoadOptions, Model, UrdfError, model_from_str};
+use aerobot_model::{
+    ContactModel, ContactModelError, LoadOptions, Model, UrdfError, model_from_str,
+};
 use std::path::{Path, PathBuf};
 
 /// Default location of the robot description, relative to the repository root.
@@ -91,7 +93,12 @@ pub fn sleep_until_ns(deadline_ns: u64) {
     loop {
         // SAFETY: `ts` is a valid timespec; a null remainder is allowed with TIMER_ABSTIME.
         let rc = unsafe {
-            libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut())
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                std::ptr::null_mut(),
+            )
         };
         if rc != libc::EINTR {
             break;

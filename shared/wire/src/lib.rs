@@ -148,9 +148,15 @@ mod tests {
         let mut wire = Plan::default();
         encode_joint_plan(&plan, &mut wire);
         assert_eq!(decode_joint_plan(&wire), Ok(plan));
-        assert!(matches!(decode_com_profile(&wire), Err(PlanDecodeError::Kind { .. })));
+        assert!(matches!(
+            decode_com_profile(&wire),
+            Err(PlanDecodeError::Kind { .. })
+        ));
         wire.duration = f64::NAN;
-        assert_eq!(decode_joint_plan(&wire), Err(PlanDecodeError::NonFinite("duration")));
+        assert_eq!(
+            decode_joint_plan(&wire),
+            Err(PlanDecodeError::NonFinite("duration"))
+        );
     }
 
     #[test]
@@ -166,6 +172,9 @@ mod tests {
             assert!((a.z - b.z).abs() < 1e-12 && (a.zdd - b.zdd).abs() < 1e-9);
         }
         wire.kind = 9;
-        assert!(matches!(decode_com_profile(&wire), Err(PlanDecodeError::Enum { field: "kind", .. })));
+        assert!(matches!(
+            decode_com_profile(&wire),
+            Err(PlanDecodeError::Enum { field: "kind", .. })
+        ));
     }
 }

@@ -1,7 +1,9 @@
 //! Centre of mass: position, velocity, acceleration, per-link COMs, the COM Jacobian and the
 //! multibody zero-moment point.
 
-use super::kinematics::{forward_kinematics, forward_kinematics_with_acceleration, point_classical_acceleration};
+use super::kinematics::{
+    forward_kinematics, forward_kinematics_with_acceleration, point_classical_acceleration,
+};
 use crate::data::Data;
 use crate::model::Model;
 use crate::spatial::y_cross;
@@ -10,7 +12,13 @@ use nalgebra::{DMatrix, Vector2};
 /// COM position, velocity and acceleration of the whole robot (`data.com`) and of every link
 /// (`data.link_com`), for `q`, `v`, `a` (accelerations are classical, gravity not included).
 /// Returns the COM position.
-pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &[f64]) -> Vector2<f64> {
+pub fn center_of_mass(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Vector2<f64> {
     forward_kinematics_with_acceleration(model, data, q, v, a);
     center_of_mass_from_kinematics(model, data, false)
 }
@@ -18,7 +26,11 @@ pub fn center_of_mass(model: &Model, data: &mut Data, q: &[f64], v: &[f64], a: &
 /// [`center_of_mass`] from the kinematics already in `data`; with `drift_only` the
 /// accelerations are the `J̇ q̇` terms (needs only
 /// [`crate::forward_kinematics_with_velocity`]).
-pub fn center_of_mass_from_kinematics(model: &Model, data: &mut Data, drift_only: bool) -> Vector2<f64> {
+pub fn center_of_mass_from_kinematics(
+    model: &Model,
+    data: &mut Data,
+    drift_only: bool,
+) -> Vector2<f64> {
     let mut sum = [Vector2::zeros(); 3];
     let mut mass = 0.0;
     for (k, frame) in model.frames.iter().enumerate() {
@@ -60,13 +72,20 @@ pub fn center_of_mass_position(model: &Model, data: &mut Data, q: &[f64]) -> Vec
 
 /// Jacobian of the COM (2 × nv, rows x and z), into `data.j_com`. Runs
 /// [`forward_kinematics`].
-pub fn jacobian_center_of_mass<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
+pub fn jacobian_center_of_mass<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> &'d DMatrix<f64> {
     forward_kinematics(model, data, q);
     jacobian_center_of_mass_from_kinematics(model, data)
 }
 
 /// [`jacobian_center_of_mass`] for the placements already in `data`.
-pub fn jacobian_center_of_mass_from_kinematics<'d>(model: &Model, data: &'d mut Data) -> &'d DMatrix<f64> {
+pub fn jacobian_center_of_mass_from_kinematics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+) -> &'d DMatrix<f64> {
     let total = model.total_mass();
     data.j_com.fill(0.0);
     for (b, body) in model.bodies.iter().enumerate() {

@@ -54,7 +54,12 @@ pub enum ContactModelError {
 
 impl ContactModel {
     /// Contacts at links `wheel` and `castor`, with friction coefficient `mu` at the wheel.
-    pub fn new(model: &Model, wheel: &str, castor: &str, mu: f64) -> Result<Self, ContactModelError> {
+    pub fn new(
+        model: &Model,
+        wheel: &str,
+        castor: &str,
+        mu: f64,
+    ) -> Result<Self, ContactModelError> {
         if !(mu.is_finite() && mu >= 0.0) {
             return Err(ContactModelError::Friction(mu));
         }
@@ -154,7 +159,8 @@ pub fn contact_jacobian(model: &Model, contacts: &ContactModel, data: &mut Data)
         data.jc[(ROW_CASTOR_NORMAL, i)] = data.s[i].linear_at(castor).y;
         j = model.joints[i].parent;
     }
-    let (alpha_w, acc_w) = point_classical_acceleration(data, Some(contacts.wheel_body), wheel, true);
+    let (alpha_w, acc_w) =
+        point_classical_acceleration(data, Some(contacts.wheel_body), wheel, true);
     let (_, acc_c) = point_classical_acceleration(data, Some(contacts.castor_body), castor, true);
     data.jc_dot_v = Vector3::new(acc_w.y, acc_w.x - r * alpha_w, acc_c.y);
 }

@@ -55,14 +55,25 @@ enum Out {
 }
 
 /// Recursive Newton–Euler inverse dynamics: `τ = M(q) a + h(q, v)` (nv), into `data.tau`.
-pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64], a: &[f64]) -> &'d DVector<f64> {
+pub fn rnea<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> &'d DVector<f64> {
     forward_kinematics_with_acceleration(model, data, q, v, a);
     rnea_backward(model, data, Accel::Full, true, Out::Tau);
     &data.tau
 }
 
 /// Nonlinear effects `h(q, v) = C(q, v) v + g(q)` (nv), into `data.nle`.
-pub fn nonlinear_effects<'d>(model: &Model, data: &'d mut Data, q: &[f64], v: &[f64]) -> &'d DVector<f64> {
+pub fn nonlinear_effects<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> &'d DVector<f64> {
     forward_kinematics_with_velocity(model, data, q, v);
     rnea_backward(model, data, Accel::Drift, true, Out::Nle);
     &data.nle
@@ -77,7 +88,10 @@ pub fn generalized_gravity<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> 
 
 /// The `h` of the last [`forward_kinematics_with_velocity`] without recomputing kinematics:
 /// for callers (controllers) that already ran it for the same `q`, `v`.
-pub fn nonlinear_effects_from_kinematics<'d>(model: &Model, data: &'d mut Data) -> &'d DVector<f64> {
+pub fn nonlinear_effects_from_kinematics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+) -> &'d DVector<f64> {
     rnea_backward(model, data, Accel::Drift, true, Out::Nle);
     &data.nle
 }

@@ -28,11 +28,17 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         let (pose, s) = match joint.kind {
             JointKind::PrismaticX => {
                 let dir = frame.rotate(Vector2::new(1.0, 0.0));
-                (frame.compose(&Se2::new(0.0, Vector2::new(q[i], 0.0))), Motion { w: 0.0, v: dir })
+                (
+                    frame.compose(&Se2::new(0.0, Vector2::new(q[i], 0.0))),
+                    Motion { w: 0.0, v: dir },
+                )
             }
             JointKind::PrismaticZ => {
                 let dir = frame.rotate(Vector2::new(0.0, 1.0));
-                (frame.compose(&Se2::new(0.0, Vector2::new(0.0, q[i]))), Motion { w: 0.0, v: dir })
+                (
+                    frame.compose(&Se2::new(0.0, Vector2::new(0.0, q[i]))),
+                    Motion { w: 0.0, v: dir },
+                )
             }
             JointKind::Revolute { axis_sign } => {
                 let p = frame.translation;
@@ -62,9 +68,9 @@ pub fn forward_kinematics_with_velocity(model: &Model, data: &mut Data, q: &[f64
     forward_kinematics(model, data, q);
     check_len(model, "v", v);
     for (i, joint) in model.joints.iter().enumerate() {
-        let (vp, ap) = joint
-            .parent
-            .map_or((Motion::ZERO, Motion::ZERO), |p| (data.v[p], data.a_drift[p]));
+        let (vp, ap) = joint.parent.map_or((Motion::ZERO, Motion::ZERO), |p| {
+            (data.v[p], data.a_drift[p])
+        });
         let vi = vp + data.s[i].scale(v[i]);
         data.v[i] = vi;
         data.a_drift[i] = ap + vi.cross_motion(&data.s[i]).scale(v[i]);
@@ -108,7 +114,11 @@ pub fn point_classical_acceleration(
     let Some(b) = body else {
         return (0.0, Vector2::zeros());
     };
-    let acc = if drift_only { data.a_drift[b] } else { data.a[b] };
+    let acc = if drift_only {
+        data.a_drift[b]
+    } else {
+        data.a[b]
+    };
     let vel = data.v[b];
     (acc.w, acc.linear_at(p) + vel.w * y_cross(vel.linear_at(p)))
 }
@@ -118,8 +128,18 @@ pub fn point_classical_acceleration(
 ///
 /// # Panics
 /// If `out` is not 3 × nv.
-pub fn point_jacobian(model: &Model, data: &Data, body: Option<usize>, p: Vector2<f64>, out: &mut DMatrix<f64>) {
-    assert_eq!(out.shape(), (3, model.nv()), "point Jacobian must be 3 x nv");
+pub fn point_jacobian(
+    model: &Model,
+    data: &Data,
+    body: Option<usize>,
+    p: Vector2<f64>,
+    out: &mut DMatrix<f64>,
+) {
+    assert_eq!(
+        out.shape(),
+        (3, model.nv()),
+        "point Jacobian must be 3 x nv"
+    );
     out.fill(0.0);
     let mut j = body;
     while let Some(i) = j {
@@ -134,14 +154,25 @@ pub fn point_jacobian(model: &Model, data: &Data, body: Option<usize>, p: Vector
 
 /// Jacobian (3 × nv, rows ω, vₓ, v_z) of the point `local` given in frame `frame`'s
 /// coordinates. Needs [`forward_kinematics`].
-pub fn frame_jacobian(model: &Model, data: &Data, frame: usize, local: Vector2<f64>, out: &mut DMatrix<f64>) {
+pub fn frame_jacobian(
+    model: &Model,
+    data: &Data,
+    frame: usize,
+    local: Vector2<f64>,
+    out: &mut DMatrix<f64>,
+) {
     let p = data.o_m_f[frame].act(local);
     point_jacobian(model, data, model.frames[frame].body, p, out);
 }
 
 /// Classical acceleration drift `J̇ q̇` (angular, linear) of the point `local` of frame `frame`.
 /// Needs [`forward_kinematics_with_velocity`].
-pub fn frame_classical_acceleration_drift(model: &Model, data: &Data, frame: usize, local: Vector2<f64>) -> (f64, Vector2<f64>) {
+pub fn frame_classical_acceleration_drift(
+    model: &Model,
+    data: &Data,
+    frame: usize,
+    local: Vector2<f64>,
+) -> (f64, Vector2<f64>) {
     let p = data.o_m_f[frame].act(local);
     point_classical_acceleration(data, model.frames[frame].body, p, true)
 }

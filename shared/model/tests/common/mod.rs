@@ -8,7 +8,8 @@ use rand_chacha::ChaCha8Rng;
 pub const AEROBOT_URDF: &str = include_str!("../../../../launch/aerobot.urdf");
 
 pub fn aerobot() -> (Model, ContactModel) {
-    let model = model_from_str(AEROBOT_URDF, "launch/aerobot.urdf", &LoadOptions::default()).unwrap();
+    let model =
+        model_from_str(AEROBOT_URDF, "launch/aerobot.urdf", &LoadOptions::default()).unwrap();
     let contacts = ContactModel::aerobot(&model).unwrap();
     (model, contacts)
 }
@@ -35,7 +36,12 @@ pub fn add(x: &[f64], d: &[f64], s: f64) -> Vec<f64> {
 
 /// Relative error ‖a − b‖ / max(‖b‖, 1).
 pub fn rel_err(a: &[f64], b: &[f64]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt();
     let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
     num / den.max(1.0)
 }
