@@ -339,10 +339,7 @@ impl ControllerNode {
 
 /// The QoS of every topic of the stack (all processes must agree on it).
 pub fn qos() -> PubSubQos {
-    PubSubQos {
-        subscriber_max_buffer_size: 64,
-        ..PubSubQos::default()
-    }
+    PubSubQos::stack()
 }
 
 fn wait_strategy(name: &str) -> Result<WaitStrategy, ControllerError> {

@@ -158,10 +158,7 @@ pub fn run(cli: &Cli) -> Result<String, CtlError> {
         });
     }
     let transport = Transport::open(&TransportConfig::new("ctl"))?;
-    let qos = PubSubQos {
-        subscriber_max_buffer_size: 64,
-        ..PubSubQos::default()
-    };
+    let qos = PubSubQos::stack();
     let mut publisher = transport.publisher::<MotionCommand>(topics::MOTION, &qos)?;
     let deadline = Instant::now() + Duration::from_secs_f64(cli.connect_timeout);
     while publisher.subscriber_count() == 0 {

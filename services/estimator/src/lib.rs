@@ -172,10 +172,7 @@ impl Estimator {
 
 /// The QoS of every topic of the stack (all processes must agree on it).
 pub fn qos() -> PubSubQos {
-    PubSubQos {
-        subscriber_max_buffer_size: 64,
-        ..PubSubQos::default()
-    }
+    PubSubQos::stack()
 }
 
 /// Runs the estimator until SIGINT/SIGTERM.

@@ -225,10 +225,7 @@ fn summary(core: &PhysicsCore, end: RunEnd, overruns: u64) -> RunSummary {
 /// estimator and controller open them (iceoryx2 refuses a process asking for a deeper queue
 /// than the topic's creator).
 pub fn qos() -> PubSubQos {
-    PubSubQos {
-        subscriber_max_buffer_size: 64,
-        ..PubSubQos::default()
-    }
+    PubSubQos::stack()
 }
 
 /// Takes the queued disturbance requests.

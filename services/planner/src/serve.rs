@@ -8,10 +8,7 @@ use std::time::Duration;
 
 /// The QoS of every topic of the stack (all processes must agree on it).
 pub fn qos() -> PubSubQos {
-    PubSubQos {
-        subscriber_max_buffer_size: 64,
-        ..PubSubQos::default()
-    }
+    PubSubQos::stack()
 }
 
 /// Why serving stopped with an error.

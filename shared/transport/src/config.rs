@@ -126,6 +126,19 @@ pub struct PubSubQos {
     pub max_nodes: usize,
 }
 
+impl PubSubQos {
+    /// The QoS every process of the Aerobot stack opens its topics with: the default with a
+    /// 64-sample subscriber queue. iceoryx2 refuses a process asking for a deeper queue than
+    /// the topic's creator, so all processes share this one value (the recorder, started
+    /// first, creates the topics with deeper queues for itself).
+    pub fn stack() -> Self {
+        Self {
+            subscriber_max_buffer_size: 64,
+            ..Self::default()
+        }
+    }
+}
+
 impl Default for PubSubQos {
     /// 8 publishers (every process can publish a heartbeat), 8 subscribers, a 4-sample queue,
     /// no history, safe overflow, 16 nodes — the defaults of `launch/iceoryx2.toml`.
