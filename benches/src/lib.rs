@@ -1,0 +1,1 @@
+//! Latency benchmarks of the Aerobot stack (see `launch/bench.sh`).
