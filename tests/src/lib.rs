@@ -46,17 +46,32 @@ pub struct Tick {
     pub in_contact: bool,
     /// Hip height (m).
     pub hip: f64,
+    /// COM `[x, z]` of the true state (m).
+    pub com: [f64; 2],
     /// Mode.
     pub mode: Mode,
     /// Controller fault this tick.
     pub fault: bool,
     /// Why TSID fell back, if it did.
     pub tsid_fault: Option<aerobot_control::tsid::controller::TsidFault>,
+    /// TSID task errors on `track-com` ticks.
+    pub task_errors: Option<aerobot_control::tsid::formulation::TaskErrors>,
+}
+
+/// What a closed-loop run aimed at.
+#[derive(Debug, Clone, Copy)]
+pub struct Targets {
+    /// Hip height of the standing end pose (m).
+    pub stand_hip: f64,
+    /// COM height of the standing end pose (m).
+    pub stand_com_z: f64,
+    /// COM height of the sitting pose (m).
+    pub sit_com_z: f64,
 }
 
 /// Runs sit → stand (at 0.2 s) → sit (at `sit_at`) for `duration` s; returns every tick and
-/// the standing hip height the planner aimed at.
-pub fn closed_loop(method: Method, sit_at: f64, duration: f64) -> (Vec<Tick>, f64) {
+/// the heights the planner aimed at.
+pub fn closed_loop(method: Method, sit_at: f64, duration: f64) -> (Vec<Tick>, Targets) {
     let (model, contacts, sit) = aerobot();
     let mut sim =
         Simulator::new(model.clone(), contacts.clone(), SimConfig::default(), &sit).expect("sim");
@@ -116,16 +131,24 @@ pub fn closed_loop(method: Method, sit_at: f64, duration: f64) -> (Vec<Tick>, f6
         let o = sup.update(t, &qf, &vf);
         tau = o.tau;
         let hip = sim.frame_point(hip_frame, [0.0, 0.0]).expect("hip")[1];
+        let com = center_of_mass_position(&model, &mut data, &out.q);
         ticks.push(Tick {
             t,
             q: out.q,
             lambda: out.contact_force,
             in_contact: out.contact.wheel && out.contact.castor,
             hip,
+            com: [com.x, com.y],
             mode: o.mode,
             fault: o.fault,
             tsid_fault: o.tsid.and_then(|t| t.error),
+            task_errors: o.tsid.map(|t| t.errors),
         });
     }
-    (ticks, stand.hip_height)
+    let targets = Targets {
+        stand_hip: stand.hip_height,
+        stand_com_z: center_of_mass_position(&model, &mut data, &stand.q).y,
+        sit_com_z: center_of_mass_position(&model, &mut data, &sit).y,
+    };
+    (ticks, targets)
 }

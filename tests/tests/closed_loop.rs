@@ -1,11 +1,13 @@
 //! The controllers in closed loop with the physics (one process, lockstep): sit → stand → sit
-//! with `track-to` and with `track-com` (improved TSID, slow profile): no contact lost, normal
-//! forces ≥ 0, the standing height reached and the sitting height regained within 1 cm.
+//! with `track-to` and with `track-com` (paper and improved TSID, slow and fast profiles): no
+//! contact lost, normal forces ≥ 0, and the controlled height reached within 1 cm standing and
+//! sitting — the hip height for the TO follower (it tracks joint angles), the COM height for
+//! TSID (it tracks the COM profile; the posture it stands in is its own).
 use aerobot_planner::com_profile::ComProfileKind;
 use aerobot_tests::{Method, closed_loop};
 
 fn check(method: Method) {
-    let (ticks, hip_target) = closed_loop(method, 2.5, 4.5);
+    let (ticks, targets) = closed_loop(method, 2.5, 4.5);
     let lost = ticks.iter().filter(|t| !t.in_contact).count();
     let min_fz = ticks
         .iter()
@@ -15,24 +17,31 @@ fn check(method: Method) {
         .iter()
         .find(|t| (t.t - 2.4).abs() < 1e-6)
         .expect("tick at 2.4 s");
-    let sitting_hip = ticks[0].hip;
     let end = ticks.last().expect("ticks");
     let faults = ticks.iter().filter(|t| t.fault).count();
+    let (stand, stand_target, sit, sit_target) = match method {
+        Method::To => (standing.hip, targets.stand_hip, end.hip, ticks[0].hip),
+        _ => (
+            standing.com[1],
+            targets.stand_com_z,
+            end.com[1],
+            targets.sit_com_z,
+        ),
+    };
     eprintln!(
-        "{method:?}: contact lost {lost} ticks, min normal {min_fz:.1} N, standing hip {:.4} (target {hip_target:.4}), end hip {:.4} (sitting {sitting_hip:.4}), faults {faults}",
-        standing.hip, end.hip
+        "{method:?}: contact lost {lost} ticks, min normal {min_fz:.1} N, standing {stand:.4} \
+         (target {stand_target:.4}), end {sit:.4} (target {sit_target:.4}), faults {faults}"
     );
     assert_eq!(lost, 0, "a contact was lost");
     assert!(min_fz >= 0.0);
+    assert_eq!(faults, 0, "controller faults");
     assert!(
-        (standing.hip - hip_target).abs() < 0.01,
-        "standing hip {} vs {hip_target}",
-        standing.hip
+        (stand - stand_target).abs() < 0.01,
+        "standing height {stand} vs {stand_target}"
     );
     assert!(
-        (end.hip - sitting_hip).abs() < 0.01,
-        "back to sitting: {} vs {sitting_hip}",
-        end.hip
+        (sit - sit_target).abs() < 0.01,
+        "back to sitting: {sit} vs {sit_target}"
     );
 }
 
@@ -42,11 +51,21 @@ fn to_follower_stands_and_sits() {
 }
 
 #[test]
+fn tsid_paper_slow_stands_and_sits() {
+    check(Method::Tsid(ComProfileKind::Slow));
+}
+
+#[test]
+fn tsid_paper_fast_stands_and_sits() {
+    check(Method::Tsid(ComProfileKind::Fast));
+}
+
+#[test]
 fn tsid_improved_slow_stands_and_sits() {
     check(Method::TsidImproved(ComProfileKind::Slow));
 }
 
-// Known open problem (kept out of the suite, see the closing note of the controllers issue):
-// the paper's TSID (COM tasks only) drifts in its unregulated directions and falls on the way
-// down, and both TSIDs with the fast profile end the rise with the castor at its 30 N floor
-// while the wheel rolls backward, then tip when `hold` brakes the wheel.
+#[test]
+fn tsid_improved_fast_stands_and_sits() {
+    check(Method::TsidImproved(ComProfileKind::Fast));
+}

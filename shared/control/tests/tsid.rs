@@ -132,6 +132,7 @@ fn active_set_matches_clarabel_on_thousands_of_states() {
     let mut changes = 0;
     let mut last_mask = None;
     let mut degenerate = 0;
+    let mut unconverged = 0;
     for (q, v, mut r) in states(2000, 11) {
         // Push some references hard so that torque / force bounds become active.
         r.com.acc[1] *= 8.0;
@@ -141,7 +142,31 @@ fn active_set_matches_clarabel_on_thousands_of_states() {
         let c = clarabel.solve(p).unwrap();
         let scale = a.x.rows(X_TAU, NU).amax().max(1.0);
         let diff = (a.x.rows(X_TAU, NU) - c.x.rows(X_TAU, NU)).amax() / scale;
-        assert!(diff < 1e-6, "torques differ by {diff:e} (relative)");
+        let ka = p.kkt_residuals(&a).unwrap();
+        let kc = p.kkt_residuals(c).unwrap();
+        // The active-set solution is exact: it satisfies the KKT conditions to rounding.
+        for (what, r) in [
+            ("stationarity", ka.stationarity),
+            ("primal_eq", ka.primal_eq),
+            ("primal_ineq", ka.primal_ineq),
+            ("dual_ineq", ka.dual_ineq),
+            ("complementarity", ka.complementarity),
+        ] {
+            assert!(r < 1e-8, "active-set KKT {what} {r:e}");
+        }
+        if kc.complementarity < 1e-8 {
+            assert!(diff < 1e-6, "torques differ by {diff:e} (relative)");
+        } else {
+            // Clarabel stopped short of convergence (interior point: complementarity left);
+            // the exact solution must then be at least as good as its answer.
+            let obj = |x: &nalgebra::DVector<f64>| 0.5 * x.dot(&(&p.h * x)) + p.g.dot(x);
+            let (oa, oc) = (obj(&a.x), obj(&c.x));
+            assert!(
+                oa <= oc + 1e-9 * oc.abs().max(1.0),
+                "active set objective {oa} above clarabel's {oc}"
+            );
+            unconverged += 1;
+        }
         let mask = a.active_mask();
         if last_mask.is_some() && mask != last_mask {
             changes += 1;
@@ -151,7 +176,14 @@ fn active_set_matches_clarabel_on_thousands_of_states() {
         }
         last_mask = mask;
     }
-    eprintln!("active-set changes: {changes}, degenerate active rows: {degenerate}");
+    eprintln!(
+        "active-set changes: {changes}, degenerate active rows: {degenerate}, clarabel \
+         unconverged: {unconverged}"
+    );
+    assert!(
+        unconverged < 20,
+        "clarabel failed to converge on {unconverged} of 2000 states"
+    );
     assert!(changes > 10, "the sample must exercise active-set changes");
 }
 

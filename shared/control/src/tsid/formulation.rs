@@ -1,7 +1,7 @@
 //! Assembles the TSID tasks and constraints into one dense QP, in place, every tick.
 
 use super::constraints::{ConstraintSettings, ConstraintSettingsError, N_EQ, rows};
-use super::tasks::{ComReference, ComTask, POSTURE_JOINTS, PostureTask, TorsoTask};
+use super::tasks::{ComReference, ComTask, POSTURE_JOINTS, PostureTask, TorsoTask, WheelTask};
 use super::{NX, X_LAMBDA, X_QDD, X_TAU};
 use crate::solvers::{QpDims, QpProblem};
 use aerobot_model::aerobot::{NQ, NU};
@@ -15,8 +15,10 @@ pub struct TsidSettings {
     pub com: ComTask,
     /// The torso-orientation task; `None` in the paper's formulation.
     pub torso: Option<TorsoTask>,
-    /// The posture task; `None` in the paper's formulation.
+    /// The posture task; in the paper's formulation only its damping (`K_p = 0`).
     pub posture: Option<PostureTask>,
+    /// The wheel task (where the robot stands along the ground).
+    pub wheel: Option<WheelTask>,
     /// Inequality settings.
     pub constraints: ConstraintSettings,
     /// Regularisation `λ_reg` on `q̈`, `τ`, `λ` (eq. 17), per block: they have different units,
@@ -25,12 +27,32 @@ pub struct TsidSettings {
 }
 
 impl TsidSettings {
-    /// The paper's formulation: COM tasks only.
+    /// The paper's formulation: the COM tasks with the paper's gains, no torso and no posture
+    /// reference — plus the two least additions without which this robot falls in simulation,
+    /// both regularisations rather than references to a pose:
+    ///
+    /// * joint damping, `q̈_j ≈ −10 q̇_j` on the actuated joints except the wheel (the posture
+    ///   task with `K_p = 0`, weight 0.03: the smallest that keeps the fast descent upright in our
+    ///   tests; larger weights make the COM lag its profile). The COM tasks fix 2 of the 6 closed-chain degrees of
+    ///   freedom and the paper's `λ_reg‖q̈‖²` damps accelerations, not velocities, so the other
+    ///   four drift at whatever speed they had (the real robot's gearboxes damp them; the
+    ///   simulated joints are frictionless). Without it the torso folds to its joint limit on
+    ///   the fast descent and the robot tips;
+    /// * the wheel task ([`WheelTask`]): without it the wheel rolls back under a still COM until
+    ///   the castor sits on its 30 N floor, and the robot tips when `hold` brakes the wheel.
+    ///
+    /// What stays the paper's: nothing keeps the torso upright, and it is not (the paper's own
+    /// observation).
     pub fn paper() -> Self {
         TsidSettings {
             com: ComTask::default(),
             torso: None,
-            posture: None,
+            posture: Some(PostureTask {
+                kp: 0.0,
+                kd: 10.0,
+                weight: 0.03,
+            }),
+            wheel: Some(WheelTask::default()),
             constraints: ConstraintSettings::default(),
             reg: [1e-3, 1e-9, 1e-10],
         }
@@ -41,6 +63,7 @@ impl TsidSettings {
         TsidSettings {
             torso: Some(TorsoTask::default()),
             posture: Some(PostureTask::default()),
+            wheel: Some(WheelTask::default()),
             ..Self::paper()
         }
     }
@@ -87,6 +110,17 @@ impl TsidSettings {
                 }
             }
         }
+        if let Some(w) = &self.wheel {
+            for (field, v) in [
+                ("wheel.kp", w.kp),
+                ("wheel.kd", w.kd),
+                ("wheel.weight", w.weight),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(bad(field, v));
+                }
+            }
+        }
         for v in self.reg {
             if !(v.is_finite() && v > 0.0) {
                 return Err(ConstraintSettingsError {
@@ -120,6 +154,8 @@ pub struct TaskErrors {
     pub torso: f64,
     /// Largest posture error (rad).
     pub posture: f64,
+    /// Wheel angle error (rad).
+    pub wheel: f64,
 }
 
 /// The QP of one tick and the buffers to build it.
@@ -257,6 +293,12 @@ impl TsidFormulation {
             );
             let (a, b) = (self.posture_a, self.posture_b);
             self.add_task(posture.weight, &a, &b);
+        }
+        if let Some(wheel) = s.wheel {
+            let mut b = 0.0;
+            errors.wheel = wheel.compute(t, &reference.posture, q, v, &mut self.torso_a, &mut b);
+            let a = self.torso_a;
+            self.add_task(wheel.weight, &a, &SVector::<f64, 1>::new(b));
         }
 
         let p = &mut self.problem;

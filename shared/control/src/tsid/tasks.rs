@@ -3,7 +3,7 @@
 //! Every task is a PD on a task-space error, `b = ä_ref + K_p e + K_d ė − J̇ q̇`.
 
 use aerobot_model::Data;
-use aerobot_model::aerobot::{BASE_PITCH, NQ, THIGH, TORSO};
+use aerobot_model::aerobot::{BASE_PITCH, NQ, THIGH, TORSO, WHEEL};
 use nalgebra::{SMatrix, SVector};
 
 /// COM task gains and weight. Paper: `K_p = diag(200, 300)`, `K_d = diag(120, 50)`.
@@ -162,5 +162,50 @@ impl PostureTask {
             worst = worst.max(e.abs());
         }
         worst
+    }
+}
+
+/// Wheel task (beyond the paper): `q̈_w ≈ K_p (q_ref,w − q_w) − K_d q̇_w` on the drive wheel's
+/// angle, i.e. on where the robot stands along the ground. With both contacts closed the COM
+/// task alone leaves the rolling direction free: the robot can keep its COM still while the
+/// wheel rolls back under it and unloads the castor, which is how the fast profile ended on the
+/// castor's 30 N floor and tipped when `hold` braked the rolling wheel. The reference is the
+/// posture reference's wheel angle, consistent with the COM-x reference of the end pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelTask {
+    /// Proportional gain (1/s²).
+    pub kp: f64,
+    /// Derivative gain (1/s).
+    pub kd: f64,
+    /// Task weight.
+    pub weight: f64,
+}
+
+impl Default for WheelTask {
+    fn default() -> Self {
+        WheelTask {
+            kp: 20.0,
+            kd: 10.0,
+            weight: 0.05,
+        }
+    }
+}
+
+impl WheelTask {
+    /// Fills the row. Returns the wheel angle error (rad).
+    pub fn compute(
+        &self,
+        _t: f64,
+        q_ref: &[f64; NQ],
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        a: &mut SMatrix<f64, 1, NQ>,
+        b: &mut f64,
+    ) -> f64 {
+        a.fill(0.0);
+        a[WHEEL] = 1.0;
+        let e = q_ref[WHEEL] - q[WHEEL];
+        *b = self.kp * e - self.kd * v[WHEEL];
+        e
     }
 }
