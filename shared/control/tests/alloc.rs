@@ -205,3 +205,103 @@ fn clarabel_allocations_per_solve_are_measured() {
     // allocation-free, so more than one allocation would be a regression here.
     assert!(max <= 1, "clarabel re-solve allocated {max} times");
 }
+
+/// The controller's 1 kHz path — `Supervisor::update` in `hold`, `track-to` (model terms +
+/// projected inverse dynamics + PD) and `track-com` (model terms + TSID assembly + active-set
+/// solve), mode switches and blends included — allocates nothing once the motion has started
+/// (plans are built before, as the controller process receives them).
+#[test]
+fn controller_ticks_allocate_nothing() {
+    use aerobot_control::inverse_dynamics::PdGains;
+    use aerobot_control::joint_control::JointController;
+    use aerobot_control::supervisor::{Mode, Supervisor, SupervisorSettings};
+    use aerobot_model::aerobot::{NQ, sitting_pose};
+    use aerobot_model::{ContactModel, Data, LoadOptions, center_of_mass_position, model_from_str};
+    use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
+    use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
+    use aerobot_planner::to::{ToRequest, ToSettings, plan_trajectory};
+
+    let xml = include_str!("../../../launch/aerobot.urdf");
+    let model = model_from_str(xml, "launch/aerobot.urdf", &LoadOptions::default()).unwrap();
+    let contacts = ContactModel::aerobot(&model).unwrap();
+    let mut data = Data::new(&model);
+    let q0 = sitting_pose(&model, &contacts, &mut data).unwrap();
+    let stand = optimise_final_pose(
+        &model,
+        &contacts,
+        &q0,
+        PoseTarget::Tallest,
+        &FinalPoseSettings::default(),
+    )
+    .unwrap();
+    let req = ToRequest {
+        q0,
+        v0: [0.0; NQ],
+        a0: [0.0; NQ],
+        qn: stand.q,
+    };
+    let plan = plan_trajectory(&model, &contacts, &req, &ToSettings::default())
+        .unwrap()
+        .plan;
+    let c0 = center_of_mass_position(&model, &mut data, &q0);
+    let c1 = center_of_mass_position(&model, &mut data, &stand.q);
+    let profile = ComProfileSolver::new(ComProfileConfig::default())
+        .unwrap()
+        .solve(ComProfileKind::Fast, c0.x, c0.y, c1.y)
+        .unwrap();
+    // The states the controller sees: the plan's own, sampled at 1 kHz (built up front).
+    let mut reference = JointController::new(&model, &contacts, &q0, PdGains::PAPER).unwrap();
+    reference.start_plan(&plan);
+    let n = (plan.duration * 1000.0) as usize;
+    let states: Vec<([f64; NQ], [f64; NQ])> = (0..n)
+        .map(|k| {
+            let c = reference
+                .track(&plan, k as f64 * 1e-3, &q0, &[0.0; NQ])
+                .unwrap();
+            (c.q_d, c.v_d)
+        })
+        .collect();
+    let mut sup = Supervisor::new(&model, &contacts, &q0, SupervisorSettings::default()).unwrap();
+
+    let mut modes = [0usize; 3];
+    let mut checksum = 0.0;
+    let mut tick = |sup: &mut Supervisor, t: f64, q: &[f64; NQ], v: &[f64; NQ]| {
+        let o = sup.update(t, q, v);
+        assert!(!o.fault, "controller fault at t = {t}");
+        modes[o.mode as usize] += 1;
+        checksum += o.tau.iter().sum::<f64>();
+    };
+    let before = allocs();
+    let mut t = 0.0;
+    for _ in 0..50 {
+        tick(&mut sup, t, &q0, &[0.0; NQ]);
+        t += 1e-3;
+    }
+    sup.start_joint_plan(plan, t);
+    for (q, v) in &states {
+        tick(&mut sup, t, q, v);
+        t += 1e-3;
+    }
+    sup.start_com_profile(profile, q0, stand.q, true, t);
+    for (q, v) in &states {
+        tick(&mut sup, t, q, v);
+        t += 1e-3;
+    }
+    sup.start_com_profile(profile, q0, stand.q, false, t);
+    for (q, v) in &states {
+        tick(&mut sup, t, q, v);
+        t += 1e-3;
+    }
+    let after = allocs();
+    assert!(checksum.is_finite());
+    assert!(modes[Mode::Hold as usize] >= 50);
+    assert!(modes[Mode::TrackTo as usize] >= n - 1);
+    assert!(modes[Mode::TrackCom as usize] >= 2 * n - 2);
+    assert_eq!(
+        after - before,
+        0,
+        "the controller tick allocated {} times over {} ticks",
+        after - before,
+        50 + 3 * n
+    );
+}
