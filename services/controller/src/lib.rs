@@ -383,9 +383,16 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
     tracing::info!("controller ready ({:?})", args.clock);
     let plan_timeout = Duration::from_secs_f64(args.plan_timeout_s);
     loop {
-        let e = match estimates.wait_for(Duration::from_millis(100), strategy) {
+        let e = match estimates.wait_for(Duration::from_millis(20), strategy) {
             Ok(Some(e)) => e,
-            Ok(None) => continue,
+            Ok(None) => {
+                // No estimate yet (physics not started, or paused): take the motion commands
+                // now, while their short-lived `aerobot-ctl` publishers are still alive.
+                while let Some(m) = motions.try_receive()? {
+                    node.queue_motion(m);
+                }
+                continue;
+            }
             Err(WaitError::Interrupted) => break,
             Err(err) => return Err(err.into()),
         };

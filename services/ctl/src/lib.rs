@@ -147,6 +147,9 @@ pub fn motion_command(cli: &Cli) -> Result<MotionCommand, CtlError> {
     })
 }
 
+/// How long `aerobot-ctl` keeps its publisher alive after sending.
+pub const LINGER: Duration = Duration::from_millis(200);
+
 /// Sends the command; returns a JSON line describing it.
 pub fn run(cli: &Cli) -> Result<String, CtlError> {
     let cmd = motion_command(cli)?;
@@ -171,6 +174,9 @@ pub fn run(cli: &Cli) -> Result<String, CtlError> {
         std::thread::sleep(Duration::from_millis(10));
     }
     publisher.publish(&cmd)?;
+    // The sample lives in this process's shared memory: stay until the controller (which polls
+    // its motion queue at least every 20 ms while it waits) has taken it.
+    let _ = transport.wait(LINGER);
     Ok(format!(
         "{{\"sent\": \"motion\", \"id\": {}, \"target\": {:?}, \"method\": {:?}, \"profile\": {:?}, \"height\": {}, \"at_s\": {}}}",
         cmd.id,

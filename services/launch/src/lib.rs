@@ -387,6 +387,11 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
             rf("physics").display().to_string(),
             s("--start-file"),
             rf("go").display().to_string(),
+            // In lockstep a tick that starts a motion waits for its plan (the controller waits
+            // up to its 30 s plan timeout; a re-plan from a moving state takes seconds): the
+            // physics must wait longer than that before calling the controller dead.
+            s("--lockstep-timeout-ms"),
+            s("35000"),
         ],
     )?;
     spawn(

@@ -834,6 +834,11 @@ impl NlpProblem for ToProblem<'_> {
     }
 }
 
+/// Largest constraint violation (the SQP's max-norm, in the constraints' own units: N, rad,
+/// rad/s, m) of an unconverged SQP iterate that [`plan_trajectory`] still turns into a plan,
+/// subject to the dense check.
+pub const ACCEPT_VIOLATION: f64 = 1e-6;
+
 /// Plans a trajectory from `request.q0` to `request.qn` (the TO of eq. 5–12) and checks it
 /// densely. The start and end configurations must have both contacts on the ground (their base
 /// coordinates are re-solved from their joints).
@@ -877,10 +882,27 @@ pub fn plan_trajectory(
     let mut problem = ToProblem::new(model, contacts, &req, settings)?;
     let mut solver = SqpSolver::new(settings.sqp).map_err(ToSettingsError::from)?;
     let z0 = DVector::zeros(NZ);
-    let solution = solver.solve(&mut problem, &z0)?;
+    // A feasible iterate that merely stopped short of optimality (iteration limit or a stalled
+    // line search) is still a plan that keeps every constraint: for a re-plan from a moving
+    // state a feasible, slightly suboptimal plan beats none. It is accepted only below
+    // [`ACCEPT_VIOLATION`] and only if the dense check below passes; its report says how it
+    // ended.
+    let (x, report) = match solver.solve(&mut problem, &z0) {
+        Ok(solution) => (solution.x, solution.report),
+        Err(SqpError::IterationLimit { report } | SqpError::LineSearchFailure { report })
+            if report.constraint_violation <= ACCEPT_VIOLATION
+                && solver.last_iterate().is_some() =>
+        {
+            match solver.last_iterate() {
+                Some(x) => (x.clone(), report),
+                None => unreachable!("checked in the guard"),
+            }
+        }
+        Err(e) => return Err(e.into()),
+    };
     let plan = JointPlan {
         duration: settings.duration(),
-        coeffs: problem.coeffs(solution.x.as_slice()),
+        coeffs: problem.coeffs(x.as_slice()),
         q0,
         qn,
     };
@@ -893,7 +915,7 @@ pub fn plan_trajectory(
     }
     Ok(ToSolution {
         plan,
-        report: solution.report,
+        report,
         check,
     })
 }
