@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     aerobot_runtime::init_tracing();
+    let _rt = aerobot_runtime::apply_rt_from_env("estimator");
     match run(&Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

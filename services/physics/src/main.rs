@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     aerobot_runtime::init_tracing();
+    let _rt = aerobot_runtime::apply_rt_from_env("physics");
     let args = Args::parse();
     let config = match RunConfig::from_args(&args) {
         Ok(c) => c,

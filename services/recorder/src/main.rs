@@ -14,6 +14,7 @@ use clap::Parser;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     aerobot_runtime::init_tracing();
+    let _rt = aerobot_runtime::apply_rt_from_env("record");
     match execute(&cli, &mut std::io::stdout().lock()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

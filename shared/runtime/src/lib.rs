@@ -1,11 +1,17 @@
 //! Start-up plumbing shared by the Aerobot processes (the service adapters, never the pure
-//! algorithm crates): loading the URDF model, logging, real-time scheduling, the wall clock.
+//! algorithm crates): loading the URDF model, logging, real-time scheduling (also from the
+//! `AEROBOT_RT` environment variable, see [`apply_rt_from_env`]), the wall clock.
 
 use aerobot_model::aerobot::{LayoutError, check_layout};
 use aerobot_model::{
     ContactModel, ContactModelError, LoadOptions, Model, UrdfError, model_from_str,
 };
 use std::path::{Path, PathBuf};
+
+mod rt_env;
+pub use rt_env::{
+    CPU_SET_CAPACITY, ENV_RT, RtEnvError, apply_rt_from_env, parse_rt, process_rt_var, rt_from_env,
+};
 
 /// Default location of the robot description, relative to the repository root.
 pub const DEFAULT_URDF: &str = "launch/aerobot.urdf";
@@ -121,14 +127,32 @@ pub struct RtConfig {
 /// What [`apply_rt`] managed to do.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct RtOutcome {
+    /// The settings that were asked for (all `None`/`false`: nothing was done).
+    pub requested: RtConfig,
     /// Settings that could not be applied, with the reason and advice.
     pub warnings: Vec<String>,
 }
 
-/// Applies `config` to the calling thread/process and logs what failed.
+impl RtOutcome {
+    /// `true` if every requested setting was applied.
+    pub fn all_applied(&self) -> bool {
+        self.warnings.is_empty()
+    }
+}
+
+/// Applies `config` to the calling thread and logs what failed. Call it before spawning
+/// threads: affinity and scheduling policy are per thread on Linux and inherited by threads
+/// created afterwards (`mlockall` covers the whole process).
 pub fn apply_rt(config: &RtConfig) -> RtOutcome {
-    let mut out = RtOutcome::default();
-    if let Some(cpu) = config.cpu {
+    let mut out = RtOutcome {
+        requested: *config,
+        warnings: Vec::new(),
+    };
+    if let Some(cpu) = config.cpu.filter(|&c| c >= CPU_SET_CAPACITY) {
+        out.warnings.push(format!(
+            "cannot pin to CPU {cpu}: expected a CPU number below {CPU_SET_CAPACITY} (see nproc)"
+        ));
+    } else if let Some(cpu) = config.cpu {
         // SAFETY: cpu_set_t is plain data; CPU_ZERO/CPU_SET write within it.
         let rc = unsafe {
             let mut set: libc::cpu_set_t = std::mem::zeroed();
@@ -174,6 +198,7 @@ pub fn apply_rt(config: &RtConfig) -> RtOutcome {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
