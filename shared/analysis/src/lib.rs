@@ -1,0 +1,43 @@
+//! Experiment results from an Aerobot recording: the metrics of the results table
+//! ([`summarize`] → [`Summary`]), the time series of the Fig. 2-style figure ([`time_series`] →
+//! [`TimeSeries`]) and the markdown table over several experiments ([`results_table`]).
+//!
+//! Everything is computed from the recorded samples (never from constants): the caller reads
+//! the recording (e.g. `aerobot_recorder::read_recording`) and hands slices of its samples over
+//! in a [`RecordingView`]. The crate does no I/O and reads no clock; times are the samples'
+//! `header.sim_time_ns`, reported in seconds of simulated time.
+//!
+//! Which sample each metric comes from:
+//!
+//! | metric | source |
+//! |---|---|
+//! | contacts kept (flags and normal forces > 0), base pitch, torso tilt, hip height, torques | `SensorSample` (measured) |
+//! | COM, ZMP, support segment | `StateEstimate` (valid estimates only) |
+//! | motion start, tracking errors, solve times | `ControllerStatus` |
+//! | target hip height | `Plan::qn` of the plan answering the motion's `PlanRequest` (FK), or `MotionCommand::height` |
+//! | push intervals | `SensorSample::disturbance` (what physics applied) |
+//!
+//! Hip height is the z of the torso joint origin ([`aerobot_model::aerobot::HIP_FRAME`]) and the
+//! torso angle is the torso frame's absolute angle about +y (0 = upright, positive = leaning
+//! forward), both by forward kinematics of the model on the measured `q`.
+
+mod error;
+mod kinematics;
+mod series;
+mod settings;
+mod stats;
+mod summary;
+mod table;
+mod view;
+
+pub use error::AnalysisError;
+pub use kinematics::HipKinematics;
+pub use series::{TimeSeries, time_series};
+pub use settings::AnalysisSettings;
+pub use stats::{percentile_nearest_rank, rms};
+pub use summary::{
+    Contact, ContactLoss, ContactLossReason, Extremum, MotionSummary, PushSummary, Summary,
+    TipEvent, summarize,
+};
+pub use table::{Experiment, UPRIGHT_TILT_RAD, comparison, results_table};
+pub use view::RecordingView;

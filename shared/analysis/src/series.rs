@@ -1,0 +1,177 @@
+//! [`time_series`]: the figure's series, one row per valid state estimate.
+
+use aerobot_model::Model;
+use aerobot_msgs::{estimate_flags, idx};
+
+use crate::error::finite;
+use crate::summary::secs;
+use crate::{AnalysisError, HipKinematics, RecordingView};
+
+/// The series of the Fig. 2-style figure, one entry per valid [`aerobot_msgs::StateEstimate`]
+/// joined with the [`aerobot_msgs::SensorSample`] it was computed from (its
+/// `header.source_seq`). All columns have the same length.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TimeSeries {
+    /// Simulated time (s).
+    pub t_s: Vec<f64>,
+    /// Estimated COM x (m).
+    pub com_x_m: Vec<f64>,
+    /// Estimated COM z (m).
+    pub com_z_m: Vec<f64>,
+    /// Estimated ZMP x (m).
+    pub zmp_x_m: Vec<f64>,
+    /// Support segment's rear end (castor) x (m).
+    pub support_min_m: Vec<f64>,
+    /// Support segment's front end (wheel) x (m).
+    pub support_max_m: Vec<f64>,
+    /// Hip (torso joint origin) height from FK on the measured `q` (m).
+    pub hip_z_m: Vec<f64>,
+    /// Absolute torso angle from FK on the measured `q` (rad; 0 = upright).
+    pub torso_angle_rad: Vec<f64>,
+    /// Measured wheel normal force (N).
+    pub wheel_fz_n: Vec<f64>,
+    /// Measured castor normal force (N).
+    pub castor_fz_n: Vec<f64>,
+    /// Applied push force x (N; 0 without a push).
+    pub push_fx_n: Vec<f64>,
+    /// Whether a push was being applied (1) or not (0).
+    pub push_active: Vec<u8>,
+}
+
+impl TimeSeries {
+    /// CSV column names of [`Self::row`], with units.
+    pub const COLUMNS: [&'static str; 12] = [
+        "t_s",
+        "com_x_m",
+        "com_z_m",
+        "zmp_x_m",
+        "support_min_m",
+        "support_max_m",
+        "hip_z_m",
+        "torso_angle_rad",
+        "wheel_fz_n",
+        "castor_fz_n",
+        "push_fx_n",
+        "push_active",
+    ];
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// No rows.
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// Row `i` in [`Self::COLUMNS`] order; `None` past the end.
+    pub fn row(&self, i: usize) -> Option<[f64; 12]> {
+        Some([
+            *self.t_s.get(i)?,
+            *self.com_x_m.get(i)?,
+            *self.com_z_m.get(i)?,
+            *self.zmp_x_m.get(i)?,
+            *self.support_min_m.get(i)?,
+            *self.support_max_m.get(i)?,
+            *self.hip_z_m.get(i)?,
+            *self.torso_angle_rad.get(i)?,
+            *self.wheel_fz_n.get(i)?,
+            *self.castor_fz_n.get(i)?,
+            *self.push_fx_n.get(i)?,
+            f64::from(*self.push_active.get(i)?),
+        ])
+    }
+
+    fn with_capacity(n: usize) -> Self {
+        TimeSeries {
+            t_s: Vec::with_capacity(n),
+            com_x_m: Vec::with_capacity(n),
+            com_z_m: Vec::with_capacity(n),
+            zmp_x_m: Vec::with_capacity(n),
+            support_min_m: Vec::with_capacity(n),
+            support_max_m: Vec::with_capacity(n),
+            hip_z_m: Vec::with_capacity(n),
+            torso_angle_rad: Vec::with_capacity(n),
+            wheel_fz_n: Vec::with_capacity(n),
+            castor_fz_n: Vec::with_capacity(n),
+            push_fx_n: Vec::with_capacity(n),
+            push_active: Vec::with_capacity(n),
+        }
+    }
+}
+
+/// The figure's series (see [`TimeSeries`]). Estimates without the `VALID` flag, and estimates
+/// whose sensor sample is not in the recording, are left out.
+///
+/// Errors: [`AnalysisError::Empty`] when no row can be formed; [`AnalysisError::NonFinite`]
+/// for a NaN/∞ in a field used; model errors.
+pub fn time_series(model: &Model, view: &RecordingView<'_>) -> Result<TimeSeries, AnalysisError> {
+    let mut kin = HipKinematics::new(model)?;
+    let mut out = TimeSeries::with_capacity(view.estimate.len());
+    let sensor = view.sensor;
+    let mut j = 0;
+    for (i, e) in view.estimate.iter().enumerate() {
+        if e.flags & estimate_flags::VALID == 0 {
+            continue;
+        }
+        // Both topics are in publication order, so their seqs increase: merge.
+        while j < sensor.len() && sensor[j].header.seq < e.header.source_seq {
+            j += 1;
+        }
+        let Some(s) = sensor
+            .get(j)
+            .filter(|s| s.header.seq == e.header.source_seq)
+        else {
+            continue;
+        };
+        const E: &str = "estimate";
+        const S: &str = "sensor";
+        for (k, &v) in s.q.iter().enumerate() {
+            finite(S, j, || format!("q[{k}]"), v)?;
+        }
+        let (hip, torso) = kin.hip(&s.q);
+        out.t_s.push(secs(e.header.sim_time_ns));
+        out.com_x_m
+            .push(finite(E, i, || "com[0]".into(), e.com[0])?);
+        out.com_z_m
+            .push(finite(E, i, || "com[1]".into(), e.com[1])?);
+        out.zmp_x_m.push(finite(E, i, || "zmp_x".into(), e.zmp_x)?);
+        out.support_min_m
+            .push(finite(E, i, || "support[0]".into(), e.support[0])?);
+        out.support_max_m
+            .push(finite(E, i, || "support[1]".into(), e.support[1])?);
+        out.hip_z_m.push(hip[1]);
+        out.torso_angle_rad.push(torso);
+        out.wheel_fz_n.push(finite(
+            S,
+            j,
+            || format!("contact_force[{}]", idx::WHEEL_FZ),
+            s.contact_force[idx::WHEEL_FZ],
+        )?);
+        out.castor_fz_n.push(finite(
+            S,
+            j,
+            || format!("contact_force[{}]", idx::CASTOR_FZ),
+            s.contact_force[idx::CASTOR_FZ],
+        )?);
+        let active = s.disturbance.active != 0;
+        out.push_fx_n.push(if active {
+            finite(
+                S,
+                j,
+                || "disturbance.force[0]".into(),
+                s.disturbance.force[0],
+            )?
+        } else {
+            0.0
+        });
+        out.push_active.push(u8::from(active));
+    }
+    if out.is_empty() {
+        return Err(AnalysisError::Empty {
+            what: "valid state estimates matching a sensor sample",
+        });
+    }
+    Ok(out)
+}
