@@ -1,1 +1,33 @@
-//! Latency benchmarks of the Aerobot stack (see `launch/bench.sh`).
+//! Latency benchmarks of the Aerobot stack (issue 7), run by `launch/bench.sh` through the
+//! `aerobot-bench` binary:
+//!
+//! * [`transport`] — round trips of the real wire samples between two processes over iceoryx2
+//!   (each `WaitStrategy` of `aerobot-transport`), against a Unix datagram socket with bincode
+//!   (the baseline measured in the same run) and crossbeam channels between two threads, at
+//!   1 kHz and flat out, on one core and on two.
+//! * [`full_loop`] — the real process set under `aerobot-launch --realtime` with repeated
+//!   improved-TSID stand/sit motions, in several real-time configurations; [`analysis`] turns
+//!   the recording's time stamps into per-hop latencies, misses and tick lateness.
+//! * [`report`] — `bench.json`, `report.md` and `latency.svg`.
+//!
+//! Percentiles come from [`hdrhistogram`] histograms in ns ([`stats`]).
+
+pub mod analysis;
+pub mod codec;
+pub mod cpu;
+pub mod full_loop;
+pub mod report;
+pub mod stats;
+pub mod transport;
+
+pub use analysis::{LoopHistograms, LoopStats, analyze_loop};
+pub use codec::{BenchSample, SampleKind};
+pub use full_loop::{
+    LoopBenchOptions, LoopConfig, LoopResult, RtSpec, run_loop_config, standard_configs,
+};
+pub use report::{BenchReport, MachineInfo, ReportFiles, write_report};
+pub use stats::LatencySummary;
+pub use transport::{
+    CaseResult, EchoArgs, Mechanism, Pacing, Placement, TransportBenchConfig, TransportReport,
+    run_echo, run_transport_bench,
+};

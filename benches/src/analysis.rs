@@ -1,0 +1,390 @@
+//! Latencies of the full 1 kHz loop from a recording's time stamps (pure: slices in, numbers
+//! out).
+//!
+//! Every sample's `header.wall_ns` is `CLOCK_MONOTONIC` at its publication (stamped by the
+//! transport), and `header.source_seq` links it to what it answers: an estimate to its sensor
+//! sample, a command to the sensor sample it ultimately answers (the estimator forwards the
+//! sensor seq), a sensor sample to the command physics applied during the tick before it.
+//!
+//! Hops: sensor → estimate (estimator wake-up + filter), estimate → command (controller
+//! wake-up + solve), sensor → command (end to end, what the deadline is about), command →
+//! physics (whether physics applied it in the tick it answers, and how much time was left
+//! before physics' deadline). The command's receive time inside physics is not stamped; its
+//! transport cost is the one-way latency of the transport benchmark.
+
+use aerobot_msgs::{ActuatorCommand, ControllerStatus, SensorSample, StateEstimate, sensor_status};
+use hdrhistogram::Histogram;
+use serde::{Deserialize, Serialize};
+
+use crate::stats::{LatencySummary, latency_histogram, record};
+
+/// Histograms of one run (ns).
+#[derive(Debug, Clone)]
+pub struct LoopHistograms {
+    /// Sensor publish → estimate publish.
+    pub sensor_to_estimate: Histogram<u64>,
+    /// Estimate publish → command publish.
+    pub estimate_to_command: Histogram<u64>,
+    /// Sensor publish → command publish (end to end).
+    pub sensor_to_command: Histogram<u64>,
+    /// Time left between the command's publication and physics' deadline (sensor publish +
+    /// command timeout), for commands in time.
+    pub command_slack: Histogram<u64>,
+    /// Controller compute time (`ControllerStatus::solve_time_ns`).
+    pub solve_time: Histogram<u64>,
+    /// Sensor publish time − its tick's scheduled time (see [`analyze_loop`]).
+    pub tick_lateness: Histogram<u64>,
+    /// |interval between consecutive sensor samples − period|.
+    pub period_jitter: Histogram<u64>,
+}
+
+/// Numbers of one run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LoopStats {
+    /// Sensor samples in the recording (≈ ticks).
+    pub ticks: u64,
+    /// Sensor seq range covered `[first, last]`.
+    pub seq_range: (u64, u64),
+    /// Recorded sensor samples / seq range length (recorder drops make it < 1).
+    pub recorded_fraction: f64,
+    /// Wall time covered by the recording (first to last sensor sample), s.
+    pub wall_s: f64,
+    /// Sensor → estimate, ns.
+    pub sensor_to_estimate: LatencySummary,
+    /// Estimate → command, ns.
+    pub estimate_to_command: LatencySummary,
+    /// Sensor → command (end to end), ns.
+    pub sensor_to_command: LatencySummary,
+    /// Slack of in-time commands before physics' deadline, ns.
+    pub command_slack: LatencySummary,
+    /// Controller compute time, ns.
+    pub solve_time: LatencySummary,
+    /// Tick lateness, ns.
+    pub tick_lateness: LatencySummary,
+    /// Period jitter, ns.
+    pub period_jitter: LatencySummary,
+    /// Ticks physics counted without a fresh command (`missed_commands` of the last sample
+    /// minus that of the first): the authoritative deadline-miss count.
+    pub physics_missed: u64,
+    /// Recorded sensor samples flagged `COMMAND_MISSING`.
+    pub flagged_missing: u64,
+    /// Recorded ticks whose command was published after the next tick's sensor sample (or
+    /// not at all): "not in by the next tick" measured from the stamps.
+    pub late_vs_next_tick: u64,
+    /// Commands published after physics' deadline (sensor publish + command timeout).
+    pub after_deadline: u64,
+    /// Commands that physics applied in the tick they answer (next sensor sample's
+    /// `source_seq` = the command's seq) / commands with a recorded next sample.
+    pub applied_in_time_fraction: f64,
+    /// Physics' `COMMAND_REJECTED` flags.
+    pub rejected: u64,
+}
+
+/// Analyses one run. `period_ns` is the physics tick, `command_timeout_ns` physics' deadline
+/// after each sensor publication (80 % of the period by default). Samples may come in any
+/// order and with gaps (recorder drops); unmatched ones are skipped.
+///
+/// Tick lateness: physics schedules tick `k + 1` at tick `k`'s scheduled time + period and
+/// re-anchors the schedule when it falls more than a period behind. The same rule is replayed
+/// on the stamps: the first sample is on time (lateness 0), each later one is compared with the
+/// previous scheduled time + period × (seq difference); more than a period late re-anchors.
+pub fn analyze_loop(
+    sensor: &[SensorSample],
+    estimate: &[StateEstimate],
+    command: &[ActuatorCommand],
+    status: &[ControllerStatus],
+    period_ns: u64,
+    command_timeout_ns: u64,
+) -> (LoopStats, LoopHistograms) {
+    let mut h = LoopHistograms {
+        sensor_to_estimate: latency_histogram(),
+        estimate_to_command: latency_histogram(),
+        sensor_to_command: latency_histogram(),
+        command_slack: latency_histogram(),
+        solve_time: latency_histogram(),
+        tick_lateness: latency_histogram(),
+        period_jitter: latency_histogram(),
+    };
+    let mut st = LoopStats::default();
+    let mut sensors: Vec<&SensorSample> = sensor.iter().filter(|s| s.header.seq > 0).collect();
+    sensors.sort_by_key(|s| s.header.seq);
+    sensors.dedup_by_key(|s| s.header.seq);
+    let (Some(first), Some(last)) = (sensors.first(), sensors.last()) else {
+        return (st, h);
+    };
+    let (seq0, seq1) = (first.header.seq, last.header.seq);
+    st.ticks = sensors.len() as u64;
+    st.seq_range = (seq0, seq1);
+    st.recorded_fraction = sensors.len() as f64 / (seq1 - seq0 + 1) as f64;
+    st.wall_s = last.header.wall_ns.saturating_sub(first.header.wall_ns) as f64 * 1e-9;
+    st.physics_missed = last.missed_commands.saturating_sub(first.missed_commands);
+
+    // seq → sample index, dense over the range.
+    let span = (seq1 - seq0 + 1) as usize;
+    let mut by_seq: Vec<Option<&SensorSample>> = vec![None; span];
+    for s in &sensors {
+        by_seq[(s.header.seq - seq0) as usize] = Some(s);
+    }
+    let sensor_at = |seq: u64| -> Option<&SensorSample> {
+        if seq < seq0 || seq > seq1 {
+            None
+        } else {
+            by_seq[(seq - seq0) as usize]
+        }
+    };
+
+    // Tick lateness and jitter.
+    let mut sched = first.header.wall_ns;
+    let mut prev = *first;
+    record(&mut h.tick_lateness, 0);
+    for s in sensors.iter().skip(1) {
+        let n = s.header.seq - prev.header.seq;
+        let expected = sched + n * period_ns;
+        let wall = s.header.wall_ns;
+        if wall > expected + period_ns {
+            sched = wall; // physics restarted its schedule
+        } else {
+            sched = expected;
+        }
+        record(&mut h.tick_lateness, wall.saturating_sub(expected));
+        if n == 1 {
+            let dt = wall.saturating_sub(prev.header.wall_ns);
+            record(&mut h.period_jitter, dt.abs_diff(period_ns));
+        }
+        prev = s;
+    }
+    for s in &sensors {
+        if s.status_flags & sensor_status::COMMAND_MISSING != 0 {
+            st.flagged_missing += 1;
+        }
+        if s.status_flags & sensor_status::COMMAND_REJECTED != 0 {
+            st.rejected += 1;
+        }
+    }
+
+    // Estimates by the sensor seq they answer.
+    let mut est_by_seq: Vec<Option<&StateEstimate>> = vec![None; span];
+    for e in estimate {
+        let q = e.header.source_seq;
+        if let Some(s) = sensor_at(q) {
+            record(
+                &mut h.sensor_to_estimate,
+                e.header.wall_ns.saturating_sub(s.header.wall_ns),
+            );
+            est_by_seq[(q - seq0) as usize] = Some(e);
+        }
+    }
+
+    let mut answered = vec![false; span];
+    let mut applied = 0u64;
+    let mut with_next = 0u64;
+    for c in command {
+        let q = c.header.source_seq;
+        let Some(s) = sensor_at(q) else { continue };
+        let idx = (q - seq0) as usize;
+        if answered[idx] {
+            continue; // a second answer to one tick: the first one counts
+        }
+        answered[idx] = true;
+        let e2e = c.header.wall_ns.saturating_sub(s.header.wall_ns);
+        record(&mut h.sensor_to_command, e2e);
+        if let Some(e) = est_by_seq[idx] {
+            record(
+                &mut h.estimate_to_command,
+                c.header.wall_ns.saturating_sub(e.header.wall_ns),
+            );
+        }
+        let deadline = s.header.wall_ns + command_timeout_ns;
+        if c.header.wall_ns > deadline {
+            st.after_deadline += 1;
+        } else {
+            record(&mut h.command_slack, deadline - c.header.wall_ns);
+        }
+        if let Some(next) = sensor_at(q + 1) {
+            with_next += 1;
+            if next.header.source_seq == c.header.seq {
+                applied += 1;
+            }
+            if c.header.wall_ns > next.header.wall_ns {
+                st.late_vs_next_tick += 1;
+            }
+        }
+    }
+    // Ticks with a recorded next tick but no command at all.
+    for (i, a) in answered.iter().enumerate() {
+        let q = seq0 + i as u64;
+        if !a && sensor_at(q).is_some() && sensor_at(q + 1).is_some() {
+            st.late_vs_next_tick += 1;
+        }
+    }
+    st.applied_in_time_fraction = if with_next > 0 {
+        applied as f64 / with_next as f64
+    } else {
+        0.0
+    };
+    for s in status {
+        if s.header.seq > 0 {
+            record(&mut h.solve_time, s.solve_time_ns);
+        }
+    }
+    st.sensor_to_estimate = LatencySummary::of(&h.sensor_to_estimate);
+    st.estimate_to_command = LatencySummary::of(&h.estimate_to_command);
+    st.sensor_to_command = LatencySummary::of(&h.sensor_to_command);
+    st.command_slack = LatencySummary::of(&h.command_slack);
+    st.solve_time = LatencySummary::of(&h.solve_time);
+    st.tick_lateness = LatencySummary::of(&h.tick_lateness);
+    st.period_jitter = LatencySummary::of(&h.period_jitter);
+    (st, h)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use aerobot_msgs::Header;
+
+    const P: u64 = 1_000_000;
+    const T0: u64 = 5_000_000_000;
+
+    /// A synthetic run of `n` ticks: sensor k at T0 + (k-1) P + late(k), estimate 20 µs later,
+    /// command 30 µs after that (50 µs end to end), except tick `miss` whose command comes
+    /// 1.2 ms late and tick `gone` that has no command.
+    fn run(
+        n: u64,
+        miss: u64,
+        gone: u64,
+    ) -> (
+        Vec<SensorSample>,
+        Vec<StateEstimate>,
+        Vec<ActuatorCommand>,
+        Vec<ControllerStatus>,
+    ) {
+        let mut s = Vec::new();
+        let mut e = Vec::new();
+        let mut c = Vec::new();
+        let mut st = Vec::new();
+        let mut missed = 0;
+        for k in 1..=n {
+            let late = if k == 10 { 300_000 } else { 0 };
+            let wall = T0 + (k - 1) * P + late;
+            // The command answering k-1 was applied in tick k-1 unless it was the missed one.
+            let mut flags = 0;
+            let mut source = k - 1;
+            if k > 1 && (k - 1 == miss || k - 1 == gone) {
+                missed += 1;
+                flags = sensor_status::COMMAND_MISSING;
+                source = k - 2;
+            }
+            s.push(SensorSample {
+                header: Header {
+                    seq: k,
+                    sim_time_ns: (k - 1) * P,
+                    source_seq: source,
+                    wall_ns: wall,
+                },
+                status_flags: flags,
+                missed_commands: missed,
+                ..Default::default()
+            });
+            e.push(StateEstimate {
+                header: Header {
+                    seq: k,
+                    source_seq: k,
+                    wall_ns: wall + 20_000,
+                    ..Default::default()
+                },
+                ..Default::default()
+            });
+            if k == gone {
+                continue;
+            }
+            let cw = if k == miss {
+                wall + 1_200_000
+            } else {
+                wall + 50_000
+            };
+            c.push(ActuatorCommand {
+                header: Header {
+                    seq: k,
+                    source_seq: k,
+                    wall_ns: cw,
+                    ..Default::default()
+                },
+                ..Default::default()
+            });
+            st.push(ControllerStatus {
+                header: Header {
+                    seq: k,
+                    source_seq: k,
+                    wall_ns: cw,
+                    ..Default::default()
+                },
+                solve_time_ns: 25_000,
+                ..Default::default()
+            });
+        }
+        (s, e, c, st)
+    }
+
+    #[test]
+    fn hops_misses_and_lateness_of_a_known_run() {
+        let (s, e, c, st) = run(1000, 500, 700);
+        let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
+        assert_eq!(stats.ticks, 1000);
+        assert_eq!(stats.recorded_fraction, 1.0);
+        assert_eq!(stats.physics_missed, 2);
+        assert_eq!(stats.flagged_missing, 2);
+        // Tick 500's command came after tick 501, tick 700 had none.
+        assert_eq!(stats.late_vs_next_tick, 2);
+        assert_eq!(stats.after_deadline, 1);
+        assert_eq!(stats.sensor_to_command.count, 999);
+        assert!((stats.sensor_to_command.p50_ns as f64 - 50_000.0).abs() < 100.0);
+        assert!((stats.sensor_to_command.max_ns as f64 - 1_200_000.0).abs() < 2_000.0);
+        assert!((stats.sensor_to_estimate.p99_ns as f64 - 20_000.0).abs() < 50.0);
+        assert!((stats.estimate_to_command.p50_ns as f64 - 30_000.0).abs() < 50.0);
+        assert!((stats.solve_time.p50_ns as f64 - 25_000.0).abs() < 50.0);
+        // 998 commands have a next sample; 997 were applied (tick 500's was not).
+        assert!((stats.applied_in_time_fraction - 997.0 / 998.0).abs() < 1e-9);
+        // Tick 10 was 300 µs late, the rest on time.
+        assert!((stats.tick_lateness.max_ns as f64 - 300_000.0).abs() < 500.0);
+        assert!(stats.tick_lateness.p99_ns <= 1, "zero is recorded as 1 ns");
+        assert!((stats.period_jitter.max_ns as f64 - 300_000.0).abs() < 500.0);
+        assert!((stats.command_slack.p50_ns as f64 - 750_000.0).abs() < 1_000.0);
+    }
+
+    #[test]
+    fn recorder_gaps_and_shuffled_input() {
+        let (mut s, mut e, c, st) = run(200, 0, 0);
+        s.retain(|x| x.header.seq % 10 != 3); // 20 samples lost by the recorder
+        s.reverse();
+        e.reverse();
+        let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
+        assert_eq!(stats.ticks, 180);
+        assert!((stats.recorded_fraction - 0.9).abs() < 1e-9);
+        assert_eq!(stats.sensor_to_command.count, 180);
+        assert_eq!(stats.late_vs_next_tick, 0);
+        assert!(
+            (stats.tick_lateness.max_ns as f64 - 300_000.0).abs() < 500.0,
+            "only tick 10 is late"
+        );
+    }
+
+    #[test]
+    fn empty_recording() {
+        let (stats, _) = analyze_loop(&[], &[], &[], &[], P, P);
+        assert_eq!(stats.ticks, 0);
+        assert_eq!(stats.sensor_to_command.count, 0);
+    }
+
+    #[test]
+    fn a_schedule_restart_is_not_counted_forever() {
+        let (mut s, e, c, st) = run(100, 0, 0);
+        // From tick 50 on, physics fell 5 ms behind and re-anchored.
+        for x in s.iter_mut().filter(|x| x.header.seq >= 50) {
+            x.header.wall_ns += 5_000_000;
+        }
+        let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
+        assert!(stats.tick_lateness.max_ns >= 4_900_000);
+        assert!(stats.tick_lateness.p90_ns <= 1, "{:?}", stats.tick_lateness);
+    }
+}

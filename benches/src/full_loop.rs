@@ -1,0 +1,783 @@
+//! Full-loop benchmark: the real process set under `aerobot-launch run --realtime`, the
+//! improved-TSID stand/sit motions of `launch/bench/standsit.toml` repeated for the run's
+//! length, in several real-time configurations (core placement, SCHED_FIFO + mlock, a CPU hog
+//! on the other core).
+//!
+//! Per-process settings go through the scenario's `[rt.<process>]` table when the launcher
+//! accepts it (checked with `aerobot-launch check` on a probe scenario), else through the
+//! environment the launcher passes to its children (`AEROBOT_RT_<PROCESS>`, read by
+//! `aerobot_runtime::apply_rt_from_env`). While the run goes, the children of the launcher
+//! are found in `/proc` and their CPU time is sampled every [`SAMPLE_PERIOD`]; after it, the
+//! recording gives the latencies ([`crate::analysis`]).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use aerobot_runtime::{RtConfig, monotonic_ns, process_rt_var};
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::{LoopHistograms, LoopStats, analyze_loop};
+use crate::cpu::{CpuHog, children_of, context_switches, process_cpu_ns};
+
+/// The launcher's process names, as in `[rt.<process>]` and the binaries `aerobot-<name>`.
+pub const PROCESSES: [&str; 5] = ["physics", "estimator", "controller", "planner", "record"];
+/// The processes of the 1 kHz loop.
+pub const LOOP_PROCESSES: [&str; 3] = ["physics", "estimator", "controller"];
+/// Physics tick (the launcher's realtime default), ns.
+pub const PERIOD_NS: u64 = 1_000_000;
+/// Physics' command deadline after each sensor sample (its default: 80 % of the period), ns.
+pub const COMMAND_TIMEOUT_NS: u64 = 800_000;
+/// How often the processes' CPU time is read.
+pub const SAMPLE_PERIOD: Duration = Duration::from_millis(100);
+/// The controller queues at most this many motions (`aerobot_controller::MOTION_QUEUE`).
+pub const MAX_MOTIONS: usize = 32;
+
+/// One configuration of the full loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopConfig {
+    /// Short name (folder and table row).
+    pub name: String,
+    /// What it shows.
+    pub description: String,
+    /// Real-time settings per process (absent: none).
+    pub rt: BTreeMap<String, RtSpec>,
+    /// CPU of a spinning SCHED_OTHER hog during the run.
+    pub hog_cpu: Option<usize>,
+}
+
+/// Real-time settings of one process, as in the scenario table.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RtSpec {
+    /// CPU.
+    pub cpu: Option<usize>,
+    /// SCHED_FIFO priority.
+    pub fifo: Option<i32>,
+    /// mlockall.
+    pub mlock: bool,
+}
+
+impl RtSpec {
+    /// The `AEROBOT_RT` string.
+    pub fn env_value(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(c) = self.cpu {
+            parts.push(format!("cpu={c}"));
+        }
+        if let Some(p) = self.fifo {
+            parts.push(format!("fifo={p}"));
+        }
+        if self.mlock {
+            parts.push("mlock".into());
+        }
+        parts.join(",")
+    }
+
+    /// As [`RtConfig`].
+    pub fn as_rt_config(&self) -> RtConfig {
+        RtConfig {
+            cpu: self.cpu,
+            fifo_priority: self.fifo,
+            lock_memory: self.mlock,
+        }
+    }
+}
+
+/// The CPU the loop runs on in the standard configurations.
+pub const LOOP_CPU: usize = 1;
+/// The other CPU (recorder, planner, hog).
+pub const OTHER_CPU: usize = 0;
+/// SCHED_FIFO priority of the loop processes in the standard configurations.
+pub const LOOP_FIFO: i32 = 80;
+
+fn config(
+    name: &str,
+    description: &str,
+    placement: &[(&str, usize)],
+    fifo: bool,
+    hog: Option<usize>,
+) -> LoopConfig {
+    let mut rt = BTreeMap::new();
+    for &(p, cpu) in placement {
+        let is_loop = LOOP_PROCESSES.contains(&p);
+        rt.insert(
+            p.to_string(),
+            RtSpec {
+                cpu: Some(cpu),
+                fifo: (fifo && is_loop).then_some(LOOP_FIFO),
+                mlock: fifo && is_loop,
+            },
+        );
+    }
+    LoopConfig {
+        name: name.into(),
+        description: description.into(),
+        rt,
+        hog_cpu: hog,
+    }
+}
+
+/// The standard configurations, in run order. `default` is what the stack does without any
+/// setting (unpinned, SCHED_OTHER).
+pub fn standard_configs() -> Vec<LoopConfig> {
+    let (l, o) = (LOOP_CPU, OTHER_CPU);
+    let one = [
+        ("physics", l),
+        ("estimator", l),
+        ("controller", l),
+        ("planner", l),
+        ("record", l),
+    ];
+    let split = [
+        ("physics", l),
+        ("estimator", l),
+        ("controller", l),
+        ("planner", o),
+        ("record", o),
+    ];
+    let cross = [
+        ("physics", o),
+        ("estimator", l),
+        ("controller", l),
+        ("planner", o),
+        ("record", o),
+    ];
+    vec![
+        LoopConfig {
+            name: "default".into(),
+            description: "no settings: unpinned, SCHED_OTHER (what the stack does today)".into(),
+            rt: BTreeMap::new(),
+            hog_cpu: None,
+        },
+        config(
+            "one-core",
+            "every process on CPU 1, SCHED_OTHER",
+            &one,
+            false,
+            None,
+        ),
+        config(
+            "one-core-fifo",
+            "every process on CPU 1; physics, estimator, controller SCHED_FIFO 80 + mlock",
+            &one,
+            true,
+            None,
+        ),
+        config(
+            "split",
+            "loop (physics, estimator, controller) on CPU 1, recorder + planner on CPU 0",
+            &split,
+            false,
+            None,
+        ),
+        config(
+            "split-fifo",
+            "split; the loop SCHED_FIFO 80 + mlock",
+            &split,
+            true,
+            None,
+        ),
+        config(
+            "split-hog",
+            "split, SCHED_OTHER; a CPU hog on CPU 0",
+            &split,
+            false,
+            Some(o),
+        ),
+        config(
+            "split-fifo-hog",
+            "split-fifo; a CPU hog on CPU 0",
+            &split,
+            true,
+            Some(o),
+        ),
+        config(
+            "cross-core-fifo",
+            "physics on CPU 0, estimator + controller on CPU 1 (two cross-core wake-ups per tick); SCHED_FIFO 80 + mlock",
+            &cross,
+            true,
+            None,
+        ),
+    ]
+}
+
+/// Options of the full-loop benchmark.
+#[derive(Debug, Clone)]
+pub struct LoopBenchOptions {
+    /// Folder of the `aerobot-*` binaries.
+    pub bin_dir: PathBuf,
+    /// Output folder; runs go to `<out>/loop/bench-<config>/`.
+    pub out: PathBuf,
+    /// Template scenario (`launch/bench/standsit.toml`).
+    pub template: PathBuf,
+    /// Robot description.
+    pub urdf: PathBuf,
+    /// Length of each run, wall s.
+    pub duration_s: f64,
+}
+
+/// Why a full-loop run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LoopBenchError {
+    /// File I/O.
+    #[error("{path}: {source}")]
+    Io {
+        /// Path.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The template is not a valid scenario table.
+    #[error("template {path}: {message}")]
+    Template {
+        /// File.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// `--duration` out of range.
+    #[error("--duration {0}: expected a finite number of seconds in [1, 3600]")]
+    Duration(f64),
+    /// The launcher could not be started.
+    #[error("cannot start {exe}: {source}")]
+    Spawn {
+        /// Executable.
+        exe: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The launcher failed.
+    #[error("aerobot-launch failed for config {config} with {status}; see {log}")]
+    Launch {
+        /// Config.
+        config: String,
+        /// Exit status.
+        status: String,
+        /// Its log.
+        log: PathBuf,
+    },
+    /// The recording could not be read.
+    #[error(transparent)]
+    Recording(#[from] aerobot_recorder::ReadError),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LoopBenchError + '_ {
+    move |source| LoopBenchError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// CPU use of one process over the measured window.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ProcessCpu {
+    /// Process id.
+    pub pid: u32,
+    /// CPU time per 1 ms cycle, µs.
+    pub us_per_cycle: f64,
+    /// CPU time / wall time, % of one core.
+    pub percent_of_core: f64,
+    /// Involuntary context switches of the main thread per second (preemptions).
+    pub preemptions_per_s: f64,
+}
+
+/// The result of one configuration.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LoopResult {
+    /// The configuration.
+    pub config: LoopConfig,
+    /// How the settings reached the processes.
+    pub rt_via: String,
+    /// The generated scenario.
+    pub scenario: PathBuf,
+    /// The run's folder.
+    pub run_dir: PathBuf,
+    /// Motions scheduled (stand/sit).
+    pub motions: usize,
+    /// Latencies, misses.
+    pub stats: LoopStats,
+    /// CPU per process over the window where all were sampled.
+    pub cpu: BTreeMap<String, ProcessCpu>,
+    /// physics + estimator + controller, % of one core.
+    pub loop_cpu_percent: f64,
+    /// Length of the CPU window, s.
+    pub cpu_window_s: f64,
+    /// Real-time warnings the processes logged (e.g. SCHED_FIFO not permitted).
+    pub rt_warnings: Vec<String>,
+    /// `/proc/loadavg` before the run.
+    pub loadavg_before: String,
+    /// Wall time of the whole launcher run, s.
+    pub wall_s: f64,
+    /// Histograms (not serialised).
+    #[serde(skip)]
+    pub histograms: Option<LoopHistograms>,
+}
+
+/// `/proc/loadavg`, trimmed.
+pub fn loadavg() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_default()
+}
+
+/// Builds the scenario of `config` from `template`: name `bench-<config>`, realtime,
+/// `duration_s`, no CSV export, the template's motions repeated every cycle (cycle = twice the
+/// span of the template's motions; stretched so that at most [`MAX_MOTIONS`] fit), and the
+/// `[rt.*]` tables when `rt_table` is set. Returns the TOML text and the motion count.
+pub fn build_scenario(
+    template: &str,
+    template_path: &Path,
+    config: &LoopConfig,
+    duration_s: f64,
+    rt_table: bool,
+) -> Result<(String, usize), LoopBenchError> {
+    let bad = |message: String| LoopBenchError::Template {
+        path: template_path.to_path_buf(),
+        message,
+    };
+    let mut t: toml::Table = toml::from_str(template).map_err(|e| bad(e.to_string()))?;
+    let motions: Vec<toml::Table> = match t.remove("motion") {
+        Some(toml::Value::Array(a)) => a
+            .into_iter()
+            .map(|v| match v {
+                toml::Value::Table(m) => Ok(m),
+                _ => Err(bad("motion: expected an array of tables".into())),
+            })
+            .collect::<Result<_, _>>()?,
+        Some(_) => return Err(bad("motion: expected an array of tables".into())),
+        None => Vec::new(),
+    };
+    let at = |m: &toml::Table| -> Result<f64, LoopBenchError> {
+        match m.get("at") {
+            Some(toml::Value::Float(f)) => Ok(*f),
+            Some(toml::Value::Integer(i)) => Ok(*i as f64),
+            _ => Err(bad("motion.at: expected a number".into())),
+        }
+    };
+    let mut times = Vec::with_capacity(motions.len());
+    for m in &motions {
+        times.push(at(m)?);
+    }
+    let mut scheduled = Vec::new();
+    if !motions.is_empty() {
+        let first = times.iter().copied().fold(f64::INFINITY, f64::min);
+        let last = times.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mut cycle = (2.0 * (last - first)).max(1.0);
+        let max_cycles = (MAX_MOTIONS / motions.len()).max(1) as f64;
+        let cycles_needed = ((duration_s - first) / cycle).ceil().max(1.0);
+        if cycles_needed > max_cycles {
+            cycle = (duration_s - first) / max_cycles;
+        }
+        let mut i = 0.0;
+        'cycles: loop {
+            for (m, &t0) in motions.iter().zip(&times) {
+                let when = t0 + i * cycle;
+                // Leave half a second after the last start; never exceed the queue.
+                if when > duration_s - 0.5 || scheduled.len() >= MAX_MOTIONS {
+                    break 'cycles;
+                }
+                let mut m = m.clone();
+                m.insert(
+                    "at".into(),
+                    toml::Value::Float((when * 1000.0).round() / 1000.0),
+                );
+                scheduled.push(toml::Value::Table(m));
+            }
+            i += 1.0;
+        }
+    }
+    let n = scheduled.len();
+    t.insert(
+        "name".into(),
+        toml::Value::String(format!("bench-{}", config.name)),
+    );
+    t.insert(
+        "description".into(),
+        toml::Value::String(format!("aerobot-bench full loop: {}", config.description)),
+    );
+    t.insert("duration".into(), toml::Value::Float(duration_s));
+    t.insert("clock".into(), toml::Value::String("realtime".into()));
+    let mut outputs = toml::Table::new();
+    outputs.insert("csv".into(), toml::Value::Boolean(false));
+    t.insert("outputs".into(), toml::Value::Table(outputs));
+    if !scheduled.is_empty() {
+        t.insert("motion".into(), toml::Value::Array(scheduled));
+    }
+    if rt_table && !config.rt.is_empty() {
+        let mut rt = toml::Table::new();
+        for (p, spec) in &config.rt {
+            let mut e = toml::Table::new();
+            if let Some(c) = spec.cpu {
+                e.insert("cpu".into(), toml::Value::Integer(c as i64));
+            }
+            if let Some(f) = spec.fifo {
+                e.insert("fifo".into(), toml::Value::Integer(i64::from(f)));
+            }
+            if spec.mlock {
+                e.insert("mlock".into(), toml::Value::Boolean(true));
+            }
+            rt.insert(p.clone(), toml::Value::Table(e));
+        }
+        t.insert("rt".into(), toml::Value::Table(rt));
+    }
+    let text = toml::to_string(&t).map_err(|e| bad(e.to_string()))?;
+    Ok((
+        format!(
+            "# Generated by aerobot-bench from {}\n{text}",
+            template_path.display()
+        ),
+        n,
+    ))
+}
+
+/// Whether `aerobot-launch check` accepts `[rt.<process>]` tables for every process.
+pub fn launcher_has_rt_table(bin_dir: &Path, dir: &Path) -> bool {
+    let probe = dir.join("rt-probe.toml");
+    let mut text = String::from("name = \"rt-probe\"\nduration = 1.0\nclock = \"realtime\"\n");
+    for p in PROCESSES {
+        text.push_str(&format!("\n[rt.{p}]\ncpu = 0\nfifo = 10\nmlock = true\n"));
+    }
+    if std::fs::write(&probe, text).is_err() {
+        return false;
+    }
+    let ok = Command::new(bin_dir.join("aerobot-launch"))
+        .arg("check")
+        .arg(&probe)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    let _ = std::fs::remove_file(&probe);
+    ok
+}
+
+#[derive(Debug, Clone, Copy)]
+struct CpuSample {
+    t_ns: u64,
+    cpu_ns: u64,
+    nonvoluntary: u64,
+}
+
+fn window_cpu(samples: &[CpuSample], from_ns: u64, to_ns: u64) -> Option<(CpuSample, CpuSample)> {
+    let a = samples.iter().find(|s| s.t_ns >= from_ns)?;
+    let b = samples.iter().rev().find(|s| s.t_ns <= to_ns)?;
+    (b.t_ns > a.t_ns + 100_000_000).then_some((*a, *b))
+}
+
+fn rt_warnings(logs: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir(logs) else {
+        return out;
+    };
+    let mut paths: Vec<PathBuf> = entries.flatten().map(|e| e.path()).collect();
+    paths.sort();
+    for p in paths {
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        let name = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        for line in text.lines() {
+            if line.contains("cannot pin")
+                || line.contains("cannot switch to SCHED_FIFO")
+                || line.contains("cannot lock memory")
+            {
+                out.push(format!("{name}: {}", line.trim()));
+            }
+        }
+    }
+    out
+}
+
+/// Runs one configuration end to end and analyses it.
+pub fn run_loop_config(
+    opts: &LoopBenchOptions,
+    config: &LoopConfig,
+    rt_table: bool,
+) -> Result<LoopResult, LoopBenchError> {
+    if !(opts.duration_s.is_finite() && (1.0..=3600.0).contains(&opts.duration_s)) {
+        return Err(LoopBenchError::Duration(opts.duration_s));
+    }
+    let loop_dir = opts.out.join("loop");
+    std::fs::create_dir_all(&loop_dir).map_err(io(&loop_dir))?;
+    let template = std::fs::read_to_string(&opts.template).map_err(io(&opts.template))?;
+    let (text, motions) =
+        build_scenario(&template, &opts.template, config, opts.duration_s, rt_table)?;
+    let scenario = loop_dir.join(format!("bench-{}.toml", config.name));
+    std::fs::write(&scenario, text).map_err(io(&scenario))?;
+    let run_dir = loop_dir.join(format!("bench-{}", config.name));
+    let launcher_log = loop_dir.join(format!("bench-{}.launch.log", config.name));
+    let log = std::fs::File::create(&launcher_log).map_err(io(&launcher_log))?;
+    let log_err = log.try_clone().map_err(io(&launcher_log))?;
+
+    let exe = opts.bin_dir.join("aerobot-launch");
+    let mut cmd = Command::new(&exe);
+    cmd.arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&loop_dir)
+        .arg("--bin-dir")
+        .arg(&opts.bin_dir)
+        .arg("--urdf")
+        .arg(&opts.urdf)
+        .arg("--realtime")
+        .stdin(Stdio::null())
+        .stdout(log)
+        .stderr(log_err)
+        .env_remove(aerobot_runtime::ENV_RT);
+    for p in PROCESSES {
+        cmd.env_remove(process_rt_var(p));
+    }
+    let rt_via = if config.rt.is_empty() {
+        "none".to_string()
+    } else if rt_table {
+        "scenario [rt.*] tables".to_string()
+    } else {
+        for (p, spec) in &config.rt {
+            cmd.env(process_rt_var(p), spec.env_value());
+        }
+        "AEROBOT_RT_<PROCESS> in the launcher's environment".to_string()
+    };
+    let loadavg_before = loadavg();
+    let hog = config.hog_cpu.map(CpuHog::start);
+    let started = Instant::now();
+    let mut child = cmd.spawn().map_err(|source| LoopBenchError::Spawn {
+        exe: exe.clone(),
+        source,
+    })?;
+    let launcher_pid = child.id();
+    let mut samples: BTreeMap<String, (u32, Vec<CpuSample>)> = BTreeMap::new();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break status,
+            Ok(None) => {}
+            Err(source) => {
+                return Err(LoopBenchError::Io {
+                    path: exe.clone(),
+                    source,
+                });
+            }
+        }
+        let now = monotonic_ns();
+        for (pid, exe_name) in children_of(launcher_pid) {
+            let Some(name) = exe_name.strip_prefix("aerobot-") else {
+                continue;
+            };
+            if !PROCESSES.contains(&name) {
+                continue;
+            }
+            let (Some(cpu_ns), Some((_, nonvoluntary))) =
+                (process_cpu_ns(pid), context_switches(pid))
+            else {
+                continue;
+            };
+            let entry = samples
+                .entry(name.to_string())
+                .or_insert_with(|| (pid, Vec::new()));
+            if entry.0 != pid {
+                // Restarted: keep the newest incarnation only.
+                *entry = (pid, Vec::new());
+            }
+            entry.1.push(CpuSample {
+                t_ns: now,
+                cpu_ns,
+                nonvoluntary,
+            });
+        }
+        std::thread::sleep(SAMPLE_PERIOD);
+    };
+    drop(hog);
+    let wall_s = started.elapsed().as_secs_f64();
+    if !status.success() {
+        return Err(LoopBenchError::Launch {
+            config: config.name.clone(),
+            status: status.to_string(),
+            log: launcher_log,
+        });
+    }
+    let rec = aerobot_recorder::read_recording(&run_dir.join("recording.mcap"))?;
+    let (stats, histograms) = analyze_loop(
+        &rec.sensor,
+        &rec.estimate,
+        &rec.command,
+        &rec.controller_status,
+        PERIOD_NS,
+        COMMAND_TIMEOUT_NS,
+    );
+    // CPU over the stepping window (first to last sensor sample), 0.2 s inside each end.
+    let first = rec
+        .sensor
+        .iter()
+        .map(|s| s.header.wall_ns)
+        .min()
+        .unwrap_or(0);
+    let last = rec
+        .sensor
+        .iter()
+        .map(|s| s.header.wall_ns)
+        .max()
+        .unwrap_or(0);
+    let (from, to) = (first + 200_000_000, last.saturating_sub(200_000_000));
+    let mut cpu = BTreeMap::new();
+    let mut loop_cpu_percent = 0.0;
+    let mut cpu_window_s: f64 = 0.0;
+    for (name, (pid, s)) in &samples {
+        let Some((a, b)) = window_cpu(s, from, to) else {
+            continue;
+        };
+        let dt = (b.t_ns - a.t_ns) as f64;
+        let used = b.cpu_ns.saturating_sub(a.cpu_ns) as f64;
+        let cycles = dt / PERIOD_NS as f64;
+        let pc = ProcessCpu {
+            pid: *pid,
+            us_per_cycle: used / cycles / 1e3,
+            percent_of_core: 100.0 * used / dt,
+            preemptions_per_s: b.nonvoluntary.saturating_sub(a.nonvoluntary) as f64 / (dt * 1e-9),
+        };
+        if LOOP_PROCESSES.contains(&name.as_str()) {
+            loop_cpu_percent += pc.percent_of_core;
+        }
+        cpu_window_s = cpu_window_s.max(dt * 1e-9);
+        cpu.insert(name.clone(), pc);
+    }
+    Ok(LoopResult {
+        config: config.clone(),
+        rt_via,
+        scenario,
+        rt_warnings: rt_warnings(&run_dir.join("logs")),
+        run_dir,
+        motions,
+        stats,
+        cpu,
+        loop_cpu_percent,
+        cpu_window_s,
+        loadavg_before,
+        wall_s,
+        histograms: Some(histograms),
+    })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    const TEMPLATE: &str = include_str!("../../launch/bench/standsit.toml");
+
+    #[test]
+    fn template_motions_are_repeated_within_the_queue() {
+        let cfg = &standard_configs()[4];
+        let (text, n) =
+            build_scenario(TEMPLATE, Path::new("standsit.toml"), cfg, 60.0, true).unwrap();
+        let t: toml::Table = toml::from_str(&text).unwrap();
+        assert_eq!(t["name"].as_str(), Some("bench-split-fifo"));
+        assert_eq!(t["clock"].as_str(), Some("realtime"));
+        assert_eq!(t["duration"].as_float(), Some(60.0));
+        let motions = t["motion"].as_array().unwrap();
+        assert_eq!(motions.len(), n);
+        // stand 0.5, sit 3.0, cycle 5 s: 12 cycles start before 59.5 s.
+        assert_eq!(n, 24);
+        let ats: Vec<f64> = motions
+            .iter()
+            .map(|m| m["at"].as_float().unwrap())
+            .collect();
+        assert!(ats.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!(motions[2]["target"].as_str(), Some("stand"));
+        assert!((ats[2] - 5.5).abs() < 1e-9);
+        assert_eq!(t["rt"]["physics"]["fifo"].as_integer(), Some(80));
+        assert_eq!(t["rt"]["record"]["cpu"].as_integer(), Some(0));
+        assert!(t["rt"]["record"].get("fifo").is_none());
+
+        // Ten minutes: stretched to 16 cycles, 32 motions.
+        let (text, n) =
+            build_scenario(TEMPLATE, Path::new("standsit.toml"), cfg, 600.0, false).unwrap();
+        assert_eq!(n, MAX_MOTIONS);
+        let t: toml::Table = toml::from_str(&text).unwrap();
+        assert!(t.get("rt").is_none());
+        let last = t["motion"].as_array().unwrap().last().unwrap()["at"]
+            .as_float()
+            .unwrap();
+        assert!(last < 600.0 && last > 500.0, "{last}");
+
+        // A short run keeps what fits.
+        let (_, n) = build_scenario(TEMPLATE, Path::new("t"), cfg, 3.0, false).unwrap();
+        assert_eq!(n, 1);
+    }
+
+    #[test]
+    fn env_values_use_the_launcher_format() {
+        let s = RtSpec {
+            cpu: Some(1),
+            fifo: Some(80),
+            mlock: true,
+        };
+        assert_eq!(s.env_value(), "cpu=1,fifo=80,mlock");
+        assert_eq!(
+            aerobot_runtime::parse_rt("AEROBOT_RT", &s.env_value()).unwrap(),
+            s.as_rt_config()
+        );
+        assert_eq!(RtSpec::default().env_value(), "");
+    }
+
+    #[test]
+    fn standard_configs_are_distinct_and_name_known_processes() {
+        let c = standard_configs();
+        let names: std::collections::BTreeSet<_> = c.iter().map(|c| &c.name).collect();
+        assert_eq!(names.len(), c.len());
+        for cfg in &c {
+            for p in cfg.rt.keys() {
+                assert!(PROCESSES.contains(&p.as_str()), "{p}");
+            }
+            // Never SCHED_FIFO on the planner or recorder (they may compute for long).
+            for p in ["planner", "record"] {
+                assert!(cfg.rt.get(p).is_none_or(|s| s.fifo.is_none()));
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_template_is_named() {
+        let e = build_scenario(
+            "motion = 3",
+            Path::new("bad.toml"),
+            &standard_configs()[0],
+            5.0,
+            false,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("bad.toml") && e.contains("motion"), "{e}");
+        assert!(matches!(
+            run_loop_config(
+                &LoopBenchOptions {
+                    bin_dir: "/nonexistent".into(),
+                    out: std::env::temp_dir(),
+                    template: "x".into(),
+                    urdf: "x".into(),
+                    duration_s: f64::NAN,
+                },
+                &standard_configs()[0],
+                false
+            ),
+            Err(LoopBenchError::Duration(_))
+        ));
+    }
+
+    #[test]
+    fn cpu_window_needs_two_samples_inside() {
+        let s: Vec<CpuSample> = (0..10)
+            .map(|i| CpuSample {
+                t_ns: i * 100_000_000,
+                cpu_ns: i * 10_000_000,
+                nonvoluntary: i,
+            })
+            .collect();
+        let (a, b) = window_cpu(&s, 150_000_000, 750_000_000).unwrap();
+        assert_eq!((a.t_ns, b.t_ns), (200_000_000, 700_000_000));
+        assert!(window_cpu(&s, 850_000_000, 900_000_000).is_none());
+    }
+}

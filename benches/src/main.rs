@@ -1,0 +1,439 @@
+//! `aerobot-bench`: the latency benchmarks (see the crate docs and `launch/bench.sh`).
+//!
+//! - `aerobot-bench all [--quick] [--out DIR] [--duration S] [--soak S] ...` — transport and
+//!   full loop, one report.
+//! - `aerobot-bench transport [--quick] [--out DIR] ...` — the transport micro-benchmark only.
+//! - `aerobot-bench loop [--quick] [--out DIR] [--duration S] [--configs a,b] ...` — the full
+//!   loop only.
+//! - `aerobot-bench echo ...` — the echo peer the transport benchmark starts (internal).
+//!
+//! Exit status: 0 done, 1 a benchmark failed, 2 invalid arguments.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use aerobot_benches::codec::SampleKind;
+use aerobot_benches::full_loop::{
+    LoopBenchOptions, launcher_has_rt_table, run_loop_config, standard_configs,
+};
+use aerobot_benches::report::{BenchReport, MachineInfo, write_report};
+use aerobot_benches::stats::us;
+use aerobot_benches::transport::{
+    EchoArgs, Mechanism, Pacing, Placement, TransportBenchConfig, run_echo, run_transport_bench,
+};
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "aerobot-bench",
+    version,
+    about = "Aerobot latency benchmarks (transport round trips, full 1 kHz loop)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Transport micro-benchmark and full loop, one report.
+    All {
+        #[command(flatten)]
+        common: Common,
+        #[command(flatten)]
+        transport: TransportOpts,
+        #[command(flatten)]
+        full: LoopOpts,
+    },
+    /// Transport micro-benchmark only.
+    Transport {
+        #[command(flatten)]
+        common: Common,
+        #[command(flatten)]
+        transport: TransportOpts,
+    },
+    /// Full loop only.
+    Loop {
+        #[command(flatten)]
+        common: Common,
+        #[command(flatten)]
+        full: LoopOpts,
+    },
+    /// Echo peer of the transport benchmark (started by it).
+    #[command(hide = true)]
+    Echo {
+        #[arg(long, value_enum)]
+        mechanism: Mechanism,
+        #[arg(long, value_enum)]
+        sample: SampleKind,
+        #[arg(long)]
+        cpu: usize,
+        #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+        fifo: Option<i32>,
+        #[arg(long, default_value_t = 200)]
+        spin_us: u64,
+        #[arg(long)]
+        socket_dir: PathBuf,
+    },
+}
+
+#[derive(Debug, Args)]
+struct Common {
+    /// Output folder of the report (bench.json, report.md, latency.svg) and the runs.
+    #[arg(long, default_value = "results/bench")]
+    out: PathBuf,
+    /// Short variant that checks the machinery (a few seconds per case), not the numbers.
+    #[arg(long)]
+    quick: bool,
+}
+
+#[derive(Debug, Args)]
+struct TransportOpts {
+    /// Seconds of each 1 kHz case (default 5; --quick 0.2).
+    #[arg(long)]
+    paced_s: Option<f64>,
+    /// Round trips of each flat-out case (default 20000; --quick 500).
+    #[arg(long)]
+    flat: Option<u64>,
+    /// Mechanisms (default all).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    mechanisms: Vec<Mechanism>,
+    /// Sample types (default all; --quick: sensor, command).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    samples: Vec<SampleKind>,
+    /// Pacings (default both).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pacings: Vec<Pacing>,
+    /// Placements (default both).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    placements: Vec<Placement>,
+    /// Both ends under SCHED_FIFO at this priority.
+    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+    transport_fifo: Option<i32>,
+}
+
+#[derive(Debug, Args)]
+struct LoopOpts {
+    /// Wall seconds of each full-loop configuration (default 60; --quick 3).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Configurations to run (default all; --quick: default, split-fifo).
+    #[arg(long, value_delimiter = ',')]
+    configs: Vec<String>,
+    /// After the configurations, run this one for --soak seconds (the zero-miss goal).
+    #[arg(long, default_value = "split-fifo")]
+    soak_config: String,
+    /// Length of the soak run, s (0: none; default none).
+    #[arg(long, default_value_t = 0.0)]
+    soak: f64,
+    /// Folder of the aerobot-* binaries (default: this binary's folder).
+    #[arg(long)]
+    bin_dir: Option<PathBuf>,
+    /// Template scenario.
+    #[arg(long, default_value = "launch/bench/standsit.toml")]
+    template: PathBuf,
+    /// Robot description.
+    #[arg(long, default_value = "launch/aerobot.urdf")]
+    urdf: PathBuf,
+}
+
+fn bad_args(msg: String) -> ExitCode {
+    eprintln!("aerobot-bench: error: {msg}");
+    ExitCode::from(2)
+}
+
+fn transport_config(common: &Common, t: &TransportOpts) -> Result<TransportBenchConfig, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    let paced = t.paced_s.unwrap_or(if common.quick { 0.2 } else { 5.0 });
+    if !(paced.is_finite() && paced > 0.0 && paced <= 600.0) {
+        return Err(format!("--paced-s {paced}: expected seconds in (0, 600]"));
+    }
+    let flat = t.flat.unwrap_or(if common.quick { 500 } else { 20_000 });
+    if flat == 0 {
+        return Err("--flat 0: expected at least 1 round trip".into());
+    }
+    let mut cfg = TransportBenchConfig::new(exe, Duration::from_secs_f64(paced), flat);
+    if common.quick {
+        cfg.flat_max_duration = Duration::from_millis(300);
+        cfg.warmup = 20;
+        cfg.samples = vec![SampleKind::Sensor, SampleKind::Command];
+    }
+    if !t.mechanisms.is_empty() {
+        cfg.mechanisms = t.mechanisms.clone();
+    }
+    if !t.samples.is_empty() {
+        cfg.samples = t.samples.clone();
+    }
+    if !t.pacings.is_empty() {
+        cfg.pacings = t.pacings.clone();
+    }
+    if !t.placements.is_empty() {
+        cfg.placements = t.placements.clone();
+    }
+    cfg.fifo = t.transport_fifo;
+    if aerobot_benches::cpu::online_cpus() < 2 {
+        cfg.same_cpu = 0;
+        cfg.split_cpus = (0, 0);
+    }
+    Ok(cfg)
+}
+
+fn run_transport(
+    common: &Common,
+    t: &TransportOpts,
+    report: &mut BenchReport,
+) -> Result<(), String> {
+    let cfg = transport_config(common, t)?;
+    eprintln!(
+        "== transport: {} mechanisms x {} samples x {} pacings x {} placements",
+        cfg.mechanisms.len(),
+        cfg.samples.len(),
+        cfg.pacings.len(),
+        cfg.placements.len()
+    );
+    let r = run_transport_bench(&cfg, |c| {
+        if let Some(why) = &c.skipped {
+            eprintln!(
+                "   {:<17} {:<8} {:<11} {:<11} skipped: {why}",
+                c.sample.name(),
+                c.pacing.name(),
+                c.placement.name(),
+                c.mechanism.name()
+            );
+        } else {
+            eprintln!(
+                "   {:<17} {:<8} {:<11} {:<11} rtt p50 {:>8} p99 {:>8} max {:>9} µs  one-way p50 {:>7} µs  n {} lost {}",
+                c.sample.name(),
+                c.pacing.name(),
+                c.placement.name(),
+                c.mechanism.name(),
+                us(c.round_trip.p50_ns),
+                us(c.round_trip.p99_ns),
+                us(c.round_trip.max_ns),
+                us(c.one_way.p50_ns),
+                c.round_trip.count,
+                c.lost
+            );
+        }
+    })
+    .map_err(|e| format!("transport benchmark: {e}"))?;
+    report.transport = Some(r);
+    Ok(())
+}
+
+fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<(), String> {
+    let duration = l.duration.unwrap_or(if common.quick { 3.0 } else { 60.0 });
+    let bin_dir = match &l.bin_dir {
+        Some(d) => d.clone(),
+        None => std::env::current_exe()
+            .ok()
+            .and_then(|p| p.parent().map(|d| d.to_path_buf()))
+            .ok_or("cannot find this executable's folder; pass --bin-dir")?,
+    };
+    let all = standard_configs();
+    let names: Vec<String> = if !l.configs.is_empty() {
+        l.configs.clone()
+    } else if common.quick {
+        vec!["default".into(), "split-fifo".into()]
+    } else {
+        all.iter().map(|c| c.name.clone()).collect()
+    };
+    let mut chosen = Vec::new();
+    for n in &names {
+        match all.iter().find(|c| &c.name == n) {
+            Some(c) => chosen.push(c.clone()),
+            None => {
+                return Err(format!(
+                    "--configs {n}: expected one of {}",
+                    all.iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+        }
+    }
+    let soak = if l.soak > 0.0 {
+        match all.iter().find(|c| c.name == l.soak_config) {
+            Some(c) => Some(c.clone()),
+            None => {
+                return Err(format!(
+                    "--soak-config {}: unknown configuration",
+                    l.soak_config
+                ));
+            }
+        }
+    } else {
+        None
+    };
+    std::fs::create_dir_all(&common.out).map_err(|e| format!("{}: {e}", common.out.display()))?;
+    let rt_table = launcher_has_rt_table(&bin_dir, &common.out);
+    eprintln!(
+        "== full loop: {} configurations x {duration} s; per-process settings via {}",
+        chosen.len(),
+        if rt_table {
+            "[rt.*] scenario tables"
+        } else {
+            "AEROBOT_RT_<PROCESS> (the launcher has no [rt.*] yet)"
+        }
+    );
+    let opts = LoopBenchOptions {
+        bin_dir,
+        out: common.out.clone(),
+        template: l.template.clone(),
+        urdf: l.urdf.clone(),
+        duration_s: duration,
+    };
+    let mut runs: Vec<(aerobot_benches::LoopConfig, f64, bool)> =
+        chosen.into_iter().map(|c| (c, duration, false)).collect();
+    if let Some(c) = soak {
+        runs.push((c, l.soak, true));
+    }
+    for (cfg, d, is_soak) in runs {
+        let o = LoopBenchOptions {
+            duration_s: d,
+            ..opts.clone()
+        };
+        eprintln!(
+            "   {} ({d} s){} ...",
+            cfg.name,
+            if is_soak { " [soak]" } else { "" }
+        );
+        match run_loop_config(&o, &cfg, rt_table) {
+            Ok(r) => {
+                let s = &r.stats;
+                eprintln!(
+                    "   {:<16} e2e p50 {:>7} p99 {:>7} p99.9 {:>7} max {:>8} µs  misses {}  lateness p99 {} µs  loop CPU {:.1} %",
+                    cfg.name,
+                    us(s.sensor_to_command.p50_ns),
+                    us(s.sensor_to_command.p99_ns),
+                    us(s.sensor_to_command.p999_ns),
+                    us(s.sensor_to_command.max_ns),
+                    s.physics_missed,
+                    us(s.tick_lateness.p99_ns),
+                    r.loop_cpu_percent
+                );
+                for w in &r.rt_warnings {
+                    eprintln!("     warning: {w}");
+                }
+                if is_soak {
+                    report.soak = Some(r);
+                } else {
+                    report.loops.push(r);
+                }
+            }
+            Err(e) => {
+                eprintln!("   {}: FAILED: {e}", cfg.name);
+                report.failures.push((cfg.name.clone(), e.to_string()));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn finish(common: &Common, mut report: BenchReport) -> ExitCode {
+    report.machine.finish();
+    match write_report(&report, &common.out) {
+        Ok(files) => {
+            println!(
+                "{{\"json\": \"{}\", \"markdown\": \"{}\", \"figure\": \"{}\", \"failures\": {}}}",
+                files.json.display(),
+                files.markdown.display(),
+                files.figure.display(),
+                report.failures.len()
+            );
+            if report.failures.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("aerobot-bench: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    aerobot_runtime::init_tracing();
+    let _rt = aerobot_runtime::apply_rt_from_env("bench");
+    let mut report = BenchReport {
+        machine: MachineInfo::now(),
+        ..BenchReport::default()
+    };
+    match cli.command {
+        Cmd::Echo {
+            mechanism,
+            sample,
+            cpu,
+            fifo,
+            spin_us,
+            socket_dir,
+        } => {
+            let args = EchoArgs {
+                mechanism,
+                sample,
+                cpu,
+                fifo,
+                spin: Duration::from_micros(spin_us),
+                socket_dir,
+            };
+            match run_echo(&args) {
+                Ok(_) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("aerobot-bench echo: error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Cmd::Transport { common, transport } => {
+            if let Err(e) = run_transport(&common, &transport, &mut report) {
+                return if e.starts_with("--") {
+                    bad_args(e)
+                } else {
+                    fail(e)
+                };
+            }
+            finish(&common, report)
+        }
+        Cmd::Loop { common, full } => {
+            if let Err(e) = run_loops(&common, &full, &mut report) {
+                return if e.starts_with("--") {
+                    bad_args(e)
+                } else {
+                    fail(e)
+                };
+            }
+            finish(&common, report)
+        }
+        Cmd::All {
+            common,
+            transport,
+            full,
+        } => {
+            if let Err(e) = run_transport(&common, &transport, &mut report) {
+                return if e.starts_with("--") {
+                    bad_args(e)
+                } else {
+                    fail(e)
+                };
+            }
+            if let Err(e) = run_loops(&common, &full, &mut report) {
+                return if e.starts_with("--") {
+                    bad_args(e)
+                } else {
+                    fail(e)
+                };
+            }
+            finish(&common, report)
+        }
+    }
+}
+
+fn fail(e: String) -> ExitCode {
+    eprintln!("aerobot-bench: error: {e}");
+    ExitCode::FAILURE
+}

@@ -1,0 +1,613 @@
+//! The benchmark report: `bench.json` (every number), `report.md` (tables and the verdict on
+//! the goals, generated from the numbers) and `latency.svg` (latency distributions).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use serde::{Deserialize, Serialize};
+
+use crate::codec::SampleKind;
+use crate::full_loop::LoopResult;
+use crate::stats::{log_buckets, us};
+use crate::transport::{CaseResult, Mechanism, Pacing, Placement, TransportReport};
+
+/// Goal: end-to-end sensor → command p99, ns.
+pub const GOAL_E2E_P99_NS: u64 = 100_000;
+/// Goal: CPU of the loop processes per cycle, % of one core.
+pub const GOAL_LOOP_CPU_PERCENT: f64 = 15.0;
+/// Goal: soak length over which no deadline may be missed, s.
+pub const GOAL_SOAK_S: f64 = 600.0;
+
+/// Where and when the numbers were taken.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct MachineInfo {
+    /// Unix time of the report, s.
+    pub unix_time_s: u64,
+    /// CPUs available.
+    pub cpus: usize,
+    /// CPU model (`/proc/cpuinfo`).
+    pub cpu_model: String,
+    /// Kernel release (`/proc/sys/kernel/osrelease`).
+    pub kernel: String,
+    /// `/proc/loadavg` at the start.
+    pub loadavg_start: String,
+    /// `/proc/loadavg` at the end.
+    pub loadavg_end: String,
+    /// `kernel.sched_rt_runtime_us` (RT throttling; 950000 = 95 %).
+    pub sched_rt_runtime_us: String,
+}
+
+impl MachineInfo {
+    /// Reads what `/proc` says now (the end load stays empty until [`Self::finish`]).
+    pub fn now() -> Self {
+        let read = |p: &str| {
+            std::fs::read_to_string(p)
+                .unwrap_or_default()
+                .trim()
+                .to_string()
+        };
+        let cpu_model = read("/proc/cpuinfo")
+            .lines()
+            .find_map(|l| {
+                l.strip_prefix("model name")
+                    .map(|r| r.trim_start_matches([' ', '\t', ':']).to_string())
+            })
+            .unwrap_or_default();
+        Self {
+            unix_time_s: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs()),
+            cpus: crate::cpu::online_cpus(),
+            cpu_model,
+            kernel: read("/proc/sys/kernel/osrelease"),
+            loadavg_start: read("/proc/loadavg"),
+            loadavg_end: String::new(),
+            sched_rt_runtime_us: read("/proc/sys/kernel/sched_rt_runtime_us"),
+        }
+    }
+
+    /// Records the end load.
+    pub fn finish(&mut self) {
+        self.loadavg_end = crate::full_loop::loadavg();
+    }
+}
+
+/// Everything one `aerobot-bench` run measured.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct BenchReport {
+    /// Machine and load.
+    pub machine: MachineInfo,
+    /// Transport micro-benchmark.
+    pub transport: Option<TransportReport>,
+    /// Full-loop configurations.
+    pub loops: Vec<LoopResult>,
+    /// The long run of one configuration (zero-miss goal), if made.
+    pub soak: Option<LoopResult>,
+    /// Full-loop configurations that failed, with the error.
+    pub failures: Vec<(String, String)>,
+}
+
+/// Why the report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// File I/O.
+    #[error("{path}: {source}")]
+    Io {
+        /// Path.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// JSON.
+    #[error("bench.json: {0}")]
+    Json(#[from] serde_json::Error),
+    /// Drawing.
+    #[error("{path}: drawing failed: {message}")]
+    Draw {
+        /// Path.
+        path: PathBuf,
+        /// What plotters said.
+        message: String,
+    },
+}
+
+/// The files written by [`write_report`].
+#[derive(Debug, Clone)]
+pub struct ReportFiles {
+    /// `bench.json`.
+    pub json: PathBuf,
+    /// `report.md`.
+    pub markdown: PathBuf,
+    /// `latency.svg`.
+    pub figure: PathBuf,
+}
+
+fn opt_ratio(r: Option<f64>) -> String {
+    r.map_or("–".into(), |r| format!("{r:.2}"))
+}
+
+/// The configuration with the fewest deadline misses, then the lowest end-to-end p99.9, then
+/// the lowest loop CPU.
+pub fn best_loop(loops: &[LoopResult]) -> Option<&LoopResult> {
+    loops.iter().filter(|l| l.stats.ticks > 0).min_by(|a, b| {
+        (a.stats.physics_missed, a.stats.sensor_to_command.p999_ns)
+            .cmp(&(b.stats.physics_missed, b.stats.sensor_to_command.p999_ns))
+            .then(a.loop_cpu_percent.total_cmp(&b.loop_cpu_percent))
+    })
+}
+
+fn transport_table(md: &mut String, t: &TransportReport) {
+    let _ = writeln!(
+        md,
+        "| sample | pacing | placement | mechanism | RTT p50 | p90 | p99 | p99.9 | max | one-way p50 | one-way p99 | lost | p50 / socket | p99 / socket |"
+    );
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|"
+    );
+    for c in &t.cases {
+        if let Some(why) = &c.skipped {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | skipped: {why} | | | | | | | | | |",
+                c.sample.name(),
+                c.pacing.name(),
+                c.placement.name(),
+                c.mechanism.name()
+            );
+            continue;
+        }
+        let r = &c.round_trip;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            c.sample.name(),
+            c.pacing.name(),
+            c.placement.name(),
+            c.mechanism.name(),
+            us(r.p50_ns),
+            us(r.p90_ns),
+            us(r.p99_ns),
+            us(r.p999_ns),
+            us(r.max_ns),
+            us(c.one_way.p50_ns),
+            us(c.one_way.p99_ns),
+            c.lost,
+            opt_ratio(c.ratio_p50_vs_socket),
+            opt_ratio(c.ratio_p99_vs_socket)
+        );
+    }
+}
+
+fn case<'a>(
+    t: &'a TransportReport,
+    m: Mechanism,
+    s: SampleKind,
+    p: Pacing,
+    pl: Placement,
+) -> Option<&'a CaseResult> {
+    t.cases.iter().find(|c| {
+        c.mechanism == m
+            && c.sample == s
+            && c.pacing == p
+            && c.placement == pl
+            && c.skipped.is_none()
+    })
+}
+
+fn transport_findings(md: &mut String, t: &TransportReport) {
+    // The loop's situation: 1 kHz, per placement, the sensor sample.
+    for pl in [Placement::SameCore, Placement::SplitCores] {
+        let mut best: Option<&CaseResult> = None;
+        for m in [Mechanism::IoxBlock, Mechanism::IoxSpin, Mechanism::IoxBusy] {
+            if let Some(c) = case(t, m, SampleKind::Sensor, Pacing::Hz1000, pl)
+                && best.is_none_or(|b| c.round_trip.p99_ns < b.round_trip.p99_ns)
+            {
+                best = Some(c);
+            }
+        }
+        let socket = case(
+            t,
+            Mechanism::UnixSocket,
+            SampleKind::Sensor,
+            Pacing::Hz1000,
+            pl,
+        );
+        let block = case(
+            t,
+            Mechanism::IoxBlock,
+            SampleKind::Sensor,
+            Pacing::Hz1000,
+            pl,
+        );
+        if let (Some(b), Some(s), Some(bl)) = (best, socket, block) {
+            let _ = writeln!(
+                md,
+                "- SensorSample at 1 kHz, {}: iceoryx2 blocking RTT p50 {} µs / p99 {} µs vs. socket {} / {} µs (ratio {} / {}); the lowest p99 among the iceoryx2 strategies is {} ({} µs).",
+                pl.name(),
+                us(bl.round_trip.p50_ns),
+                us(bl.round_trip.p99_ns),
+                us(s.round_trip.p50_ns),
+                us(s.round_trip.p99_ns),
+                opt_ratio(bl.ratio_p50_vs_socket),
+                opt_ratio(bl.ratio_p99_vs_socket),
+                b.mechanism.name(),
+                us(b.round_trip.p99_ns)
+            );
+        }
+    }
+    if let (Some(same), Some(split)) = (
+        case(
+            t,
+            Mechanism::IoxBlock,
+            SampleKind::Sensor,
+            Pacing::Hz1000,
+            Placement::SameCore,
+        ),
+        case(
+            t,
+            Mechanism::IoxBlock,
+            SampleKind::Sensor,
+            Pacing::Hz1000,
+            Placement::SplitCores,
+        ),
+    ) {
+        let _ = writeln!(
+            md,
+            "- A blocking wake-up across cores costs one-way p50 {} µs against {} µs on one core.",
+            us(split.one_way.p50_ns),
+            us(same.one_way.p50_ns)
+        );
+    }
+    if let Some(busy) = case(
+        t,
+        Mechanism::IoxBusy,
+        SampleKind::Sensor,
+        Pacing::Hz1000,
+        Placement::SameCore,
+    ) {
+        let _ = writeln!(
+            md,
+            "- Busy-polling with both ends on one core: RTT p50 {} µs, p99 {} µs (each spinner waits for the other's time slice).",
+            us(busy.round_trip.p50_ns),
+            us(busy.round_trip.p99_ns)
+        );
+    }
+}
+
+fn cpu_cell(l: &LoopResult, p: &str) -> String {
+    l.cpu
+        .get(p)
+        .map_or("–".into(), |c| format!("{:.1}", c.us_per_cycle))
+}
+
+fn loop_table(md: &mut String, loops: &[&LoopResult]) {
+    let _ = writeln!(
+        md,
+        "| config | ticks | e2e p50 | p90 | p99 | p99.9 | max | sensor→estimate p99 | estimate→command p99 | solve p99 | lateness p99 | lateness max | misses (physics) | late vs next tick | applied in time | loop CPU % core | physics / estimator / controller / record / planner µs per cycle |"
+    );
+    let _ = writeln!(
+        md,
+        "|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|"
+    );
+    for l in loops {
+        let s = &l.stats;
+        let e = &s.sensor_to_command;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {:.1} | {} / {} / {} / {} / {} |",
+            l.config.name,
+            s.ticks,
+            us(e.p50_ns),
+            us(e.p90_ns),
+            us(e.p99_ns),
+            us(e.p999_ns),
+            us(e.max_ns),
+            us(s.sensor_to_estimate.p99_ns),
+            us(s.estimate_to_command.p99_ns),
+            us(s.solve_time.p99_ns),
+            us(s.tick_lateness.p99_ns),
+            us(s.tick_lateness.max_ns),
+            s.physics_missed,
+            s.late_vs_next_tick,
+            s.applied_in_time_fraction,
+            l.loop_cpu_percent,
+            cpu_cell(l, "physics"),
+            cpu_cell(l, "estimator"),
+            cpu_cell(l, "controller"),
+            cpu_cell(l, "record"),
+            cpu_cell(l, "planner"),
+        );
+    }
+}
+
+fn verdict(md: &mut String, label: &str, l: &LoopResult) {
+    let s = &l.stats;
+    let e2e = s.sensor_to_command.p99_ns;
+    let ok = |b: bool| if b { "met" } else { "NOT met" };
+    let _ = writeln!(
+        md,
+        "- **{label}** (`{}`, {:.0} s, {} ticks): end-to-end p99 {} µs — goal ≤ {} µs {}; {} deadline misses — zero-miss goal {}{}; loop CPU {:.1} % of a core — goal ≤ {:.0} % {}.",
+        l.config.name,
+        s.wall_s,
+        s.ticks,
+        us(e2e),
+        GOAL_E2E_P99_NS / 1000,
+        ok(e2e <= GOAL_E2E_P99_NS),
+        s.physics_missed,
+        ok(s.physics_missed == 0),
+        if s.wall_s + 1.0 < GOAL_SOAK_S {
+            format!(" over this run (the goal asks for {GOAL_SOAK_S:.0} s)")
+        } else {
+            String::new()
+        },
+        l.loop_cpu_percent,
+        GOAL_LOOP_CPU_PERCENT,
+        ok(l.loop_cpu_percent <= GOAL_LOOP_CPU_PERCENT)
+    );
+}
+
+/// The markdown report.
+pub fn markdown(r: &BenchReport) -> String {
+    let mut md = String::new();
+    let m = &r.machine;
+    let _ = writeln!(md, "# Aerobot latency benchmark\n");
+    let _ = writeln!(
+        md,
+        "Measured at unix time {} on {} CPU(s) ({}), kernel {}, RT throttling {} µs/s. Load average at start `{}`, at end `{}` (other work on the machine shares these cores).\n",
+        m.unix_time_s,
+        m.cpus,
+        m.cpu_model,
+        m.kernel,
+        m.sched_rt_runtime_us,
+        m.loadavg_start,
+        m.loadavg_end
+    );
+    if let Some(t) = &r.transport {
+        let _ = writeln!(md, "## Transport round trips (µs)\n");
+        let _ = writeln!(
+            md,
+            "Each real sample type between two processes (crossbeam: two threads), pinned as the placement says (same core: CPU {}; split: ping CPU {}, echo CPU {}). `p50 / socket` compares with the Unix-datagram + bincode baseline of the same sample, pacing and placement in this run (< 1: faster). One way = send → echo's receive.\n",
+            t.cases.first().map_or(0, |c| c.cpus.0),
+            t.cases
+                .iter()
+                .find(|c| c.placement == Placement::SplitCores)
+                .map_or(0, |c| c.cpus.0),
+            t.cases
+                .iter()
+                .find(|c| c.placement == Placement::SplitCores)
+                .map_or(0, |c| c.cpus.1),
+        );
+        transport_findings(&mut md, t);
+        let _ = writeln!(md);
+        transport_table(&mut md, t);
+        let _ = writeln!(
+            md,
+            "\niceoryx2 resources left after the run (prefix `{}`): {}\n",
+            t.iox_prefix,
+            if t.leftover_files.is_empty() {
+                "none".to_string()
+            } else {
+                t.leftover_files.join(", ")
+            }
+        );
+    }
+    let mut all: Vec<&LoopResult> = r.loops.iter().collect();
+    if let Some(s) = &r.soak {
+        all.push(s);
+    }
+    if !all.is_empty() {
+        let _ = writeln!(md, "## Full loop (µs; CPU per 1 ms cycle)\n");
+        let _ = writeln!(
+            md,
+            "The real process set under `aerobot-launch run --realtime`, improved-TSID stand/sit motions repeated. e2e = sensor publish → command publish. Misses = ticks physics ran without a fresh command (its 0.8 ms deadline). Lateness = sensor publish − scheduled tick.\n"
+        );
+        loop_table(&mut md, &all);
+        let _ = writeln!(md, "\nConfigurations:\n");
+        for l in &all {
+            let _ = writeln!(
+                md,
+                "- `{}`: {} (settings via {}; {} motions; load before `{}`){}",
+                l.config.name,
+                l.config.description,
+                l.rt_via,
+                l.motions,
+                l.loadavg_before,
+                if l.rt_warnings.is_empty() {
+                    String::new()
+                } else {
+                    format!("; warnings: {}", l.rt_warnings.join(" | "))
+                }
+            );
+        }
+        let _ = writeln!(md, "\n## Goals\n");
+        if let Some(d) = r.loops.iter().find(|l| l.config.name == "default") {
+            verdict(&mut md, "default", d);
+        }
+        if let Some(b) = best_loop(&r.loops) {
+            verdict(&mut md, "best", b);
+        }
+        if let Some(s) = &r.soak {
+            verdict(&mut md, "soak", s);
+        }
+    }
+    if !r.failures.is_empty() {
+        let _ = writeln!(md, "\n## Failed configurations\n");
+        for (name, err) in &r.failures {
+            let _ = writeln!(md, "- `{name}`: {err}");
+        }
+    }
+    md
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+type Series = (String, Vec<(f64, f64)>);
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    series: &[Series],
+) -> Result<(), String> {
+    let x_max = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|p| p.0))
+        .fold(10.0_f64, f64::max)
+        * 1.5;
+    let y_max = series
+        .iter()
+        .flat_map(|s| s.1.iter().map(|p| p.1))
+        .fold(0.01_f64, f64::max)
+        * 1.1;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((0.5f64..x_max).log_scale(), 0f64..y_max)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("latency (µs, log scale)")
+        .y_desc("fraction of samples per bucket")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (i, (name, pts)) in series.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(name.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// DejaVu Sans (Bitstream Vera licence, `launch/fonts/LICENSE-DejaVu.txt`): plotters' ab_glyph
+/// text needs a registered font.
+static FONT: &[u8] = include_bytes!("../../launch/fonts/DejaVuSans.ttf");
+
+fn register_font() -> bool {
+    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *DONE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    })
+}
+
+/// Draws `latency.svg`: the full loop's end-to-end distribution per configuration (top) and the
+/// transport round trip of the sensor sample at 1 kHz per mechanism and placement (bottom).
+pub fn draw_figure(r: &BenchReport, path: &Path) -> Result<(), ReportError> {
+    let fail = |message: String| ReportError::Draw {
+        path: path.to_path_buf(),
+        message,
+    };
+    if !register_font() {
+        return Err(fail(
+            "the embedded font launch/fonts/DejaVuSans.ttf is not a valid TrueType font".into(),
+        ));
+    }
+    let mut loop_series: Vec<Series> = Vec::new();
+    for l in r.loops.iter().chain(r.soak.iter()) {
+        if let Some(h) = &l.histograms
+            && !h.sensor_to_command.is_empty()
+        {
+            loop_series.push((
+                format!(
+                    "{} (p99 {} µs)",
+                    l.config.name,
+                    us(l.stats.sensor_to_command.p99_ns)
+                ),
+                log_buckets(&h.sensor_to_command),
+            ));
+        }
+    }
+    let mut transport_series: Vec<Series> = Vec::new();
+    if let Some(t) = &r.transport {
+        let sample = if t.cases.iter().any(|c| c.sample == SampleKind::Sensor) {
+            SampleKind::Sensor
+        } else {
+            t.cases.first().map_or(SampleKind::Sensor, |c| c.sample)
+        };
+        for c in &t.cases {
+            if c.sample == sample
+                && c.pacing == Pacing::Hz1000
+                && let Some(h) = &c.round_trip_histogram
+                && !h.is_empty()
+            {
+                transport_series.push((
+                    format!("{} {}", c.mechanism.name(), c.placement.name()),
+                    log_buckets(h),
+                ));
+            }
+        }
+    }
+    let panels = usize::from(!loop_series.is_empty()) + usize::from(!transport_series.is_empty());
+    let height = 420 * panels.max(1) as u32;
+    let root = SVGBackend::new(path, (1000, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
+    let areas = root.split_evenly((panels.max(1), 1));
+    let mut i = 0;
+    if !loop_series.is_empty() {
+        draw_panel(
+            &areas[i],
+            "Full loop: sensor → command latency (realtime 1 kHz)",
+            &loop_series,
+        )
+        .map_err(fail)?;
+        i += 1;
+    }
+    if !transport_series.is_empty() {
+        draw_panel(
+            &areas[i],
+            "Transport: SensorSample round trip at 1 kHz",
+            &transport_series,
+        )
+        .map_err(fail)?;
+    }
+    root.present().map_err(|e| fail(e.to_string()))?;
+    Ok(())
+}
+
+/// Writes `bench.json`, `report.md` and `latency.svg` into `dir` (created).
+pub fn write_report(r: &BenchReport, dir: &Path) -> Result<ReportFiles, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let files = ReportFiles {
+        json: dir.join("bench.json"),
+        markdown: dir.join("report.md"),
+        figure: dir.join("latency.svg"),
+    };
+    let json = serde_json::to_string_pretty(r)?;
+    std::fs::write(&files.json, json).map_err(|source| ReportError::Io {
+        path: files.json.clone(),
+        source,
+    })?;
+    std::fs::write(&files.markdown, markdown(r)).map_err(|source| ReportError::Io {
+        path: files.markdown.clone(),
+        source,
+    })?;
+    draw_figure(r, &files.figure)?;
+    Ok(files)
+}
