@@ -84,6 +84,7 @@ mod service;
 mod signal;
 mod subscriber;
 mod transport;
+mod watch;
 
 pub use clock::monotonic_ns;
 pub use config::{
@@ -99,3 +100,4 @@ pub use service::{LAYOUT_ATTRIBUTE_KEY, layout_attribute_value};
 pub use signal::{Stop, stop_requested};
 pub use subscriber::{MAX_DRAIN, Subscriber};
 pub use transport::{CleanupReport, NodeInfo, NodeLiveness, Transport};
+pub use watch::{HEARTBEAT_PERIOD, HeartbeatPublisher, InstanceError, PeerStatus, PeerWatch};
