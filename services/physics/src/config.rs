@@ -1,5 +1,6 @@
 //! Command line and the validated run configuration.
 
+use crate::core::SafeModeConfig;
 use crate::pose::StartPose;
 use aerobot_runtime::{DEFAULT_URDF, RtConfig};
 use aerobot_sim::MAX_SUBSTEPS;
@@ -51,9 +52,34 @@ pub struct Args {
     /// Default: 80 % of the period.
     #[arg(long)]
     pub command_timeout_ms: Option<f64>,
-    /// Lockstep: how long to wait for a command before giving up with an error (ms).
+    /// Lockstep, start-up: how long to wait for the first command before giving up with an
+    /// error (ms).
     #[arg(long, default_value_t = 2000)]
     pub lockstep_timeout_ms: u64,
+    /// Lockstep, after the first command: longest wall-clock wait for the answer to one sample
+    /// while the peers (`estimator`, `controller`) are alive (ms). Longer than any plan the
+    /// controller waits for; a dead peer is noticed within `PEER_CHECK` instead. Past it the
+    /// tick is stepped as missed (safe mode after `--safe-timeout-ms`).
+    #[arg(long, default_value_t = 10_000)]
+    pub lockstep_wait_ms: u64,
+    /// Safe mode: missed ticks during which the last command is held, as simulated time (ms).
+    #[arg(long, default_value_t = 5.0)]
+    pub safe_timeout_ms: f64,
+    /// Safe mode: ramp from the held command to the brake, as simulated time (ms).
+    #[arg(long, default_value_t = 20.0)]
+    pub safe_ramp_ms: f64,
+    /// Lockstep: pause before publishing the sample of this simulated time (s; repeatable) —
+    /// a barrier for a launcher that injects faults at exact simulated times. Needs
+    /// `--pause-dir`.
+    #[arg(long)]
+    pub pause_at: Vec<f64>,
+    /// Where the pause files go: at pause `i` (0-based, in time order) the process writes
+    /// `paused-<i>` and waits for `resume-<i>`.
+    #[arg(long)]
+    pub pause_dir: Option<PathBuf>,
+    /// Write the run summary (counters and safety numbers) as JSON to this file on exit.
+    #[arg(long)]
+    pub summary_file: Option<PathBuf>,
     /// iceoryx2 config file (default: $AEROBOT_IOX_CONFIG, else the built-in launch/iceoryx2.toml).
     #[arg(long)]
     pub iceoryx_config: Option<PathBuf>,
@@ -97,8 +123,18 @@ pub struct RunConfig {
     pub start_pose: StartPose,
     /// Realtime: command deadline after the sensor sample.
     pub command_timeout: Duration,
-    /// Lockstep: longest wait for a command.
+    /// Lockstep: longest wait for the first command.
     pub lockstep_timeout: Duration,
+    /// Lockstep: longest wait for one answer after the first, peers alive.
+    pub lockstep_wait: Duration,
+    /// Safe-mode settings (ticks of `period_ns`).
+    pub safe_mode: SafeModeConfig,
+    /// Lockstep pause points, simulated ns, ascending.
+    pub pause_at_ns: Vec<u64>,
+    /// Folder of the pause files.
+    pub pause_dir: Option<PathBuf>,
+    /// Summary file written on exit.
+    pub summary_file: Option<PathBuf>,
     /// Transport options.
     pub transport: TransportConfig,
     /// Real-time options.
@@ -134,6 +170,26 @@ pub enum ConfigError {
     /// `--lockstep-timeout-ms 0`.
     #[error("--lockstep-timeout-ms 0: expected > 0")]
     LockstepTimeout,
+    /// `--lockstep-wait-ms 0`.
+    #[error("--lockstep-wait-ms 0: expected > 0")]
+    LockstepWait,
+    /// `--safe-timeout-ms` / `--safe-ramp-ms` invalid.
+    #[error("--{option} {value}: expected a finite time in [0, 10000] ms")]
+    SafeMode {
+        /// The option.
+        option: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// `--pause-at` invalid.
+    #[error("--pause-at {value}: expected a finite simulated time >= 0 s")]
+    PauseAt {
+        /// The value.
+        value: f64,
+    },
+    /// `--pause-at` without `--pause-dir`.
+    #[error("--pause-at needs --pause-dir (where the pause files go)")]
+    PauseDir,
 }
 
 impl RunConfig {
@@ -162,6 +218,30 @@ impl RunConfig {
         if args.lockstep_timeout_ms == 0 {
             return Err(ConfigError::LockstepTimeout);
         }
+        if args.lockstep_wait_ms == 0 {
+            return Err(ConfigError::LockstepWait);
+        }
+        for (option, value) in [
+            ("safe-timeout-ms", args.safe_timeout_ms),
+            ("safe-ramp-ms", args.safe_ramp_ms),
+        ] {
+            if !(value.is_finite() && (0.0..=10_000.0).contains(&value)) {
+                return Err(ConfigError::SafeMode { option, value });
+            }
+        }
+        let mut pause_at_ns = Vec::with_capacity(args.pause_at.len());
+        for &value in &args.pause_at {
+            if !(value.is_finite() && (0.0..1e6).contains(&value)) {
+                return Err(ConfigError::PauseAt { value });
+            }
+            // On a tick: the pause happens before publishing that tick's sample.
+            let ticks = (value * 1e9 / period_ns as f64).round() as u64;
+            pause_at_ns.push(ticks * period_ns);
+        }
+        pause_at_ns.sort_unstable();
+        if !pause_at_ns.is_empty() && args.pause_dir.is_none() {
+            return Err(ConfigError::PauseDir);
+        }
         let mut transport = TransportConfig::new(NODE_NAME);
         if let Some(f) = &args.iceoryx_config {
             transport = transport.with_config_file(f);
@@ -181,6 +261,11 @@ impl RunConfig {
             start_pose: StartPose::parse(&args.start_pose),
             command_timeout,
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
+            lockstep_wait: Duration::from_millis(args.lockstep_wait_ms),
+            safe_mode: SafeModeConfig::from_ms(args.safe_timeout_ms, args.safe_ramp_ms, period_ns),
+            pause_at_ns,
+            pause_dir: args.pause_dir.clone(),
+            summary_file: args.summary_file.clone(),
             transport,
             rt: RtConfig {
                 cpu: args.cpu,
@@ -215,6 +300,43 @@ mod tests {
         assert_eq!(c.start_pose, StartPose::Sitting);
         assert_eq!(c.urdf, PathBuf::from("launch/aerobot.urdf"));
         assert_eq!(c.transport.node_name, NODE_NAME);
+        assert_eq!(c.safe_mode.timeout_ticks, 5);
+        assert_eq!(c.safe_mode.ramp_ticks, 20);
+        assert_eq!(c.lockstep_wait, Duration::from_secs(10));
+        assert!(c.pause_at_ns.is_empty());
+    }
+
+    #[test]
+    fn safe_mode_and_pause_options() {
+        let c = parse(&[
+            "--safe-timeout-ms",
+            "12",
+            "--safe-ramp-ms",
+            "0",
+            "--pause-at",
+            "1.5",
+            "--pause-at",
+            "0.25",
+            "--pause-dir",
+            "/tmp/p",
+        ])
+        .unwrap();
+        assert_eq!(c.safe_mode.timeout_ticks, 12);
+        assert_eq!(c.safe_mode.ramp_ticks, 1);
+        assert_eq!(c.pause_at_ns, vec![250_000_000, 1_500_000_000]);
+        let err = parse(&["--safe-timeout-ms", "NaN"]).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "--safe-timeout-ms NaN: expected a finite time in [0, 10000] ms"
+        );
+        let err = parse(&["--pause-at", "1"]).unwrap_err();
+        assert_eq!(err, ConfigError::PauseDir);
+        let err = parse(&["--pause-at=-1", "--pause-dir", "/tmp"]).unwrap_err();
+        assert!(err.to_string().starts_with("--pause-at -1"), "{err}");
+        assert_eq!(
+            parse(&["--lockstep-wait-ms", "0"]).unwrap_err(),
+            ConfigError::LockstepWait
+        );
     }
 
     #[test]

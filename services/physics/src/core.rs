@@ -9,6 +9,130 @@ use aerobot_msgs::{
 };
 use aerobot_sim::{ExternalForce, NU, Simulator, StepError};
 
+/// Joint index (in `q`, and in the model's joint list) of each actuator, actuated order.
+const ACTUATED_Q: [usize; NU] = [
+    aerobot_msgs::idx::WHEEL,
+    aerobot_msgs::idx::STABILISER,
+    aerobot_msgs::idx::THIGH,
+    aerobot_msgs::idx::TORSO,
+    aerobot_msgs::idx::LEFT_SHOULDER,
+    aerobot_msgs::idx::RIGHT_SHOULDER,
+];
+/// Index of the base pitch in `q`.
+const PITCH: usize = aerobot_msgs::idx::BASE_PITCH;
+
+/// Safe mode of the physics process, which stands in for the robot's motor drivers: what
+/// happens to the torques when no valid command arrives.
+///
+/// A tick stepped without a *fresh* valid command (none arrived in time, or it was rejected)
+/// is a missed tick. For the first [`Self::timeout_ticks`] consecutive missed ticks the last
+/// valid command's torques `τ_held` are held. From the next one on the drivers are in safe
+/// mode: every joint (the drive wheel included) is *braked* at the position `q_lock` it has
+/// when safe mode starts,
+///
+/// `τ_i = clamp(τ_held,i + w (K_i (q_lock,i − q_i) − D_i q̇_i), ±effort_i)`,
+///
+/// with `w` ramping linearly from 0 to 1 over [`Self::ramp_ticks`]. This models an engaging
+/// holding brake: it keeps carrying the load the joint carried when it engaged (`τ_held`;
+/// without that preload a spring-only brake first lets the joints sag and the castor lift)
+/// and resists any motion from there like a stiff damped spring, never beyond the joint's
+/// effort limit (a brake slips at its holding torque). Before the first command `τ_held` is
+/// zero. The first fresh valid command ends safe mode at once (the controller resynchronises
+/// and holds, see `aerobot-controller`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafeModeConfig {
+    /// Consecutive missed ticks during which the last command is held. Default 5 (5 ms at
+    /// 1 kHz).
+    pub timeout_ticks: u64,
+    /// Ticks over which the brake's spring and damper engage (≥ 1). Default 20.
+    pub ramp_ticks: u64,
+    /// Brake stiffness `K`, actuated order (N m / rad).
+    pub stiffness: [f64; NU],
+    /// Brake damping `D`, actuated order (N m s / rad).
+    pub damping: [f64; NU],
+}
+
+impl SafeModeConfig {
+    /// Brake gains for the shipped URDF: stiff (a 100 N m load change moves the thigh by
+    /// 0.04 rad) yet stable with the torque held over a 1 ms tick (damping · dt / inertia well
+    /// below 2 on every joint's load, the castor arm's when the castor is off the ground).
+    pub const STIFFNESS: [f64; NU] = [600.0, 2500.0, 2500.0, 1200.0, 150.0, 150.0];
+    /// See [`Self::STIFFNESS`].
+    pub const DAMPING: [f64; NU] = [30.0, 150.0, 150.0, 70.0, 6.0, 6.0];
+
+    /// The timeout and ramp as ticks of `period_ns` (rounded up, ramp at least 1).
+    pub fn from_ms(timeout_ms: f64, ramp_ms: f64, period_ns: u64) -> SafeModeConfig {
+        let ticks = |ms: f64| (ms * 1e6 / period_ns.max(1) as f64).ceil().max(0.0) as u64;
+        SafeModeConfig {
+            timeout_ticks: ticks(timeout_ms),
+            ramp_ticks: ticks(ramp_ms).max(1),
+            ..SafeModeConfig::default()
+        }
+    }
+}
+
+impl Default for SafeModeConfig {
+    fn default() -> Self {
+        SafeModeConfig {
+            timeout_ticks: 5,
+            ramp_ticks: 20,
+            stiffness: Self::STIFFNESS,
+            damping: Self::DAMPING,
+        }
+    }
+}
+
+/// Safety numbers of a run, kept by [`PhysicsCore`] over every step (allocation-free): what a
+/// fault did to the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyStats {
+    /// Smallest wheel normal force of any step (N); `+inf` before the first step.
+    pub min_wheel_normal: f64,
+    /// Smallest castor normal force of any step (N).
+    pub min_castor_normal: f64,
+    /// Largest `|base_pitch − base_pitch(start)|` (rad).
+    pub max_pitch_change: f64,
+    /// Times a contact (wheel or castor) opened.
+    pub lift_offs: u64,
+    /// Longest run of steps with a contact open (steps).
+    pub longest_lift_off_steps: u64,
+    /// Steps with a contact open at the end (0 when both are closed).
+    pub open_steps_now: u64,
+    /// Steps stepped in safe mode.
+    pub safe_mode_steps: u64,
+    /// Times safe mode was entered.
+    pub safe_mode_entries: u64,
+    /// Step count at the last safe-mode exit (0: never left).
+    pub last_safe_mode_exit_step: u64,
+}
+
+impl Default for SafetyStats {
+    fn default() -> Self {
+        SafetyStats {
+            min_wheel_normal: f64::INFINITY,
+            min_castor_normal: f64::INFINITY,
+            max_pitch_change: 0.0,
+            lift_offs: 0,
+            longest_lift_off_steps: 0,
+            open_steps_now: 0,
+            safe_mode_steps: 0,
+            safe_mode_entries: 0,
+            last_safe_mode_exit_step: 0,
+        }
+    }
+}
+
+/// Safe-mode state: the lock pose and the torques the ramp starts from.
+#[derive(Debug, Clone, Copy)]
+struct SafeState {
+    /// Steps taken in safe mode so far.
+    steps: u64,
+    /// Joint positions at entry (actuated order, rad).
+    q_lock: [f64; NU],
+    /// The held command's torques at entry (the brake's preload).
+    tau_from: [f64; NU],
+}
+
 /// Why a command was refused (the previous torques stay in force; counted in
 /// [`SensorSample::rejected_commands`]).
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -30,6 +154,20 @@ pub enum CommandReject {
         seq: u64,
         /// The decoding error.
         source: EnumValueError,
+    },
+    /// A torque beyond the joint's effort limit (URDF `<limit effort>`).
+    #[error(
+        "command seq {seq}: tau[{index}] = {value} N m: expected |tau| <= {limit} N m (the joint's effort limit)"
+    )]
+    OutOfRange {
+        /// `header.seq` of the command.
+        seq: u64,
+        /// Actuated index.
+        index: usize,
+        /// The value.
+        value: f64,
+        /// The effort limit (N m).
+        limit: f64,
     },
     /// The command answers a sensor sample that was not published yet.
     #[error(
@@ -79,12 +217,43 @@ pub struct PhysicsCore {
     missed_commands: u64,
     rejected_commands: u64,
     rejected_disturbances: u64,
+    /// Effort limits, actuated order (N m).
+    effort: [f64; NU],
+    safe_config: SafeModeConfig,
+    /// Consecutive ticks stepped without a fresh valid command.
+    missed_in_a_row: u64,
+    safe: Option<SafeState>,
+    /// The last step ran in safe mode.
+    last_step_safe: bool,
+    pitch0: f64,
+    stats: SafetyStats,
 }
 
 impl PhysicsCore {
-    /// Wraps `sim`, whose `config().dt` is the tick period `dt_ns` (ns).
+    /// Wraps `sim`, whose `config().dt` is the tick period `dt_ns` (ns), with the default
+    /// [`SafeModeConfig`].
     pub fn new(sim: Simulator, dt_ns: u64) -> PhysicsCore {
+        Self::with_safe_mode(sim, dt_ns, SafeModeConfig::default())
+    }
+
+    /// Wraps `sim` with the given safe-mode settings.
+    pub fn with_safe_mode(sim: Simulator, dt_ns: u64, safe_config: SafeModeConfig) -> PhysicsCore {
+        let mut effort = [0.0; NU];
+        for (k, &j) in ACTUATED_Q.iter().enumerate() {
+            effort[k] = sim.model().joints[j].limits.effort;
+        }
+        let pitch0 = sim.q()[PITCH];
         PhysicsCore {
+            effort,
+            safe_config: SafeModeConfig {
+                ramp_ticks: safe_config.ramp_ticks.max(1),
+                ..safe_config
+            },
+            missed_in_a_row: 0,
+            safe: None,
+            last_step_safe: false,
+            pitch0,
+            stats: SafetyStats::default(),
             sim,
             dt_ns,
             disturbances: DisturbanceTable::default(),
@@ -144,6 +313,26 @@ impl PhysicsCore {
         self.rejected_disturbances
     }
 
+    /// The safe-mode settings.
+    pub fn safe_mode_config(&self) -> &SafeModeConfig {
+        &self.safe_config
+    }
+
+    /// The last step ran in safe mode (brake ramp or brake).
+    pub fn in_safe_mode(&self) -> bool {
+        self.last_step_safe
+    }
+
+    /// Consecutive ticks stepped without a fresh valid command so far.
+    pub fn missed_in_a_row(&self) -> u64 {
+        self.missed_in_a_row
+    }
+
+    /// Safety numbers of the run so far.
+    pub fn safety_stats(&self) -> &SafetyStats {
+        &self.stats
+    }
+
     /// A command answering the current sample has been accepted.
     pub fn has_fresh_command(&self) -> bool {
         self.fresh
@@ -155,10 +344,18 @@ impl PhysicsCore {
     pub fn sensor_sample(&self) -> SensorSample {
         let out = self.sim.last_output();
         let mut flags = 0;
-        if out.contact.wheel {
+        // Before the first step no contact problem was solved yet: the start state's contacts
+        // are those within the simulator's contact margin of the ground.
+        let margin = self.sim.config().contact_margin;
+        let (wheel, castor) = if self.sim.step_count() == 0 {
+            (out.wheel_gap <= margin, out.castor_gap <= margin)
+        } else {
+            (out.contact.wheel, out.contact.castor)
+        };
+        if wheel {
             flags |= contact_flags::WHEEL_IN_CONTACT;
         }
-        if out.contact.castor {
+        if castor {
             flags |= contact_flags::CASTOR_IN_CONTACT;
         }
         if out.contact.wheel_slipping {
@@ -170,6 +367,9 @@ impl PhysicsCore {
         }
         if self.rejected_since_sample {
             status |= sensor_status::COMMAND_REJECTED;
+        }
+        if self.last_step_safe {
+            status |= sensor_status::SAFE_MODE;
         }
         SensorSample {
             header: Header {
@@ -214,6 +414,20 @@ impl PhysicsCore {
         let seq = cmd.header.seq;
         if let Some((index, &value)) = cmd.tau.iter().enumerate().find(|(_, t)| !t.is_finite()) {
             return Err(CommandReject::NonFiniteTorque { seq, index, value });
+        }
+        // A little slack for a controller that clamps at the limit in another precision.
+        if let Some((index, &value)) = cmd
+            .tau
+            .iter()
+            .enumerate()
+            .find(|(k, t)| t.abs() > self.effort[*k] * (1.0 + 1e-9))
+        {
+            return Err(CommandReject::OutOfRange {
+                seq,
+                index,
+                value,
+                limit: self.effort[index],
+            });
         }
         cmd.control_mode()
             .map_err(|source| CommandReject::Mode { seq, source })?;
@@ -274,14 +488,87 @@ impl PhysicsCore {
                 }
             }
         };
-        self.sim.step(&self.tau, &self.forces[..n])?;
+        let missed_in_a_row = if self.fresh {
+            0
+        } else {
+            self.missed_in_a_row + 1
+        };
+        let safe = if missed_in_a_row > self.safe_config.timeout_ticks {
+            Some(match self.safe {
+                Some(s) => SafeState {
+                    steps: s.steps + 1,
+                    ..s
+                },
+                None => {
+                    let q = self.sim.q();
+                    SafeState {
+                        steps: 1,
+                        q_lock: ACTUATED_Q.map(|j| q[j]),
+                        tau_from: self.tau,
+                    }
+                }
+            })
+        } else {
+            None
+        };
+        let tau = match &safe {
+            Some(s) => self.safe_torque(s),
+            None => self.tau,
+        };
+        self.sim.step(&tau, &self.forces[..n])?;
+        // Committed only after a successful step (the state is unchanged after an error).
+        match (&self.safe, &safe) {
+            (None, Some(_)) => self.stats.safe_mode_entries += 1,
+            (Some(_), None) => self.stats.last_safe_mode_exit_step = self.sim.step_count(),
+            _ => {}
+        }
+        self.safe = safe;
+        self.last_step_safe = safe.is_some();
+        if self.last_step_safe {
+            self.stats.safe_mode_steps += 1;
+        }
+        self.missed_in_a_row = missed_in_a_row;
         self.applied = applied;
         self.last_step_missed = !self.fresh;
         if !self.fresh {
             self.missed_commands += 1;
         }
-        self.applied_seq = self.tau_seq;
+        self.applied_seq = if self.last_step_safe { 0 } else { self.tau_seq };
         self.fresh = false;
+        self.update_stats();
         Ok(())
+    }
+
+    /// The safe-mode torque: the held load plus the engaging brake spring and damper.
+    fn safe_torque(&self, s: &SafeState) -> [f64; NU] {
+        let c = &self.safe_config;
+        let w = (s.steps as f64 / c.ramp_ticks as f64).min(1.0);
+        let (q, v) = (self.sim.q(), self.sim.v());
+        let mut tau = [0.0; NU];
+        for k in 0..NU {
+            let j = ACTUATED_Q[k];
+            let brake = c.stiffness[k] * (s.q_lock[k] - q[j]) - c.damping[k] * v[j];
+            tau[k] = (s.tau_from[k] + w * brake).clamp(-self.effort[k], self.effort[k]);
+        }
+        tau
+    }
+
+    fn update_stats(&mut self) {
+        let out = self.sim.last_output();
+        let st = &mut self.stats;
+        st.min_wheel_normal = st.min_wheel_normal.min(out.contact_force[0]);
+        st.min_castor_normal = st.min_castor_normal.min(out.contact_force[2]);
+        st.max_pitch_change = st
+            .max_pitch_change
+            .max((self.sim.q()[PITCH] - self.pitch0).abs());
+        if out.contact.wheel && out.contact.castor {
+            st.open_steps_now = 0;
+        } else {
+            if st.open_steps_now == 0 {
+                st.lift_offs += 1;
+            }
+            st.open_steps_now += 1;
+            st.longest_lift_off_steps = st.longest_lift_off_steps.max(st.open_steps_now);
+        }
     }
 }

@@ -40,7 +40,7 @@ pub mod pose;
 pub mod run;
 
 pub use config::{Args, ClockMode, ConfigError, NODE_NAME, RunConfig};
-pub use core::{CommandOutcome, CommandReject, PhysicsCore};
+pub use core::{CommandOutcome, CommandReject, PhysicsCore, SafeModeConfig, SafetyStats};
 pub use disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
 pub use pose::{StartPose, StartPoseError, load_start_pose};
 pub use run::{RunEnd, RunError, RunSummary, run};
