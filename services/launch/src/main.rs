@@ -52,12 +52,13 @@ fn main() -> ExitCode {
         Cmd::Check { scenario } => match Scenario::load(&scenario) {
             Ok(s) => {
                 println!(
-                    "{}: ok ({} s, {:?}, {} motions, {} pushes)",
+                    "{}: ok ({} s, {:?}, {} motions, {} pushes, {} faults)",
                     scenario.display(),
                     s.duration,
                     s.clock,
                     s.motion.len(),
-                    s.push.len()
+                    s.push.len(),
+                    s.kill.len()
                 );
                 ExitCode::SUCCESS
             }
@@ -93,12 +94,18 @@ fn main() -> ExitCode {
             match run(&opts) {
                 Ok(report) => {
                     println!(
-                        "{{\"run\": \"{}\", \"recording\": \"{}\", \"wall_s\": {:.2}, \"recorder\": {}}}",
+                        "{{\"run\": \"{}\", \"recording\": \"{}\", \"wall_s\": {:.2}, \"restarts\": {}, \"recorder\": {}, \"physics\": {}}}",
                         report.dir.display(),
                         report.recording.display(),
                         report.wall_s,
+                        report.restarts,
                         report
                             .recorder_summary
+                            .as_deref()
+                            .map(str::trim)
+                            .unwrap_or("null"),
+                        report
+                            .physics_summary
                             .as_deref()
                             .map(str::trim)
                             .unwrap_or("null")

@@ -18,11 +18,167 @@
 //! point = "hip"
 //! fx = 100.0
 //! duration = 0.2
+//! live = false             # true: sent at `at` by an injector started then (see [[kill]])
+//!
+//! on_physics_loss = "exit" # estimator/controller when physics dies: "exit" (code 1) or "wait"
+//!
+//! [restart]                # per-process restart policy: "never" (default) or "on-failure"
+//! estimator = "on-failure" # estimator | controller | planner | record
+//! max_restarts = 3         # per process
+//!
+//! [rt.controller]          # real-time settings of one child, passed as AEROBOT_RT
+//! cpu = 1                  # (all optional): "cpu=1,fifo=80,mlock"
+//! fifo = 80
+//! mlock = true
+//!
+//! [[kill]]                 # fault injection: SIGKILL a process at simulated time `at`
+//! at = 1.0                 # (lockstep: physics pauses there; realtime: wall s after start)
+//! process = "estimator"    # physics | estimator | controller | planner | record | disturb
 //! ```
+//! `process = "disturb"` kills the injector of a `live` push at the same `at` once it has
+//! sent its push (while it lingers with its iceoryx2 publisher open).
+//!
 //! Unknown fields are errors; every error names the file and the field.
 
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// The supervised processes, in start order after the recorder (names as in `aerobot-<name>`).
+pub const PROCESSES: [&str; 5] = ["record", "physics", "planner", "estimator", "controller"];
+/// Processes a `[restart]` policy may name.
+pub const RESTARTABLE: [&str; 4] = ["estimator", "controller", "planner", "record"];
+/// What a `[[kill]]` may name: the processes and the live disturbance injector.
+pub const KILLABLE: [&str; 6] = [
+    "physics",
+    "estimator",
+    "controller",
+    "planner",
+    "record",
+    "disturb",
+];
+
+/// Restart policy of one process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum RestartPolicy {
+    /// A process that dies ends the run (non-zero).
+    #[default]
+    Never,
+    /// A process that dies (signal or non-zero exit) is restarted, at most `max_restarts`
+    /// times; an exit with code 0 still ends the run.
+    OnFailure,
+}
+
+fn default_max_restarts() -> u32 {
+    3
+}
+
+/// `[restart]`: per-process policy.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Restart {
+    /// The estimator.
+    #[serde(default)]
+    pub estimator: RestartPolicy,
+    /// The controller.
+    #[serde(default)]
+    pub controller: RestartPolicy,
+    /// The planner.
+    #[serde(default)]
+    pub planner: RestartPolicy,
+    /// The recorder (a restarted recorder writes `recording.r<N>.mcap`).
+    #[serde(default)]
+    pub record: RestartPolicy,
+    /// Most restarts per process (1..=100). Default 3.
+    #[serde(default = "default_max_restarts")]
+    pub max_restarts: u32,
+}
+
+impl Default for Restart {
+    fn default() -> Self {
+        Restart {
+            estimator: RestartPolicy::Never,
+            controller: RestartPolicy::Never,
+            planner: RestartPolicy::Never,
+            record: RestartPolicy::Never,
+            max_restarts: default_max_restarts(),
+        }
+    }
+}
+
+impl Restart {
+    /// The policy of `process` (`Never` for a process that cannot be restarted).
+    pub fn policy(&self, process: &str) -> RestartPolicy {
+        match process {
+            "estimator" => self.estimator,
+            "controller" => self.controller,
+            "planner" => self.planner,
+            "record" => self.record,
+            _ => RestartPolicy::Never,
+        }
+    }
+}
+
+/// `[rt.<process>]`: real-time settings of one child, handed over as `AEROBOT_RT`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Rt {
+    /// Pin to this CPU.
+    pub cpu: Option<u32>,
+    /// SCHED_FIFO priority (1..=99).
+    pub fifo: Option<u32>,
+    /// mlockall.
+    pub mlock: Option<bool>,
+}
+
+impl Rt {
+    /// The `AEROBOT_RT` value: `cpu=N,fifo=P,mlock`, absent settings left out (empty: none).
+    pub fn env_value(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(c) = self.cpu {
+            parts.push(format!("cpu={c}"));
+        }
+        if let Some(p) = self.fifo {
+            parts.push(format!("fifo={p}"));
+        }
+        if self.mlock == Some(true) {
+            parts.push("mlock".to_string());
+        }
+        parts.join(",")
+    }
+}
+
+/// `[[kill]]`: SIGKILL a process at a simulated time.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Kill {
+    /// Simulated time (s); realtime: wall seconds after the start.
+    pub at: f64,
+    /// One of [`KILLABLE`].
+    pub process: String,
+}
+
+/// What the estimator and controller do when the physics process dies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum OnPhysicsLoss {
+    /// Report and exit with code 1.
+    #[default]
+    Exit,
+    /// Report and wait for a new physics process.
+    Wait,
+}
+
+impl OnPhysicsLoss {
+    /// The CLI spelling.
+    pub fn as_arg(&self) -> &'static str {
+        match self {
+            OnPhysicsLoss::Exit => "exit",
+            OnPhysicsLoss::Wait => "wait",
+        }
+    }
+}
 
 /// Clock mode of the whole stack.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
@@ -103,6 +259,10 @@ pub struct Push {
     pub profile: String,
     /// Sine frequency (Hz).
     pub frequency: Option<f64>,
+    /// Sent at `at` by an injector started then (instead of before the start); a `[[kill]]`
+    /// of `disturb` at the same time kills that injector. Default false.
+    #[serde(default)]
+    pub live: bool,
 }
 
 /// What to write.
@@ -150,6 +310,18 @@ pub struct Scenario {
     /// Outputs.
     #[serde(default)]
     pub outputs: Outputs,
+    /// Restart policies.
+    #[serde(default)]
+    pub restart: Restart,
+    /// Real-time settings per process.
+    #[serde(default)]
+    pub rt: BTreeMap<String, Rt>,
+    /// Faults to inject.
+    #[serde(default)]
+    pub kill: Vec<Kill>,
+    /// Estimator and controller when physics dies. Default exit.
+    #[serde(default)]
+    pub on_physics_loss: OnPhysicsLoss,
 }
 
 fn default_pose() -> String {
@@ -334,11 +506,83 @@ impl Scenario {
                 ));
             }
         }
+        if !(1..=100).contains(&self.restart.max_restarts) {
+            return Err(err(
+                "restart.max_restarts".into(),
+                self.restart.max_restarts.to_string(),
+                "1..=100",
+            ));
+        }
+        for (name, rt) in &self.rt {
+            if !PROCESSES.contains(&name.as_str()) {
+                return Err(err(
+                    format!("rt.{name}"),
+                    format!("{name:?}"),
+                    "a table named after a process: record, physics, planner, estimator or controller",
+                ));
+            }
+            if let Some(p) = rt.fifo
+                && !(1..=99).contains(&p)
+            {
+                return Err(err(
+                    format!("rt.{name}.fifo"),
+                    p.to_string(),
+                    "a SCHED_FIFO priority in 1..=99",
+                ));
+            }
+            if let Some(c) = rt.cpu
+                && c >= 1024
+            {
+                return Err(err(
+                    format!("rt.{name}.cpu"),
+                    c.to_string(),
+                    "a CPU index in 0..1024",
+                ));
+            }
+        }
+        for (i, k) in self.kill.iter().enumerate() {
+            if !(k.at.is_finite() && k.at >= 0.0 && k.at < self.duration) {
+                return Err(err(
+                    format!("kill[{i}].at"),
+                    k.at.to_string(),
+                    "a time in [0, duration) s",
+                ));
+            }
+            if !KILLABLE.contains(&k.process.as_str()) {
+                return Err(err(
+                    format!("kill[{i}].process"),
+                    format!("{:?}", k.process),
+                    "physics, estimator, controller, planner, record or disturb",
+                ));
+            }
+            if k.process == "disturb" && !self.push.iter().any(|p| p.live && p.at == k.at) {
+                return Err(err(
+                    format!("kill[{i}]"),
+                    format!("process = \"disturb\", at = {}", k.at),
+                    "a [[push]] with live = true and the same `at` (its injector is the one killed)",
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// Simulated times at which something happens during the run (live pushes, kills),
+    /// ascending, without duplicates: the physics' pause points in lockstep.
+    pub fn action_times(&self) -> Vec<f64> {
+        let mut t: Vec<f64> = self
+            .kill
+            .iter()
+            .map(|k| k.at)
+            .chain(self.push.iter().filter(|p| p.live).map(|p| p.at))
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t.dedup();
+        t
     }
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use super::*;
 
@@ -355,6 +599,27 @@ mod tests {
         assert_eq!(s.clock, Clock::Lockstep);
         assert_eq!(s.push[0].link, "torso");
         assert_eq!(s.motion[0].method, "tsid");
+        assert_eq!(s.restart.policy("estimator"), RestartPolicy::Never);
+        assert!(s.kill.is_empty() && s.rt.is_empty());
+    }
+
+    #[test]
+    fn restart_rt_and_kill_tables() {
+        let s = parse(
+            "name = \"x\"\nduration = 3.0\n[restart]\nestimator = \"on-failure\"\nmax_restarts = 2\n\
+             [rt.controller]\ncpu = 1\nfifo = 80\nmlock = true\n[rt.physics]\ncpu = 0\n[rt.planner]\nmlock = false\n\
+             [[push]]\nat = 2.0\nfx = 300.0\nduration = 0.2\nlive = true\n\
+             [[kill]]\nat = 2.0\nprocess = \"disturb\"\n[[kill]]\nat = 1.0\nprocess = \"estimator\"\n",
+        )
+        .unwrap();
+        assert_eq!(s.restart.policy("estimator"), RestartPolicy::OnFailure);
+        assert_eq!(s.restart.policy("controller"), RestartPolicy::Never);
+        assert_eq!(s.restart.policy("physics"), RestartPolicy::Never);
+        assert_eq!(s.restart.max_restarts, 2);
+        assert_eq!(s.rt["controller"].env_value(), "cpu=1,fifo=80,mlock");
+        assert_eq!(s.rt["physics"].env_value(), "cpu=0");
+        assert_eq!(s.rt["planner"].env_value(), "");
+        assert_eq!(s.action_times(), vec![1.0, 2.0]);
     }
 
     #[test]
@@ -397,6 +662,46 @@ mod tests {
             (
                 "name = \"x\"\nduration = 1.0\n[[push]]\nat = 0.1\nfx = 1.0\nduration = 0.1\nlnk = \"torso\"\n",
                 "unknown field `lnk`",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[restart]\nphysics = \"on-failure\"\n",
+                "unknown field `physics`",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[restart]\nestimator = \"always\"\n",
+                "unknown variant `always`",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[restart]\nmax_restarts = 0\n",
+                "restart.max_restarts = 0: expected 1..=100",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[rt.controller]\nfifo = 120\n",
+                "rt.controller.fifo = 120: expected a SCHED_FIFO priority in 1..=99",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[rt.planer]\ncpu = 1\n",
+                "rt.planer",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[rt.physics]\ncpus = 1\n",
+                "unknown field `cpus`",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[[kill]]\nat = 0.5\nprocess = \"launcher\"\n",
+                "kill[0].process = \"launcher\"",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[[kill]]\nat = 1.5\nprocess = \"estimator\"\n",
+                "kill[0].at = 1.5: expected a time in [0, duration) s",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[[kill]]\nat = 0.5\nprocess = \"disturb\"\n",
+                "with live = true and the same `at`",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\non_physics_loss = \"panic\"\n",
+                "unknown variant `panic`",
             ),
         ];
         for (text, expected) in cases {
