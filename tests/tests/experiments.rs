@@ -75,9 +75,7 @@ impl Heights {
     }
     fn hip(&mut self, q: &[f64]) -> f64 {
         forward_kinematics(&self.model, &mut self.data, q);
-        self.data.o_m_f[self.hip_frame]
-            .act(nalgebra::Vector2::new(0.0, 0.0))
-            .y
+        self.data.o_m_f[self.hip_frame].translation.y
     }
     fn com_z(&mut self, q: &[f64]) -> f64 {
         center_of_mass_position(&self.model, &mut self.data, q).y
@@ -99,12 +97,14 @@ fn standing_targets() -> (f64, f64) {
     (stand.hip_height, com)
 }
 
-fn sample_at(rec: &Recording, t: f64) -> &aerobot_msgs::SensorSample {
+/// The recorded configuration at simulated time `t`.
+fn q_at(rec: &Recording, t: f64) -> [f64; 9] {
     let ns = (t * 1e9).round() as u64;
     rec.sensor
         .iter()
         .find(|s| s.header.sim_time_ns >= ns)
         .expect("a sample at that time")
+        .q
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -132,13 +132,13 @@ fn check(name: &str, rec: &Recording, kind: Kind, pushed: bool, t_stand: f64) ->
         min_margin = min_margin.min((e.zmp_x - lo).min(hi - e.zmp_x));
     }
     let (hip_target, com_target) = standing_targets();
-    let stand = sample_at(rec, t_stand);
+    let stand_q = q_at(rec, t_stand);
     let end = rec.sensor.last().expect("samples");
     let start = &rec.sensor[0];
     let (stand_h, stand_goal, end_h, end_goal) = match kind {
-        Kind::To => (h.hip(&stand.q), hip_target, h.hip(&end.q), h.hip(&start.q)),
+        Kind::To => (h.hip(&stand_q), hip_target, h.hip(&end.q), h.hip(&start.q)),
         Kind::Tsid => (
-            h.com_z(&stand.q),
+            h.com_z(&stand_q),
             com_target,
             h.com_z(&end.q),
             h.com_z(&start.q),
@@ -168,7 +168,7 @@ fn check(name: &str, rec: &Recording, kind: Kind, pushed: bool, t_stand: f64) ->
             "{name}: back to sitting {end_h} vs {end_goal}"
         );
     }
-    h.hip(&stand.q)
+    h.hip(&stand_q)
 }
 
 /// The push was applied and survived: no contact lost (checked by [`check`]), and at the end
@@ -259,7 +259,7 @@ fn g_replan_ends_at_the_new_height() {
         rec.plan.len()
     );
     let mut h = Heights::new();
-    let standing = h.hip(&sample_at(&rec, 2.45).q);
+    let standing = h.hip(&q_at(&rec, 2.45));
     eprintln!("replan: standing hip {standing:.4} (asked 0.75)");
     assert!((standing - 0.75).abs() < 0.01, "re-planned hip {standing}");
     assert!(
