@@ -181,13 +181,13 @@ fn transport_table(md: &mut String, t: &TransportReport) {
     }
 }
 
-fn case<'a>(
-    t: &'a TransportReport,
+fn case(
+    t: &TransportReport,
     m: Mechanism,
     s: SampleKind,
     p: Pacing,
     pl: Placement,
-) -> Option<&'a CaseResult> {
+) -> Option<&CaseResult> {
     t.cases.iter().find(|c| {
         c.mechanism == m
             && c.sample == s

@@ -1,6 +1,7 @@
 //! The transport benchmark for a fraction of a second: every mechanism moves real samples
 //! between two processes (or threads), the histograms fill, the ratios to the socket baseline
 //! exist, the report files are written and no iceoryx2 resource of the run is left behind.
+#![allow(clippy::unwrap_used)]
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# Latency benchmarks (issue 7): builds the stack in release and runs aerobot-bench — the transport
+# micro-benchmark (iceoryx2 wait strategies vs a Unix-socket baseline vs crossbeam) and the full
+# 1 kHz loop in several real-time configurations — then writes the report (report.md, bench.json,
+# latency.svg) under the output folder.
+#
+#   launch/bench.sh                  everything: transport, 8 loop configurations x 60 s, 600 s soak
+#   launch/bench.sh --quick          a short variant that checks the machinery (< 1 min after the build)
+#   launch/bench.sh --duration S     seconds per loop configuration (default 60)
+#   launch/bench.sh --soak S         soak length of the best-guess configuration (default 600; 0: none)
+#   launch/bench.sh --out DIR        output folder (default results/bench)
+#   launch/bench.sh --no-build       use the binaries already in target/release
+# Any other option is passed to `aerobot-bench all` (see aerobot-bench all --help), e.g.
+#   launch/bench.sh --configs default,split-fifo --samples sensor
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+out=results/bench
+quick=0
+build=1
+duration=
+soak=600
+extra=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick=1; shift ;;
+    --out) out="$2"; shift 2 ;;
+    --duration) duration="$2"; shift 2 ;;
+    --soak) soak="$2"; shift 2 ;;
+    --no-build) build=0; shift ;;
+    -h|--help) sed -n 2,14p "$0"; exit 0 ;;
+    *) extra+=("$1"); shift ;;
+  esac
+done
+
+target="${CARGO_TARGET_DIR:-target}"
+bin="$target/release"
+if [ "$build" = 1 ]; then
+  echo "== building (release)"
+  cargo build --release --locked --workspace --bins
+fi
+for b in aerobot-bench aerobot-launch aerobot-physics aerobot-estimator aerobot-controller aerobot-planner aerobot-record aerobot-ctl aerobot-disturb; do
+  if [ ! -x "$bin/$b" ]; then
+    echo "bench.sh: $bin/$b is missing (build with cargo build --release --workspace --bins)" >&2
+    exit 2
+  fi
+done
+
+echo "== machine: $(nproc) CPUs, load $(cut -d' ' -f1-3 /proc/loadavg)"
+args=(all --out "$out" --bin-dir "$bin")
+if [ "$quick" = 1 ]; then
+  args+=(--quick)
+  soak=0
+fi
+if [ -n "$duration" ]; then args+=(--duration "$duration"); fi
+args+=(--soak "$soak")
+"$bin/aerobot-bench" "${args[@]}" "${extra[@]+"${extra[@]}"}"
+echo "== report: $out/report.md"
