@@ -18,7 +18,7 @@ pub struct TimeSeries {
     pub com_x_m: Vec<f64>,
     /// Estimated COM z (m).
     pub com_z_m: Vec<f64>,
-    /// Estimated ZMP x (m).
+    /// Estimated ZMP x (m); NaN where the ZMP is undefined (free fall).
     pub zmp_x_m: Vec<f64>,
     /// Support segment's rear end (castor) x (m).
     pub support_min_m: Vec<f64>,
@@ -102,7 +102,8 @@ impl TimeSeries {
 }
 
 /// The figure's series (see [`TimeSeries`]). Estimates without the `VALID` flag, and estimates
-/// whose sensor sample is not in the recording, are left out.
+/// whose sensor sample is not in the recording, are left out. A NaN `zmp_x` (the estimator's
+/// "undefined ZMP") stays NaN; every other non-finite number is an error.
 ///
 /// Errors: [`AnalysisError::Empty`] when no row can be formed; [`AnalysisError::NonFinite`]
 /// for a NaN/∞ in a field used; model errors.
@@ -136,7 +137,12 @@ pub fn time_series(model: &Model, view: &RecordingView<'_>) -> Result<TimeSeries
             .push(finite(E, i, || "com[0]".into(), e.com[0])?);
         out.com_z_m
             .push(finite(E, i, || "com[1]".into(), e.com[1])?);
-        out.zmp_x_m.push(finite(E, i, || "zmp_x".into(), e.zmp_x)?);
+        // NaN = undefined ZMP (free fall), kept as NaN; infinities are errors.
+        out.zmp_x_m.push(if e.zmp_x.is_nan() {
+            f64::NAN
+        } else {
+            finite(E, i, || "zmp_x".into(), e.zmp_x)?
+        });
         out.support_min_m
             .push(finite(E, i, || "support[0]".into(), e.support[0])?);
         out.support_max_m

@@ -12,9 +12,10 @@ use crate::error::finite;
 use crate::stats::percentile_nearest_rank;
 use crate::{AnalysisError, AnalysisSettings, HipKinematics, RecordingView, rms};
 
-/// Nanoseconds → seconds.
+/// Nanoseconds → seconds (a division, so whole milliseconds give the nearest `f64`, e.g.
+/// exactly `2.001`).
 pub(crate) fn secs(ns: u64) -> f64 {
-    ns as f64 * 1e-9
+    ns as f64 / 1e9
 }
 
 /// One of the two ground contacts.
@@ -194,15 +195,17 @@ pub struct Summary {
     pub reach_tolerance_m: f64,
     /// The start window used for [`Self::max_abs_zmp_com_x_start_m`] (s).
     pub start_window_s: f64,
-    /// Largest `|ZMP x − COM x|` over the run (m).
+    /// Largest `|ZMP x − COM x|` over the run, ticks with a defined ZMP (m).
     pub max_abs_zmp_com_x_m: Extremum,
     /// Largest `|ZMP x − COM x|` in the start window after the squat start (m).
     pub max_abs_zmp_com_x_start_m: Option<Extremum>,
     /// Smallest distance of the ZMP to the ends of the support segment (m; negative when
     /// outside).
     pub min_support_margin_m: Extremum,
-    /// Valid estimates with the ZMP outside the support segment.
+    /// Valid estimates with the ZMP outside the support segment (undefined ones included).
     pub zmp_outside_ticks: usize,
+    /// Valid estimates whose ZMP is undefined (NaN: no vertical ground reaction, free fall).
+    pub zmp_undefined_ticks: usize,
     /// Valid estimates judged.
     pub estimate_ticks: usize,
     /// Smallest measured wheel normal force (N).
@@ -475,6 +478,7 @@ pub fn summarize(
         max_abs_zmp_com_x_start_m: zmp.max_offset_start,
         min_support_margin_m: zmp.min_margin,
         zmp_outside_ticks: zmp.outside,
+        zmp_undefined_ticks: zmp.undefined,
         estimate_ticks: zmp.judged,
         min_wheel_normal_force_n: min_wheel,
         min_castor_normal_force_n: min_castor,
@@ -541,6 +545,7 @@ struct ZmpMetrics {
     max_offset_start: Option<Extremum>,
     min_margin: Extremum,
     outside: usize,
+    undefined: usize,
     judged: usize,
 }
 
@@ -552,19 +557,26 @@ fn zmp_metrics(
 ) -> Result<ZmpMetrics, AnalysisError> {
     const T: &str = "estimate";
     let (mut max_offset, mut max_offset_start, mut min_margin) = (None, None, None);
-    let (mut outside, mut judged) = (0, 0);
+    let (mut outside, mut judged, mut undefined) = (0, 0, 0);
     for (i, e) in view.estimate.iter().enumerate() {
         let t = secs(e.header.sim_time_ns);
         if e.flags & estimate_flags::VALID == 0 || t < judge_from {
             continue;
         }
         let com_x = finite(T, i, || "com[0]".into(), e.com[0])?;
-        let zmp = finite(T, i, || "zmp_x".into(), e.zmp_x)?;
         let lo = finite(T, i, || "support[0]".into(), e.support[0])?;
         let hi = finite(T, i, || "support[1]".into(), e.support[1])?;
+        judged += 1;
+        // The estimator publishes NaN when the ZMP is undefined (no vertical ground reaction:
+        // the robot is in free fall). Such a tick counts as outside the support segment.
+        if e.zmp_x.is_nan() {
+            undefined += 1;
+            outside += 1;
+            continue;
+        }
+        let zmp = finite(T, i, || "zmp_x".into(), e.zmp_x)?;
         let offset = (zmp - com_x).abs();
         let margin = (zmp - lo).min(hi - zmp);
-        judged += 1;
         if margin < 0.0 {
             outside += 1;
         }
@@ -579,7 +591,7 @@ fn zmp_metrics(
     }
     let (Some(max_offset), Some(min_margin)) = (max_offset, min_margin) else {
         return Err(AnalysisError::Empty {
-            what: "valid state estimates after the settle time",
+            what: "valid state estimates with a defined ZMP after the settle time",
         });
     };
     Ok(ZmpMetrics {
@@ -587,6 +599,7 @@ fn zmp_metrics(
         max_offset_start,
         min_margin,
         outside,
+        undefined,
         judged,
     })
 }

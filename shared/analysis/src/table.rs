@@ -137,9 +137,24 @@ pub fn results_table(experiments: &[Experiment]) -> String {
     out
 }
 
+/// The experiments of `pool` with the smallest and the largest `key` (those without one left
+/// out).
+fn extremes<'a>(
+    pool: &[&'a Experiment],
+    key: &dyn Fn(&Summary) -> Option<f64>,
+) -> Option<(&'a Experiment, &'a Experiment)> {
+    let mut with: Vec<(&'a Experiment, f64)> = pool
+        .iter()
+        .filter_map(|&e| key(&e.summary).map(|v| (e, v)))
+        .collect();
+    with.sort_by(|a, b| a.1.total_cmp(&b.1));
+    Some((with.first()?.0, with.last()?.0))
+}
+
 /// The comparison, one sentence per finding, generated from the numbers: success, which
-/// experiment kept the ZMP closest to the COM and which swung it most (over the run and right
-/// after the squat start), the ZMP inside the support segment or not, pushes survived or not,
+/// experiment kept the ZMP closest to the COM and which swung it most (over the run, among the
+/// successful experiments when two or more succeeded; and right after the squat start, among
+/// all), the ZMP inside the support segment or not, pushes survived or not,
 /// torso upright (< [`UPRIGHT_TILT_RAD`]) or not, the largest height change.
 pub fn comparison(experiments: &[Experiment]) -> Vec<String> {
     let mut out = Vec::new();
@@ -173,20 +188,20 @@ pub fn comparison(experiments: &[Experiment]) -> Vec<String> {
         ));
     }
 
-    // ZMP against COM over the run.
-    let by = |key: &dyn Fn(&Summary) -> Option<f64>| -> Option<(&Experiment, &Experiment)> {
-        let mut with: Vec<(&Experiment, f64)> = experiments
-            .iter()
-            .filter_map(|e| key(&e.summary).map(|v| (e, v)))
-            .collect();
-        with.sort_by(|a, b| a.1.total_cmp(&b.1));
-        Some((with.first()?.0, with.last()?.0))
+    // ZMP against COM over the run: among the successful experiments when there are two or
+    // more (a fall swings the ZMP arbitrarily far), else among all.
+    let all: Vec<&Experiment> = experiments.iter().collect();
+    let successful: Vec<&Experiment> = experiments.iter().filter(|e| e.summary.success).collect();
+    let (pool, prefix) = if successful.len() >= 2 && successful.len() < experiments.len() {
+        (&successful, "Among the successful experiments, ")
+    } else {
+        (&all, "")
     };
-    if experiments.len() >= 2
-        && let Some((lo, hi)) = by(&|s| Some(s.max_abs_zmp_com_x_m.value))
+    if pool.len() >= 2
+        && let Some((lo, hi)) = extremes(pool, &|s| Some(s.max_abs_zmp_com_x_m.value))
     {
         out.push(format!(
-            "{} kept the ZMP closest to the COM (max |ZMP − COM x| {:.1} mm); {} swung it the most ({:.1} mm at {:.2} s).",
+            "{prefix}{} kept the ZMP closest to the COM (max |ZMP − COM x| {:.1} mm); {} swung it the most ({:.1} mm at {:.2} s).",
             lo.name,
             lo.summary.max_abs_zmp_com_x_m.value * 1e3,
             hi.name,
@@ -200,7 +215,9 @@ pub fn comparison(experiments: &[Experiment]) -> Vec<String> {
         .filter(|e| e.summary.max_abs_zmp_com_x_start_m.is_some())
         .collect();
     if with_start.len() >= 2
-        && let Some((lo, hi)) = by(&|s| s.max_abs_zmp_com_x_start_m.map(|e| e.value))
+        && let Some((lo, hi)) = extremes(&with_start, &|s| {
+            s.max_abs_zmp_com_x_start_m.map(|e| e.value)
+        })
     {
         let v = |e: &Experiment| e.summary.max_abs_zmp_com_x_start_m.map_or(0.0, |x| x.value);
         out.push(format!(
@@ -219,13 +236,21 @@ pub fn comparison(experiments: &[Experiment]) -> Vec<String> {
         .iter()
         .filter(|e| e.summary.zmp_outside_ticks > 0)
         .map(|e| {
-            format!(
-                "{} ({} ticks, worst {:.1} mm outside at {:.2} s)",
-                e.name,
-                e.summary.zmp_outside_ticks,
-                -e.summary.min_support_margin_m.value * 1e3,
-                e.summary.min_support_margin_m.t_s
-            )
+            let s = &e.summary;
+            let mut t = format!("{} ({} ticks", e.name, s.zmp_outside_ticks);
+            if s.min_support_margin_m.value < 0.0 {
+                let _ = write!(
+                    t,
+                    ", worst {:.1} mm outside at {:.2} s",
+                    -s.min_support_margin_m.value * 1e3,
+                    s.min_support_margin_m.t_s
+                );
+            }
+            if s.zmp_undefined_ticks > 0 {
+                let _ = write!(t, ", {} in free fall", s.zmp_undefined_ticks);
+            }
+            t.push(')');
+            t
         })
         .collect();
     if outside.is_empty() {

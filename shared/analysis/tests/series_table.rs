@@ -16,7 +16,9 @@ fn the_series_joins_estimates_with_their_sensor_samples() {
     run.sensor[700].q[BASE_Z] += 0.05;
     run.sensor[700].contact_force[2] = 42.0;
     run.estimate[300].zmp_x = -0.2;
+    run.estimate[301].zmp_x = f64::NAN;
     let ts = time_series(&model, &run.view()).unwrap();
+    assert!(ts.zmp_x_m[301].is_nan(), "an undefined ZMP stays NaN");
     assert_eq!(ts.len(), 1000);
     assert_eq!(TimeSeries::COLUMNS.len(), ts.row(0).unwrap().len());
     assert!(ts.row(1000).is_none());
@@ -126,6 +128,35 @@ fn the_table_has_a_row_per_experiment_and_compares_them_from_the_numbers() {
         "{text}"
     );
     assert!(table.contains("- All") || table.contains("- 1 of 2"));
+}
+
+#[test]
+fn a_fall_does_not_win_the_zmp_comparison_among_successful_runs() {
+    let model = aerobot();
+    let mut a = Run::still(&model, 1000);
+    for e in &mut a.estimate[100..110] {
+        e.zmp_x = e.com[0] + 0.01;
+    }
+    let mut b = Run::still(&model, 1000);
+    for e in &mut b.estimate[100..110] {
+        e.zmp_x = e.com[0] + 0.02;
+    }
+    let mut fell = Run::still(&model, 1000);
+    for e in &mut fell.estimate[100..110] {
+        e.zmp_x = e.com[0] + 0.001;
+    }
+    fell.sensor[500].q[2] = 1.5;
+    let exps = [
+        experiment("a", &a),
+        experiment("b", &b),
+        experiment("fell", &fell),
+    ];
+    let text = comparison(&exps).join("\n");
+    assert!(
+        text.contains("Among the successful experiments, a kept the ZMP closest to the COM (max |ZMP − COM x| 10.0 mm); b swung it the most (20.0 mm"),
+        "{text}"
+    );
+    assert!(text.contains("failed: fell (tipped at 0.500 s)"), "{text}");
 }
 
 #[test]

@@ -117,6 +117,26 @@ fn a_zmp_leaving_the_segment_gives_a_negative_margin() {
 }
 
 #[test]
+fn an_undefined_zmp_counts_as_outside_and_is_not_a_number_error() {
+    let model = aerobot();
+    let mut run = Run::still(&model, 1000);
+    // The estimator's "no vertical ground reaction" (free fall).
+    run.estimate[400].zmp_x = f64::NAN;
+    run.estimate[401].zmp_x = f64::NAN;
+    let s = summary(&run);
+    assert_eq!((s.zmp_undefined_ticks, s.zmp_outside_ticks), (2, 2));
+    assert!(close(s.min_support_margin_m.value, 0.12, 1e-12));
+    assert!(close(s.max_abs_zmp_com_x_m.value, 0.0, 1e-15));
+    // An infinite ZMP is still an error.
+    run.estimate[402].zmp_x = f64::NEG_INFINITY;
+    let err = summarize(&model, &run.view(), &AnalysisSettings::default()).unwrap_err();
+    assert!(
+        err.to_string().starts_with("estimate[402].zmp_x = -inf"),
+        "{err}"
+    );
+}
+
+#[test]
 fn invalid_estimates_are_ignored() {
     let model = aerobot();
     let mut run = Run::still(&model, 1000);
