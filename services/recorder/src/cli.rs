@@ -7,12 +7,14 @@ use std::time::Duration;
 use aerobot_transport::{OpenError, Transport, TransportConfig};
 use clap::{Parser, Subcommand};
 
+use crate::report::{ReportError, ReportOptions, TableError, report, table};
 use crate::{ExportError, RecordError, RecordOptions, export_csv, run};
 
 /// iceoryx2 node name of the recorder.
 pub const NODE_NAME: &str = "recorder";
 
-/// `aerobot-record`: record every Aerobot topic to MCAP, export recordings to CSV.
+/// `aerobot-record`: record every Aerobot topic to MCAP, export recordings to CSV, turn them
+/// into experiment reports and a results table.
 #[derive(Debug, Parser)]
 #[command(name = "aerobot-record", version, about)]
 pub struct Cli {
@@ -46,6 +48,29 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         csv: PathBuf,
     },
+    /// Compute an experiment's results from its recording: DIR/summary.json, DIR/timeseries.csv,
+    /// DIR/figure.svg and DIR/figure.png. Prints a one-line JSON summary.
+    Report {
+        /// The recording.
+        #[arg(value_name = "REC.mcap")]
+        mcap: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Experiment name (default: the recording's folder name, or its file stem).
+        #[arg(long, value_name = "NAME")]
+        name: Option<String>,
+        /// Aerobot's URDF (forward kinematics, effort limits).
+        #[arg(long, value_name = "PATH", default_value = aerobot_runtime::DEFAULT_URDF)]
+        urdf: PathBuf,
+    },
+    /// Read every DIR/*/summary.json and write DIR/README.md: one table over all experiments
+    /// and a generated comparison.
+    Table {
+        /// The results folder.
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
+    },
 }
 
 /// Parses `--duration-s`: a finite number of seconds > 0.
@@ -72,6 +97,12 @@ pub enum CliError {
     /// Export failed.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// The report failed.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// The table failed.
+    #[error(transparent)]
+    Table(#[from] TableError),
     /// Printing the summary failed.
     #[error("cannot write to stdout: {0}")]
     Stdout(std::io::Error),
@@ -105,6 +136,38 @@ pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<(), CliError> {
                 })
                 .collect();
             writeln!(out, "{}", serde_json::json!({ "files": list })).map_err(CliError::Stdout)?;
+        }
+        Command::Report {
+            mcap,
+            out: dir,
+            name,
+            urdf,
+        } => {
+            let mut opts = ReportOptions::new(mcap.clone(), dir.clone());
+            opts.name = name.clone();
+            opts.urdf = urdf.clone();
+            let r = report(&opts)?;
+            let s = &r.experiment.summary;
+            let line = serde_json::json!({
+                "name": r.experiment.name,
+                "success": s.success,
+                "height_change_m": s.height_change_m,
+                "time_to_height_s": s.time_to_height_s,
+                "max_abs_zmp_com_x_m": s.max_abs_zmp_com_x_m.value,
+                "min_support_margin_m": s.min_support_margin_m.value,
+                "rows": r.rows,
+                "summary": r.files.summary.display().to_string(),
+                "figure": r.files.png.display().to_string(),
+            });
+            writeln!(out, "{line}").map_err(CliError::Stdout)?;
+        }
+        Command::Table { dir } => {
+            let t = table(dir)?;
+            let line = serde_json::json!({
+                "table": t.path.display().to_string(),
+                "experiments": t.experiments,
+            });
+            writeln!(out, "{line}").map_err(CliError::Stdout)?;
         }
     }
     Ok(())
@@ -147,6 +210,29 @@ mod tests {
         let cli = Cli::try_parse_from(["aerobot-record", "export", "x.mcap", "--csv", "d"])
             .unwrap_or_else(|e| panic!("{e}"));
         assert!(matches!(cli.command, Command::Export { .. }));
+        let cli = Cli::try_parse_from(["aerobot-record", "report", "r.mcap", "--out", "d"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(
+            cli.command,
+            Command::Report { ref urdf, name: None, .. } if urdf == &PathBuf::from("launch/aerobot.urdf")
+        ));
+        let cli = Cli::try_parse_from([
+            "aerobot-record",
+            "report",
+            "r.mcap",
+            "--out",
+            "d",
+            "--name",
+            "to",
+            "--urdf",
+            "u.urdf",
+        ])
+        .unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(cli.command, Command::Report { name: Some(ref n), .. } if n == "to"));
+        assert!(Cli::try_parse_from(["aerobot-record", "report", "r.mcap"]).is_err());
+        let cli = Cli::try_parse_from(["aerobot-record", "table", "results"])
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(cli.command, Command::Table { .. }));
         assert!(
             Cli::try_parse_from(["aerobot-record", "run", "--out", "x", "--duration-s", "0"])
                 .is_err()

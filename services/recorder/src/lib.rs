@@ -1,5 +1,5 @@
-//! `aerobot-record`: records every Aerobot topic into an MCAP file that Foxglove opens, and
-//! reads recordings back for tests, reports and CSV export.
+//! `aerobot-record`: records every Aerobot topic into an MCAP file that Foxglove opens, reads
+//! recordings back for tests and CSV export, and turns them into experiment reports.
 //!
 //! # File format
 //!
@@ -24,13 +24,18 @@
 //!   and MCAP work; [`GapCounter`] counts received samples, sequence gaps and drops per topic.
 //! * [`read_recording`] → [`Recording`]: typed samples per topic.
 //! * [`export_csv`]: one CSV per topic with flattened column names ([`Topic::csv_columns`]).
+//! * [`report::report`]: a recording → the experiment's `summary.json`, `timeseries.csv` and
+//!   Fig. 2-style figure (`figure.svg`, `figure.png`, drawn by [`figure`]); the metrics come
+//!   from `aerobot_analysis`. [`report::table`]: every `DIR/*/summary.json` → `DIR/README.md`.
 
 pub mod cli;
 pub mod codec;
 mod export;
+pub mod figure;
 mod messages;
 mod reader;
 mod recorder;
+pub mod report;
 mod seq;
 mod writer;
 

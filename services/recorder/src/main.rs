@@ -1,7 +1,10 @@
-//! `aerobot-record`: records every Aerobot topic to an MCAP file, exports recordings to CSV.
+//! `aerobot-record`: records every Aerobot topic to an MCAP file, exports recordings to CSV,
+//! writes experiment reports and the results table.
 //!
 //! - `aerobot-record run --out FILE.mcap [--duration-s S] [--ready-file PATH]`
 //! - `aerobot-record export FILE.mcap --csv DIR`
+//! - `aerobot-record report REC.mcap --out DIR [--name NAME] [--urdf PATH]`
+//! - `aerobot-record table DIR`
 //!
 //! Exit status: 0 on success and on a requested stop (SIGINT/SIGTERM), 1 on an error (printed
 //! to stderr, naming the file), 2 on a command-line error.

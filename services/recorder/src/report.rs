@@ -1,0 +1,389 @@
+//! `aerobot-record report` and `aerobot-record table`: a recording → the experiment's results
+//! ([`report`]: `summary.json`, `timeseries.csv`, `figure.svg`, `figure.png`), and the
+//! results of every experiment of a folder → one markdown table ([`table`]: `README.md`).
+//!
+//! The numbers come from [`aerobot_analysis`] (pure); this module does the file work.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use aerobot_analysis::{
+    AnalysisError, AnalysisSettings, Experiment, RecordingView, TimeSeries, results_table,
+    summarize, time_series,
+};
+use aerobot_model::Model;
+use aerobot_runtime::LoadModelError;
+
+use crate::figure::{FigureError, write_figures};
+use crate::{ReadError, Recording, read_recording};
+
+/// File names written by [`report`] into its output folder.
+pub const SUMMARY_FILE: &str = "summary.json";
+/// See [`SUMMARY_FILE`].
+pub const TIMESERIES_FILE: &str = "timeseries.csv";
+/// See [`SUMMARY_FILE`].
+pub const FIGURE_SVG: &str = "figure.svg";
+/// See [`SUMMARY_FILE`].
+pub const FIGURE_PNG: &str = "figure.png";
+/// File written by [`table`].
+pub const TABLE_FILE: &str = "README.md";
+
+/// What [`report`] reads and writes.
+#[derive(Debug, Clone)]
+pub struct ReportOptions {
+    /// The recording (`recording.mcap`).
+    pub mcap: PathBuf,
+    /// Output folder (created if missing).
+    pub out: PathBuf,
+    /// Experiment name; default: the recording's folder name (`results/<name>/recording.mcap`),
+    /// or its file stem.
+    pub name: Option<String>,
+    /// Aerobot's URDF (for forward kinematics and the effort limits).
+    pub urdf: PathBuf,
+    /// Metric thresholds.
+    pub settings: AnalysisSettings,
+}
+
+impl ReportOptions {
+    /// Options for `mcap` → `out` with the default URDF path and settings.
+    pub fn new(mcap: PathBuf, out: PathBuf) -> Self {
+        ReportOptions {
+            mcap,
+            out,
+            name: None,
+            urdf: PathBuf::from(aerobot_runtime::DEFAULT_URDF),
+            settings: AnalysisSettings::default(),
+        }
+    }
+
+    /// The experiment name: [`Self::name`], else the recording's folder or file stem.
+    pub fn experiment_name(&self) -> String {
+        if let Some(n) = &self.name {
+            return n.clone();
+        }
+        let dir = self
+            .mcap
+            .canonicalize()
+            .ok()
+            .and_then(|p| p.parent().and_then(|d| d.file_name()).map(|s| s.to_owned()));
+        let stem = self.mcap.file_stem().map(|s| s.to_owned());
+        match (self.mcap.file_stem().and_then(|s| s.to_str()), dir) {
+            // results/<name>/recording.mcap
+            (Some("recording"), Some(d)) => d.to_string_lossy().into_owned(),
+            _ => stem.map_or_else(|| "experiment".into(), |s| s.to_string_lossy().into_owned()),
+        }
+    }
+}
+
+/// The files [`report`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportFiles {
+    /// `summary.json`.
+    pub summary: PathBuf,
+    /// `timeseries.csv`.
+    pub timeseries: PathBuf,
+    /// `figure.svg`.
+    pub svg: PathBuf,
+    /// `figure.png`.
+    pub png: PathBuf,
+}
+
+/// Result of [`report`].
+#[derive(Debug, Clone)]
+pub struct ReportOutput {
+    /// The experiment's name and metrics (what `summary.json` holds).
+    pub experiment: Experiment,
+    /// Rows of `timeseries.csv`.
+    pub rows: usize,
+    /// The files written.
+    pub files: ReportFiles,
+}
+
+/// Failure of [`report`]. Every variant names the file concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The recording cannot be read (missing, not MCAP, corrupt).
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// The URDF cannot be loaded.
+    #[error(transparent)]
+    Model(#[from] LoadModelError),
+    /// The recording's samples cannot be analysed (e.g. an empty recording).
+    #[error("{path}: {source}")]
+    Analysis {
+        /// The recording.
+        path: PathBuf,
+        /// What is wrong.
+        source: AnalysisError,
+    },
+    /// The output folder cannot be created.
+    #[error("cannot create output folder {path}: {source}")]
+    CreateDir {
+        /// The folder.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// An output file cannot be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The figure cannot be drawn.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+}
+
+fn view(rec: &Recording) -> RecordingView<'_> {
+    RecordingView {
+        sensor: &rec.sensor,
+        estimate: &rec.estimate,
+        controller_status: &rec.controller_status,
+        motion: &rec.motion,
+        plan_request: &rec.plan_request,
+        plan: &rec.plan,
+    }
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    std::fs::write(path, bytes).map_err(|source| ReportError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// `timeseries.csv`: a header of [`TimeSeries::COLUMNS`], one row per sample (`f64` written
+/// with Rust's shortest round-trip formatting).
+pub fn timeseries_csv(ts: &TimeSeries) -> String {
+    let mut out = String::with_capacity(ts.len() * 160);
+    out.push_str(&TimeSeries::COLUMNS.join(","));
+    out.push('\n');
+    for i in 0..ts.len() {
+        if let Some(row) = ts.row(i) {
+            for (k, v) in row.iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                let _ = write!(out, "{v}");
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// Analyses `model` against the recording `rec` (already read from `path`), without writing.
+pub fn analyse(
+    model: &Model,
+    rec: &Recording,
+    path: &Path,
+    name: String,
+    settings: &AnalysisSettings,
+) -> Result<(Experiment, TimeSeries), ReportError> {
+    let wrap = |source| ReportError::Analysis {
+        path: path.to_path_buf(),
+        source,
+    };
+    let v = view(rec);
+    let summary = summarize(model, &v, settings).map_err(wrap)?;
+    let series = time_series(model, &v).map_err(wrap)?;
+    Ok((Experiment { name, summary }, series))
+}
+
+/// Reads the recording, computes the experiment's metrics and time series and writes
+/// `summary.json`, `timeseries.csv`, `figure.svg` and `figure.png` into `opts.out`.
+pub fn report(opts: &ReportOptions) -> Result<ReportOutput, ReportError> {
+    let rec = read_recording(&opts.mcap)?;
+    let (model, _contacts) = aerobot_runtime::load_aerobot(&opts.urdf)?;
+    let (experiment, series) = analyse(
+        &model,
+        &rec,
+        &opts.mcap,
+        opts.experiment_name(),
+        &opts.settings,
+    )?;
+    std::fs::create_dir_all(&opts.out).map_err(|source| ReportError::CreateDir {
+        path: opts.out.clone(),
+        source,
+    })?;
+    let files = ReportFiles {
+        summary: opts.out.join(SUMMARY_FILE),
+        timeseries: opts.out.join(TIMESERIES_FILE),
+        svg: opts.out.join(FIGURE_SVG),
+        png: opts.out.join(FIGURE_PNG),
+    };
+    let mut json = serde_json::to_vec_pretty(&experiment).map_err(|e| ReportError::Write {
+        path: files.summary.clone(),
+        source: std::io::Error::other(e),
+    })?;
+    json.push(b'\n');
+    write_file(&files.summary, &json)?;
+    write_file(&files.timeseries, timeseries_csv(&series).as_bytes())?;
+    let title = figure_title(&experiment);
+    write_figures(&series, &experiment.summary, &title, &files.svg, &files.png)?;
+    Ok(ReportOutput {
+        experiment,
+        rows: series.len(),
+        files,
+    })
+}
+
+/// "to — stand (to) at 0.50 s; sit (to) at 4.00 s — 300 N push at 2.00 s".
+fn figure_title(e: &Experiment) -> String {
+    let mut t = e.name.clone();
+    let motions: Vec<String> = e
+        .summary
+        .motions
+        .iter()
+        .map(|m| {
+            let method = if m.method == "to" {
+                m.method.clone()
+            } else {
+                format!("{} {}", m.method, m.profile)
+            };
+            format!("{} ({method}) at {:.2} s", m.target, m.commanded_at_s)
+        })
+        .collect();
+    if !motions.is_empty() {
+        let _ = write!(t, " — {}", motions.join("; "));
+    }
+    for p in &e.summary.pushes {
+        let _ = write!(
+            t,
+            " — {:.0} N push at {:.2} s",
+            p.peak_force_n[0].hypot(p.peak_force_n[1]),
+            p.start_s
+        );
+    }
+    t
+}
+
+/// Result of [`table`].
+#[derive(Debug, Clone)]
+pub struct TableOutput {
+    /// `DIR/README.md`.
+    pub path: PathBuf,
+    /// The experiments in it, in name order.
+    pub experiments: Vec<String>,
+}
+
+/// Failure of [`table`]. Every variant names the file or folder concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    /// The folder cannot be listed.
+    #[error("cannot list results folder {path}: {source}")]
+    ReadDir {
+        /// The folder.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// No `*/summary.json` in the folder.
+    #[error("no experiment summaries ({path}/*/summary.json): run `aerobot-record report` first")]
+    NoSummaries {
+        /// The folder.
+        path: PathBuf,
+    },
+    /// A summary cannot be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A summary is not a summary written by `aerobot-record report`.
+    #[error("{path} is not an experiment summary: {source}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// serde_json's error (names line, column and field).
+        source: serde_json::Error,
+    },
+    /// The table cannot be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+/// Reads every `dir/*/summary.json` (sub-folders in name order) and writes `dir/README.md`:
+/// the results table over all experiments with its generated comparison, and a link to each
+/// experiment's figure.
+pub fn table(dir: &Path) -> Result<TableOutput, TableError> {
+    let entries = std::fs::read_dir(dir).map_err(|source| TableError::ReadDir {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut folders = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|source| TableError::ReadDir {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let summary = entry.path().join(SUMMARY_FILE);
+        if summary.is_file() {
+            folders.push((entry.file_name().to_string_lossy().into_owned(), summary));
+        }
+    }
+    if folders.is_empty() {
+        return Err(TableError::NoSummaries {
+            path: dir.to_path_buf(),
+        });
+    }
+    folders.sort();
+    let mut experiments = Vec::with_capacity(folders.len());
+    for (_, path) in &folders {
+        let text = std::fs::read_to_string(path).map_err(|source| TableError::Read {
+            path: path.clone(),
+            source,
+        })?;
+        let e: Experiment = serde_json::from_str(&text).map_err(|source| TableError::Parse {
+            path: path.clone(),
+            source,
+        })?;
+        experiments.push(e);
+    }
+    let mut md = String::new();
+    md.push_str("# Experiment results\n\n");
+    md.push_str(
+        "Generated by `aerobot-record table` from each experiment's `summary.json` (itself \
+         computed from the MCAP recording by `aerobot-record report`). Times are simulated \
+         seconds; success = both contacts kept with a measured normal force > 0 on every tick \
+         and no tip; Δ hip height and its time (within the reach tolerance of the final \
+         height) are the first motion's; the RMS tracking error is the COM error on TSID ticks \
+         and the joint error on TO ticks; the peak torque ratio is |τ| over the URDF effort \
+         limit (joint in brackets); solve time is the controller's whole tick.\n\n",
+    );
+    md.push_str(&results_table(&experiments));
+    md.push_str("\n## Figures\n\n");
+    for ((folder, _), e) in folders.iter().zip(&experiments) {
+        let _ = writeln!(
+            md,
+            "- [{}]({folder}/{FIGURE_PNG}) ([SVG]({folder}/{FIGURE_SVG}), \
+             [summary]({folder}/{SUMMARY_FILE}), [time series]({folder}/{TIMESERIES_FILE}))",
+            e.name
+        );
+    }
+    let path = dir.join(TABLE_FILE);
+    let mut f = std::fs::File::create(&path).map_err(|source| TableError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    f.write_all(md.as_bytes())
+        .map_err(|source| TableError::Write {
+            path: path.clone(),
+            source,
+        })?;
+    Ok(TableOutput {
+        path,
+        experiments: experiments.into_iter().map(|e| e.name).collect(),
+    })
+}
