@@ -29,8 +29,8 @@ use aerobot_runtime::{
     DEFAULT_URDF, LoadModelError, RtConfig, apply_rt, load_aerobot, monotonic_ns,
 };
 use aerobot_transport::{
-    HEARTBEAT_PERIOD, HeartbeatPublisher, InstanceError, NodeListError, OpenError, PeerWatch,
-    PubSubQos, PublishError, PublisherError, ReceiveError, SubscriberError, Transport,
+    HEARTBEAT_PERIOD, HeartbeatPublisher, InstanceError, NodeListError, OpenError, PeerStatus,
+    PeerWatch, PubSubQos, PublishError, PublisherError, ReceiveError, SubscriberError, Transport,
     TransportConfig, WaitError, WaitStrategy,
 };
 use clap::{Parser, ValueEnum};
@@ -164,7 +164,7 @@ pub enum ControllerError {
     NodeList(#[from] NodeListError),
     /// The physics process died (`--on-physics-loss exit`).
     #[error(
-        "the physics process is gone (its iceoryx2 node 'physics' is dead or removed; last \
+        "the physics process is gone (its iceoryx2 node 'physics' is dead: killed or crashed; last \
          estimate at {last_sim_s:.3} s simulated, {silent_ms:.0} ms ago)"
     )]
     PhysicsLost {
@@ -534,6 +534,15 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
                 }
                 state = ProcessState::Degraded;
                 match peers.check(&transport, Instant::now(), false)? {
+                    Some(0) if peers.status()[0] == PeerStatus::Left => {
+                        // A physics that ends its run removes its node: nothing is wrong.
+                        tracing::info!(
+                            "the physics process has stopped (node removed) at {:.3} s; \
+                             waiting to be stopped",
+                            sim_ns as f64 * 1e-9
+                        );
+                        peers.forget(0);
+                    }
                     Some(0) => {
                         let lost = ControllerError::PhysicsLost {
                             last_sim_s: sim_ns as f64 * 1e-9,
@@ -547,10 +556,7 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
                             }
                         }
                     }
-                    Some(_)
-                        if !estimator_lost
-                            && peers.status()[1] == aerobot_transport::PeerStatus::Gone =>
-                    {
+                    Some(_) if !estimator_lost && peers.status()[1].is_gone() => {
                         estimator_lost = true;
                         tracing::error!(
                             "the estimator is gone (its iceoryx2 node is dead or removed): \
@@ -658,7 +664,7 @@ fn await_plan(
             }
             Ok(None) => {
                 peers.check(transport, Instant::now(), false)?;
-                if peers.status()[2] != aerobot_transport::PeerStatus::Alive {
+                if peers.status()[2] != PeerStatus::Alive {
                     node.abandon_plan();
                     return Ok(());
                 }

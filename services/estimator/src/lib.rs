@@ -21,9 +21,9 @@ use aerobot_runtime::{
     DEFAULT_URDF, LoadModelError, RtConfig, apply_rt, load_aerobot, monotonic_ns,
 };
 use aerobot_transport::{
-    HEARTBEAT_PERIOD, HeartbeatPublisher, InstanceError, NodeListError, OpenError, PeerWatch,
-    PubSubQos, PublishError, PublisherError, SubscriberError, Transport, TransportConfig,
-    WaitError, WaitStrategy,
+    HEARTBEAT_PERIOD, HeartbeatPublisher, InstanceError, NodeListError, OpenError, PeerStatus,
+    PeerWatch, PubSubQos, PublishError, PublisherError, SubscriberError, Transport,
+    TransportConfig, WaitError, WaitStrategy,
 };
 use clap::{Parser, ValueEnum};
 use std::path::PathBuf;
@@ -132,7 +132,7 @@ pub enum EstimatorError {
     NodeList(#[from] NodeListError),
     /// The physics process died (`--on-physics-loss exit`).
     #[error(
-        "the physics process is gone (its iceoryx2 node '{PHYSICS_NODE}' is dead or removed; \
+        "the physics process is gone (its iceoryx2 node '{PHYSICS_NODE}' is dead: killed or crashed; \
          last sensor sample seq {last_seq} at {last_sim_s:.3} s simulated, {silent_ms:.0} ms ago)"
     )]
     PhysicsLost {
@@ -315,6 +315,15 @@ pub fn run(args: &Args) -> Result<(), EstimatorError> {
                             t.elapsed().as_secs_f64() * 1e3,
                         )
                     });
+                    if physics.status()[0] == PeerStatus::Left {
+                        // A physics that ends its run removes its node: nothing is wrong.
+                        tracing::info!(
+                            "the physics process has stopped (node removed) after sensor sample \
+                             {last_seq} at {last_sim_s:.3} s; waiting to be stopped"
+                        );
+                        physics.forget(0);
+                        continue;
+                    }
                     let lost = EstimatorError::PhysicsLost {
                         last_seq,
                         last_sim_s,

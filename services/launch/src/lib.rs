@@ -833,6 +833,8 @@ fn run_stack(
                         );
                     }
                 }
+                // Simulated time is at least `t` now (heartbeats lag behind).
+                watch.sim_ns = watch.sim_ns.max((t * 1e9).round() as u64);
                 if scenario.clock == Clock::Lockstep {
                     let resume = rf(&format!("resume-{next_action}"));
                     std::fs::write(&resume, b"resume\n").map_err(io(&resume))?;

@@ -43,22 +43,38 @@ impl Transport {
         &self,
         names: &[&str; N],
     ) -> Result<[bool; N], NodeListError> {
-        let mut alive = [false; N];
+        Ok(self
+            .peers_liveness(names)?
+            .map(|l| l == Some(crate::NodeLiveness::Alive)))
+    }
+
+    /// For each of `names`: `Some(Alive)` if a live node of that name exists, else
+    /// `Some(Dead)` if a dead one does (its process was killed and nobody has cleaned it up
+    /// yet), else `None` (no such node: never started, exited cleanly, or already cleaned up).
+    pub fn peers_liveness<const N: usize>(
+        &self,
+        names: &[&str; N],
+    ) -> Result<[Option<crate::NodeLiveness>; N], NodeListError> {
+        use crate::NodeLiveness::{Alive, Dead};
+        let mut out = [None; N];
         Node::<ipc::Service>::list(self.iceoryx_config(), |state| {
-            if let NodeState::Alive(view) = &state
-                && let Some(details) = view.details()
-            {
+            let (details, liveness) = match &state {
+                NodeState::Alive(view) => (view.details().as_ref(), Alive),
+                NodeState::Dead(view) => (view.details().as_ref(), Dead),
+                _ => (None, Dead),
+            };
+            if let Some(details) = details {
                 let name = details.name().as_str();
-                for (slot, want) in alive.iter_mut().zip(names.iter()) {
-                    if name == *want {
-                        *slot = true;
+                for (slot, want) in out.iter_mut().zip(names.iter()) {
+                    if name == *want && *slot != Some(Alive) {
+                        *slot = Some(liveness);
                     }
                 }
             }
             CallbackProgression::Continue
         })
         .map_err(|source| NodeListError { source })?;
-        Ok(alive)
+        Ok(out)
     }
 
     /// Fails if another live node with this transport's node name exists on the instance: a
@@ -88,8 +104,19 @@ pub enum PeerStatus {
     NotSeen,
     /// Alive at the last check.
     Alive,
-    /// Seen alive before, not alive now (killed, crashed or exited).
-    Gone,
+    /// Seen alive before; now its node is dead: the process was killed (SIGKILL) or crashed
+    /// without unwinding.
+    Dead,
+    /// Seen alive before; now its node is gone: the process exited and removed it (or a
+    /// dead node was already cleaned up by someone).
+    Left,
+}
+
+impl PeerStatus {
+    /// `Dead` or `Left`.
+    pub fn is_gone(self) -> bool {
+        matches!(self, PeerStatus::Dead | PeerStatus::Left)
+    }
 }
 
 /// Follows the liveness of `N` named peers (e.g. `["estimator", "controller"]`), checking the
@@ -124,8 +151,8 @@ impl<const N: usize> PeerWatch<N> {
     }
 
     /// Re-reads the registry if `period` has passed since the last check (or `force`), and
-    /// returns the index of the first peer that is [`PeerStatus::Gone`], if any. A peer that
-    /// comes back (restarted) is `Alive` again.
+    /// returns the index of the first peer that is gone ([`PeerStatus::is_gone`]), if any. A
+    /// peer that comes back (restarted) is `Alive` again.
     pub fn check(
         &mut self,
         transport: &Transport,
@@ -138,16 +165,20 @@ impl<const N: usize> PeerWatch<N> {
                 .is_none_or(|t| now.saturating_duration_since(t) >= self.period);
         if due {
             self.last = Some(now);
-            let alive = transport.peers_alive(&self.names)?;
-            for (s, a) in self.status.iter_mut().zip(alive) {
-                *s = match (*s, a) {
-                    (_, true) => PeerStatus::Alive,
-                    (PeerStatus::NotSeen, false) => PeerStatus::NotSeen,
-                    (_, false) => PeerStatus::Gone,
+            use crate::NodeLiveness::{Alive, Dead};
+            let liveness = transport.peers_liveness(&self.names)?;
+            for (s, l) in self.status.iter_mut().zip(liveness) {
+                *s = match (*s, l) {
+                    (_, Some(Alive)) => PeerStatus::Alive,
+                    (PeerStatus::NotSeen, _) => PeerStatus::NotSeen,
+                    (_, Some(Dead)) => PeerStatus::Dead,
+                    // Dead stays dead once seen, even after someone cleaned the node up.
+                    (PeerStatus::Dead, _) => PeerStatus::Dead,
+                    (_, _) => PeerStatus::Left,
                 };
             }
         }
-        Ok(self.status.iter().position(|s| *s == PeerStatus::Gone))
+        Ok(self.status.iter().position(|s| s.is_gone()))
     }
 
     /// Forgets that peer `index` was ever seen (after reporting its loss, to wait for a new
