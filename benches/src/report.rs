@@ -283,7 +283,7 @@ fn cpu_cell(l: &LoopResult, p: &str) -> String {
         .map_or("–".into(), |c| format!("{:.1}", c.us_per_cycle))
 }
 
-fn loop_table(md: &mut String, loops: &[&LoopResult]) {
+fn loop_table(md: &mut String, loops: &[(&LoopResult, bool)]) {
     let _ = writeln!(
         md,
         "| config | ticks | e2e p50 | p90 | p99 | p99.9 | max | sensor→estimate p99 | estimate→command p99 | solve p99 | lateness p99 | lateness max | misses (physics) | late vs next tick | applied in time | loop CPU % core | physics / estimator / controller / record / planner µs per cycle |"
@@ -292,13 +292,17 @@ fn loop_table(md: &mut String, loops: &[&LoopResult]) {
         md,
         "|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|"
     );
-    for l in loops {
+    for &(l, soak) in loops {
         let s = &l.stats;
         let e = &s.sensor_to_command;
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.4} | {:.1} | {} / {} / {} / {} / {} |",
-            l.config.name,
+            if soak {
+                format!("{} (soak)", l.config.name)
+            } else {
+                l.config.name.clone()
+            },
             s.ticks,
             us(e.p50_ns),
             us(e.p90_ns),
@@ -404,7 +408,13 @@ pub fn markdown(r: &BenchReport) -> String {
             md,
             "The real process set under `aerobot-launch run --realtime`, improved-TSID stand/sit motions repeated. e2e = sensor publish → command publish. Misses = ticks physics ran without a fresh command (its 0.8 ms deadline). Lateness = sensor publish − scheduled tick.\n"
         );
-        loop_table(&mut md, &all);
+        let rows: Vec<(&LoopResult, bool)> = r
+            .loops
+            .iter()
+            .map(|l| (l, false))
+            .chain(r.soak.iter().map(|s| (s, true)))
+            .collect();
+        loop_table(&mut md, &rows);
         let _ = writeln!(md, "\nConfigurations:\n");
         for l in &all {
             let _ = writeln!(
