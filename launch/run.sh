@@ -1,12 +1,18 @@
 #!/usr/bin/env bash
 # The main job: builds the stack in release and runs the scenarios of launch/scenarios/ with the
 # whole process set (physics, estimator, controller, planner, recorder; pushes and motions
-# injected by aerobot-disturb and aerobot-ctl), writing each run to results/<scenario>/.
+# injected by aerobot-disturb and aerobot-ctl), writing each run to results/<scenario>/, then
+# turns each recording into its results (summary.json, timeseries.csv, figure.svg/.png) and
+# writes results/README.md, the table over every experiment in the folder.
 #
 #   launch/run.sh                 every scenario, lockstep (deterministic)
-#   launch/run.sh hold            one scenario (by name)
+#   launch/run.sh hold            one scenario (by name; several names work too)
 #   launch/run.sh --realtime      wall-clock 1 kHz instead
 #   launch/run.sh --out DIR       another output folder
+#
+# One progress line per experiment: name, success (both contacts kept, no tip), hip height
+# change of its first motion, wall time. Exit status 1 if any experiment could not be run or
+# reported (the others still run), 2 on a usage error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -15,27 +21,68 @@ extra=()
 names=()
 while [ $# -gt 0 ]; do
   case "$1" in
-    --out) out="$2"; shift 2 ;;
+    --out)
+      [ $# -ge 2 ] || { echo "run.sh: --out needs a folder" >&2; exit 2; }
+      out="$2"; shift 2 ;;
     --realtime) extra+=(--realtime); shift ;;
-    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,15p "$0"; exit 0 ;;
     -*) echo "run.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac
 done
 
-echo "== building (release)"
-cargo build --release --locked --workspace --bins
-
 if [ ${#names[@]} -eq 0 ]; then
   for f in launch/scenarios/*.toml; do names+=("$(basename "$f" .toml)"); done
 fi
 for name in "${names[@]}"; do
-  file="launch/scenarios/$name.toml"
-  if [ ! -f "$file" ]; then
-    echo "run.sh: no scenario $file (have: $(ls launch/scenarios | sed 's/\.toml//' | tr '\n' ' '))" >&2
+  if [ ! -f "launch/scenarios/$name.toml" ]; then
+    echo "run.sh: no scenario launch/scenarios/$name.toml (have: $(ls launch/scenarios | sed 's/\.toml//' | tr '\n' ' '))" >&2
     exit 2
   fi
-  echo "== scenario $name"
-  target/release/aerobot-launch run "$file" --out "$out" "${extra[@]}"
 done
-echo "== results in $out/"
+
+echo "== building (release)"
+cargo build --release --locked --workspace --bins
+bin="${CARGO_TARGET_DIR:-target}/release"
+
+mkdir -p "$out"
+now() { date +%s%N; }
+# `"key":value` of a one-line JSON object (numbers, true/false/null).
+field() { sed -n "s/.*\"$2\":\([^,}]*\).*/\1/p" <<<"$1"; }
+
+failed=()
+for name in "${names[@]}"; do
+  file="launch/scenarios/$name.toml"
+  run_dir="$out/$name"
+  log=$(mktemp)
+  start=$(now)
+  if ! "$bin/aerobot-launch" run "$file" --out "$out" --bin-dir "$bin" ${extra[@]+"${extra[@]}"} >"$log" 2>&1; then
+    wall=$(( ($(now) - start) / 1000000 ))
+    mkdir -p "$run_dir" && mv "$log" "$run_dir/launch.log"
+    printf '%-24s  FAILED TO RUN (launcher exit; see %s)  wall %d.%03d s\n' \
+      "$name" "$run_dir/launch.log" $((wall / 1000)) $((wall % 1000))
+    failed+=("$name")
+    continue
+  fi
+  mv "$log" "$run_dir/launch.log"
+  if ! line=$("$bin/aerobot-record" report "$run_dir/recording.mcap" --out "$run_dir" --name "$name" 2>"$run_dir/report.log"); then
+    printf '%-24s  REPORT FAILED: %s\n' "$name" "$(tail -n 1 "$run_dir/report.log")"
+    failed+=("$name")
+    continue
+  fi
+  wall=$(( ($(now) - start) / 1000000 ))
+  success=$(field "$line" success)
+  dh=$(field "$line" height_change_m)
+  if [ "$dh" = null ] || [ -z "$dh" ]; then dh="—"; else dh=$(printf '%+.3f m' "$dh"); fi
+  printf '%-24s  success %-5s  height change %-9s  wall %d.%03d s\n' \
+    "$name" "$success" "$dh" $((wall / 1000)) $((wall % 1000))
+done
+
+if ls "$out"/*/summary.json >/dev/null 2>&1; then
+  "$bin/aerobot-record" table "$out" >/dev/null
+  echo "== results in $out/ (table: $out/README.md)"
+fi
+if [ ${#failed[@]} -gt 0 ]; then
+  echo "run.sh: not run or not reported: ${failed[*]}" >&2
+  exit 1
+fi

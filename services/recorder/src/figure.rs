@@ -3,8 +3,8 @@
 //!
 //! Panels, all against simulated time: (1) COM x and ZMP x with the support segment shaded;
 //! (2) COM height and hip height; (3) torso angle from vertical; (4) wheel and castor normal
-//! forces with the 30 N line. Every panel marks the squat start (dashed vertical line) and
-//! shades the push intervals.
+//! forces with the 30 N line. Every panel marks the squat start (dashed vertical line) and the
+//! later motions' starts (grey dashes) and shades the push intervals.
 //!
 //! Text is rendered with `ab_glyph` from DejaVu Sans, embedded from `launch/fonts/` at compile
 //! time, so neither fontconfig nor freetype is needed.
@@ -311,6 +311,18 @@ where
         .map(|p| (p.start_s, p.end_s))
         .collect();
     let squat = summary.squat_start_s;
+    // The later motions' starts (the first one is the squat start).
+    let later: Vec<f64> = summary
+        .motions
+        .iter()
+        .skip(1)
+        .map(|m| {
+            m.started_at_s
+                .or(m.requested_at_s)
+                .unwrap_or(m.commanded_at_s)
+        })
+        .filter(|t| t_range.contains(t))
+        .collect();
     let n = panels.len();
     for (k, (panel, area)) in panels.iter().zip(&areas).enumerate() {
         let last = k + 1 == n;
@@ -421,6 +433,22 @@ where
                 }
             }
             legend.push(((*label).into(), Swatch::Line(*color)));
+        }
+        for &t in &later {
+            chart
+                .draw_series(std::iter::once(DashedPathElement::new(
+                    vec![(t, y0), (t, y1)],
+                    4,
+                    6,
+                    BLACK.mix(0.5).stroke_width(2),
+                )))
+                .map_err(err)?;
+        }
+        if !later.is_empty() {
+            legend.push((
+                "later motion start".into(),
+                Swatch::Dashed(RGBColor(128, 128, 128)),
+            ));
         }
         if let Some(t) = squat {
             chart

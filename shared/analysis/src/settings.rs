@@ -22,6 +22,11 @@ pub struct AnalysisSettings {
     /// Length of the window after the squat start in which the early ZMP swing
     /// ([`crate::Summary::max_abs_zmp_com_x_start_m`]) is measured. Default 0.5 s.
     pub start_window_s: f64,
+    /// The ZMP is not judged while a push acts and for this long after it ends. Default
+    /// 0.01 s: the estimated ZMP comes from filtered accelerations (the estimator's 100 Hz
+    /// first-order filter, time constant 1.6 ms) that still carry the force step for a few
+    /// ticks after the push switches off.
+    pub push_zmp_settle_s: f64,
 }
 
 impl Default for AnalysisSettings {
@@ -32,12 +37,14 @@ impl Default for AnalysisSettings {
             max_torso_tilt_rad: 0.8,
             reach_tolerance_m: 0.01,
             start_window_s: 0.5,
+            push_zmp_settle_s: 0.01,
         }
     }
 }
 
 impl AnalysisSettings {
-    /// Checks every field (finite; `settle_s >= 0`, the others `> 0`).
+    /// Checks every field (finite; `settle_s` and `push_zmp_settle_s` `>= 0`, the others
+    /// `> 0`).
     pub fn validate(&self) -> Result<(), AnalysisError> {
         let check = |field: &'static str, value: f64, allow_zero: bool| {
             // Written so that NaN fails.
@@ -61,6 +68,7 @@ impl AnalysisSettings {
         check("max_torso_tilt_rad", self.max_torso_tilt_rad, false)?;
         check("reach_tolerance_m", self.reach_tolerance_m, false)?;
         check("start_window_s", self.start_window_s, false)?;
+        check("push_zmp_settle_s", self.push_zmp_settle_s, true)?;
         Ok(())
     }
 }

@@ -113,7 +113,8 @@ pub struct MotionSummary {
     /// First controller tick tracking it (mode `track-to` or `track-com`), s: the motion's
     /// start.
     pub started_at_s: Option<f64>,
-    /// End of the window: the next motion's start, or `None` for the end of the recording.
+    /// End of the window: the next motion's start or the start of a push before it, whichever
+    /// comes first; `None` for the end of the recording.
     pub window_end_s: Option<f64>,
     /// Horizon of the plan that answered it (s).
     pub plan_duration_s: Option<f64>,
@@ -195,19 +196,24 @@ pub struct Summary {
     pub reach_tolerance_m: f64,
     /// The start window used for [`Self::max_abs_zmp_com_x_start_m`] (s).
     pub start_window_s: f64,
-    /// Largest `|ZMP x − COM x|` over the run, ticks with a defined ZMP (m).
+    /// Largest `|ZMP x − COM x|` over the run, ticks with a defined ZMP and no push acting (m).
     pub max_abs_zmp_com_x_m: Extremum,
     /// Largest `|ZMP x − COM x|` in the start window after the squat start (m).
     pub max_abs_zmp_com_x_start_m: Option<Extremum>,
-    /// Smallest distance of the ZMP to the ends of the support segment (m; negative when
-    /// outside).
+    /// Smallest distance of the ZMP to the ends of the support segment, no push acting (m;
+    /// negative when outside).
     pub min_support_margin_m: Extremum,
-    /// Valid estimates with the ZMP outside the support segment (undefined ones included).
+    /// Valid estimates (no push acting) with the ZMP outside the support segment (undefined
+    /// ones included).
     pub zmp_outside_ticks: usize,
     /// Valid estimates whose ZMP is undefined (NaN: no vertical ground reaction, free fall).
     pub zmp_undefined_ticks: usize,
     /// Valid estimates judged.
     pub estimate_ticks: usize,
+    /// Valid estimates left out of the ZMP metrics because a push was acting, or had ended
+    /// less than `push_zmp_settle_s` before (the estimated ZMP ignores the external force, so
+    /// it is not the centre of pressure then).
+    pub zmp_push_ticks_excluded: usize,
     /// Smallest measured wheel normal force (N).
     pub min_wheel_normal_force_n: Extremum,
     /// Smallest measured castor normal force (N).
@@ -440,8 +446,16 @@ pub fn summarize(
     };
     let hip_height_final_m = ticks.last().map_or(hip_height_start_m, |k| k.hip[1]);
 
+    // Pushes physics applied, as runs of ticks and as [start, end) times.
+    let runs = push_runs(sensor);
+    let intervals: Vec<(f64, f64)> = runs
+        .iter()
+        .map(|&(a, b)| (ticks[a].t, push_end(&ticks, b)))
+        .collect();
+
     // Motions and their windows.
-    let motions = motion_summaries(&mut kin, view, &ticks, settings)?;
+    let push_starts: Vec<f64> = intervals.iter().map(|&(a, _)| a).collect();
+    let motions = motion_summaries(&mut kin, view, &ticks, &push_starts, settings)?;
     let squat_start_s = motions.first().map(|m| {
         m.started_at_s
             .or(m.requested_at_s)
@@ -449,12 +463,12 @@ pub fn summarize(
     });
 
     // Estimate pass: ZMP against COM and the support segment.
-    let zmp = zmp_metrics(view, judge_from, squat_start_s, settings)?;
+    let zmp = zmp_metrics(view, judge_from, squat_start_s, &intervals, settings)?;
 
     // Controller status: tracking errors, solve times, fallbacks.
     let ctl = controller_metrics(view.controller_status)?;
 
-    let pushes = push_summaries(sensor, &ticks, &motions, judge_from, settings);
+    let pushes = push_summaries(sensor, &ticks, &runs, &motions, judge_from, settings);
 
     let tipped = first_tip.is_some();
     let head = motions.first();
@@ -480,6 +494,7 @@ pub fn summarize(
         zmp_outside_ticks: zmp.outside,
         zmp_undefined_ticks: zmp.undefined,
         estimate_ticks: zmp.judged,
+        zmp_push_ticks_excluded: zmp.excluded,
         min_wheel_normal_force_n: min_wheel,
         min_castor_normal_force_n: min_castor,
         max_torso_tilt_rad: max_tilt,
@@ -546,6 +561,7 @@ struct ZmpMetrics {
     min_margin: Extremum,
     outside: usize,
     undefined: usize,
+    excluded: usize,
     judged: usize,
 }
 
@@ -553,14 +569,24 @@ fn zmp_metrics(
     view: &RecordingView<'_>,
     judge_from: f64,
     squat_start_s: Option<f64>,
+    pushes: &[(f64, f64)],
     settings: &AnalysisSettings,
 ) -> Result<ZmpMetrics, AnalysisError> {
     const T: &str = "estimate";
     let (mut max_offset, mut max_offset_start, mut min_margin) = (None, None, None);
-    let (mut outside, mut judged, mut undefined) = (0, 0, 0);
+    let (mut outside, mut judged, mut undefined, mut excluded) = (0, 0, 0, 0);
     for (i, e) in view.estimate.iter().enumerate() {
         let t = secs(e.header.sim_time_ns);
         if e.flags & estimate_flags::VALID == 0 || t < judge_from {
+            continue;
+        }
+        // While a push acts (and shortly after), the estimated ZMP (from accelerations, blind
+        // to the external force) is not the centre of pressure: not judged.
+        if pushes
+            .iter()
+            .any(|&(a, b)| t >= a && t < b + settings.push_zmp_settle_s)
+        {
+            excluded += 1;
             continue;
         }
         let com_x = finite(T, i, || "com[0]".into(), e.com[0])?;
@@ -600,6 +626,7 @@ fn zmp_metrics(
         min_margin,
         outside,
         undefined,
+        excluded,
         judged,
     })
 }
@@ -667,6 +694,7 @@ fn motion_summaries(
     kin: &mut HipKinematics<'_>,
     view: &RecordingView<'_>,
     ticks: &[Tick],
+    push_starts: &[f64],
     settings: &AnalysisSettings,
 ) -> Result<Vec<MotionSummary>, AnalysisError> {
     // Decode and order by the time asked for.
@@ -715,7 +743,14 @@ fn motion_summaries(
         motions.iter().zip(&requests).enumerate()
     {
         let start = starts[n];
-        let window_end = starts.get(n + 1).copied();
+        // Up to the next motion, or to a push that comes first (the push's effect is judged
+        // in its own summary).
+        let next = starts.get(n + 1).copied();
+        let push = push_starts
+            .iter()
+            .copied()
+            .find(|&p| p > start && next.is_none_or(|e| p < e));
+        let window_end = push.or(next);
         let in_window = |t: f64| t >= start && window_end.is_none_or(|e| t < e);
         let request = request.map(|k| &view.plan_request[k]);
         let plan = request.and_then(|r| {
@@ -786,14 +821,9 @@ fn motion_summaries(
     Ok(out)
 }
 
-fn push_summaries(
-    sensor: &[SensorSample],
-    ticks: &[Tick],
-    motions: &[MotionSummary],
-    judge_from: f64,
-    settings: &AnalysisSettings,
-) -> Vec<PushSummary> {
-    // Runs of active ticks: (first index, one past the last).
+/// Runs of ticks with a push applied: `(first index, one past the last)`. A new request id
+/// without an inactive tick between starts a new run.
+fn push_runs(sensor: &[SensorSample]) -> Vec<(usize, usize)> {
     let mut runs = Vec::new();
     let mut open: Option<usize> = None;
     for (i, s) in sensor.iter().enumerate() {
@@ -815,15 +845,39 @@ fn push_summaries(
     if let Some(a) = open {
         runs.push((a, sensor.len()));
     }
-    let nominal_dt = if ticks.len() >= 2 {
+    runs
+}
+
+/// Mean tick period of the recording (s; 0 with fewer than two ticks).
+fn nominal_dt(ticks: &[Tick]) -> f64 {
+    if ticks.len() >= 2 {
         (ticks[ticks.len() - 1].t - ticks[0].t) / (ticks.len() - 1) as f64
     } else {
         0.0
-    };
+    }
+}
+
+/// End time of a push run ending before tick `b`: tick `b`'s time, or one period after the
+/// last tick.
+fn push_end(ticks: &[Tick], b: usize) -> f64 {
+    ticks
+        .get(b)
+        .map_or_else(|| ticks[b - 1].t + nominal_dt(ticks), |k| k.t)
+}
+
+fn push_summaries(
+    sensor: &[SensorSample],
+    ticks: &[Tick],
+    runs: &[(usize, usize)],
+    motions: &[MotionSummary],
+    judge_from: f64,
+    settings: &AnalysisSettings,
+) -> Vec<PushSummary> {
+    let nominal_dt = nominal_dt(ticks);
     let mut out = Vec::with_capacity(runs.len());
     for (n, &(a, b)) in runs.iter().enumerate() {
         let start_s = ticks[a].t;
-        let end_s = ticks.get(b).map_or(ticks[b - 1].t + nominal_dt, |k| k.t);
+        let end_s = push_end(ticks, b);
         let mut peak = [0.0_f64; 2];
         let mut impulse = [0.0; 2];
         for i in a..b {

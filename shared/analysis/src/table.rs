@@ -237,7 +237,8 @@ pub fn comparison(experiments: &[Experiment]) -> Vec<String> {
         .filter(|e| e.summary.zmp_outside_ticks > 0)
         .map(|e| {
             let s = &e.summary;
-            let mut t = format!("{} ({} ticks", e.name, s.zmp_outside_ticks);
+            let n = s.zmp_outside_ticks;
+            let mut t = format!("{} ({n} tick{}", e.name, if n == 1 { "" } else { "s" });
             if s.min_support_margin_m.value < 0.0 {
                 let _ = write!(
                     t,
@@ -290,7 +291,15 @@ pub fn comparison(experiments: &[Experiment]) -> Vec<String> {
                 .map(|p| p.posture_return_error_rad)
                 .fold(0.0, f64::max);
             if e.summary.pushes.iter().all(|p| p.survived) {
-                ok.push(format!("{} (posture back within {:.3} rad)", e.name, worst));
+                let later = if e.summary.success {
+                    ""
+                } else {
+                    "; the run failed later"
+                };
+                ok.push(format!(
+                    "{} (posture back within {worst:.3} rad{later})",
+                    e.name
+                ));
             } else {
                 lost.push(e.name.clone());
             }

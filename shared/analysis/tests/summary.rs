@@ -227,6 +227,34 @@ fn two_motions_split_the_run_into_windows() {
 }
 
 #[test]
+fn a_push_ends_the_motion_window() {
+    let model = aerobot();
+    let mut run = Run::still(&model, 4000);
+    run.stand_up(500, 500, 0.10, 0.0);
+    // Pushed at 2.0 s, the base sinks 5 cm and stays: the stand-up's numbers end at the push.
+    run.push(2000, 2100, 300.0, 1);
+    for s in &mut run.sensor[2000..] {
+        s.q[aerobot_model::aerobot::BASE_Z] -= 0.05;
+    }
+    let s = summary(&run);
+    let m = &s.motions[0];
+    assert_eq!(m.window_end_s, Some(2.0));
+    assert!(close(
+        m.height_change_m.unwrap(),
+        0.10 - 0.10 / 500.0,
+        1e-12
+    ));
+    let t = m.time_to_height_s.unwrap();
+    assert!(close(t, 0.950 - 0.501, 1.5e-3), "{t}");
+    assert!(close(
+        s.hip_height_final_m - s.hip_height_start_m,
+        0.05,
+        1e-12
+    ));
+    assert_eq!(s.pushes.len(), 1);
+}
+
+#[test]
 fn base_pitch_or_torso_past_their_bounds_is_a_tip() {
     let model = aerobot();
     let mut run = Run::still(&model, 2000);
@@ -275,6 +303,21 @@ fn a_push_is_found_with_its_impulse_and_survival() {
     let p = &s.pushes[0];
     assert!(!p.survived && !s.success);
     assert!(close(p.posture_return_error_rad, 0.05, 1e-12));
+
+    // While the push acts, the ZMP is not judged (the estimate ignores the external force).
+    let mut run = Run::still(&model, 4000);
+    run.push(2000, 2200, 300.0, 3);
+    for e in &mut run.estimate[2000..2200] {
+        e.zmp_x = -0.9;
+    }
+    // 10 ms after it: still settling, not judged; at 2.21 s judged again.
+    run.estimate[2205].zmp_x = 0.5;
+    run.estimate[2210].zmp_x = -0.05;
+    let s = summary(&run);
+    assert_eq!(s.zmp_push_ticks_excluded, 210);
+    assert_eq!(s.zmp_outside_ticks, 0);
+    assert!(close(s.max_abs_zmp_com_x_m.value, 0.05, 1e-12));
+    assert!(close(s.max_abs_zmp_com_x_m.t_s, 2.21, 1e-12));
 
     // Two pushes back to back with different ids are two pushes.
     let mut run = Run::still(&model, 4000);
