@@ -21,7 +21,7 @@ pub enum AnalysisError {
         topic: &'static str,
         /// 0-based index of the sample within its topic.
         index: usize,
-        /// Field, e.g. "q[6]".
+        /// Field, e.g. `q[6]`.
         field: String,
         /// The value.
         value: f64,
