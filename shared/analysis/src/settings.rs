@@ -13,8 +13,11 @@ pub struct AnalysisSettings {
     /// The robot has tipped when `|base_pitch|` exceeds this. Default 1.2 rad (69°): the shank
     /// sits at about 0.5 rad and stands near 0; beyond 1.2 rad it is falling.
     pub max_base_pitch_rad: f64,
-    /// The robot has tipped when the torso's tilt from vertical exceeds this. Default 0.8 rad
-    /// (46°), well past any posture the planner asks for (it keeps the torso upright).
+    /// The robot has tipped when the torso's tilt from vertical exceeds this. Default 1.4 rad
+    /// (80°): the upper body is then lying almost flat, a fall even with both contacts held.
+    /// A smaller lean is a posture, not a tip — the paper's TSID (COM tasks only) leans the
+    /// torso back by up to ~60° on the fast descent while the robot stays on both contacts;
+    /// the table reports the tilt in its own column.
     pub max_torso_tilt_rad: f64,
     /// A motion has reached its height once the hip stays within this of the motion's final
     /// hip height. Default 0.01 m.
@@ -34,7 +37,7 @@ impl Default for AnalysisSettings {
         AnalysisSettings {
             settle_s: 0.005,
             max_base_pitch_rad: 1.2,
-            max_torso_tilt_rad: 0.8,
+            max_torso_tilt_rad: 1.4,
             reach_tolerance_m: 0.01,
             start_window_s: 0.5,
             push_zmp_settle_s: 0.01,
