@@ -13,6 +13,37 @@ use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_
 use aerobot_planner::to::{ToRequest, ToSettings, plan_trajectory};
 use aerobot_sim::{SimConfig, Simulator};
 
+/// Where `cargo test --release` put this test's executable's sibling binaries (the release
+/// binaries of every workspace package, built before the tests run).
+pub fn bin_dir() -> std::path::PathBuf {
+    let exe = std::env::current_exe().expect("test executable");
+    exe.parent()
+        .and_then(|d| d.parent())
+        .expect("target dir")
+        .to_path_buf()
+}
+
+/// The repository root (scenarios and the URDF are named relative to it).
+pub fn repo_root() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The standing pose the planner aims at from `sit` (the tallest final pose).
+pub fn standing_pose(
+    model: &Model,
+    contacts: &ContactModel,
+    sit: &[f64; NQ],
+) -> aerobot_planner::final_pose::FinalPose {
+    optimise_final_pose(
+        model,
+        contacts,
+        sit,
+        PoseTarget::Tallest,
+        &FinalPoseSettings::default(),
+    )
+    .expect("final pose")
+}
+
 /// The shipped model.
 pub fn aerobot() -> (Model, ContactModel, [f64; NQ]) {
     let xml = include_str!("../../launch/aerobot.urdf");
@@ -79,14 +110,7 @@ pub fn closed_loop(method: Method, sit_at: f64, duration: f64) -> (Vec<Tick>, Ta
     let mut sup = Supervisor::new(&model, &contacts, &sit, SupervisorSettings::default())
         .expect("supervisor");
     let hip_frame = sim.frame_id("torso").expect("torso frame");
-    let stand = optimise_final_pose(
-        &model,
-        &contacts,
-        &sit,
-        PoseTarget::Tallest,
-        &FinalPoseSettings::default(),
-    )
-    .expect("final pose");
+    let stand = standing_pose(&model, &contacts, &sit);
     let mut com_solver = ComProfileSolver::new(ComProfileConfig::default()).expect("com solver");
     let mut data = Data::new(&model);
     let mut tau = [0.0; 6];

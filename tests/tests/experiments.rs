@@ -12,22 +12,9 @@
 //! Needs the release binaries next to this test's executable (`cargo test --workspace
 //! --release` builds every package's binaries first).
 use aerobot_model::{Data, center_of_mass_position, forward_kinematics};
-use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
 use aerobot_recorder::{Recording, read_recording};
-use std::path::PathBuf;
+use aerobot_tests::{bin_dir, repo_root as repo, standing_pose};
 use std::process::Command;
-
-fn bin_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable");
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .to_path_buf()
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 /// Runs `launch/scenarios/<name>.toml` into a fresh folder; returns the recording.
 fn run(name: &str, tag: &str) -> Recording {
@@ -85,14 +72,7 @@ impl Heights {
 /// The standing pose the planner aims at from sitting: (hip height, COM height).
 fn standing_targets() -> (f64, f64) {
     let (model, contacts, sit) = aerobot_tests::aerobot();
-    let stand = optimise_final_pose(
-        &model,
-        &contacts,
-        &sit,
-        PoseTarget::Tallest,
-        &FinalPoseSettings::default(),
-    )
-    .expect("final pose");
+    let stand = standing_pose(&model, &contacts, &sit);
     let com = center_of_mass_position(&model, &mut Data::new(&model), &stand.q).y;
     (stand.hip_height, com)
 }

@@ -5,20 +5,8 @@
 //! Needs the release binaries next to this test's executable (`cargo test --workspace
 //! --release` builds every package's binaries first).
 use aerobot_recorder::read_recording;
-use std::path::PathBuf;
+use aerobot_tests::{bin_dir, repo_root as repo};
 use std::process::Command;
-
-fn bin_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable");
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .to_path_buf()
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 #[test]
 fn hold_with_a_push_records_every_tick_and_returns_to_the_pose() {

@@ -18,18 +18,17 @@ use aerobot_control::solvers::ClarabelSolver;
 use aerobot_control::tsid::controller::TsidController;
 use aerobot_control::tsid::formulation::{TsidReference, TsidSettings, dims};
 use aerobot_control::tsid::tasks::ComReference;
-use aerobot_model::aerobot::{NQ, NU, sitting_pose};
-use aerobot_model::{
-    ContactModel, Data, LoadOptions, Model, center_of_mass_position, compute_all_terms,
-    model_from_str,
-};
-use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
-use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
-use aerobot_planner::to::{JointPlan, ToRequest, ToSettings, plan_trajectory};
+use aerobot_model::aerobot::{NQ, NU};
+use aerobot_model::{ContactModel, Data, Model, compute_all_terms};
+use aerobot_planner::com_profile::ComProfileKind;
+use aerobot_planner::to::JointPlan;
 use criterion::Criterion;
 use nalgebra::{SMatrix, SVector};
 use std::hint::black_box;
 use std::time::Instant;
+
+#[path = "../tests/fixture/mod.rs"]
+mod fixture;
 
 struct Case {
     name: &'static str,
@@ -48,34 +47,14 @@ struct Setup {
 }
 
 fn setup() -> Setup {
-    let xml = include_str!("../../../launch/aerobot.urdf");
-    let model = model_from_str(xml, "launch/aerobot.urdf", &LoadOptions::default()).unwrap();
-    let contacts = ContactModel::aerobot(&model).unwrap();
-    let mut data = Data::new(&model);
-    let q0 = sitting_pose(&model, &contacts, &mut data).unwrap();
-    let stand = optimise_final_pose(
-        &model,
-        &contacts,
-        &q0,
-        PoseTarget::Tallest,
-        &FinalPoseSettings::default(),
-    )
-    .unwrap();
-    let req = ToRequest {
+    let fixture::Motion {
+        model,
+        contacts,
         q0,
-        v0: [0.0; NQ],
-        a0: [0.0; NQ],
-        qn: stand.q,
-    };
-    let plan = plan_trajectory(&model, &contacts, &req, &ToSettings::default())
-        .unwrap()
-        .plan;
-    let c0 = center_of_mass_position(&model, &mut data, &q0);
-    let c1 = center_of_mass_position(&model, &mut data, &stand.q);
-    let profile = ComProfileSolver::new(ComProfileConfig::default())
-        .unwrap()
-        .solve(ComProfileKind::Slow, c0.x, c0.y, c1.y)
-        .unwrap();
+        plan,
+        profile,
+        ..
+    } = fixture::sit_to_stand(ComProfileKind::Slow);
     // Mid-motion: the plan's desired state half-way, as the state the controllers see.
     let mut joint = JointController::new(&model, &contacts, &q0, PdGains::PAPER).unwrap();
     joint.start_plan(&plan);

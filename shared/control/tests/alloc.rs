@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 
 mod common;
+mod fixture;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -215,40 +216,17 @@ fn controller_ticks_allocate_nothing() {
     use aerobot_control::inverse_dynamics::PdGains;
     use aerobot_control::joint_control::JointController;
     use aerobot_control::supervisor::{Mode, Supervisor, SupervisorSettings};
-    use aerobot_model::aerobot::{NQ, sitting_pose};
-    use aerobot_model::{ContactModel, Data, LoadOptions, center_of_mass_position, model_from_str};
-    use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
-    use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
-    use aerobot_planner::to::{ToRequest, ToSettings, plan_trajectory};
+    use aerobot_model::aerobot::NQ;
+    use aerobot_planner::com_profile::ComProfileKind;
 
-    let xml = include_str!("../../../launch/aerobot.urdf");
-    let model = model_from_str(xml, "launch/aerobot.urdf", &LoadOptions::default()).unwrap();
-    let contacts = ContactModel::aerobot(&model).unwrap();
-    let mut data = Data::new(&model);
-    let q0 = sitting_pose(&model, &contacts, &mut data).unwrap();
-    let stand = optimise_final_pose(
-        &model,
-        &contacts,
-        &q0,
-        PoseTarget::Tallest,
-        &FinalPoseSettings::default(),
-    )
-    .unwrap();
-    let req = ToRequest {
+    let fixture::Motion {
+        model,
+        contacts,
         q0,
-        v0: [0.0; NQ],
-        a0: [0.0; NQ],
-        qn: stand.q,
-    };
-    let plan = plan_trajectory(&model, &contacts, &req, &ToSettings::default())
-        .unwrap()
-        .plan;
-    let c0 = center_of_mass_position(&model, &mut data, &q0);
-    let c1 = center_of_mass_position(&model, &mut data, &stand.q);
-    let profile = ComProfileSolver::new(ComProfileConfig::default())
-        .unwrap()
-        .solve(ComProfileKind::Fast, c0.x, c0.y, c1.y)
-        .unwrap();
+        stand,
+        plan,
+        profile,
+    } = fixture::sit_to_stand(ComProfileKind::Fast);
     // The states the controller sees: the plan's own, sampled at 1 kHz (built up front).
     let mut reference = JointController::new(&model, &contacts, &q0, PdGains::PAPER).unwrap();
     reference.start_plan(&plan);
@@ -282,12 +260,12 @@ fn controller_ticks_allocate_nothing() {
         tick(&mut sup, t, q, v);
         t += 1e-3;
     }
-    sup.start_com_profile(profile, q0, stand.q, true, t);
+    sup.start_com_profile(profile, q0, stand, true, t);
     for (q, v) in &states {
         tick(&mut sup, t, q, v);
         t += 1e-3;
     }
-    sup.start_com_profile(profile, q0, stand.q, false, t);
+    sup.start_com_profile(profile, q0, stand, false, t);
     for (q, v) in &states {
         tick(&mut sup, t, q, v);
         t += 1e-3;
