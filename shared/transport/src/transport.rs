@@ -168,6 +168,7 @@ impl Transport {
             startup_cleanup: CleanupReport::default(),
         };
         transport.startup_cleanup = transport.cleanup_stale();
+        crate::watch::restrict_instance_segment(transport.node.config());
         tracing::debug!(
             node = %cfg.node_name,
             root = %transport.node.config().global.root_path(),

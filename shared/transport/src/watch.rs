@@ -38,36 +38,37 @@ pub enum InstanceError {
 impl Transport {
     /// For each of `names`, whether a live node of that name exists on this instance (this
     /// process's own node included). A node of a process killed with SIGKILL is reported not
-    /// alive at once (its monitor lock is gone), before anyone cleans it up.
+    /// alive once the kernel has torn the process down (its monitor lock is gone).
     pub fn peers_alive<const N: usize>(
         &self,
         names: &[&str; N],
     ) -> Result<[bool; N], NodeListError> {
         Ok(self
             .peers_liveness(names)?
-            .map(|l| l == Some(crate::NodeLiveness::Alive)))
+            .map(|l| matches!(l, Some((crate::NodeLiveness::Alive, _)))))
     }
 
-    /// For each of `names`: `Some(Alive)` if a live node of that name exists, else
-    /// `Some(Dead)` if a dead one does (its process was killed and nobody has cleaned it up
-    /// yet), else `None` (no such node: never started, exited cleanly, or already cleaned up).
+    /// For each of `names`: `Some((Alive, node id))` if a live node of that name exists, else
+    /// `Some((Dead, id))` if a dead one does (its process was killed and nobody has cleaned it
+    /// up yet), else `None` (no such node: never started, exited cleanly, or already cleaned
+    /// up).
     pub fn peers_liveness<const N: usize>(
         &self,
         names: &[&str; N],
-    ) -> Result<[Option<crate::NodeLiveness>; N], NodeListError> {
+    ) -> Result<[Option<(crate::NodeLiveness, u128)>; N], NodeListError> {
         use crate::NodeLiveness::{Alive, Dead};
         let mut out = [None; N];
         Node::<ipc::Service>::list(self.iceoryx_config(), |state| {
-            let (details, liveness) = match &state {
-                NodeState::Alive(view) => (view.details().as_ref(), Alive),
-                NodeState::Dead(view) => (view.details().as_ref(), Dead),
-                _ => (None, Dead),
+            let (details, liveness, id) = match &state {
+                NodeState::Alive(view) => (view.details().as_ref(), Alive, view.id().value()),
+                NodeState::Dead(view) => (view.details().as_ref(), Dead, view.id().value()),
+                _ => (None, Dead, 0),
             };
             if let Some(details) = details {
                 let name = details.name().as_str();
                 for (slot, want) in out.iter_mut().zip(names.iter()) {
-                    if name == *want && *slot != Some(Alive) {
-                        *slot = Some(liveness);
+                    if name == *want && !matches!(slot, Some((Alive, _))) {
+                        *slot = Some((liveness, id));
                     }
                 }
             }
@@ -102,7 +103,7 @@ impl Transport {
 pub enum PeerStatus {
     /// Never seen alive yet (still starting, or not part of this run).
     NotSeen,
-    /// Alive at the last check.
+    /// Alive at the last check, the same process as before.
     Alive,
     /// Seen alive before; now its node is dead: the process was killed (SIGKILL) or crashed
     /// without unwinding.
@@ -110,21 +111,29 @@ pub enum PeerStatus {
     /// Seen alive before; now its node is gone: the process exited and removed it (or a
     /// dead node was already cleaned up by someone).
     Left,
+    /// A node of that name is alive, but not the one seen before: the process died and was
+    /// restarted between two checks (reported once; `Alive` again at the next check).
+    Replaced,
 }
 
 impl PeerStatus {
-    /// `Dead` or `Left`.
+    /// `Dead`, `Left` or `Replaced`: the process seen before is no longer there.
     pub fn is_gone(self) -> bool {
-        matches!(self, PeerStatus::Dead | PeerStatus::Left)
+        matches!(
+            self,
+            PeerStatus::Dead | PeerStatus::Left | PeerStatus::Replaced
+        )
     }
 }
 
 /// Follows the liveness of `N` named peers (e.g. `["estimator", "controller"]`), checking the
-/// node registry at most once per `period`.
+/// node registry at most once per `period`. Peers are told apart by iceoryx2 node id, so a
+/// peer killed and restarted between two checks is still noticed ([`PeerStatus::Replaced`]).
 #[derive(Debug, Clone)]
 pub struct PeerWatch<const N: usize> {
     names: [&'static str; N],
     status: [PeerStatus; N],
+    ids: [Option<u128>; N],
     period: Duration,
     last: Option<Instant>,
 }
@@ -135,6 +144,7 @@ impl<const N: usize> PeerWatch<N> {
         PeerWatch {
             names,
             status: [PeerStatus::NotSeen; N],
+            ids: [None; N],
             period,
             last: None,
         }
@@ -167,11 +177,31 @@ impl<const N: usize> PeerWatch<N> {
             self.last = Some(now);
             use crate::NodeLiveness::{Alive, Dead};
             let liveness = transport.peers_liveness(&self.names)?;
-            for (s, l) in self.status.iter_mut().zip(liveness) {
+            for ((s, known), l) in self
+                .status
+                .iter_mut()
+                .zip(self.ids.iter_mut())
+                .zip(liveness)
+            {
                 *s = match (*s, l) {
-                    (_, Some(Alive)) => PeerStatus::Alive,
+                    (PeerStatus::NotSeen, Some((Alive, id))) => {
+                        *known = Some(id);
+                        PeerStatus::Alive
+                    }
                     (PeerStatus::NotSeen, _) => PeerStatus::NotSeen,
-                    (_, Some(Dead)) => PeerStatus::Dead,
+                    (previous, Some((Alive, id))) => {
+                        let same = *known == Some(id);
+                        *known = Some(id);
+                        match previous {
+                            // Reported as gone already: this is the replacement, alive.
+                            PeerStatus::Dead | PeerStatus::Left | PeerStatus::Replaced => {
+                                PeerStatus::Alive
+                            }
+                            _ if same => PeerStatus::Alive,
+                            _ => PeerStatus::Replaced,
+                        }
+                    }
+                    (_, Some((Dead, _))) => PeerStatus::Dead,
                     // Dead stays dead once seen, even after someone cleaned the node up.
                     (PeerStatus::Dead, _) => PeerStatus::Dead,
                     (_, _) => PeerStatus::Left,
@@ -186,6 +216,40 @@ impl<const N: usize> PeerWatch<N> {
     pub fn forget(&mut self, index: usize) {
         if let Some(s) = self.status.get_mut(index) {
             *s = PeerStatus::NotSeen;
+        }
+        if let Some(id) = self.ids.get_mut(index) {
+            *id = None;
+        }
+    }
+}
+
+/// iceoryx2 0.10 creates the instance's persistent node counter
+/// (`/dev/shm/<prefix>…_node.<version>.global_mgmt`) readable and writable by everybody
+/// (0666), unlike every other resource (0600/0400 files, 0755 directories). The Aerobot
+/// processes all run as one user, so [`Transport::open`] narrows it to the owner (0600). A
+/// failure (e.g. the segment belongs to another user) is logged, not fatal.
+pub(crate) fn restrict_instance_segment(config: &iceoryx2::config::Config) {
+    use std::os::unix::fs::PermissionsExt;
+    let prefix = config.global.prefix.to_string();
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let name = name.to_string_lossy();
+        if !(name.starts_with(&prefix) && name.ends_with("global_mgmt")) {
+            continue;
+        }
+        let path = e.path();
+        match std::fs::metadata(&path) {
+            Ok(m) if m.permissions().mode() & 0o077 != 0 => {
+                if let Err(err) =
+                    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600))
+                {
+                    tracing::warn!(file = %path.display(), "cannot make the node counter owner-only: {err}");
+                }
+            }
+            _ => {}
         }
     }
 }
