@@ -119,6 +119,32 @@ fn ticks_do_not_allocate() {
 }
 
 #[test]
+fn safe_mode_ticks_do_not_allocate() {
+    let (_, tau) = sitting();
+    let mut core = core();
+    for k in 0..50u64 {
+        core.sensor_sample();
+        core.sample_published();
+        core.offer_command(&command(k + 1, k + 1, tau)).unwrap();
+        core.step().unwrap();
+    }
+    let before = allocations();
+    // The commands stop: hold, brake ramp, brake; then they return.
+    for _ in 0..200 {
+        let s = core.sensor_sample();
+        core.sample_published();
+        std::hint::black_box(s);
+        core.step().unwrap();
+    }
+    assert!(core.in_safe_mode());
+    let seq = core.seq();
+    core.offer_command(&command(seq, seq, tau)).unwrap();
+    core.step().unwrap();
+    assert!(!core.in_safe_mode());
+    assert_eq!(allocations() - before, 0, "safe mode allocated");
+}
+
+#[test]
 fn sample_bookkeeping_follows_the_protocol() {
     let (q0, tau) = sitting();
     let mut core = core();
