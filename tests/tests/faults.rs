@@ -5,9 +5,9 @@
 //! permissions of the run's iceoryx2 files. After every run no file of the run may remain.
 //!
 //! Each case prints one row of the table in docs/FAULTS.md (`cargo test --release -p
-//! aerobot-tests --test faults -- --nocapture`). The stack runs are serialised (one at a time:
-//! the machine has 2 cores, and the wall-clock-paced outage and the 50 ms detection bound
-//! should not depend on another run's load).
+//! aerobot-tests --test faults -- --nocapture`). The tests are serialised (one process set at
+//! a time: the machine has 2 cores, and the wall-clock-paced outage and the 50 ms detection
+//! bound should not depend on another run's load).
 //!
 //! Needs the release binaries next to this test's executable.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may unwrap
@@ -580,6 +580,7 @@ fn finish_instance(prefix: &str) {
 
 #[test]
 fn a_second_instance_of_a_service_is_refused_with_a_clear_error() {
+    let _guard = STACK.lock().unwrap_or_else(|e| e.into_inner());
     let prefix = format!("af2nd{}_", std::process::id());
     let dir = out_dir("second");
     std::fs::create_dir_all(&dir).unwrap();
@@ -612,6 +613,7 @@ fn a_second_instance_of_a_service_is_refused_with_a_clear_error() {
 
 #[test]
 fn a_sample_layout_mismatch_between_processes_is_refused() {
+    let _guard = STACK.lock().unwrap_or_else(|e| e.into_inner());
     use aerobot_msgs::{Heartbeat, topics};
     use aerobot_transport::{PubSubQos, Transport, TransportConfig};
     let prefix = format!("aflay{}_", std::process::id());
@@ -646,6 +648,7 @@ fn a_sample_layout_mismatch_between_processes_is_refused() {
 
 #[test]
 fn the_iceoryx2_files_of_a_run_are_owner_only() {
+    let _guard = STACK.lock().unwrap_or_else(|e| e.into_inner());
     let prefix = format!("afperm{}_", std::process::id());
     let dir = out_dir("perm");
     std::fs::create_dir_all(&dir).unwrap();
