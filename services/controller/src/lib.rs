@@ -549,7 +549,15 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
                             silent_ms: last.map_or(0.0, |(_, t)| t.elapsed().as_secs_f64() * 1e3),
                         };
                         match args.on_physics_loss {
-                            OnPhysicsLoss::Exit => break Err(lost),
+                            OnPhysicsLoss::Exit => {
+                                // Report at once (log and a `Stopping` heartbeat the launcher
+                                // sees), then leave.
+                                tracing::error!("{lost}; exiting");
+                                if let Err(e) = heartbeat.beat(sim_ns, ProcessState::Stopping) {
+                                    tracing::warn!("heartbeat not published: {e}");
+                                }
+                                break Err(lost);
+                            }
                             OnPhysicsLoss::Wait => {
                                 tracing::error!("{lost}; waiting for a new physics process");
                                 peers.forget(0);

@@ -330,7 +330,17 @@ pub fn run(args: &Args) -> Result<(), EstimatorError> {
                         silent_ms,
                     };
                     match args.on_physics_loss {
-                        OnPhysicsLoss::Exit => break Err(lost),
+                        OnPhysicsLoss::Exit => {
+                            // Report at once (log and a `Stopping` heartbeat the launcher sees),
+                            // then leave.
+                            tracing::error!("{lost}; exiting");
+                            if let Err(e) =
+                                heartbeat.beat((last_sim_s * 1e9) as u64, ProcessState::Stopping)
+                            {
+                                tracing::warn!("heartbeat not published: {e}");
+                            }
+                            break Err(lost);
+                        }
                         OnPhysicsLoss::Wait => {
                             tracing::error!("{lost}; waiting for a new physics process");
                             physics.forget(0);

@@ -878,22 +878,43 @@ fn run_stack(
             let log = p.log.clone();
             events.log(Some(watch.sim_s()), "died", "physics", &format!("{status}"));
             let died = Instant::now();
-            // Who notices, and how fast.
+            // Who notices, and how fast: the `Stopping` heartbeat each sends when it sees the
+            // physics' node dead, then its exit.
             let mut pending: Vec<&'static str> = ["estimator", "controller"]
                 .into_iter()
                 .filter(|n| set.get(n).is_some())
                 .collect();
+            let mut noticed: Vec<&'static str> = Vec::new();
             while !pending.is_empty() && died.elapsed() < PHYSICS_LOSS_GRACE {
+                while let Ok(Some(hb)) = watch.sub.try_receive() {
+                    let who = match ProcessId::try_from(hb.process) {
+                        Ok(ProcessId::Estimator) => "estimator",
+                        Ok(ProcessId::Controller) => "controller",
+                        _ => continue,
+                    };
+                    if hb.state == u32::from(ProcessState::Stopping) && !noticed.contains(&who) {
+                        noticed.push(who);
+                        events.log(
+                            None,
+                            "noticed physics loss",
+                            who,
+                            &format!(
+                                "reported {:.1} ms after the physics died",
+                                died.elapsed().as_secs_f64() * 1e3
+                            ),
+                        );
+                    }
+                }
                 pending.retain(|name| {
                     let Some(p) = set.get(name) else { return false };
                     match p.child.try_wait() {
                         Ok(Some(st)) => {
                             events.log(
                                 None,
-                                "noticed physics loss",
+                                "exited after physics loss",
                                 name,
                                 &format!(
-                                    "exited {:.1} ms after the physics died, {st}",
+                                    "{:.1} ms after the physics died, {st}",
                                     died.elapsed().as_secs_f64() * 1e3
                                 ),
                             );
