@@ -889,16 +889,13 @@ pub fn plan_trajectory(
     // ended.
     let (x, report) = match solver.solve(&mut problem, &z0) {
         Ok(solution) => (solution.x, solution.report),
-        Err(SqpError::IterationLimit { report } | SqpError::LineSearchFailure { report })
-            if report.constraint_violation <= ACCEPT_VIOLATION
-                && solver.last_iterate().is_some() =>
-        {
-            match solver.last_iterate() {
-                Some(x) => (x.clone(), report),
-                None => unreachable!("checked in the guard"),
-            }
-        }
-        Err(e) => return Err(e.into()),
+        Err(e) => match (&e, solver.last_iterate()) {
+            (
+                SqpError::IterationLimit { report } | SqpError::LineSearchFailure { report },
+                Some(x),
+            ) if report.constraint_violation <= ACCEPT_VIOLATION => (x.clone(), *report),
+            _ => return Err(e.into()),
+        },
     };
     let plan = JointPlan {
         duration: settings.duration(),

@@ -56,3 +56,39 @@ fn sit_to_stand_and_back() {
         assert!(sol.check.max_contact_error < 1e-3);
     }
 }
+
+/// An SQP stopped by its iteration limit at a feasible iterate still gives a plan, when that
+/// plan passes the dense check (what keeps an online re-plan from failing on a slow converger);
+/// its report says it did not converge.
+#[test]
+fn a_feasible_unconverged_iterate_is_a_plan_when_the_dense_check_passes() {
+    use aerobot_planner::sqp::SqpStatus;
+    use aerobot_planner::to::ACCEPT_VIOLATION;
+    let (model, contacts, sit) = aerobot();
+    let stand = optimise_final_pose(
+        &model,
+        &contacts,
+        &sit,
+        PoseTarget::Tallest,
+        &FinalPoseSettings::default(),
+    )
+    .unwrap();
+    let req = ToRequest::at_rest(sit, stand.q);
+    let full = plan_trajectory(&model, &contacts, &req, &ToSettings::default()).unwrap();
+    assert_eq!(full.report.status, SqpStatus::Converged);
+    let n = full.report.iterations;
+    assert!(n >= 2, "converged in {n} iterations");
+    let mut settings = ToSettings::default();
+    settings.sqp.max_iter = n - 1;
+    let sol = plan_trajectory(&model, &contacts, &req, &settings)
+        .expect("the iterate before convergence is feasible and passes the dense check");
+    assert_eq!(sol.report.status, SqpStatus::IterationLimit);
+    assert!(sol.report.constraint_violation <= ACCEPT_VIOLATION);
+    assert!(
+        sol.check
+            .violation(&settings, settings.check_tolerance)
+            .is_none()
+    );
+    // Not the optimum: its objective is no better than the converged plan's.
+    assert!(sol.report.objective >= full.report.objective - 1e-9);
+}

@@ -32,9 +32,9 @@ impl TsidSettings {
     /// both regularisations rather than references to a pose:
     ///
     /// * joint damping, `q̈_j ≈ −10 q̇_j` on the actuated joints except the wheel (the posture
-    ///   task with `K_p = 0`, weight 0.03: the smallest that keeps the fast descent upright in our
-    ///   tests; larger weights make the COM lag its profile). The COM tasks fix 2 of the 6 closed-chain degrees of
-    ///   freedom and the paper's `λ_reg‖q̈‖²` damps accelerations, not velocities, so the other
+    ///   task with `K_p = 0`, weight 0.03: the smallest that keeps the fast descent upright in
+    ///   our tests; larger weights make the COM lag its profile). The COM tasks fix 2 of the 6
+    ///   closed-chain degrees of freedom and the paper's `λ_reg‖q̈‖²` damps accelerations, not velocities, so the other
     ///   four drift at whatever speed they had (the real robot's gearboxes damp them; the
     ///   simulated joints are frictionless). Without it the torso folds to its joint limit on
     ///   the fast descent and the robot tips;
