@@ -14,6 +14,7 @@
 
 use aerobot_msgs::{ControlMode, SensorSample, sensor_status};
 use aerobot_recorder::read_recording;
+use aerobot_tests::{bin_dir, leftovers, repo_root as repo};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -22,44 +23,8 @@ use std::time::{Duration, Instant};
 
 static STACK: Mutex<()> = Mutex::new(());
 
-fn bin_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable");
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .to_path_buf()
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
 fn out_dir(tag: &str) -> PathBuf {
     std::env::temp_dir().join(format!("aerobot-faults-{}-{tag}", std::process::id()))
-}
-
-/// Files of `prefix` in /dev/shm and under the iceoryx2 root.
-fn leftovers(prefix: &str) -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    let mut stack = vec![
-        PathBuf::from("/dev/shm"),
-        PathBuf::from("/tmp/aerobot-iceoryx2"),
-    ];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p.clone());
-            }
-            if e.file_name().to_string_lossy().contains(prefix) {
-                found.push(p);
-            }
-        }
-    }
-    found
 }
 
 /// The phases of the acceptance (plus standing without a push: the `hold` controller keeps the

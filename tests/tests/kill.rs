@@ -7,44 +7,9 @@
 //! aerobot-tests --test kill` after `cargo build --release --workspace --bins`).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may unwrap
 
-use std::path::{Path, PathBuf};
+use aerobot_tests::{bin_dir, leftovers, repo_root as repo};
+use std::path::Path;
 use std::process::Command;
-
-fn bin_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable");
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .to_path_buf()
-}
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// Files of `prefix` in /dev/shm and under the iceoryx2 root.
-fn leftovers(prefix: &str) -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    let mut stack = vec![
-        PathBuf::from("/dev/shm"),
-        PathBuf::from("/tmp/aerobot-iceoryx2"),
-    ];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p.clone());
-            }
-            if e.file_name().to_string_lossy().contains(prefix) {
-                found.push(p);
-            }
-        }
-    }
-    found
-}
 
 fn json_u64(text: &str, key: &str) -> u64 {
     let v: serde_json::Value = serde_json::from_str(text).expect("JSON");
