@@ -16,7 +16,7 @@ pub struct AnalysisSettings {
     /// The robot has tipped when the torso's tilt from vertical exceeds this. Default 1.4 rad
     /// (80°): the upper body is then lying almost flat, a fall even with both contacts held.
     /// A smaller lean is a posture, not a tip — the paper's TSID (COM tasks only) leans the
-    /// torso back by up to ~60° on the fast descent while the robot stays on both contacts;
+    /// torso forward by up to ~60° on the fast descent while the robot stays on both contacts;
     /// the table reports the tilt in its own column.
     pub max_torso_tilt_rad: f64,
     /// A motion has reached its height once the hip stays within this of the motion's final
