@@ -23,13 +23,19 @@ use std::time::{Duration, Instant};
 
 static STACK: Mutex<()> = Mutex::new(());
 
+/// The push of the pushed phase (N, world x): 300 N toward the castor, as in the experiments
+/// (`launch/scenarios/*-push.toml`). A forward push of 300 N tips the standing robot with any
+/// controller — `hold` brakes the wheel — fault or not.
+const PUSH_FX: f64 = -300.0;
+
 fn out_dir(tag: &str) -> PathBuf {
     std::env::temp_dir().join(format!("aerobot-faults-{}-{tag}", std::process::id()))
 }
 
-/// The phases of the acceptance (plus standing without a push: the `hold` controller keeps the
-/// standing robot up against pushes of about 30 N only, so under the 300 N push it
-/// tips over without any fault — see docs/FAULTS.md).
+/// The phases of the acceptance (plus standing without a push). The pushed phase takes the
+/// experiments' 300 N push toward the castor ([`PUSH_FX`]): `hold` (joint PD, wheel braked)
+/// survives it, while a forward 300 N push tips the standing robot without any fault — see
+/// docs/FAULTS.md.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
     /// Sitting in hold, fault at 0.5 s.
@@ -38,7 +44,8 @@ enum Phase {
     StandUp,
     /// Standing (stand-up 0.2–1.1 s, hold from 1.4 s), fault at 2.05 s.
     Standing,
-    /// Standing, 300 N push at the hip 2.0–2.2 s, fault at 2.05 s.
+    /// Standing, 300 N push at the hip 2.0–2.1 s (the experiments' push: toward the castor),
+    /// fault at 2.05 s.
     Pushed,
 }
 
@@ -97,8 +104,9 @@ fn scenario(name: &str, phase: Phase, victim: Option<&str>) -> String {
         Phase::Pushed => {
             // The 300 N push; for the injector case it is the live one, sent at 2.05 s.
             let push_at = if live { at } else { 2.0 };
-            s +=
-                &format!("\n[[push]]\nat = {push_at}\nfx = 300.0\nduration = 0.2\nlive = {live}\n");
+            s += &format!(
+                "\n[[push]]\nat = {push_at}\nfx = {PUSH_FX}\nduration = 0.1\nlive = {live}\n"
+            );
         }
         _ if live => {
             s += &format!("\n[[push]]\nat = {at}\nfx = 20.0\nduration = 0.1\nlive = true\n");
@@ -380,7 +388,11 @@ fn kill_case(victim: &str, phase: Phase, baseline_tips: bool) {
     }
     if victim == "disturb" {
         // The injector died after sending: its push was applied all the same.
-        let f = if phase == Phase::Pushed { 300.0 } else { 20.0 };
+        let f = if phase == Phase::Pushed {
+            PUSH_FX
+        } else {
+            20.0
+        };
         assert!(
             rec.sensor
                 .iter()
@@ -423,9 +435,7 @@ fn kill_all_in(phase: Phase) {
     let rec = read_recording(&run.dir.join("recording.mcap")).unwrap();
     let m = metrics(&rec.sensor, phase.kill_at());
     let tips = !(m.longest_open_s < 0.5 && m.closed_at_end);
-    if phase != Phase::Pushed {
-        assert!(!tips, "baseline {}: {m:?}", phase.name());
-    }
+    assert!(!tips, "baseline {}: {m:?}", phase.name());
     row(
         "(none)",
         phase,
