@@ -23,6 +23,31 @@ pub fn bin_dir() -> std::path::PathBuf {
         .to_path_buf()
 }
 
+/// `aerobot-launch run SCENARIO --out OUT --bin-dir <bin_dir()>`, run from the repository root
+/// (add arguments, stdio, then `status()`/`spawn()`). Panics with a hint when the binaries have
+/// not been built.
+pub fn launch_run(
+    scenario: impl AsRef<std::ffi::OsStr>,
+    out: &std::path::Path,
+) -> std::process::Command {
+    let bins = bin_dir();
+    let launcher = bins.join("aerobot-launch");
+    assert!(
+        launcher.exists(),
+        "{} missing: build the workspace binaries first",
+        launcher.display()
+    );
+    let mut cmd = std::process::Command::new(launcher);
+    cmd.current_dir(repo_root())
+        .arg("run")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .arg("--bin-dir")
+        .arg(bins);
+    cmd
+}
+
 /// The repository root (scenarios and the URDF are named relative to it).
 pub fn repo_root() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")

@@ -13,23 +13,16 @@
 //! --release` builds every package's binaries first).
 use aerobot_model::{Data, center_of_mass_position, forward_kinematics};
 use aerobot_recorder::{Recording, read_recording};
-use aerobot_tests::{bin_dir, repo_root as repo, standing_pose};
-use std::process::Command;
+use aerobot_tests::{launch_run, standing_pose};
 
 /// Runs `launch/scenarios/<name>.toml` into a fresh folder; returns the recording.
 fn run(name: &str, tag: &str) -> Recording {
-    let bins = bin_dir();
     let out = std::env::temp_dir().join(format!(
         "aerobot-experiment-{name}-{tag}-{}",
         std::process::id()
     ));
     let _ = std::fs::remove_dir_all(&out);
-    let status = Command::new(bins.join("aerobot-launch"))
-        .current_dir(repo())
-        .args(["run", &format!("launch/scenarios/{name}.toml"), "--out"])
-        .arg(&out)
-        .arg("--bin-dir")
-        .arg(&bins)
+    let status = launch_run(format!("launch/scenarios/{name}.toml"), &out)
         .status()
         .expect("aerobot-launch runs (build the workspace binaries first)");
     assert!(

@@ -14,7 +14,7 @@
 
 use aerobot_msgs::{ControlMode, SensorSample, sensor_status};
 use aerobot_recorder::read_recording;
-use aerobot_tests::{bin_dir, leftovers, repo_root as repo};
+use aerobot_tests::{bin_dir, launch_run, leftovers, repo_root as repo};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -128,25 +128,11 @@ struct RunOut {
 }
 
 fn launch(tag: &str, text: &str, name: &str) -> RunOut {
-    let bins = bin_dir();
-    let launcher = bins.join("aerobot-launch");
-    assert!(
-        launcher.exists(),
-        "{} missing: build the workspace binaries first",
-        launcher.display()
-    );
     let out = out_dir(tag);
     std::fs::create_dir_all(&out).unwrap();
     let file = out.join(format!("{name}.toml"));
     std::fs::write(&file, text).unwrap();
-    let child = Command::new(&launcher)
-        .current_dir(repo())
-        .arg("run")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .arg("--bin-dir")
-        .arg(&bins)
+    let child = launch_run(&file, &out)
         .args(["--timeout", "120"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

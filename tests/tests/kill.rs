@@ -7,9 +7,8 @@
 //! aerobot-tests --test kill` after `cargo build --release --workspace --bins`).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may unwrap
 
-use aerobot_tests::{bin_dir, leftovers, repo_root as repo};
+use aerobot_tests::{launch_run, leftovers};
 use std::path::Path;
-use std::process::Command;
 
 fn json_u64(text: &str, key: &str) -> u64 {
     let v: serde_json::Value = serde_json::from_str(text).expect("JSON");
@@ -18,20 +17,8 @@ fn json_u64(text: &str, key: &str) -> u64 {
 
 #[test]
 fn killing_the_estimator_is_reported_and_leaves_nothing_behind() {
-    let bins = bin_dir();
-    let launcher = bins.join("aerobot-launch");
-    assert!(
-        launcher.exists(),
-        "{} missing: build the workspace binaries first",
-        launcher.display()
-    );
     let out = std::env::temp_dir().join(format!("aerobot-kill-test-{}", std::process::id()));
-    let child = Command::new(&launcher)
-        .current_dir(repo())
-        .args(["run", "tests/scenarios/kill_estimator.toml", "--out"])
-        .arg(&out)
-        .arg("--bin-dir")
-        .arg(&bins)
+    let child = launch_run("tests/scenarios/kill_estimator.toml", &out)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()

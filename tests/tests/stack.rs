@@ -5,25 +5,12 @@
 //! Needs the release binaries next to this test's executable (`cargo test --workspace
 //! --release` builds every package's binaries first).
 use aerobot_recorder::read_recording;
-use aerobot_tests::{bin_dir, repo_root as repo};
-use std::process::Command;
+use aerobot_tests::launch_run;
 
 #[test]
 fn hold_with_a_push_records_every_tick_and_returns_to_the_pose() {
-    let bins = bin_dir();
-    let launcher = bins.join("aerobot-launch");
-    assert!(
-        launcher.exists(),
-        "{} missing: build the workspace binaries first",
-        launcher.display()
-    );
     let out = std::env::temp_dir().join(format!("aerobot-stack-test-{}", std::process::id()));
-    let status = Command::new(&launcher)
-        .current_dir(repo())
-        .args(["run", "launch/scenarios/hold.toml", "--out"])
-        .arg(&out)
-        .arg("--bin-dir")
-        .arg(&bins)
+    let status = launch_run("launch/scenarios/hold.toml", &out)
         .status()
         .expect("launcher runs");
     assert!(
