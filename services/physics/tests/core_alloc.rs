@@ -5,11 +5,8 @@
 
 mod common;
 
-use aerobot_msgs::{
-    ActuatorCommand, Disturbance, DisturbanceProfile, Header, StartMode, sensor_status,
-};
-use aerobot_physics::{CommandOutcome, CommandReject, PhysicsCore};
-use aerobot_sim::{SimConfig, Simulator};
+use aerobot_msgs::{Disturbance, DisturbanceProfile, StartMode, sensor_status};
+use aerobot_physics::{CommandOutcome, CommandReject};
 use common::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -43,25 +40,6 @@ static GLOBAL: Counting = Counting;
 
 fn allocations() -> u64 {
     ALLOCATIONS.with(|c| c.get())
-}
-
-fn core() -> PhysicsCore {
-    let (model, contacts) = aerobot();
-    let (q, _) = sitting();
-    let sim = Simulator::new(model, contacts, SimConfig::default(), &q).unwrap();
-    PhysicsCore::new(sim, 1_000_000)
-}
-
-fn command(seq: u64, source_seq: u64, tau: [f64; 6]) -> ActuatorCommand {
-    ActuatorCommand {
-        header: Header {
-            seq,
-            source_seq,
-            ..Header::default()
-        },
-        tau,
-        ..ActuatorCommand::default()
-    }
 }
 
 fn push(id: u32, link: &str) -> Disturbance {

@@ -4,31 +4,12 @@
 
 mod common;
 
-use aerobot_msgs::{ActuatorCommand, Header, SensorSample, contact_flags, sensor_status, topics};
+use aerobot_msgs::{ActuatorCommand, SensorSample, contact_flags, sensor_status, topics};
 use aerobot_physics::{CommandReject, PhysicsCore, RunEnd, SafeModeConfig, run};
 use aerobot_sim::{SimConfig, Simulator};
 use aerobot_transport::{Transport, TransportConfig, WaitStrategy};
 use common::*;
 use std::time::{Duration, Instant};
-
-fn core() -> PhysicsCore {
-    let (model, contacts) = aerobot();
-    let (q, _) = sitting();
-    let sim = Simulator::new(model, contacts, SimConfig::default(), &q).unwrap();
-    PhysicsCore::new(sim, 1_000_000)
-}
-
-fn command(seq: u64, source_seq: u64, tau: [f64; 6]) -> ActuatorCommand {
-    ActuatorCommand {
-        header: Header {
-            seq,
-            source_seq,
-            ..Header::default()
-        },
-        tau,
-        ..ActuatorCommand::default()
-    }
-}
 
 /// One tick: sample, optional answer, step. Returns the sample published before the step.
 fn tick(core: &mut PhysicsCore, answer: Option<[f64; 6]>) -> SensorSample {

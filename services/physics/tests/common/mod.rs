@@ -4,7 +4,9 @@
 
 use aerobot_model::aerobot::sitting_pose;
 use aerobot_model::{ContactModel, Data, Model, static_equilibrium};
-use aerobot_physics::{Args, RunConfig};
+use aerobot_msgs::{ActuatorCommand, Header};
+use aerobot_physics::{Args, PhysicsCore, RunConfig};
+use aerobot_sim::{SimConfig, Simulator};
 use clap::Parser;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -75,4 +77,25 @@ pub fn finish(prefix: &str) {
         left.is_empty(),
         "files of prefix {prefix} left behind: {left:#?}"
     );
+}
+
+/// A physics core at the sitting pose, 1 ms period.
+pub fn core() -> PhysicsCore {
+    let (model, contacts) = aerobot();
+    let (q, _) = sitting();
+    let sim = Simulator::new(model, contacts, SimConfig::default(), &q).unwrap();
+    PhysicsCore::new(sim, 1_000_000)
+}
+
+/// A command `seq` answering sensor sample `source_seq` with torques `tau`.
+pub fn command(seq: u64, source_seq: u64, tau: [f64; 6]) -> ActuatorCommand {
+    ActuatorCommand {
+        header: Header {
+            seq,
+            source_seq,
+            ..Header::default()
+        },
+        tau,
+        ..ActuatorCommand::default()
+    }
 }
