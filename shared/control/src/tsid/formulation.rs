@@ -170,7 +170,8 @@ pub struct TsidFormulation {
     mu: f64,
     com_a: SMatrix<f64, 2, NQ>,
     com_b: SVector<f64, 2>,
-    torso_a: SMatrix<f64, 1, NQ>,
+    /// Scratch row of the one-row tasks (torso, wheel).
+    row_a: SMatrix<f64, 1, NQ>,
     posture_a: SMatrix<f64, 5, NQ>,
     posture_b: SVector<f64, 5>,
 }
@@ -211,7 +212,7 @@ impl TsidFormulation {
             mu: contacts.mu,
             com_a: SMatrix::zeros(),
             com_b: SVector::zeros(),
-            torso_a: SMatrix::zeros(),
+            row_a: SMatrix::zeros(),
             posture_a: SMatrix::zeros(),
             posture_b: SVector::zeros(),
         })
@@ -276,8 +277,8 @@ impl TsidFormulation {
         self.add_task(s.com.weight, &ca, &cb);
         if let Some(torso) = s.torso {
             let mut b = 0.0;
-            errors.torso = torso.compute(t, reference.torso_angle, q, v, &mut self.torso_a, &mut b);
-            let a = self.torso_a;
+            errors.torso = torso.compute(t, reference.torso_angle, q, v, &mut self.row_a, &mut b);
+            let a = self.row_a;
             self.add_task(torso.weight, &a, &SVector::<f64, 1>::new(b));
         } else {
             errors.torso = reference.torso_angle - super::tasks::TorsoTask::angle(q, v).0;
@@ -296,8 +297,8 @@ impl TsidFormulation {
         }
         if let Some(wheel) = s.wheel {
             let mut b = 0.0;
-            errors.wheel = wheel.compute(t, &reference.posture, q, v, &mut self.torso_a, &mut b);
-            let a = self.torso_a;
+            errors.wheel = wheel.compute(t, &reference.posture, q, v, &mut self.row_a, &mut b);
+            let a = self.row_a;
             self.add_task(wheel.weight, &a, &SVector::<f64, 1>::new(b));
         }
 
