@@ -1,11 +1,15 @@
 //! The joint-space controllers: `hold` (contact-consistent gravity compensation + joint PD,
 //! wheel braked) and `track-to` (inverse dynamics + PD along a TO joint plan). Pure: time is
 //! an argument; no allocation per tick.
+//!
+//! Both take the external generalized force the observer estimates (zeros: the paper's
+//! dynamics) and a [`WheelCommand`]: the paper's wheel PD, a yielding wheel, or a wanted wheel
+//! acceleration clamped to what the contacts allow (see [`crate::balance`]).
 
 use crate::inverse_dynamics::{
     GainError, IdError, IdSolution, Mat3x9, Mat9, PdGains, Vec9, VecU, projected_inverse_dynamics,
 };
-use aerobot_model::aerobot::{NQ, NU};
+use aerobot_model::aerobot::{NQ, NU, WHEEL};
 use aerobot_model::{ClosedChain, ContactModel, Data, Model, compute_all_terms};
 use aerobot_planner::to::{JointPlan, PlanEvalError};
 
@@ -100,17 +104,38 @@ impl JointController {
         Ok((m, h, jc))
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn command(
         &mut self,
         q: &[f64; NQ],
         v: &[f64; NQ],
-        q_d: [f64; NQ],
+        mut q_d: [f64; NQ],
         v_d: [f64; NQ],
-        a_d: [f64; NQ],
+        mut a_d: [f64; NQ],
+        external: &[f64; NQ],
+        wheel: WheelCommand,
     ) -> Result<JointCommand, JointControlError> {
-        let (m, h, jc) = self.terms(q, v)?;
+        let (m, mut h, jc) = self.terms(q, v)?;
+        // M q̈ + h = Sᵀ τ + J_cᵀ λ + τ_ext: the external force enters as −τ_ext in h.
+        for (hi, e) in h.iter_mut().zip(external) {
+            *hi -= e;
+        }
+        let mut gains = self.gains;
+        match wheel {
+            WheelCommand::Pd { shift } => q_d[WHEEL] += shift,
+            WheelCommand::Yield => {
+                gains.p[0] = 0.0;
+                gains.d[0] = 0.0;
+            }
+            WheelCommand::Accel { accel, limits } => {
+                gains.p[0] = 0.0;
+                gains.d[0] = 0.0;
+                a_d[WHEEL] = self.feasible_wheel_accel(&m, &h, &jc, v, a_d, accel, limits)?;
+                self.close_base_acceleration(&jc, v, &mut a_d);
+            }
+        }
         let ff = projected_inverse_dynamics(&m, &h, &jc, &Vec9::from(a_d), &self.actuated)?;
-        let u: VecU = ff.tau + self.gains.feedback(&self.actuated, &q_d, q, &v_d, v);
+        let u: VecU = ff.tau + gains.feedback(&self.actuated, &q_d, q, &v_d, v);
         let mut tau = [0.0; NU];
         for k in 0..NU {
             tau[k] = u[k].clamp(-self.effort[k], self.effort[k]);
@@ -124,6 +149,85 @@ impl JointController {
         })
     }
 
+    /// Sets the base accelerations of `a` from its joint accelerations so that the contacts
+    /// stay closed: `J_b q̈_b = −(J̇_c q̇ + J_j q̈_j)` (`J_b`, the base columns of `J_c`, is
+    /// invertible while both contacts are closed). Unchanged if it is singular.
+    fn close_base_acceleration(&self, jc: &Mat3x9, _v: &[f64; NQ], a: &mut [f64; NQ]) {
+        let jb = jc.fixed_columns::<3>(0).into_owned();
+        let mut rhs = nalgebra::Vector3::zeros();
+        for r in 0..3 {
+            let mut s = self.data.jc_dot_v[r];
+            for c in 3..NQ {
+                s += jc[(r, c)] * a[c];
+            }
+            rhs[r] = -s;
+        }
+        if let Some(ab) = jb.lu().solve(&rhs) {
+            for r in 0..3 {
+                a[r] = ab[r];
+            }
+        }
+    }
+
+    /// The wheel acceleration nearest `wanted` (rad/s²) at which the contact forces the
+    /// inverse dynamics implies keep `limits`. The forces are affine in the wheel acceleration
+    /// (the other joints at `a_d`, the base closing the chain), so two inverse-dynamics
+    /// solutions give every constraint's interval; when the intervals do not meet, the middle
+    /// of the gap is taken (the least violation of the two binding limits).
+    #[allow(clippy::too_many_arguments)]
+    fn feasible_wheel_accel(
+        &self,
+        m: &Mat9,
+        h: &Vec9,
+        jc: &Mat3x9,
+        v: &[f64; NQ],
+        a_d: [f64; NQ],
+        wanted: f64,
+        limits: ContactLimits,
+    ) -> Result<f64, JointControlError> {
+        let lambda_at = |aw: f64| -> Result<nalgebra::Vector3<f64>, JointControlError> {
+            let mut a = a_d;
+            a[WHEEL] = aw;
+            self.close_base_acceleration(jc, v, &mut a);
+            Ok(projected_inverse_dynamics(m, h, jc, &Vec9::from(a), &self.actuated)?.lambda)
+        };
+        let l0 = lambda_at(0.0)?;
+        let slope = lambda_at(1.0)? - l0;
+        // Constraints g0 + aw gs >= 0.
+        let mu = limits.mu;
+        let fmin = limits.min_normal_force;
+        let rows = [
+            (l0[0] - fmin, slope[0]),
+            (l0[2] - fmin, slope[2]),
+            (mu * l0[0] - l0[1], mu * slope[0] - slope[1]),
+            (mu * l0[0] + l0[1], mu * slope[0] + slope[1]),
+        ];
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (g0, gs) in rows {
+            if gs.abs() < 1e-12 {
+                continue;
+            }
+            let root = -g0 / gs;
+            if gs > 0.0 {
+                lo = lo.max(root);
+            } else {
+                hi = hi.min(root);
+            }
+        }
+        let a = if lo <= hi {
+            wanted.clamp(lo, hi)
+        } else {
+            0.5 * (lo + hi)
+        };
+        if a.is_finite() {
+            Ok(a)
+        } else {
+            Err(JointControlError::Id(IdError::NonFinite(
+                "wheel acceleration",
+            )))
+        }
+    }
+
     /// `hold`: keeps the joints at `q_hold` with zero velocity (the wheel braked at its held
     /// angle), with the contact-consistent torques of `q̈_d = 0` as feed-forward (gravity and
     /// velocity terms compensated).
@@ -133,7 +237,40 @@ impl JointController {
         q: &[f64; NQ],
         v: &[f64; NQ],
     ) -> Result<JointCommand, JointControlError> {
-        self.command(q, v, *q_hold, [0.0; NQ], [0.0; NQ])
+        self.hold_with(q_hold, q, v, &[0.0; NQ], WheelCommand::Pd { shift: 0.0 })
+    }
+
+    /// [`Self::hold`] with the external generalized force `external` in the dynamics and the
+    /// wheel commanded by `wheel`.
+    pub fn hold_with(
+        &mut self,
+        q_hold: &[f64; NQ],
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        external: &[f64; NQ],
+        wheel: WheelCommand,
+    ) -> Result<JointCommand, JointControlError> {
+        self.command(q, v, *q_hold, [0.0; NQ], [0.0; NQ], external, wheel)
+    }
+
+    /// Follows the joint state `(q_d, v_d, a_d)` (its actuated entries; the base accelerations
+    /// of `a_d` are set to close the contact chain), with the external generalized force and
+    /// the wheel as in [`Self::hold_with`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn follow(
+        &mut self,
+        q_d: &[f64; NQ],
+        v_d: &[f64; NQ],
+        a_d: &[f64; NQ],
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        external: &[f64; NQ],
+        wheel: WheelCommand,
+    ) -> Result<JointCommand, JointControlError> {
+        let (_, _, jc) = self.terms(q, v)?;
+        let mut a = *a_d;
+        self.close_base_acceleration(&jc, v, &mut a);
+        self.command(q, v, *q_d, *v_d, a, external, wheel)
     }
 
     /// `track-to`: follows `plan` at `t` seconds after its start (held at its end pose after
@@ -144,6 +281,20 @@ impl JointController {
         t: f64,
         q: &[f64; NQ],
         v: &[f64; NQ],
+    ) -> Result<JointCommand, JointControlError> {
+        self.track_with(plan, t, q, v, &[0.0; NQ], WheelCommand::Pd { shift: 0.0 })
+    }
+
+    /// [`Self::track`] with the external generalized force `external` in the dynamics and the
+    /// wheel commanded by `wheel`.
+    pub fn track_with(
+        &mut self,
+        plan: &JointPlan,
+        t: f64,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        external: &[f64; NQ],
+        wheel: WheelCommand,
     ) -> Result<JointCommand, JointControlError> {
         let mut q_d = *q;
         let (mut v_d, mut a_d) = ([0.0; NQ], [0.0; NQ]);
@@ -156,6 +307,37 @@ impl JointController {
             &mut v_d,
             &mut a_d,
         )?;
-        self.command(q, v, q_d, v_d, a_d)
+        self.command(q, v, q_d, v_d, a_d, external, wheel)
     }
+}
+
+/// What the wheel does in a joint-space command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WheelCommand {
+    /// The paper's wheel PD on the desired wheel angle shifted by `shift` (rad): the distance
+    /// rolled in earlier pushes.
+    Pd {
+        /// Offset added to the desired wheel angle (rad).
+        shift: f64,
+    },
+    /// No wheel feedback: the wheel yields to a push (the feed-forward torque only).
+    Yield,
+    /// The wheel acceleration nearest `accel` (rad/s²) at which both normal forces stay
+    /// above `limits.min_normal_force` and the wheel force inside the friction cone, with the
+    /// external force in the dynamics; the base accelerations close the contact chain.
+    Accel {
+        /// Wanted wheel acceleration (rad/s²).
+        accel: f64,
+        /// The contact limits kept.
+        limits: ContactLimits,
+    },
+}
+
+/// The contact limits a [`WheelCommand::Accel`] keeps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactLimits {
+    /// Minimum normal force at each contact (N).
+    pub min_normal_force: f64,
+    /// Friction coefficient of the wheel.
+    pub mu: f64,
 }

@@ -5,8 +5,10 @@
 //! - [`tsid`]: task-space inverse dynamics (paper eq. 15–17) — tasks, constraints,
 //!   formulation, controller;
 //! - [`solvers`]: the dense QP solvers TSID uses (active set, clarabel);
-//! - [`supervisor`]: the modes with bumpless switching.
+//! - [`supervisor`]: the modes with bumpless switching;
+//! - [`balance`]: the push response (observer feed-forward, a yielding and braking wheel).
 
+pub mod balance;
 pub mod inverse_dynamics;
 pub mod joint_control;
 pub mod solvers;

@@ -1,13 +1,18 @@
 //! The controller's modes — `hold`, `track-to` (inverse dynamics + PD on a TO joint plan) and
 //! `track-com` (TSID on a vertical COM profile) — with bumpless switching and a return to
 //! `hold` at the end of a motion. Pure: the time `t` (s, controller clock) is an argument.
+//!
+//! With [`SupervisorSettings::balance`] on, every mode also answers pushes: the observer's
+//! external-force estimate enters the controllers' dynamics, and the wheel yields and brakes
+//! under the [`DisturbanceMonitor`]'s phases (see [`crate::balance`]).
 
+use crate::balance::{BalanceSettings, BalanceSettingsError, DisturbanceMonitor, DisturbancePhase};
 use crate::inverse_dynamics::PdGains;
-use crate::joint_control::JointController;
+use crate::joint_control::{ContactLimits, JointController, WheelCommand};
 use crate::tsid::controller::{SolvePath, TsidController, TsidOutput};
 use crate::tsid::formulation::{TsidReference, TsidSettings};
 use crate::tsid::tasks::ComReference;
-use aerobot_model::aerobot::{NQ, NU};
+use aerobot_model::aerobot::{BASE_X, NQ, NU, WHEEL};
 use aerobot_model::{ClosedChain, ContactModel, Model};
 use aerobot_planner::com_profile::ComProfile;
 use aerobot_planner::to::JointPlan;
@@ -54,6 +59,9 @@ pub struct SupervisorSettings {
     pub tsid_paper: TsidSettings,
     /// TSID formulation of the improved method (torso and posture tasks).
     pub tsid_improved: TsidSettings,
+    /// The push response of every mode (beyond the paper). Default [`BalanceSettings::OFF`]:
+    /// the paper's controllers; the controller service turns it on unless told otherwise.
+    pub balance: BalanceSettings,
 }
 
 impl Default for SupervisorSettings {
@@ -64,6 +72,7 @@ impl Default for SupervisorSettings {
             gains: PdGains::PAPER,
             tsid_paper: TsidSettings::paper(),
             tsid_improved: TsidSettings::improved(),
+            balance: BalanceSettings::OFF,
         }
     }
 }
@@ -81,8 +90,17 @@ pub struct SupervisorOutput {
     pub fault: bool,
     /// Progress of the current motion in [0, 1] (1 when holding).
     pub progress: f64,
-    /// Desired configuration this tick (hold pose, plan state, or posture reference).
+    /// Desired configuration this tick (hold pose, plan state, or posture reference), with
+    /// the shift of the push response.
     pub q_d: [f64; NQ],
+    /// Phase of the push response.
+    pub disturbance: DisturbancePhase,
+    /// How far the references have been shifted along the ground by pushes since the motion
+    /// (or hold) started (m: the wheel-angle shift × the wheel radius).
+    pub shift_x: f64,
+    /// Set on the tick the push response ends after it interrupted a TSID motion: the caller
+    /// should re-plan that motion from the measured state (and start it as usual).
+    pub replan: bool,
 }
 
 /// Why the supervisor could not be built.
@@ -97,6 +115,9 @@ pub enum SupervisorError {
     /// Invalid timing setting.
     #[error("supervisor setting `{0}` must be a finite time >= 0 s")]
     Timing(&'static str),
+    /// Invalid balance setting.
+    #[error(transparent)]
+    Balance(#[from] BalanceSettingsError),
 }
 
 /// The mode manager.
@@ -116,6 +137,16 @@ pub struct Supervisor {
     last_tau: [f64; NU],
     blend_from: [f64; NU],
     blend_start: f64,
+    monitor: DisturbanceMonitor,
+    limits: ContactLimits,
+    /// Shift of the wheel-angle reference (rad): how far pushes rolled the robot.
+    wheel_shift: f64,
+    /// A TSID motion was interrupted by a push: re-plan it once the push response is over.
+    interrupted: bool,
+    /// The velocity and time at which an interrupted motion's joints started to be stopped.
+    stop: Option<([f64; NQ], f64)>,
+    /// Base-x velocity of the last tick's reference (m/s).
+    ref_vx: f64,
 }
 
 impl Supervisor {
@@ -131,6 +162,7 @@ impl Supervisor {
                 return Err(SupervisorError::Timing(name));
             }
         }
+        settings.balance.validate()?;
         Ok(Supervisor {
             model: model.clone(),
             contacts: contacts.clone(),
@@ -146,7 +178,53 @@ impl Supervisor {
             last_tau: [0.0; NU],
             blend_from: [0.0; NU],
             blend_start: f64::NEG_INFINITY,
+            monitor: DisturbanceMonitor::new(settings.balance),
+            limits: ContactLimits {
+                min_normal_force: settings.tsid_improved.constraints.min_normal_force,
+                mu: contacts.mu,
+            },
+            wheel_shift: 0.0,
+            interrupted: false,
+            stop: None,
+            ref_vx: 0.0,
         })
+    }
+
+    /// The phase of the push response.
+    pub fn disturbance(&self) -> DisturbancePhase {
+        self.monitor.phase()
+    }
+
+    /// Pushes detected since start.
+    pub fn pushes(&self) -> u32 {
+        self.monitor.pushes
+    }
+
+    /// The wheel command of a joint mode in the current phase, and the wheel-angle shift that
+    /// re-anchors the reference `q_d_wheel` (rad) on the measured wheel angle while pushed.
+    fn wheel_command(
+        &mut self,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        q_d_wheel: f64,
+        v_d_wheel: f64,
+    ) -> WheelCommand {
+        let b = self.settings.balance;
+        let phase = self.monitor.phase();
+        if phase != DisturbancePhase::Nominal {
+            self.wheel_shift = q[WHEEL] - q_d_wheel;
+        }
+        let brake = WheelCommand::Accel {
+            accel: b.brake_gain * (v_d_wheel - v[WHEEL]),
+            limits: self.limits,
+        };
+        match phase {
+            DisturbancePhase::Nominal => WheelCommand::Pd {
+                shift: self.wheel_shift,
+            },
+            DisturbancePhase::Pushed if !b.feed_forward => WheelCommand::Yield,
+            DisturbancePhase::Pushed | DisturbancePhase::Braking => brake,
+        }
     }
 
     /// The current mode.
@@ -170,7 +248,9 @@ impl Supervisor {
     /// Holds `q` from now on (and drops any motion).
     pub fn hold(&mut self, q: &[f64; NQ], t: f64) {
         self.motion = None;
+        self.stop = None;
         self.hold_pose = *q;
+        self.wheel_shift = 0.0;
         self.switch(Mode::Hold, t);
     }
 
@@ -178,7 +258,9 @@ impl Supervisor {
     /// planned from the moving state, so the switch is continuous.
     pub fn start_joint_plan(&mut self, plan: JointPlan, t: f64) {
         self.joint.start_plan(&plan);
+        self.interrupted = false;
         self.motion = Some(Motion::Joint { plan, t0: t });
+        self.wheel_shift = 0.0;
         self.switch(Mode::TrackTo, t);
     }
 
@@ -193,6 +275,11 @@ impl Supervisor {
         improved: bool,
         t: f64,
     ) {
+        // A motion changes the posture, not where the robot stands: the end pose's wheel angle
+        // is the start's (a robot that a push rolled away sits down where it is, instead of
+        // rolling back to where the target pose was recorded).
+        let mut q_end = q_end;
+        q_end[WHEEL] = q_start[WHEEL];
         // The end pose's COM x, on the closed chain anchored at the start.
         let mut q_closed = q_end;
         self.chain
@@ -206,6 +293,7 @@ impl Supervisor {
             }
             Err(_) => profile.x0(),
         };
+        self.interrupted = false;
         self.motion = Some(Motion::Com {
             profile,
             t0: t,
@@ -214,11 +302,36 @@ impl Supervisor {
             x_end,
             improved,
         });
+        self.wheel_shift = 0.0;
         self.switch(Mode::TrackCom, t);
     }
 
-    /// One tick at time `t` for the estimated state `(q, v)`.
+    /// One tick at time `t` for the estimated state `(q, v)`, without an external-force
+    /// estimate (the paper's setting).
     pub fn update(&mut self, t: f64, q: &[f64; NQ], v: &[f64; NQ]) -> SupervisorOutput {
+        self.update_with(t, q, v, &[0.0; NQ])
+    }
+
+    /// One tick at time `t` for the estimated state `(q, v)` and the observer's external
+    /// generalized force `external` (N, N m; used as [`SupervisorSettings::balance`] says).
+    pub fn update_with(
+        &mut self,
+        t: f64,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        external: &[f64; NQ],
+    ) -> SupervisorOutput {
+        let b = self.settings.balance;
+        let external_ok = external.iter().all(|x| x.is_finite());
+        let ext = if b.feed_forward && external_ok {
+            *external
+        } else {
+            [0.0; NQ]
+        };
+        if external_ok {
+            self.monitor.update(t, external, v[BASE_X] - self.ref_vx);
+        }
+        let phase = self.monitor.phase();
         let mut out = SupervisorOutput {
             tau: self.last_tau,
             mode: self.mode,
@@ -226,16 +339,25 @@ impl Supervisor {
             fault: false,
             progress: 1.0,
             q_d: self.hold_pose,
+            disturbance: phase,
+            shift_x: 0.0,
+            replan: false,
         };
+        if self.interrupted && phase == DisturbancePhase::Nominal {
+            self.interrupted = false;
+            out.replan = true;
+        }
         match self.motion {
             Some(Motion::Joint { plan, t0 }) => {
                 let tau_rel = t - t0;
                 out.progress = (tau_rel / plan.duration).clamp(0.0, 1.0);
                 if tau_rel > plan.duration + self.settings.settle {
-                    // The end pose, closed, becomes the hold pose.
+                    // The end pose, closed, becomes the hold pose (shifted by the pushes).
                     let mut q_end = plan.qn;
                     self.chain
                         .set_rolling_reference(&self.model, &self.contacts, &plan.q0);
+                    // The wheel rolled by the shift: the chain places the base accordingly.
+                    q_end[WHEEL] += self.wheel_shift;
                     if self
                         .chain
                         .solve_position(&self.model, &self.contacts, &mut q_end)
@@ -244,15 +366,20 @@ impl Supervisor {
                         q_end = *q;
                     }
                     self.hold(&q_end, t);
-                    return self.update(t, q, v);
+                    return self.update_with(t, q, v, external);
                 }
-                match self.joint.track(&plan, tau_rel, q, v) {
+                let (q_dw, v_dw) = plan_wheel(&plan, tau_rel);
+                let wheel = self.wheel_command(q, v, q_dw, v_dw);
+                match self.joint.track_with(&plan, tau_rel, q, v, &ext, wheel) {
                     Ok(c) => {
                         out.tau = c.tau;
                         out.q_d = c.q_d;
+                        out.q_d[WHEEL] += self.wheel_shift;
+                        self.ref_vx = c.v_d[BASE_X];
                     }
                     Err(_) => out.fault = true,
                 }
+                out.shift_x = self.wheel_shift * self.contacts.wheel_radius;
             }
             Some(Motion::Com {
                 profile,
@@ -264,9 +391,21 @@ impl Supervisor {
             }) => {
                 let tau_rel = t - t0;
                 out.progress = (tau_rel / profile.duration()).clamp(0.0, 1.0);
+                if phase != DisturbancePhase::Nominal {
+                    // A push during a TSID motion: the joint-space push response takes over
+                    // (the QP's COM tasks would resist the push by folding the posture), and
+                    // the motion is re-planned from the measured state once it is over.
+                    self.hold(q, t);
+                    self.interrupted = true;
+                    self.stop = Some((*v, t));
+                    // No blend: the last TSID command does not know of the push, and 20 ms of
+                    // it tip the robot before the wheel yields.
+                    self.blend_start = f64::NEG_INFINITY;
+                    return self.update_with(t, q, v, external);
+                }
                 if tau_rel > profile.duration() + self.settings.settle {
                     self.hold(q, t);
-                    return self.update(t, q, v);
+                    return self.update_with(t, q, v, external);
                 }
                 match profile.eval(tau_rel) {
                     Ok(r) => {
@@ -305,7 +444,7 @@ impl Supervisor {
                         } else {
                             &mut self.tsid_paper
                         };
-                        let o = tsid.update(tau_rel, q, v, &reference);
+                        let o = tsid.update_with(tau_rel, q, v, &reference, &ext);
                         out.fault = o.path == SolvePath::Fallback;
                         out.tau = o.tau;
                         out.tsid = Some(o);
@@ -314,10 +453,34 @@ impl Supervisor {
                     Err(_) => out.fault = true,
                 }
             }
-            None => match self.joint.hold(&self.hold_pose, q, v) {
-                Ok(c) => out.tau = c.tau,
-                Err(_) => out.fault = true,
-            },
+            None => {
+                let hold_pose = self.hold_pose;
+                let wheel = self.wheel_command(q, v, hold_pose[WHEEL], 0.0);
+                self.ref_vx = 0.0;
+                let command = match self.stop {
+                    // An interrupted TSID motion: the posture joints are brought to rest along
+                    // `q_d = q_i + v_i τ (1 − e^{−s/τ})` instead of being locked at speed.
+                    Some((v_i, t_i)) => {
+                        let tc = self.settings.balance.stop_time;
+                        let e = (-(t - t_i).max(0.0) / tc).exp();
+                        let (mut q_d, mut v_d, mut a_d) = (hold_pose, [0.0; NQ], [0.0; NQ]);
+                        for j in WHEEL + 1..NQ {
+                            q_d[j] += v_i[j] * tc * (1.0 - e);
+                            v_d[j] = v_i[j] * e;
+                            a_d[j] = -v_i[j] / tc * e;
+                        }
+                        out.q_d = q_d;
+                        self.joint.follow(&q_d, &v_d, &a_d, q, v, &ext, wheel)
+                    }
+                    None => self.joint.hold_with(&hold_pose, q, v, &ext, wheel),
+                };
+                match command {
+                    Ok(c) => out.tau = c.tau,
+                    Err(_) => out.fault = true,
+                }
+                out.q_d[WHEEL] += self.wheel_shift;
+                out.shift_x = self.wheel_shift * self.contacts.wheel_radius;
+            }
         }
         // Bumpless switching: blend from the previous mode's last command.
         let w = if self.settings.blend > 0.0 {
@@ -339,4 +502,10 @@ impl Supervisor {
         out.mode = self.mode;
         out
     }
+}
+
+/// The plan's wheel angle and rate: the TO plans the posture joints, and the wheel stays at
+/// its start angle (the base follows from the closed chain).
+fn plan_wheel(plan: &JointPlan, _t: f64) -> (f64, f64) {
+    (plan.q0[WHEEL], 0.0)
 }

@@ -126,8 +126,21 @@ impl TsidController {
         v: &[f64; NQ],
         reference: &TsidReference,
     ) -> TaskErrors {
+        self.assemble_with(t, q, v, reference, &[0.0; NQ])
+    }
+
+    /// [`Self::assemble`] with the external generalized force `external` in the dynamics.
+    pub fn assemble_with(
+        &mut self,
+        t: f64,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        reference: &TsidReference,
+        external: &[f64; NQ],
+    ) -> TaskErrors {
         compute_all_terms(&self.model, &self.contacts, &mut self.data, q, v);
-        self.formulation.update(t, &self.data, q, v, reference)
+        self.formulation
+            .update(t, &self.data, q, v, reference, external)
     }
 
     /// One tick: assemble, solve, fall back if needed.
@@ -138,10 +151,24 @@ impl TsidController {
         v: &[f64; NQ],
         reference: &TsidReference,
     ) -> TsidOutput {
-        if !(q.iter().chain(v.iter()).all(|x| x.is_finite())) {
+        self.update_with(t, q, v, reference, &[0.0; NQ])
+    }
+
+    /// [`Self::update`] with the external generalized force `external` (N, N m; the observer's
+    /// estimate) in the dynamics, so that the contact constraints hold for the pushed robot.
+    pub fn update_with(
+        &mut self,
+        t: f64,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        reference: &TsidReference,
+        external: &[f64; NQ],
+    ) -> TsidOutput {
+        let finite = q.iter().chain(v.iter()).chain(external.iter());
+        if !finite.into_iter().all(|x| x.is_finite()) {
             return self.fallback(q, v, Some(TsidFault::NonFiniteState), TaskErrors::default());
         }
-        let errors = self.assemble(t, q, v, reference);
+        let errors = self.assemble_with(t, q, v, reference, external);
         self.solve_assembled(q, v, errors)
     }
 

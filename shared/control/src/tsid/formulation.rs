@@ -243,7 +243,9 @@ impl TsidFormulation {
     }
 
     /// Fills the QP for the state `(q, v)`; `data` must hold
-    /// [`aerobot_model::compute_all_terms`] of that state. `t` is the controller time (s).
+    /// [`aerobot_model::compute_all_terms`] of that state. `t` is the controller time (s);
+    /// `external` is the external generalized force in the dynamics (zeros: the paper's
+    /// `M q̈ + h = Sᵀ τ + J_cᵀ λ`; the observer's estimate: `M q̈ + h = Sᵀ τ + J_cᵀ λ + τ_ext`).
     pub fn update(
         &mut self,
         t: f64,
@@ -251,6 +253,7 @@ impl TsidFormulation {
         q: &[f64; NQ],
         v: &[f64; NQ],
         reference: &TsidReference,
+        external: &[f64; NQ],
     ) -> TaskErrors {
         let s = self.settings;
         let mut errors = TaskErrors::default();
@@ -303,7 +306,7 @@ impl TsidFormulation {
         }
 
         let p = &mut self.problem;
-        // Equalities: M q̈ − Sᵀ τ − J_cᵀ λ = −h ; J_c q̈ = −J̇_c q̇.
+        // Equalities: M q̈ − Sᵀ τ − J_cᵀ λ = −h + τ_ext ; J_c q̈ = −J̇_c q̇.
         p.a_eq.fill(0.0);
         for r in 0..NQ {
             for c in 0..NQ {
@@ -312,7 +315,7 @@ impl TsidFormulation {
             for k in 0..3 {
                 p.a_eq[(r, X_LAMBDA + k)] = -data.jc[(k, r)];
             }
-            p.b_eq[r] = -data.nle[r];
+            p.b_eq[r] = -data.nle[r] + external[r];
         }
         for (k, &j) in self.actuated.iter().enumerate() {
             p.a_eq[(j, X_TAU + k)] = -1.0;

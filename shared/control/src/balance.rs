@@ -1,0 +1,193 @@
+//! The response to pushes (beyond the paper; every part is a named option of
+//! [`BalanceSettings`]): the observer's external-force estimate fed into the dynamics, and a
+//! wheel that yields to a push and then brakes within what the contacts allow.
+//!
+//! A braked wheel turns a horizontal push at the hip into a tipping moment about the wheel (or
+//! castor) contact: 300 N at the hip's 0.87 m is 261 N m against the 26 N m of gravity with the
+//! standing COM 5.6 cm behind the wheel. A wheel that yields does not: the base translates under
+//! the push and is braked afterwards at the deceleration the ZMP allows.
+//!
+//! [`DisturbanceMonitor`] is the state machine shared by the controllers: `Nominal` →
+//! `Pushed` when the estimated horizontal external force exceeds `detect_force`, → `Braking`
+//! when it falls below `release_force`, → `Nominal` once the base has come to rest relative to
+//! its reference (`settle_speed` for `settle_time`). While it is not `Nominal`, the motion's
+//! horizontal references (wheel angle, COM x) are re-anchored on the measured state each tick,
+//! so no position error builds up; at the return to `Nominal` they stay shifted by the distance
+//! rolled, and the motion continues from where the robot came to rest. The planar dynamics are
+//! invariant under a translation along the ground, so a plan shifted along x is still a plan.
+
+use aerobot_model::aerobot::BASE_X;
+
+/// The disturbance response, with documented defaults (all off in [`BalanceSettings::OFF`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BalanceSettings {
+    /// Add the observer's external generalized force to the dynamics the controllers use (the
+    /// TSID equality `M q̈ + h − τ_ext = Sᵀ τ + J_cᵀ λ`, the inverse dynamics of the TO follower),
+    /// so that their contact constraints (normal forces ≥ 30 N, friction cone) hold for the
+    /// pushed robot, not only for the model.
+    pub feed_forward: bool,
+    /// Let the wheel yield to a push and brake afterwards (see the module docs).
+    pub compliance: bool,
+    /// A push starts when `|f̂_x|` (the estimated external force along the ground, N) exceeds
+    /// this. Default 40 N: 3× the largest estimate seen on unpushed stand-ups and sit-downs.
+    pub detect_force: f64,
+    /// The push has ended when `|f̂_x|` falls below this (N). Default 20 N.
+    pub release_force: f64,
+    /// Braking ends when the base speed relative to the reference stays below this (m/s)...
+    pub settle_speed: f64,
+    /// ... for this long (s). Default 0.05 s.
+    pub settle_time: f64,
+    /// Wanted base deceleration per unit of base speed while braking (1/s), before the contact
+    /// limits cut it. Default 8 /s.
+    pub brake_gain: f64,
+    /// Time constant of the controlled stop of the posture joints when a push interrupts a
+    /// TSID motion (s): their reference velocity decays as `e^{−t/stop_time}` from the
+    /// measured one instead of being set to zero at once. Default 0.15 s.
+    pub stop_time: f64,
+}
+
+impl BalanceSettings {
+    /// No disturbance response: the paper's controllers as they are.
+    pub const OFF: BalanceSettings = BalanceSettings {
+        feed_forward: false,
+        compliance: false,
+        detect_force: 40.0,
+        release_force: 20.0,
+        settle_speed: 0.02,
+        settle_time: 0.05,
+        brake_gain: 8.0,
+        stop_time: 0.15,
+    };
+
+    /// Observer feed-forward and wheel compliance.
+    pub const ON: BalanceSettings = BalanceSettings {
+        feed_forward: true,
+        compliance: true,
+        ..BalanceSettings::OFF
+    };
+
+    /// Checks the fields (NaN fails), naming the first bad one.
+    pub fn validate(&self) -> Result<(), BalanceSettingsError> {
+        for (field, v, ok) in [
+            ("detect_force", self.detect_force, self.detect_force > 0.0),
+            (
+                "release_force",
+                self.release_force,
+                self.release_force > 0.0 && self.release_force <= self.detect_force,
+            ),
+            ("settle_speed", self.settle_speed, self.settle_speed > 0.0),
+            ("settle_time", self.settle_time, self.settle_time >= 0.0),
+            ("brake_gain", self.brake_gain, self.brake_gain > 0.0),
+            ("stop_time", self.stop_time, self.stop_time > 0.0),
+        ] {
+            if !(v.is_finite() && ok) {
+                return Err(BalanceSettingsError { field, value: v });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for BalanceSettings {
+    fn default() -> Self {
+        BalanceSettings::ON
+    }
+}
+
+/// An invalid balance setting.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error(
+    "balance setting `{field}` = {value}: expected a finite value > 0 (release_force <= detect_force, settle_time >= 0)"
+)]
+pub struct BalanceSettingsError {
+    /// The field.
+    pub field: &'static str,
+    /// Its value.
+    pub value: f64,
+}
+
+/// Phase of the disturbance response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DisturbancePhase {
+    /// No push: the motion's references as planned (shifted by earlier pushes).
+    #[default]
+    Nominal = 0,
+    /// A push is acting: the wheel yields.
+    Pushed = 1,
+    /// The push has ended: the base is braked to rest.
+    Braking = 2,
+}
+
+/// The disturbance state machine (see the module docs). Pure: time is an argument.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DisturbanceMonitor {
+    settings: BalanceSettings,
+    phase: DisturbancePhase,
+    calm_since: f64,
+    /// Pushes detected since construction.
+    pub pushes: u32,
+}
+
+impl DisturbanceMonitor {
+    /// A monitor in `Nominal`.
+    pub fn new(settings: BalanceSettings) -> Self {
+        DisturbanceMonitor {
+            settings,
+            phase: DisturbancePhase::Nominal,
+            calm_since: f64::INFINITY,
+            pushes: 0,
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &BalanceSettings {
+        &self.settings
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> DisturbancePhase {
+        self.phase
+    }
+
+    /// One tick at time `t` (s) with the estimated external generalized force `external`
+    /// (its base-x entry is the horizontal force, N) and the base speed relative to the
+    /// reference `speed` (m/s). Always `Nominal` without compliance.
+    pub fn update(&mut self, t: f64, external: &[f64], speed: f64) -> DisturbancePhase {
+        if !self.settings.compliance {
+            return DisturbancePhase::Nominal;
+        }
+        let f = external.get(BASE_X).copied().unwrap_or(0.0).abs();
+        let s = &self.settings;
+        self.phase = match self.phase {
+            DisturbancePhase::Nominal if f > s.detect_force => {
+                self.pushes += 1;
+                DisturbancePhase::Pushed
+            }
+            DisturbancePhase::Pushed if f < s.release_force => {
+                self.calm_since = f64::INFINITY;
+                DisturbancePhase::Braking
+            }
+            DisturbancePhase::Braking if f > s.detect_force => {
+                self.pushes += 1;
+                DisturbancePhase::Pushed
+            }
+            DisturbancePhase::Braking => {
+                if speed.abs() < s.settle_speed {
+                    if !self.calm_since.is_finite() {
+                        self.calm_since = t;
+                    }
+                    if t - self.calm_since >= s.settle_time {
+                        DisturbancePhase::Nominal
+                    } else {
+                        DisturbancePhase::Braking
+                    }
+                } else {
+                    self.calm_since = f64::INFINITY;
+                    DisturbancePhase::Braking
+                }
+            }
+            p => p,
+        };
+        self.phase
+    }
+}
