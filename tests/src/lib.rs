@@ -257,7 +257,6 @@ pub fn closed_loop_with(config: &LoopConfig) -> (Vec<Tick>, Targets) {
         }
         if replan {
             starts[2] = last_target;
-            replan = false;
         }
         for target in starts.into_iter().flatten() {
             {

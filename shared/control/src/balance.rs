@@ -31,7 +31,7 @@ pub struct BalanceSettings {
     /// A push starts when `|f̂_x|` (the estimated external force along the ground, N) exceeds
     /// this. Default 40 N: 3× the largest estimate seen on unpushed stand-ups and sit-downs.
     pub detect_force: f64,
-    /// The push has ended when `|f̂_x|` falls below this (N). Default 20 N.
+    /// The push has ended when `|f̂_x|` falls below this (N). Default 25.0 N.
     pub release_force: f64,
     /// Braking ends when the base speed relative to the reference stays below this (m/s)...
     pub settle_speed: f64,
@@ -44,6 +44,13 @@ pub struct BalanceSettings {
     /// TSID motion (s): their reference velocity decays as `e^{−t/stop_time}` from the
     /// measured one instead of being set to zero at once. Default 0.15 s.
     pub stop_time: f64,
+    /// The normal force the yielding and braking wheel keeps at each contact in the model
+    /// (N). Default 25 N: the braking deceleration is what the castor's load allows (the
+    /// standing COM is 5.6 cm behind the wheel), and with the TSID's 30 N a 300 N × 0.1 s push
+    /// takes 1.55 s to stop, with 25 N 1.25 s; the real castor load stays above 7 N in the
+    /// push-recovery tests (the PD torques of the posture joints, which the model's clamp does
+    /// not see, take the rest).
+    pub min_normal_force: f64,
 }
 
 impl BalanceSettings {
@@ -57,6 +64,7 @@ impl BalanceSettings {
         settle_time: 0.05,
         brake_gain: 8.0,
         stop_time: 0.15,
+        min_normal_force: 25.0,
     };
 
     /// Observer feed-forward and wheel compliance.
@@ -79,6 +87,11 @@ impl BalanceSettings {
             ("settle_time", self.settle_time, self.settle_time >= 0.0),
             ("brake_gain", self.brake_gain, self.brake_gain > 0.0),
             ("stop_time", self.stop_time, self.stop_time > 0.0),
+            (
+                "min_normal_force",
+                self.min_normal_force,
+                self.min_normal_force >= 0.0,
+            ),
         ] {
             if !(v.is_finite() && ok) {
                 return Err(BalanceSettingsError { field, value: v });

@@ -193,32 +193,7 @@ impl JointController {
         };
         let l0 = lambda_at(0.0)?;
         let slope = lambda_at(1.0)? - l0;
-        // Constraints g0 + aw gs >= 0.
-        let mu = limits.mu;
-        let fmin = limits.min_normal_force;
-        let rows = [
-            (l0[0] - fmin, slope[0]),
-            (l0[2] - fmin, slope[2]),
-            (mu * l0[0] - l0[1], mu * slope[0] - slope[1]),
-            (mu * l0[0] + l0[1], mu * slope[0] + slope[1]),
-        ];
-        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-        for (g0, gs) in rows {
-            if gs.abs() < 1e-12 {
-                continue;
-            }
-            let root = -g0 / gs;
-            if gs > 0.0 {
-                lo = lo.max(root);
-            } else {
-                hi = hi.min(root);
-            }
-        }
-        let a = if lo <= hi {
-            wanted.clamp(lo, hi)
-        } else {
-            0.5 * (lo + hi)
-        };
+        let a = feasible_interval(&l0, &slope, wanted, limits);
         if a.is_finite() {
             Ok(a)
         } else {
@@ -308,6 +283,43 @@ impl JointController {
             &mut a_d,
         )?;
         self.command(q, v, q_d, v_d, a_d, external, wheel)
+    }
+}
+
+/// The value of `x` nearest `wanted` at which the contact forces `λ = l0 + x slope` keep both
+/// normal forces ≥ `limits.min_normal_force` and the wheel force inside the friction cone;
+/// the middle of the gap when the constraints' intervals do not meet (the least violation of
+/// the two binding limits).
+fn feasible_interval(
+    l0: &nalgebra::Vector3<f64>,
+    slope: &nalgebra::Vector3<f64>,
+    wanted: f64,
+    limits: ContactLimits,
+) -> f64 {
+    let (mu, fmin) = (limits.mu, limits.min_normal_force);
+    // Constraints g0 + x gs >= 0.
+    let rows = [
+        (l0[0] - fmin, slope[0]),
+        (l0[2] - fmin, slope[2]),
+        (mu * l0[0] - l0[1], mu * slope[0] - slope[1]),
+        (mu * l0[0] + l0[1], mu * slope[0] + slope[1]),
+    ];
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for (g0, gs) in rows {
+        if gs.abs() < 1e-12 {
+            continue;
+        }
+        let root = -g0 / gs;
+        if gs > 0.0 {
+            lo = lo.max(root);
+        } else {
+            hi = hi.min(root);
+        }
+    }
+    if lo <= hi {
+        wanted.clamp(lo, hi)
+    } else {
+        0.5 * (lo + hi)
     }
 }
 

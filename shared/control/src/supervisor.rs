@@ -180,7 +180,7 @@ impl Supervisor {
             blend_start: f64::NEG_INFINITY,
             monitor: DisturbanceMonitor::new(settings.balance),
             limits: ContactLimits {
-                min_normal_force: settings.tsid_improved.constraints.min_normal_force,
+                min_normal_force: settings.balance.min_normal_force,
                 mu: contacts.mu,
             },
             wheel_shift: 0.0,

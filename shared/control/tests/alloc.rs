@@ -283,3 +283,61 @@ fn controller_ticks_allocate_nothing() {
         50 + 3 * n
     );
 }
+
+/// The same with the push response on and an external force that drives it through `Pushed`
+/// and `Braking` in `hold`, `track-to` and `track-com` (the interruption of a TSID motion, the
+/// controlled stop and the feasible-wheel clamp included): still no allocation.
+#[test]
+fn push_response_ticks_allocate_nothing() {
+    use aerobot_control::balance::{BalanceSettings, DisturbancePhase};
+    use aerobot_control::supervisor::{Supervisor, SupervisorSettings};
+    use aerobot_model::aerobot::{BASE_X, NQ};
+    use aerobot_planner::com_profile::ComProfileKind;
+
+    let fixture::Motion {
+        model,
+        contacts,
+        q0,
+        stand,
+        plan,
+        profile,
+    } = fixture::sit_to_stand(ComProfileKind::Fast);
+    let settings = SupervisorSettings {
+        balance: BalanceSettings::ON,
+        ..SupervisorSettings::default()
+    };
+    let mut sup = Supervisor::new(&model, &contacts, &q0, settings).unwrap();
+    let mut push = [0.0; NQ];
+    push[BASE_X] = 300.0;
+    let mut phases = [0usize; 3];
+    let mut checksum = 0.0;
+    let mut t = 0.0;
+    let mut v = [0.0; NQ];
+    let before = allocs();
+    for start in 0..3 {
+        match start {
+            1 => sup.start_joint_plan(plan, t),
+            2 => sup.start_com_profile(profile, q0, stand, true, t),
+            _ => {}
+        }
+        for k in 0..300 {
+            let external = if k < 100 { push } else { [0.0; NQ] };
+            // A base that rolls while pushed and stops afterwards.
+            v[BASE_X] = if k < 250 { 0.3 } else { 0.0 };
+            let o = sup.update_with(t, &q0, &v, &external);
+            phases[o.disturbance as usize] += 1;
+            checksum += o.tau.iter().sum::<f64>();
+            t += 1e-3;
+        }
+    }
+    let after = allocs();
+    assert!(checksum.is_finite());
+    assert!(phases[DisturbancePhase::Pushed as usize] >= 200);
+    assert!(phases[DisturbancePhase::Braking as usize] >= 200);
+    assert_eq!(
+        after - before,
+        0,
+        "the push response allocated {} times",
+        after - before
+    );
+}
