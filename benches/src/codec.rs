@@ -170,6 +170,8 @@ struct StateEstimateDef {
     contact_force: [f64; 3],
     contact_flags: u32,
     flags: u32,
+    external_force: [f64; 9],
+    push_estimate: [f64; 2],
 }
 
 #[derive(Serialize, Deserialize)]
@@ -196,6 +198,9 @@ struct ControllerStatusDef {
     active_constraints: u64,
     flags: u32,
     _pad: u32,
+    disturbance: u32,
+    pushes: u32,
+    shift_x: f64,
 }
 
 macro_rules! bench_sample {
@@ -279,6 +284,8 @@ bench_sample!(
         contact_force: fill(150.0),
         contact_flags: 3,
         flags: 1,
+        external_force: fill(30.0),
+        push_estimate: [300.0, 0.0],
     }
 );
 
@@ -313,6 +320,9 @@ bench_sample!(
         active_constraints: 0b1011,
         flags: 0,
         _pad: 0,
+        disturbance: 1,
+        pushes: 1,
+        shift_x: 0.25,
     }
 );
 

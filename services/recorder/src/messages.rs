@@ -47,7 +47,9 @@ json_struct!(StateEstimate, "aerobot.StateEstimate", skip [], {
     support: "support interval [x_min (castor), x_max (wheel)], world x, m",
     contact_force: "estimated contact forces [wheel f_z, wheel f_x, castor f_z], N",
     contact_flags: "bits: 1 wheel in contact, 2 castor in contact, 4 wheel slipping",
-    flags: "bits: 1 valid, 2 ZMP inside support, 4 extrapolated",
+    flags: "bits: 1 valid, 2 ZMP inside support, 4 extrapolated, 8 observer valid",
+    external_force: "observer's external generalized force estimate [NV], N / N m (base x = horizontal force)",
+    push_estimate: "observer's estimate as a force at the hip [f_x, f_z], N",
 });
 
 json_struct!(ActuatorCommand, "aerobot.ActuatorCommand", skip [], {
@@ -79,7 +81,10 @@ json_struct!(ControllerStatus, "aerobot.ControllerStatus", skip [_pad], {
     active_set_size: "number of active inequality constraints",
     task_errors: "per-task error norms (controller-defined order)",
     active_constraints: "bitmask of active constraints",
-    flags: "bits: 1 fallback, 2 non-finite rejected, 4 overrun",
+    flags: "bits: 1 fallback, 2 non-finite rejected, 4 overrun, 8 re-planned after a push",
+    disturbance: "push response: 0 nominal, 1 pushed (wheel yields), 2 braking",
+    pushes: "pushes detected since start",
+    shift_x: "distance pushes rolled the robot since the motion or hold began, m",
 });
 
 json_struct!(Heartbeat, "aerobot.Heartbeat", skip [], {

@@ -10,9 +10,11 @@ pub mod controller_flags {
     pub const NON_FINITE_REJECTED: u32 = 1 << 1;
     /// The tick overran its time budget.
     pub const OVERRUN: u32 = 1 << 2;
+    /// A TSID motion interrupted by a push was re-planned from the measured state this tick.
+    pub const REPLANNED: u32 = 1 << 3;
 }
 
-/// Published by the controller once per tick for monitoring/recording. 136 bytes.
+/// Published by the controller once per tick for monitoring/recording. 152 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("aerobot::ControllerStatus")]
@@ -37,4 +39,20 @@ pub struct ControllerStatus {
     pub flags: u32,
     /// Explicit padding (keep zero).
     pub _pad: u32,
+    /// Phase of the push response, see [`disturbance_phase`].
+    pub disturbance: u32,
+    /// Pushes the controller has detected since it started.
+    pub pushes: u32,
+    /// How far pushes have rolled the robot since the current motion or hold began (m).
+    pub shift_x: f64,
+}
+
+/// Values of [`ControllerStatus::disturbance`].
+pub mod disturbance_phase {
+    /// No push (or the push response is off).
+    pub const NOMINAL: u32 = 0;
+    /// A push is acting: the wheel yields.
+    pub const PUSHED: u32 = 1;
+    /// The push has ended: the base is braked to rest.
+    pub const BRAKING: u32 = 2;
 }

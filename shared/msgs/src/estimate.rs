@@ -10,9 +10,11 @@ pub mod estimate_flags {
     pub const ZMP_INSIDE_SUPPORT: u32 = 1 << 1;
     /// The estimator extrapolated (sensor sample missing this tick).
     pub const EXTRAPOLATED: u32 = 1 << 2;
+    /// `external_force` and `push_estimate` hold an observer estimate.
+    pub const OBSERVER_VALID: u32 = 1 << 3;
 }
 
-/// Published by the estimator for every sensor sample. 352 bytes.
+/// Published by the estimator for every sensor sample. 440 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("aerobot::StateEstimate")]
@@ -41,4 +43,12 @@ pub struct StateEstimate {
     pub contact_flags: u32,
     /// Estimate bits, see [`estimate_flags`].
     pub flags: u32,
+    /// The external-force observer's estimate of the unmodelled generalized force, `[NV]`
+    /// (N, N m; the base-x entry is the horizontal force): De Luca and Mattone's momentum
+    /// residual from `q`, `q̇`, the applied torques and the measured contact forces. Valid when
+    /// [`estimate_flags::OBSERVER_VALID`] is set.
+    pub external_force: [f64; NV],
+    /// The same as a world-frame force `[f_x, f_z]` at the hip (torso joint origin), N (least
+    /// squares on the hip's Jacobian), to compare with the push physics applied.
+    pub push_estimate: [f64; 2],
 }

@@ -32,10 +32,10 @@ fn sizes_and_alignments() {
     assert_eq!(size_of::<Header>(), 32);
     assert_eq!(size_of::<AppliedDisturbance>(), 40);
     assert_eq!(size_of::<SensorSample>(), 320);
-    assert_eq!(size_of::<StateEstimate>(), 352);
+    assert_eq!(size_of::<StateEstimate>(), 440);
     assert_eq!(size_of::<ActuatorCommand>(), 88);
     assert_eq!(size_of::<Disturbance>(), 136);
-    assert_eq!(size_of::<ControllerStatus>(), 136);
+    assert_eq!(size_of::<ControllerStatus>(), 152);
     assert_eq!(size_of::<Heartbeat>(), 40);
     for (name, align) in [
         ("Header", align_of::<Header>()),
@@ -59,12 +59,13 @@ fn no_implicit_padding() {
     assert_contiguous!(SensorSample; header, q, v, tau_applied, contact_force, contact_flags,
         _pad0, disturbance, status_flags, _pad1, missed_commands, rejected_commands);
     assert_contiguous!(StateEstimate; header, q, v, a, com, com_vel, com_acc, zmp_x, support,
-        contact_force, contact_flags, flags);
+        contact_force, contact_flags, flags, external_force, push_estimate);
     assert_contiguous!(ActuatorCommand; header, tau, mode, flags);
     assert_contiguous!(Disturbance; header, id, profile, link, point, force, start, _pad,
         start_ns, duration_ns, frequency_hz);
     assert_contiguous!(ControllerStatus; header, mode, qp_status, solve_time_ns, iterations,
-        active_set_size, task_errors, active_constraints, flags, _pad);
+        active_set_size, task_errors, active_constraints, flags, _pad, disturbance, pushes,
+        shift_x);
     assert_contiguous!(Heartbeat; header, process, state);
 }
 
@@ -130,7 +131,7 @@ fn layout_hash_is_a_compile_time_constant_and_nonzero() {
     const H: u64 = layout_hash();
     assert_eq!(H, layout_hash());
     assert_ne!(H, 0);
-    assert_eq!(LAYOUT_VERSION, 1);
+    assert_eq!(LAYOUT_VERSION, 2);
 }
 
 #[test]

@@ -111,6 +111,8 @@ fn round_trip_of_every_sample_type() {
             contact_force: [250.0, 1.0, 40.0],
             contact_flags: 3,
             flags: 1,
+            external_force: [3.0; NV],
+            push_estimate: [300.0, -1.0],
         };
         round_trip(&t, topics::ESTIMATE, estimate, |e| {
             e.header.seq = 22;
@@ -157,6 +159,9 @@ fn round_trip_of_every_sample_type() {
             active_constraints: 0b1011,
             flags: controller_flags::OVERRUN,
             _pad: 0,
+            disturbance: 2,
+            pushes: 1,
+            shift_x: 0.5,
         };
         round_trip(&t, topics::CONTROLLER_STATUS, status, |s| {
             s.iterations = 3;

@@ -103,6 +103,8 @@ impl Rng {
             contact_force: self.fill(),
             contact_flags: self.u32(),
             flags: self.u32(),
+            external_force: self.fill(),
+            push_estimate: self.fill(),
         }
     }
 
@@ -151,6 +153,9 @@ impl Rng {
             active_constraints: self.u64(),
             flags: self.u32(),
             _pad: 0,
+            disturbance: self.u32(),
+            pushes: self.u32(),
+            shift_x: self.f64(),
         }
     }
 
