@@ -259,7 +259,7 @@ pub enum LoopBenchError {
     },
     /// The recording could not be read.
     #[error(transparent)]
-    Recording(#[from] aerobot_recorder::ReadError),
+    Recording(#[from] aerobot_recording::ReadError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LoopBenchError + '_ {
@@ -599,7 +599,7 @@ pub fn run_loop_config(
             log: launcher_log,
         });
     }
-    let rec = aerobot_recorder::read_recording(&run_dir.join("recording.mcap"))?;
+    let rec = aerobot_recording::read_recording(&run_dir.join("recording.mcap"))?;
     let (stats, histograms) = analyze_loop(
         &rec.sensor,
         &rec.estimate,

@@ -12,7 +12,7 @@
 //! Needs the release binaries next to this test's executable (`cargo test --workspace
 //! --release` builds every package's binaries first).
 use aerobot_model::{Data, center_of_mass_position, forward_kinematics};
-use aerobot_recorder::{Recording, read_recording};
+use aerobot_recording::{Recording, read_recording};
 use aerobot_tests::{launch_run, standing_pose};
 
 /// Runs `launch/scenarios/<name>.toml` into a fresh folder; returns the recording.

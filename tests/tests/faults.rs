@@ -13,7 +13,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may unwrap
 
 use aerobot_msgs::{ControlMode, SensorSample, sensor_status};
-use aerobot_recorder::read_recording;
+use aerobot_recording::read_recording;
 use aerobot_tests::{bin_dir, launch_run, leftovers, repo_root as repo};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 //!
 //! Needs the release binaries next to this test's executable (`cargo test --workspace
 //! --release` builds every package's binaries first).
-use aerobot_recorder::read_recording;
+use aerobot_recording::read_recording;
 use aerobot_tests::launch_run;
 
 #[test]

@@ -7,8 +7,10 @@ use std::time::Duration;
 use aerobot_transport::{OpenError, Transport, TransportConfig};
 use clap::{Parser, Subcommand};
 
-use crate::report::{ReportError, ReportOptions, TableError, report, table};
-use crate::{ExportError, RecordError, RecordOptions, export_csv, run};
+use aerobot_recording::{ExportError, export_csv};
+use aerobot_report::{ReportError, ReportOptions, TableError, report, table};
+
+use crate::{RecordError, RecordOptions, run};
 
 /// iceoryx2 node name of the recorder.
 pub const NODE_NAME: &str = "recorder";

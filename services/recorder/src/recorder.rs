@@ -16,9 +16,10 @@ use aerobot_transport::{
 };
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
-use crate::messages::{Sample, TOPIC_COUNT, Topic, TopicMessage};
-use crate::seq::{GapCounter, TopicStats};
-use crate::writer::{RecordingWriter, WriteError, WriteSummary};
+use aerobot_recording::{
+    GapCounter, RecordingWriter, Sample, TOPIC_COUNT, Topic, TopicMessage, TopicStats, WriteError,
+    WriteSummary,
+};
 
 /// Default capacity of the queue between the receiving loop and the writer thread, samples
 /// (≈ 12 MB, 8 s of the four 1 kHz topics).

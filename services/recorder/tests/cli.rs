@@ -6,7 +6,7 @@ mod common;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use aerobot_recorder::{TOPIC_COUNT, read_recording};
+use aerobot_recording::{TOPIC_COUNT, read_recording};
 use aerobot_transport::{ENV_PREFIX, Transport, TransportConfig};
 use common::{prefix, temp_dir};
 
@@ -137,11 +137,11 @@ fn bad_arguments_exit_2_and_export_writes_csv() {
 
     let dir = temp_dir("ce");
     let mcap = dir.join("r.mcap");
-    let mut w = aerobot_recorder::RecordingWriter::create(&mcap).unwrap();
+    let mut w = aerobot_recording::RecordingWriter::create(&mcap).unwrap();
     for seq in 1..=3 {
         let mut s = aerobot_msgs::SensorSample::default();
         s.header.seq = seq;
-        w.write(&aerobot_recorder::Sample::Sensor(s)).unwrap();
+        w.write(&aerobot_recording::Sample::Sensor(s)).unwrap();
     }
     w.finish().unwrap();
     let csv = dir.join("csv");

@@ -10,8 +10,8 @@ use std::process::Command;
 use aerobot_model::aerobot::{BASE_Z, sitting_pose};
 use aerobot_model::{ContactModel, Data};
 use aerobot_msgs::*;
-use aerobot_recorder::report::{ReportError, ReportOptions, TableError, report, table};
-use aerobot_recorder::{RecordingWriter, Sample};
+use aerobot_recording::{RecordingWriter, Sample};
+use aerobot_report::{ReportError, ReportOptions, TableError, report, table};
 use common::temp_dir;
 
 const BIN: &str = env!("CARGO_BIN_EXE_aerobot-record");

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use aerobot_msgs::*;
 use aerobot_recorder::*;
+use aerobot_recording::*;
 use aerobot_transport::{PubSubQos, Transport, TransportConfig};
 use common::{prefix, temp_dir};
 

@@ -3,7 +3,7 @@
 //! [`TimeSeries`]) and the markdown table over several experiments ([`results_table`]).
 //!
 //! Everything is computed from the recorded samples (never from constants): the caller reads
-//! the recording (e.g. `aerobot_recorder::read_recording`) and hands slices of its samples over
+//! the recording (e.g. `aerobot_recording::read_recording`) and hands slices of its samples over
 //! in a [`RecordingView`]. The crate does no I/O and reads no clock; times are the samples'
 //! `header.sim_time_ns`, reported in seconds of simulated time.
 //!

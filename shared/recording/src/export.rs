@@ -1,4 +1,4 @@
-//! `aerobot-record export`: a recording → one CSV file per topic.
+//! CSV export (`aerobot-record export`): a recording → one CSV file per topic.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};

@@ -6,7 +6,7 @@ mod common;
 use std::path::Path;
 
 use aerobot_msgs::*;
-use aerobot_recorder::*;
+use aerobot_recording::*;
 use common::{Rng, temp_dir};
 
 /// `n` samples of every type, written interleaved; returns the expected recording.

@@ -2,12 +2,12 @@
 //! zstd MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command, controller
 //! status), and the resulting file size per simulated second.
 //!
-//! `cargo run --release -p aerobot-recorder --example writer_throughput -- [TICKS]`
+//! `cargo run --release -p aerobot-recording --example writer_throughput -- [TICKS]`
 
 use std::time::Instant;
 
 use aerobot_msgs::{ActuatorCommand, ControllerStatus, SensorSample, StateEstimate};
-use aerobot_recorder::{RecordingWriter, Sample, read_recording};
+use aerobot_recording::{RecordingWriter, Sample, read_recording};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ticks: u64 = match std::env::args().nth(1) {
