@@ -973,30 +973,6 @@ pub fn fill_ratios(cases: &mut [CaseResult]) {
     }
 }
 
-/// Files under `/dev/shm` and the default iceoryx2 root whose names contain `prefix`.
-pub fn iox_leftovers(prefix: &str) -> Vec<String> {
-    let mut found = Vec::new();
-    let mut stack = vec![
-        PathBuf::from("/dev/shm"),
-        PathBuf::from("/tmp/aerobot-iceoryx2"),
-    ];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p.clone());
-            }
-            if e.file_name().to_string_lossy().contains(prefix) {
-                found.push(p.display().to_string());
-            }
-        }
-    }
-    found
-}
-
 /// Runs every case of `cfg` (sample-major, then placement, pacing, mechanism, so each socket
 /// baseline is measured next to the cases compared with it), calls `progress` after each, then
 /// removes the run's iceoryx2 instance counter and socket folder and lists what is left.
@@ -1032,6 +1008,9 @@ pub fn run_transport_bench(
     Ok(TransportReport {
         cases,
         iox_prefix: cfg.iox_prefix.clone(),
-        leftover_files: iox_leftovers(&cfg.iox_prefix),
+        leftover_files: aerobot_transport::leftovers(&cfg.iox_prefix)
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect(),
     })
 }

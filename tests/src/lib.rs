@@ -53,31 +53,6 @@ pub fn repo_root() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// Files whose name contains `prefix` in /dev/shm and under the iceoryx2 root of
-/// `launch/iceoryx2.toml` (what a run must not leave behind).
-pub fn leftovers(prefix: &str) -> Vec<std::path::PathBuf> {
-    let mut found = Vec::new();
-    let mut stack = vec![
-        std::path::PathBuf::from("/dev/shm"),
-        std::path::PathBuf::from("/tmp/aerobot-iceoryx2"),
-    ];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p.clone());
-            }
-            if e.file_name().to_string_lossy().contains(prefix) {
-                found.push(p);
-            }
-        }
-    }
-    found
-}
-
 /// The standing pose the planner aims at from `sit` (the tallest final pose).
 pub fn standing_pose(
     model: &Model,

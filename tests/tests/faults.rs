@@ -14,7 +14,8 @@
 
 use aerobot_msgs::{ControlMode, SensorSample, sensor_status};
 use aerobot_recording::read_recording;
-use aerobot_tests::{bin_dir, launch_run, leftovers, repo_root as repo};
+use aerobot_tests::{bin_dir, launch_run, repo_root as repo};
+use aerobot_transport::{IOX_ROOT, SHM_DIR, leftovers};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -630,7 +631,7 @@ fn the_iceoryx2_files_of_a_run_are_owner_only() {
             continue;
         };
         let mode = meta.permissions().mode() & 0o777;
-        let kind = if f.starts_with("/dev/shm") {
+        let kind = if f.starts_with(SHM_DIR) {
             "shm"
         } else if meta.is_dir() {
             "dir"
@@ -648,17 +649,15 @@ fn the_iceoryx2_files_of_a_run_are_owner_only() {
     // iceoryx2 0.10 without its `dev_permissions` feature: shared memory, sockets and files
     // 0600 or 0400, directories 0755 (others may list, not open or change); the instance's
     // node counter, which iceoryx2 creates 0666, is restricted to 0600 by the transport.
+    let root = Path::new(IOX_ROOT);
     for d in [
-        "/tmp/aerobot-iceoryx2",
-        "/tmp/aerobot-iceoryx2/nodes",
-        "/tmp/aerobot-iceoryx2/services",
+        root.to_path_buf(),
+        root.join("nodes"),
+        root.join("services"),
     ] {
-        if let Ok(meta) = std::fs::metadata(d) {
+        if let Ok(meta) = std::fs::metadata(&d) {
             let mode = meta.permissions().mode() & 0o777;
-            modes
-                .entry(("dir", mode))
-                .or_insert_with(Vec::new)
-                .push(PathBuf::from(d));
+            modes.entry(("dir", mode)).or_insert_with(Vec::new).push(d);
         }
     }
     for ((kind, mode), fs) in &modes {

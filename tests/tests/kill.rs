@@ -7,7 +7,8 @@
 //! aerobot-tests --test kill` after `cargo build --release --workspace --bins`).
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may unwrap
 
-use aerobot_tests::{launch_run, leftovers};
+use aerobot_tests::launch_run;
+use aerobot_transport::{IOX_ROOT, leftovers};
 use std::path::Path;
 
 fn json_u64(text: &str, key: &str) -> u64 {
@@ -67,7 +68,7 @@ fn killing_the_estimator_is_reported_and_leaves_nothing_behind() {
     let left = leftovers(&prefix);
     assert!(left.is_empty(), "files of {prefix} remain: {left:#?}");
     assert!(
-        !Path::new("/tmp/aerobot-iceoryx2").join(&prefix).exists(),
+        !Path::new(IOX_ROOT).join(&prefix).exists(),
         "root folder of the run remains"
     );
     std::fs::remove_dir_all(&out).ok();

@@ -74,11 +74,13 @@
 //! see each other only if root path and prefix match, so a launcher exports
 //! `AEROBOT_IOX_PREFIX=aerobot_<run>_` to its children and tests use a unique prefix each.
 //! Everything is removed when the last user of a resource drops it; after a SIGKILL the next
-//! [`Transport::open`] or [`Transport::cleanup_stale`] removes the remains.
+//! [`Transport::open`] or [`Transport::cleanup_stale`] removes the remains. [`leftovers`] lists
+//! what of a prefix is still there (a finished run must leave nothing).
 
 mod clock;
 mod config;
 mod error;
+mod leftovers;
 mod publisher;
 mod service;
 mod signal;
@@ -95,6 +97,7 @@ pub use error::{
     NodeListError, OpenError, PublishError, PublisherError, ReceiveError, RemoveSegmentError,
     SubscriberError, WaitError,
 };
+pub use leftovers::{IOX_ROOT, SHM_DIR, leftovers, leftovers_in};
 pub use publisher::Publisher;
 pub use service::{LAYOUT_ATTRIBUTE_KEY, layout_attribute_value};
 pub use signal::{Stop, stop_requested};
