@@ -44,8 +44,8 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// The supervised processes, in start order after the recorder (names as in `aerobot-<name>`).
-pub const PROCESSES: [&str; 5] = ["record", "physics", "planner", "estimator", "controller"];
+use crate::process::Process;
+
 /// Processes a `[restart]` policy may name.
 pub const RESTARTABLE: [&str; 4] = ["estimator", "controller", "planner", "record"];
 /// What a `[[kill]]` may name: the processes and the live disturbance injector.
@@ -108,14 +108,14 @@ impl Default for Restart {
 }
 
 impl Restart {
-    /// The policy of `process` (`Never` for a process that cannot be restarted).
-    pub fn policy(&self, process: &str) -> RestartPolicy {
+    /// The policy of `process` (`Never` for the physics, which cannot be restarted).
+    pub fn policy(&self, process: Process) -> RestartPolicy {
         match process {
-            "estimator" => self.estimator,
-            "controller" => self.controller,
-            "planner" => self.planner,
-            "record" => self.record,
-            _ => RestartPolicy::Never,
+            Process::Estimator => self.estimator,
+            Process::Controller => self.controller,
+            Process::Planner => self.planner,
+            Process::Record => self.record,
+            Process::Physics => RestartPolicy::Never,
         }
     }
 }
@@ -157,6 +157,25 @@ pub struct Kill {
     pub at: f64,
     /// One of [`KILLABLE`].
     pub process: String,
+}
+
+/// What a `[[kill]]` hits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KillTarget {
+    /// A supervised process.
+    Process(Process),
+    /// `disturb`: the injector of the live push at the same time.
+    Injector,
+}
+
+impl Kill {
+    /// The target named by [`Self::process`] (`None` if it names none: rejected on load).
+    pub fn target(&self) -> Option<KillTarget> {
+        match self.process.as_str() {
+            "disturb" => Some(KillTarget::Injector),
+            name => Process::from_name(name).map(KillTarget::Process),
+        }
+    }
 }
 
 /// What the estimator and controller do when the physics process dies.
@@ -514,7 +533,7 @@ impl Scenario {
             ));
         }
         for (name, rt) in &self.rt {
-            if !PROCESSES.contains(&name.as_str()) {
+            if Process::from_name(name).is_none() {
                 return Err(err(
                     format!("rt.{name}"),
                     format!("{name:?}"),
@@ -548,14 +567,16 @@ impl Scenario {
                     "a time in [0, duration) s",
                 ));
             }
-            if !KILLABLE.contains(&k.process.as_str()) {
+            if k.target().is_none() {
                 return Err(err(
                     format!("kill[{i}].process"),
                     format!("{:?}", k.process),
                     "physics, estimator, controller, planner, record or disturb",
                 ));
             }
-            if k.process == "disturb" && !self.push.iter().any(|p| p.live && p.at == k.at) {
+            if k.target() == Some(KillTarget::Injector)
+                && !self.push.iter().any(|p| p.live && p.at == k.at)
+            {
                 return Err(err(
                     format!("kill[{i}]"),
                     format!("process = \"disturb\", at = {}", k.at),
@@ -599,7 +620,7 @@ mod tests {
         assert_eq!(s.clock, Clock::Lockstep);
         assert_eq!(s.push[0].link, "torso");
         assert_eq!(s.motion[0].method, "tsid");
-        assert_eq!(s.restart.policy("estimator"), RestartPolicy::Never);
+        assert_eq!(s.restart.policy(Process::Estimator), RestartPolicy::Never);
         assert!(s.kill.is_empty() && s.rt.is_empty());
     }
 
@@ -612,9 +633,12 @@ mod tests {
              [[kill]]\nat = 2.0\nprocess = \"disturb\"\n[[kill]]\nat = 1.0\nprocess = \"estimator\"\n",
         )
         .unwrap();
-        assert_eq!(s.restart.policy("estimator"), RestartPolicy::OnFailure);
-        assert_eq!(s.restart.policy("controller"), RestartPolicy::Never);
-        assert_eq!(s.restart.policy("physics"), RestartPolicy::Never);
+        assert_eq!(
+            s.restart.policy(Process::Estimator),
+            RestartPolicy::OnFailure
+        );
+        assert_eq!(s.restart.policy(Process::Controller), RestartPolicy::Never);
+        assert_eq!(s.restart.policy(Process::Physics), RestartPolicy::Never);
         assert_eq!(s.restart.max_restarts, 2);
         assert_eq!(s.rt["controller"].env_value(), "cpu=1,fifo=80,mlock");
         assert_eq!(s.rt["physics"].env_value(), "cpu=0");

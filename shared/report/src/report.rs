@@ -7,8 +7,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use aerobot_analysis::{
-    AnalysisError, AnalysisSettings, Experiment, RecordingView, TimeSeries, summarize,
-    time_series,
+    AnalysisError, AnalysisSettings, Experiment, RecordingView, TimeSeries, summarize, time_series,
 };
 use aerobot_model::Model;
 use aerobot_recording::{ReadError, Recording, read_recording};
