@@ -1,11 +1,12 @@
 //! `aerobot-controller`: answers every state estimate with an actuator command.
-use aerobot_controller::{Args, run};
+//! Exit codes: 0 on SIGINT/SIGTERM, 1 on an error (the physics' loss included), 2 on invalid
+//! arguments.
+use aerobot_controller::{Args, NODE_NAME, run};
 use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    aerobot_runtime::init_tracing();
-    let _rt = aerobot_runtime::apply_rt_from_env("controller");
+    let _rt = aerobot_service::init(NODE_NAME);
     match run(&Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

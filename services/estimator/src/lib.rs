@@ -1,50 +1,32 @@
 //! The state estimator: the paper's first-order low-pass filters on `q` (980 Hz), `v` (500 Hz)
 //! and `a` (100 Hz, from the filtered `v`), then COM position/velocity/acceleration, ZMP and the
-//! support segment from the filtered state. [`Estimator::update`] is the pure part (called by
-//! tests with recorded inputs); [`run`] is the iceoryx2 adapter.
+//! support segment from the filtered state. [`Estimator::update`] is the pure node (called by
+//! tests with recorded inputs); [`run`] is its loop in the service shell.
 //!
-//! Watchdog: the process publishes a [`aerobot_msgs::Heartbeat`] every 100 ms of wall time
-//! (state `Running`, `Degraded` while no sensor sample came for [`PHYSICS_CHECK`], `Stopping`
-//! on the way out). When no sensor sample arrives for [`PHYSICS_CHECK`] it looks the physics
-//! node up in iceoryx2's node registry; a physics process that was alive and is gone (killed,
-//! crashed) is noticed within ~[`PHYSICS_CHECK`]: with `--on-physics-loss exit` (default) the
-//! estimator reports it and exits 1, with `wait` it logs it and waits for a new physics (its
-//! filters restart on the new physics' first sample). A sensor seq that goes back (a new
-//! physics) also restarts the filters.
+//! Watchdog ([`aerobot_service::Shell`]): the process publishes a [`aerobot_msgs::Heartbeat`]
+//! every 100 ms of wall time (state `Running`, `Degraded` while no sensor sample came for
+//! [`PEER_CHECK`], `Stopping` on the way out). When no sensor sample arrives for
+//! [`PEER_CHECK`] it looks the physics node up in iceoryx2's node registry; a physics process
+//! that was alive and is gone (killed, crashed) is noticed within ~[`PEER_CHECK`]: with
+//! `--on-physics-loss exit` (default) the estimator reports it and exits 1, with `wait` it logs
+//! it and waits for a new physics (its filters restart on the new physics' first sample). A
+//! sensor seq that goes back (a new physics) also restarts the filters.
 
 use aerobot_filters::{FilterConfigError, StateFilter, StateFilterConfig};
 use aerobot_model::{ContactModel, Data, Model, center_of_mass, contact_points, zmp};
-use aerobot_msgs::{
-    NQ, ProcessId, ProcessState, SensorSample, StateEstimate, WireMessage, estimate_flags, topics,
+use aerobot_msgs::{NQ, ProcessId, SensorSample, StateEstimate, estimate_flags, topics};
+use aerobot_runtime::{LoadModelError, load_aerobot};
+use aerobot_service::{
+    NextError, Peer, PhysicsLossArgs, ReadyFileError, ServiceArgs, Shell, ShellConfig,
+    ShellOpenError,
 };
-use aerobot_runtime::{
-    DEFAULT_URDF, LoadModelError, RtConfig, apply_rt, load_aerobot, monotonic_ns,
-};
-use aerobot_transport::{
-    HEARTBEAT_PERIOD, HeartbeatPublisher, InstanceError, NodeListError, OpenError, PeerStatus,
-    PeerWatch, PubSubQos, PublishError, PublisherError, SubscriberError, Transport,
-    TransportConfig, WaitError, WaitStrategy,
-};
-use clap::{Parser, ValueEnum};
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use aerobot_transport::{PublishError, PublisherError, SubscriberError};
+use clap::Parser;
+
+pub use aerobot_service::PEER_CHECK;
 
 /// iceoryx2 node name of this process.
 pub const NODE_NAME: &str = "estimator";
-/// iceoryx2 node name of the physics process.
-pub const PHYSICS_NODE: &str = "physics";
-/// Without a sensor sample for this long the physics node's liveness is checked (and again
-/// every period): a killed physics is noticed within about this time.
-pub const PHYSICS_CHECK: Duration = Duration::from_millis(10);
-
-/// What to do when the physics process is gone.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum OnPhysicsLoss {
-    /// Report it and exit with code 1.
-    Exit,
-    /// Report it and wait for a new physics process.
-    Wait,
-}
 
 /// Command line of `aerobot-estimator`.
 #[derive(Debug, Parser)]
@@ -54,9 +36,12 @@ pub enum OnPhysicsLoss {
     about = "Filters sensor samples into state estimates (COM, ZMP)"
 )]
 pub struct Args {
-    /// Robot description.
-    #[arg(long, default_value = DEFAULT_URDF)]
-    pub urdf: PathBuf,
+    /// `--urdf`, `--ready-file`, `--wait`.
+    #[command(flatten)]
+    pub service: ServiceArgs,
+    /// `--on-physics-loss`.
+    #[command(flatten)]
+    pub loss: PhysicsLossArgs,
     /// Sample rate (Hz).
     #[arg(long, default_value_t = 1000.0)]
     pub rate_hz: f64,
@@ -69,24 +54,18 @@ pub struct Args {
     /// Corner frequency of the acceleration filter (Hz).
     #[arg(long, default_value_t = 100.0)]
     pub a_corner_hz: f64,
-    /// File created once the process is ready (subscribed and publishing).
-    #[arg(long)]
-    pub ready_file: Option<PathBuf>,
-    /// How to wait for sensor samples: block, spin (spin 200 µs then block), busy.
-    #[arg(long, default_value = "block")]
-    pub wait: String,
-    /// Pin to this CPU.
-    #[arg(long)]
-    pub cpu: Option<usize>,
-    /// SCHED_FIFO priority.
-    #[arg(long)]
-    pub fifo_priority: Option<i32>,
-    /// Lock memory.
-    #[arg(long)]
-    pub lock_memory: bool,
-    /// When the physics process dies: `exit` (code 1) or `wait` for a new one.
-    #[arg(long, value_enum, default_value_t = OnPhysicsLoss::Exit)]
-    pub on_physics_loss: OnPhysicsLoss,
+}
+
+impl Args {
+    /// The filter settings (validated by [`Estimator::new`]).
+    pub fn filter_config(&self) -> StateFilterConfig {
+        StateFilterConfig {
+            rate_hz: self.rate_hz,
+            q_corner_hz: self.q_corner_hz,
+            v_corner_hz: self.v_corner_hz,
+            a_corner_hz: self.a_corner_hz,
+        }
+    }
 }
 
 /// Why the estimator stopped with an error.
@@ -98,63 +77,24 @@ pub enum EstimatorError {
     /// Filter settings.
     #[error("filter configuration: {0}")]
     Filter(#[from] FilterConfigError),
-    /// Unknown `--wait` value.
-    #[error("--wait {0}: expected block, spin or busy")]
-    Wait(String),
-    /// iceoryx2 set-up.
+    /// The shell (transport, single instance, heartbeat) could not be opened.
     #[error(transparent)]
-    Open(#[from] OpenError),
+    Open(#[from] ShellOpenError),
     /// A publisher could not be created.
     #[error(transparent)]
     Publisher(#[from] PublisherError),
     /// A subscriber could not be created.
     #[error(transparent)]
     Subscriber(#[from] SubscriberError),
+    /// The ready file could not be written.
+    #[error(transparent)]
+    Ready(#[from] ReadyFileError),
     /// Publishing failed.
     #[error(transparent)]
     Publish(#[from] PublishError),
-    /// Waiting failed.
+    /// Waiting failed, or the physics process died (`--on-physics-loss exit`).
     #[error(transparent)]
-    Receive(#[from] WaitError),
-    /// The ready file could not be written.
-    #[error("cannot write ready file {path}: {source}")]
-    Ready {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// A second estimator on the same iceoryx2 instance.
-    #[error(transparent)]
-    Instance(#[from] InstanceError),
-    /// The node registry could not be read.
-    #[error(transparent)]
-    NodeList(#[from] NodeListError),
-    /// The physics process died (`--on-physics-loss exit`).
-    #[error(
-        "the physics process is gone (its iceoryx2 node '{PHYSICS_NODE}' is dead: killed or crashed; \
-         last sensor sample seq {last_seq} at {last_sim_s:.3} s simulated, {silent_ms:.0} ms ago)"
-    )]
-    PhysicsLost {
-        /// Seq of the last sensor sample.
-        last_seq: u64,
-        /// Its simulated time (s).
-        last_sim_s: f64,
-        /// Wall time since it arrived (ms).
-        silent_ms: f64,
-    },
-}
-
-/// Parses `--wait`.
-pub fn wait_strategy(name: &str) -> Result<WaitStrategy, EstimatorError> {
-    match name {
-        "block" => Ok(WaitStrategy::Block),
-        "spin" => Ok(WaitStrategy::SpinThenBlock {
-            spin: Duration::from_micros(200),
-        }),
-        "busy" => Ok(WaitStrategy::BusyPoll),
-        other => Err(EstimatorError::Wait(other.to_string())),
-    }
+    Next(#[from] NextError),
 }
 
 /// The pure estimator: filters and model, sized once.
@@ -194,11 +134,36 @@ impl Estimator {
         self.restarts
     }
 
-    /// Filters one sensor sample into an estimate (header: own seq, 1 for the first, the
-    /// sensor's sim time, `source_seq` = the sensor's seq; `wall_ns` is left for the publisher
-    /// to stamp). A sensor seq at or below the previous one means a new physics process: the
-    /// filters start again from this sample.
+    /// Estimates the state from one sensor sample. Header: own seq (1 for the first), the
+    /// sensor's sim time, `source_seq` = the sensor's seq; `wall_ns` is the publisher's.
+    ///
+    /// One stage per part of the estimate, each reading the sample (`q`, `v`, `tau_applied`,
+    /// `contact_force`, …) and the model: a new quantity (e.g. an external-force observer
+    /// from `q`, `v`, the applied torques and the contact forces) is a stage of its own,
+    /// sized in [`Estimator::new`], called here and written into its field of the estimate.
+    /// Allocation-free.
     pub fn update(&mut self, s: &SensorSample) -> StateEstimate {
+        self.restart_on_new_physics(s);
+        let (q, v, a) = self.filter(s);
+        let mut e = StateEstimate {
+            q,
+            v,
+            a,
+            contact_force: s.contact_force,
+            contact_flags: s.contact_flags,
+            ..StateEstimate::default()
+        };
+        self.com_and_zmp(&mut e);
+        e.header.seq = self.seq;
+        e.header.sim_time_ns = s.header.sim_time_ns;
+        e.header.source_seq = s.header.seq;
+        self.seq += 1;
+        e
+    }
+
+    /// A sensor seq at or below the previous one means a new physics process: the filters
+    /// start again from this sample.
+    fn restart_on_new_physics(&mut self, s: &SensorSample) {
         if self.last_sensor_seq != 0
             && s.header.seq <= self.last_sensor_seq
             && let Ok(fresh) = StateFilter::new(&self.config)
@@ -207,9 +172,18 @@ impl Estimator {
             self.restarts += 1;
         }
         self.last_sensor_seq = s.header.seq;
+    }
+
+    /// The low-pass filtered `q`, `v` and `a` (from the filtered `v`).
+    fn filter(&mut self, s: &SensorSample) -> ([f64; NQ], [f64; NQ], [f64; NQ]) {
         let (q, v, a) = self.filter.update(&s.q, &s.v);
-        let (q, v, a) = (*q, *v, *a);
-        let com = center_of_mass(&self.model, &mut self.data, &q, &v, &a);
+        (*q, *v, *a)
+    }
+
+    /// COM position, velocity and acceleration, ZMP and support segment of the filtered
+    /// state in `e` (fills `com*`, `zmp_x`, `support`, `flags`).
+    fn com_and_zmp(&mut self, e: &mut StateEstimate) {
+        let com = center_of_mass(&self.model, &mut self.data, &e.q, &e.v, &e.a);
         let zmp_x = zmp(&self.model, &self.data);
         let support = contact_points(&self.contacts, &self.data).support_segment();
         let [_, com_vel, com_acc] = self.data.com;
@@ -220,142 +194,39 @@ impl Estimator {
         {
             flags |= estimate_flags::ZMP_INSIDE_SUPPORT;
         }
-        let mut e = StateEstimate {
-            q,
-            v,
-            a,
-            com: [com.x, com.y],
-            com_vel: [com_vel.x, com_vel.y],
-            com_acc: [com_acc.x, com_acc.y],
-            zmp_x: zmp_x.unwrap_or(f64::NAN),
-            support,
-            contact_force: s.contact_force,
-            contact_flags: s.contact_flags,
-            flags,
-            ..StateEstimate::default()
-        };
-        e.header.seq = self.seq;
-        e.header.sim_time_ns = s.header.sim_time_ns;
-        e.header.source_seq = s.header.seq;
-        self.seq += 1;
-        e
+        e.com = [com.x, com.y];
+        e.com_vel = [com_vel.x, com_vel.y];
+        e.com_acc = [com_acc.x, com_acc.y];
+        e.zmp_x = zmp_x.unwrap_or(f64::NAN);
+        e.support = support;
+        e.flags = flags;
     }
 }
 
-/// The QoS of every topic of the stack (all processes must agree on it).
-pub fn qos() -> PubSubQos {
-    PubSubQos::stack()
-}
-
-/// Runs the estimator until SIGINT/SIGTERM.
+/// Runs the estimator until SIGINT/SIGTERM (or the physics' loss, see the crate docs).
 pub fn run(args: &Args) -> Result<(), EstimatorError> {
-    let strategy = wait_strategy(&args.wait)?;
-    let (model, contacts) = load_aerobot(&args.urdf)?;
-    let config = StateFilterConfig {
-        rate_hz: args.rate_hz,
-        q_corner_hz: args.q_corner_hz,
-        v_corner_hz: args.v_corner_hz,
-        a_corner_hz: args.a_corner_hz,
-    };
+    let (model, contacts) = load_aerobot(&args.service.urdf)?;
+    let config = args.filter_config();
     let mut estimator = Estimator::new(model, contacts, &config)?;
-    apply_rt(&RtConfig {
-        cpu: args.cpu,
-        fifo_priority: args.fifo_priority,
-        lock_memory: args.lock_memory,
-    });
-    let transport = Transport::open(&TransportConfig::new(NODE_NAME).with_wait(strategy))?;
-    transport.ensure_single_instance()?;
-    let mut sensor = transport.subscriber::<SensorSample>(topics::SENSOR, &qos())?;
-    let mut estimate = transport.publisher::<StateEstimate>(topics::ESTIMATE, &qos())?;
-    let mut heartbeat =
-        HeartbeatPublisher::new(&transport, ProcessId::Estimator, HEARTBEAT_PERIOD, &qos())?;
-    let mut physics = PeerWatch::new([PHYSICS_NODE], PHYSICS_CHECK);
-    if let Some(path) = &args.ready_file {
-        std::fs::write(path, b"ready\n").map_err(|source| EstimatorError::Ready {
-            path: path.clone(),
-            source,
-        })?;
-    }
+    let shell_config =
+        ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Estimator);
+    let mut shell = Shell::open(shell_config, [Peer::physics(args.loss.on_physics_loss)])?;
+    let mut sensor = shell.subscriber::<SensorSample>(topics::SENSOR)?;
+    let mut estimate = shell.publisher::<StateEstimate>(topics::ESTIMATE)?;
+    shell.ready()?;
     tracing::info!(
         "estimator ready: filters q {} Hz, v {} Hz, a {} Hz at {} Hz",
-        args.q_corner_hz,
-        args.v_corner_hz,
-        args.a_corner_hz,
-        args.rate_hz
+        config.q_corner_hz,
+        config.v_corner_hz,
+        config.a_corner_hz,
+        config.rate_hz
     );
-    let mut last: Option<(SensorSample, Instant)> = None;
-    let mut state = ProcessState::Running;
-    let result = loop {
-        let now = Instant::now();
-        let sim_ns = last.map_or(0, |(s, _)| s.header.sim_time_ns);
-        if let Err(e) = heartbeat.tick(now, sim_ns, state) {
-            tracing::warn!("heartbeat not published: {e}");
+    let result = (|| {
+        while let Some(s) = shell.next(&mut sensor)? {
+            estimate.publish(&estimator.update(&s))?;
         }
-        match sensor.wait_for(PHYSICS_CHECK, strategy) {
-            Ok(Some(s)) => {
-                let mut e = estimator.update(&s);
-                e.header_mut().wall_ns = monotonic_ns();
-                estimate.publish(&e)?;
-                if last.is_none() {
-                    // See the physics alive, so that its loss is recognised later.
-                    physics.check(&transport, Instant::now(), true)?;
-                }
-                last = Some((s, Instant::now()));
-                state = ProcessState::Running;
-            }
-            Ok(None) => {
-                // Idle: is the physics still there? (A stalled lockstep — the controller
-                // waiting for a plan — is not a loss.)
-                state = ProcessState::Degraded;
-                if physics.check(&transport, Instant::now(), false)?.is_some() {
-                    let (last_seq, last_sim_s, silent_ms) = last.map_or((0, 0.0, 0.0), |(s, t)| {
-                        (
-                            s.header.seq,
-                            s.header.sim_time_ns as f64 * 1e-9,
-                            t.elapsed().as_secs_f64() * 1e3,
-                        )
-                    });
-                    if physics.status()[0] == PeerStatus::Left {
-                        // A physics that ends its run removes its node: nothing is wrong.
-                        tracing::info!(
-                            "the physics process has stopped (node removed) after sensor sample \
-                             {last_seq} at {last_sim_s:.3} s; waiting to be stopped"
-                        );
-                        physics.forget(0);
-                        continue;
-                    }
-                    let lost = EstimatorError::PhysicsLost {
-                        last_seq,
-                        last_sim_s,
-                        silent_ms,
-                    };
-                    match args.on_physics_loss {
-                        OnPhysicsLoss::Exit => {
-                            // Report at once (log and a `Stopping` heartbeat the launcher sees),
-                            // then leave.
-                            tracing::error!("{lost}; exiting");
-                            if let Err(e) =
-                                heartbeat.beat((last_sim_s * 1e9) as u64, ProcessState::Stopping)
-                            {
-                                tracing::warn!("heartbeat not published: {e}");
-                            }
-                            break Err(lost);
-                        }
-                        OnPhysicsLoss::Wait => {
-                            tracing::error!("{lost}; waiting for a new physics process");
-                            physics.forget(0);
-                        }
-                    }
-                }
-            }
-            Err(WaitError::Interrupted) => break Ok(()),
-            Err(e) => break Err(e.into()),
-        }
-    };
-    let sim_ns = last.map_or(0, |(s, _)| s.header.sim_time_ns);
-    if let Err(e) = heartbeat.beat(sim_ns, ProcessState::Stopping) {
-        tracing::warn!("heartbeat not published: {e}");
-    }
+        Ok(())
+    })();
     tracing::info!(
         "estimator stopped after {} samples ({} filter restarts)",
         sensor.received(),
@@ -437,11 +308,5 @@ mod tests {
         };
         let err = Estimator::new(est.model.clone(), est.contacts.clone(), &bad).unwrap_err();
         assert!(err.to_string().contains("a_corner_hz"), "{err}");
-        assert!(
-            wait_strategy("sometimes")
-                .unwrap_err()
-                .to_string()
-                .contains("expected block, spin or busy")
-        );
     }
 }

@@ -1,11 +1,12 @@
 //! `aerobot-estimator`: filters the physics' sensor samples and publishes state estimates.
-use aerobot_estimator::{Args, run};
+//! Exit codes: 0 on SIGINT/SIGTERM, 1 on an error (the physics' loss included), 2 on invalid
+//! arguments.
+use aerobot_estimator::{Args, NODE_NAME, run};
 use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    aerobot_runtime::init_tracing();
-    let _rt = aerobot_runtime::apply_rt_from_env("estimator");
+    let _rt = aerobot_service::init(NODE_NAME);
     match run(&Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

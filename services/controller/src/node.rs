@@ -1,0 +1,356 @@
+//! [`ControllerNode`]: the pure controller — motion commands in, plan requests out, plans in,
+//! one actuator command and one status per state estimate. No transport, no clock.
+
+use aerobot_control::supervisor::{
+    Mode, Supervisor, SupervisorError, SupervisorOutput, SupervisorSettings,
+};
+use aerobot_control::tsid::controller::SolvePath;
+use aerobot_model::{ContactModel, Model};
+use aerobot_msgs::{
+    ActuatorCommand, ControlMode, ControllerStatus, MotionCommand, MotionMethod, Plan, PlanKind,
+    PlanRequest, PlanStatus, StateEstimate, controller_flags,
+};
+
+/// Capacity of the queue of motion commands waiting for their start time.
+pub const MOTION_QUEUE: usize = 32;
+
+/// The pure controller node.
+#[derive(Debug)]
+pub struct ControllerNode {
+    model: Model,
+    contacts: ContactModel,
+    settings: SupervisorSettings,
+    supervisor: Option<Supervisor>,
+    queue: Vec<MotionCommand>,
+    awaiting: Option<(u32, MotionCommand)>,
+    next_request: u32,
+    status_seq: u64,
+    command_seq: u64,
+    request_seq: u64,
+    /// `(header.seq, sim_time_ns)` of the previous estimate.
+    last_estimate: Option<(u64, u64)>,
+    resync_gap_ns: u64,
+    /// Plans that came back with an error status.
+    pub failed_plans: u64,
+    /// Motion commands rejected (queue full or malformed).
+    pub rejected_motions: u64,
+    /// Resynchronisations (estimate seq went back or sim time jumped).
+    pub resyncs: u64,
+}
+
+/// Default `--resync-gap-ms`: the physics' default safe-mode timeout.
+pub const RESYNC_GAP_NS: u64 = 5_000_000;
+
+impl ControllerNode {
+    /// A node for the model; the supervisor is built on the first estimate (holding it).
+    pub fn new(model: Model, contacts: ContactModel, settings: SupervisorSettings) -> Self {
+        ControllerNode {
+            model,
+            contacts,
+            settings,
+            supervisor: None,
+            queue: Vec::with_capacity(MOTION_QUEUE),
+            awaiting: None,
+            next_request: 1,
+            status_seq: 1,
+            command_seq: 1,
+            request_seq: 1,
+            last_estimate: None,
+            resync_gap_ns: RESYNC_GAP_NS,
+            failed_plans: 0,
+            rejected_motions: 0,
+            resyncs: 0,
+        }
+    }
+
+    /// Sets the simulated-time jump between estimates that triggers a resynchronisation (ns).
+    pub fn set_resync_gap_ns(&mut self, gap_ns: u64) {
+        self.resync_gap_ns = gap_ns;
+    }
+
+    /// Gives up the awaited plan (its planner died); the robot keeps its current mode.
+    pub fn abandon_plan(&mut self) -> Option<u32> {
+        let (id, m) = self.awaiting.take()?;
+        self.failed_plans += 1;
+        tracing::warn!(
+            "plan {id} for motion {} abandoned: the planner is gone",
+            m.id
+        );
+        Some(id)
+    }
+
+    /// Checks that `e` continues the previous estimates; if not (estimate seq went back: a
+    /// restarted estimator; sim time jumped past the resync gap: the physics stepped on
+    /// without us), drops the motion and the supervisor, so that the next command holds the
+    /// pose of `e` from a fresh state. Returns whether it resynchronised.
+    pub fn resync_if_needed(&mut self, e: &StateEstimate) -> bool {
+        let (seq, t) = (e.header.seq, e.header.sim_time_ns);
+        let prev = self.last_estimate.replace((seq, t));
+        let Some((prev_seq, prev_t)) = prev else {
+            return false;
+        };
+        if (prev_seq, prev_t) == (seq, t) {
+            // The same estimate again (checked before planning and again in `command`).
+            return false;
+        }
+        let restarted = seq <= prev_seq;
+        let jumped = t > prev_t.saturating_add(self.resync_gap_ns);
+        if !(restarted || jumped) || self.supervisor.is_none() {
+            return false;
+        }
+        tracing::warn!(
+            "resynchronising at {:.3} s ({}): holding the current pose",
+            t as f64 * 1e-9,
+            if restarted {
+                format!("estimate seq {seq} after {prev_seq}: the estimator restarted")
+            } else {
+                format!(
+                    "{:.1} ms of simulated time without estimates",
+                    (t - prev_t) as f64 * 1e-6
+                )
+            }
+        );
+        // Allocates (the supervisor's workspaces): a fault path, not a tick of a healthy loop.
+        self.supervisor = Supervisor::new(&self.model, &self.contacts, &e.q, self.settings).ok();
+        if self.awaiting.take().is_some() {
+            self.failed_plans += 1;
+        }
+        self.resyncs += 1;
+        true
+    }
+
+    /// Queues a motion command (executed when an estimate reaches its start time).
+    pub fn queue_motion(&mut self, m: MotionCommand) {
+        let valid = MotionMethod::try_from(m.method).is_ok()
+            && aerobot_msgs::MotionTarget::try_from(m.target).is_ok();
+        if !valid || self.queue.len() >= MOTION_QUEUE {
+            self.rejected_motions += 1;
+            tracing::warn!(
+                "motion command {} rejected ({})",
+                m.id,
+                if valid {
+                    "queue full"
+                } else {
+                    "unknown target or method"
+                }
+            );
+            return;
+        }
+        self.queue.push(m);
+    }
+
+    /// The id of the plan request waiting for its answer, if any.
+    pub fn awaiting_plan(&self) -> Option<u32> {
+        self.awaiting.map(|(id, _)| id)
+    }
+
+    /// If a queued motion is due at this estimate (and no plan is awaited), the plan request
+    /// to send.
+    pub fn due_request(&mut self, e: &StateEstimate) -> Option<PlanRequest> {
+        if self.awaiting.is_some() {
+            return None;
+        }
+        let t = e.header.sim_time_ns;
+        let idx = self.queue.iter().position(|m| m.at_sim_ns <= t)?;
+        let m = self.queue.remove(idx);
+        let id = self.next_request;
+        self.next_request = self.next_request.wrapping_add(1);
+        self.awaiting = Some((id, m));
+        let mut r = PlanRequest {
+            id,
+            target: m.target,
+            method: m.method,
+            profile: m.profile,
+            height: m.height,
+            q0: e.q,
+            v0: e.v,
+            a0: e.a,
+            ..PlanRequest::default()
+        };
+        r.header.seq = self.request_seq;
+        r.header.sim_time_ns = t;
+        r.header.source_seq = e.header.seq;
+        self.request_seq += 1;
+        tracing::info!(
+            "motion {} due at {:.3} s: plan request {id}",
+            m.id,
+            t as f64 * 1e-9
+        );
+        Some(r)
+    }
+
+    /// Takes a plan: if it answers the awaited request and is valid, the motion starts at `t`.
+    /// Returns whether a motion started.
+    pub fn on_plan(&mut self, p: &Plan, t: f64) -> bool {
+        let Some((id, _)) = self.awaiting else {
+            return false;
+        };
+        if p.id != id {
+            return false;
+        }
+        self.awaiting = None;
+        if PlanStatus::try_from(p.status) != Ok(PlanStatus::Ok) {
+            self.failed_plans += 1;
+            tracing::warn!(
+                "plan {id} failed ({:?}): {}; keeping the current mode",
+                PlanStatus::try_from(p.status),
+                p.message()
+            );
+            return false;
+        }
+        let Some(sup) = self.supervisor.as_mut() else {
+            return false;
+        };
+        match PlanKind::try_from(p.kind) {
+            Ok(PlanKind::Joint) => match aerobot_wire::decode_joint_plan(p) {
+                Ok(plan) => {
+                    sup.start_joint_plan(plan, t);
+                    true
+                }
+                Err(e) => {
+                    self.failed_plans += 1;
+                    tracing::warn!("plan {id} unusable: {e}");
+                    false
+                }
+            },
+            Ok(PlanKind::Com) => match aerobot_wire::decode_com_profile(p) {
+                Ok(profile) => {
+                    let improved = p.method == u32::from(MotionMethod::TsidImproved);
+                    sup.start_com_profile(profile, p.q0, p.qn, improved, t);
+                    true
+                }
+                Err(e) => {
+                    self.failed_plans += 1;
+                    tracing::warn!("plan {id} unusable: {e}");
+                    false
+                }
+            },
+            Err(_) => {
+                self.failed_plans += 1;
+                false
+            }
+        }
+    }
+
+    /// The command and status answering estimate `e` (resynchronising first if needed, see
+    /// [`Self::resync_if_needed`]). `solve_time_ns` is measured by the caller (this function
+    /// reads no clock) and written into the status afterwards. Allocation-free except on
+    /// the first estimate and on a resynchronisation (the supervisor's workspaces).
+    pub fn update(
+        &mut self,
+        e: &StateEstimate,
+    ) -> Result<(ActuatorCommand, ControllerStatus), SupervisorError> {
+        self.resync_if_needed(e);
+        let t = e.header.sim_time_ns as f64 * 1e-9;
+        let sup = match &mut self.supervisor {
+            Some(s) => s,
+            slot @ None => slot.insert(Supervisor::new(
+                &self.model,
+                &self.contacts,
+                &e.q,
+                self.settings,
+            )?),
+        };
+        let out: SupervisorOutput = sup.update(t, &e.q, &e.v);
+        let mut cmd = ActuatorCommand {
+            tau: out.tau,
+            mode: u32::from(match (out.fault, out.mode) {
+                (true, _) => ControlMode::Fallback,
+                (false, Mode::Hold) => ControlMode::Hold,
+                (false, Mode::TrackTo) => ControlMode::TrackTo,
+                (false, Mode::TrackCom) => ControlMode::TrackCom,
+            }),
+            ..ActuatorCommand::default()
+        };
+        cmd.header.seq = self.command_seq;
+        cmd.header.sim_time_ns = e.header.sim_time_ns;
+        cmd.header.source_seq = e.header.source_seq;
+        self.command_seq += 1;
+        let mut status = ControllerStatus {
+            mode: cmd.mode,
+            ..ControllerStatus::default()
+        };
+        status.header.seq = self.status_seq;
+        status.header.sim_time_ns = e.header.sim_time_ns;
+        status.header.source_seq = e.header.source_seq;
+        self.status_seq += 1;
+        status.task_errors[4] = out.progress;
+        for (k, &j) in [4usize, 5, 6].iter().enumerate() {
+            status.task_errors[5 + k] = out.q_d[j] - e.q[j];
+        }
+        if let Some(ts) = out.tsid {
+            status.qp_status = ts.path as u32;
+            status.iterations = ts.iterations;
+            status.active_constraints = ts.active;
+            status.active_set_size = ts.active.count_ones();
+            status.task_errors[0] = ts.errors.com[0];
+            status.task_errors[1] = ts.errors.com[1];
+            status.task_errors[2] = ts.errors.torso;
+            status.task_errors[3] = ts.errors.posture;
+            if ts.path == SolvePath::Fallback {
+                status.flags |= controller_flags::FALLBACK;
+            }
+        }
+        if out.fault {
+            status.flags |= controller_flags::FALLBACK;
+        }
+        Ok((cmd, status))
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
+mod tests {
+    use super::*;
+    use aerobot_model::Data;
+    use aerobot_runtime::load_aerobot;
+    use aerobot_model::aerobot::sitting_pose;
+
+    fn node() -> (ControllerNode, [f64; 9]) {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
+        let (model, contacts) = load_aerobot(&path).unwrap();
+        let q = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
+        (
+            ControllerNode::new(model, contacts, SupervisorSettings::default()),
+            q,
+        )
+    }
+
+    fn estimate(seq: u64, t_ms: u64, q: [f64; 9]) -> StateEstimate {
+        let mut e = StateEstimate {
+            q,
+            ..StateEstimate::default()
+        };
+        e.header.seq = seq;
+        e.header.sim_time_ns = t_ms * 1_000_000;
+        e.header.source_seq = t_ms + 1;
+        e
+    }
+
+    #[test]
+    fn a_restarted_estimator_or_a_time_jump_resynchronises_to_hold_the_current_pose() {
+        let (mut node, q) = node();
+        for k in 1..=10 {
+            let (cmd, _) = node.update(&estimate(k, k - 1, q)).unwrap();
+            assert_eq!(cmd.header.seq, k, "commands are numbered from 1");
+        }
+        assert_eq!(node.resyncs, 0);
+        // The estimator restarted: its seq is 1 again; the robot sagged meanwhile.
+        let mut sagged = q;
+        sagged[5] -= 0.02;
+        let (cmd, _) = node.update(&estimate(1, 60, sagged)).unwrap();
+        assert_eq!(node.resyncs, 1);
+        assert_eq!(cmd.control_mode(), Ok(ControlMode::Hold));
+        let sup = node.supervisor.as_ref().unwrap();
+        assert_eq!(sup.hold_pose(), &sagged, "holds the pose it is in now");
+        // The same estimate again (checked twice per tick) is not a second resync.
+        assert!(!node.resync_if_needed(&estimate(1, 60, sagged)));
+        // Continuous estimates: nothing; a jump of more than 5 ms of sim time: resync.
+        node.update(&estimate(2, 61, sagged)).unwrap();
+        node.update(&estimate(3, 66, sagged)).unwrap();
+        assert_eq!(node.resyncs, 1, "5 ms is within the gap");
+        node.update(&estimate(4, 72, sagged)).unwrap();
+        assert_eq!(node.resyncs, 2);
+    }
+}
