@@ -2,7 +2,7 @@
 
 use crate::core::SafeModeConfig;
 use crate::pose::StartPose;
-use aerobot_runtime::{DEFAULT_URDF, RtConfig};
+use aerobot_service::{PHYSICS_NODE, ServiceArgs};
 use aerobot_sim::MAX_SUBSTEPS;
 use aerobot_transport::TransportConfig;
 use clap::{Parser, ValueEnum};
@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 /// iceoryx2 node name of the physics process.
-pub const NODE_NAME: &str = "physics";
+pub const NODE_NAME: &str = PHYSICS_NODE;
 
 /// How simulated time relates to the wall clock.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -29,9 +29,9 @@ pub enum ClockMode {
 #[derive(Debug, Clone, Parser)]
 #[command(name = "aerobot-physics", version, about)]
 pub struct Args {
-    /// Robot description (checked against the sensor-sample layout at start-up).
-    #[arg(long, default_value = DEFAULT_URDF)]
-    pub urdf: PathBuf,
+    /// `--urdf`, `--ready-file`, `--wait` (how to wait for commands).
+    #[command(flatten)]
+    pub service: ServiceArgs,
     /// Clock: `realtime` (wall-clock paced) or `lockstep` (waits for each command).
     #[arg(long, value_enum, default_value_t = ClockMode::Lockstep)]
     pub clock: ClockMode,
@@ -89,18 +89,6 @@ pub struct Args {
     /// iceoryx2 root directory (default: $AEROBOT_IOX_ROOT, else the config's).
     #[arg(long)]
     pub iceoryx_root: Option<PathBuf>,
-    /// Pin the process to this CPU.
-    #[arg(long)]
-    pub cpu: Option<usize>,
-    /// Run under SCHED_FIFO at this priority (1..=99).
-    #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
-    pub fifo_priority: Option<i32>,
-    /// Lock all memory (mlockall).
-    #[arg(long)]
-    pub lock_memory: bool,
-    /// Write this file once the ports are open (for a launcher's readiness check).
-    #[arg(long)]
-    pub ready_file: Option<PathBuf>,
     /// Before the first tick, wait until this file exists (a launcher's "go").
     #[arg(long)]
     pub start_file: Option<PathBuf>,
@@ -135,10 +123,8 @@ pub struct RunConfig {
     pub pause_dir: Option<PathBuf>,
     /// Summary file written on exit.
     pub summary_file: Option<PathBuf>,
-    /// Transport options.
+    /// Transport options (node name, `--wait`, iceoryx2 overrides).
     pub transport: TransportConfig,
-    /// Real-time options.
-    pub rt: RtConfig,
     /// Readiness file written once the ports are open.
     pub ready_file: Option<PathBuf>,
     /// File whose appearance starts the first tick.
@@ -242,7 +228,7 @@ impl RunConfig {
         if !pause_at_ns.is_empty() && args.pause_dir.is_none() {
             return Err(ConfigError::PauseDir);
         }
-        let mut transport = TransportConfig::new(NODE_NAME);
+        let mut transport = TransportConfig::new(NODE_NAME).with_wait(args.service.wait.strategy());
         if let Some(f) = &args.iceoryx_config {
             transport = transport.with_config_file(f);
         }
@@ -253,7 +239,7 @@ impl RunConfig {
             transport = transport.with_root_path(r);
         }
         Ok(RunConfig {
-            urdf: args.urdf.clone(),
+            urdf: args.service.urdf.clone(),
             clock: args.clock,
             period_ns,
             substeps: args.substeps,
@@ -267,12 +253,7 @@ impl RunConfig {
             pause_dir: args.pause_dir.clone(),
             summary_file: args.summary_file.clone(),
             transport,
-            rt: RtConfig {
-                cpu: args.cpu,
-                fifo_priority: args.fifo_priority,
-                lock_memory: args.lock_memory,
-            },
-            ready_file: args.ready_file.clone(),
+            ready_file: args.service.ready_file.clone(),
             start_file: args.start_file.clone(),
         })
     }
@@ -356,11 +337,10 @@ mod tests {
             "1.5",
             "--iceoryx-prefix",
             "aerobot_x_",
-            "--cpu",
-            "1",
-            "--fifo-priority",
-            "80",
-            "--lock-memory",
+            "--wait",
+            "busy",
+            "--ready-file",
+            "/tmp/r",
         ])
         .unwrap();
         assert_eq!(c.clock, ClockMode::Realtime);
@@ -369,14 +349,8 @@ mod tests {
         assert_eq!(c.start_pose, StartPose::File("pose.json".into()));
         assert_eq!(c.command_timeout, Duration::from_micros(1500));
         assert_eq!(c.transport.prefix.as_deref(), Some("aerobot_x_"));
-        assert_eq!(
-            c.rt,
-            RtConfig {
-                cpu: Some(1),
-                fifo_priority: Some(80),
-                lock_memory: true
-            }
-        );
+        assert_eq!(c.transport.wait, aerobot_transport::WaitStrategy::BusyPoll);
+        assert_eq!(c.ready_file, Some(PathBuf::from("/tmp/r")));
     }
 
     #[test]
@@ -394,7 +368,7 @@ mod tests {
         assert!(err.to_string().starts_with("--duration -1"), "{err}");
         let err = parse(&["--command-timeout-ms", "2"]).unwrap_err();
         assert!(err.to_string().contains("at most one period"), "{err}");
-        assert!(Args::try_parse_from(["aerobot-physics", "--fifo-priority", "0"]).is_err());
+        assert!(Args::try_parse_from(["aerobot-physics", "--wait", "sometimes"]).is_err());
         assert!(Args::try_parse_from(["aerobot-physics", "--clock", "fast"]).is_err());
     }
 }

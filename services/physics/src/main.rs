@@ -1,13 +1,12 @@
 //! `aerobot-physics`: parse the command line, run, map the outcome to the exit code
 //! (0: duration reached or SIGINT/SIGTERM; 1: run error; 2: invalid arguments).
 
-use aerobot_physics::{Args, RunConfig, run};
+use aerobot_physics::{Args, NODE_NAME, RunConfig, run};
 use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    aerobot_runtime::init_tracing();
-    let _rt = aerobot_runtime::apply_rt_from_env("physics");
+    let _rt = aerobot_service::init(NODE_NAME);
     let args = Args::parse();
     let config = match RunConfig::from_args(&args) {
         Ok(c) => c,

@@ -5,11 +5,12 @@ use crate::core::{CommandReject, PhysicsCore, SafetyStats};
 use crate::disturbance::DisturbanceReject;
 use crate::pose::{StartPoseError, load_start_pose};
 use aerobot_msgs::{ActuatorCommand, Disturbance, SensorSample, topics};
-use aerobot_runtime::{LoadModelError, apply_rt, load_aerobot, monotonic_ns, sleep_until_ns};
+use aerobot_runtime::{LoadModelError, load_aerobot, monotonic_ns, sleep_until_ns};
+use aerobot_service::{Next, Peer, ReadyFileError, Shell, ShellConfig, ShellOpenError};
 use aerobot_sim::{SimConfig, SimConfigError, Simulator, StepError};
 use aerobot_transport::{
-    InstanceError, NodeListError, OpenError, PeerWatch, PubSubQos, PublishError, Publisher,
-    PublisherError, ReceiveError, Subscriber, SubscriberError, Transport, WaitError,
+    NodeListError, PubSubQos, PublishError, Publisher, PublisherError, ReceiveError, Subscriber,
+    SubscriberError, WaitError,
 };
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -44,9 +45,10 @@ pub enum RunError {
     /// The simulator refused the model or settings.
     #[error("simulator: {0}")]
     Sim(#[from] SimConfigError),
-    /// The iceoryx2 transport could not be opened.
-    #[error("iceoryx2 transport: {0}")]
-    Transport(#[from] OpenError),
+    /// The shell (iceoryx2 transport, single instance) could not be opened: another physics
+    /// process runs on the same iceoryx2 instance, or the transport failed.
+    #[error(transparent)]
+    Shell(#[from] ShellOpenError),
     /// The sensor publisher could not be created.
     #[error(transparent)]
     Publisher(#[from] PublisherError),
@@ -81,16 +83,8 @@ pub enum RunError {
         timeout_ms: u128,
     },
     /// The readiness file could not be written.
-    #[error("--ready-file {path}: cannot write: {source}")]
-    ReadyFile {
-        /// The file.
-        path: std::path::PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// Another physics process runs on the same iceoryx2 instance.
     #[error(transparent)]
-    Instance(#[from] InstanceError),
+    ReadyFile(#[from] ReadyFileError),
     /// The node registry could not be read (peer liveness).
     #[error(transparent)]
     NodeList(#[from] NodeListError),
@@ -220,33 +214,31 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
     let sim = Simulator::new(model, contacts, sim_config, &q0)?;
     let mut core = PhysicsCore::with_safe_mode(sim, config.period_ns, config.safe_mode);
 
-    let transport = Transport::open(&config.transport)?;
-    transport.ensure_single_instance()?;
-    let qos = qos();
-    let mut ports = Ports {
-        sensor: transport.publisher(topics::SENSOR, &qos)?,
-        command: transport.subscriber(topics::COMMAND, &qos)?,
-        disturbance: transport.subscriber(topics::DISTURBANCE, &qos)?,
+    let shell_config = ShellConfig {
+        transport: config.transport.clone(),
+        heartbeat: None,
+        ready_file: config.ready_file.clone(),
+        check: PEER_CHECK,
     };
-    apply_rt(&config.rt);
-    if let Some(path) = &config.ready_file {
-        std::fs::write(path, b"ready\n").map_err(|source| RunError::ReadyFile {
-            path: path.clone(),
-            source,
-        })?;
-    }
+    let mut shell = Shell::open(shell_config, PEERS.map(Peer::watched))?;
+    let mut ports = Ports {
+        sensor: shell.publisher(topics::SENSOR)?,
+        command: shell.subscriber(topics::COMMAND)?,
+        disturbance: shell.subscriber(topics::DISTURBANCE)?,
+    };
+    shell.ready()?;
+    let mut throttles = Throttles::default();
+    let mut tick = Tick {
+        core: &mut core,
+        ports: &mut ports,
+        shell: &mut shell,
+        throttles: &mut throttles,
+    };
     if let Some(path) = &config.start_file {
         tracing::info!(file = %path.display(), "physics ready, waiting for the start file");
-        let mut throttles = Throttles::default();
-        while !path.exists() {
-            // Take pushes scheduled before the start now: a sample whose publisher has
-            // exited may no longer be readable later.
-            drain_disturbances(&mut core, &mut ports, &mut throttles)?;
-            if transport.wait(START_FILE_POLL).is_err() {
-                return finish(config, summary(&core, RunEnd::Signal, 0, 0));
-            }
+        if !tick.await_file(path)? {
+            return finish(config, summary(tick.core, RunEnd::Signal, Counts::default()));
         }
-        drain_disturbances(&mut core, &mut ports, &mut throttles)?;
     }
     tracing::info!(
         urdf = %config.urdf.display(),
@@ -256,28 +248,12 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
         ticks = ?config.ticks,
         "physics running"
     );
-    let mut throttles = Throttles::default();
-    let mut overruns = 0;
-    let mut outage_ticks = 0;
+    let mut counts = Counts::default();
     let end = match config.clock {
-        ClockMode::Lockstep => lockstep(
-            &mut core,
-            &mut ports,
-            &transport,
-            config,
-            &mut throttles,
-            &mut outage_ticks,
-        )?,
-        ClockMode::Realtime => realtime(
-            &mut core,
-            &mut ports,
-            &transport,
-            config,
-            &mut throttles,
-            &mut overruns,
-        )?,
+        ClockMode::Lockstep => lockstep(&mut tick, config, &mut counts)?,
+        ClockMode::Realtime => realtime(&mut tick, config, &mut counts)?,
     };
-    let summary = summary(&core, end, overruns, outage_ticks);
+    let summary = summary(&core, end, counts);
     tracing::info!(summary = %summary.to_json(), "physics stopped");
     finish(config, summary)
 }
@@ -295,7 +271,16 @@ fn finish(config: &RunConfig, summary: RunSummary) -> Result<RunSummary, RunErro
     Ok(summary)
 }
 
-fn summary(core: &PhysicsCore, end: RunEnd, overruns: u64, outage_ticks: u64) -> RunSummary {
+/// Counters of the loops.
+#[derive(Debug, Default, Clone, Copy)]
+struct Counts {
+    /// Realtime: ticks that ended after their period.
+    overruns: u64,
+    /// Lockstep: ticks stepped as missed because a peer was gone or the wait limit passed.
+    outage_ticks: u64,
+}
+
+fn summary(core: &PhysicsCore, end: RunEnd, counts: Counts) -> RunSummary {
     RunSummary {
         end,
         steps: core.steps(),
@@ -303,8 +288,8 @@ fn summary(core: &PhysicsCore, end: RunEnd, overruns: u64, outage_ticks: u64) ->
         missed_commands: core.missed_commands(),
         rejected_commands: core.rejected_commands(),
         rejected_disturbances: core.rejected_disturbances(),
-        overruns,
-        outage_ticks,
+        overruns: counts.overruns,
+        outage_ticks: counts.outage_ticks,
         safety: *core.safety_stats(),
     }
 }
@@ -375,10 +360,73 @@ fn publish_current(core: &mut PhysicsCore, ports: &mut Ports) -> Result<SensorSa
     Ok(sample)
 }
 
-fn step(core: &mut PhysicsCore) -> Result<(), RunError> {
-    let tick = core.steps();
-    core.step()
-        .map_err(|source| RunError::Step { tick, source })
+
+/// What the loops work on, borrowed for the run.
+struct Tick<'a> {
+    core: &'a mut PhysicsCore,
+    ports: &'a mut Ports,
+    shell: &'a mut Shell<2>,
+    throttles: &'a mut Throttles,
+}
+
+impl Tick<'_> {
+    fn drain_disturbances(&mut self) -> Result<(), RunError> {
+        drain_disturbances(self.core, self.ports, self.throttles)
+    }
+
+    fn publish_current(&mut self) -> Result<SensorSample, RunError> {
+        publish_current(self.core, self.ports)
+    }
+
+    /// Waits up to `timeout` for a command and offers it; `Next::Sample(valid)`.
+    fn receive_command(&mut self, timeout: Duration) -> Result<Next<bool>, RunError> {
+        Ok(
+            match self
+                .shell
+                .wait_for(&mut self.ports.command, timeout)
+                .map_err(RunError::Wait)?
+            {
+                Next::Sample(cmd) => Next::Sample(offer_command(self.core, &cmd, self.throttles)),
+                Next::Idle => Next::Idle,
+                Next::Stop => Next::Stop,
+            },
+        )
+    }
+
+    /// Steps the simulator once, logging when safe mode is entered or left.
+    fn step(&mut self) -> Result<(), RunError> {
+        let core = &mut *self.core;
+        let was_safe = core.in_safe_mode();
+        let tick = core.steps();
+        core.step()
+            .map_err(|source| RunError::Step { tick, source })?;
+        if core.in_safe_mode() != was_safe {
+            tracing::warn!(
+                sim_time_s = core.sim_time_ns() as f64 * 1e-9,
+                safe_mode = core.in_safe_mode(),
+                "safe mode {}",
+                if core.in_safe_mode() {
+                    "entered (brake ramp)"
+                } else {
+                    "left: valid commands are back"
+                }
+            );
+        }
+        Ok(())
+    }
+
+    /// Waits until `path` exists, taking disturbance requests meanwhile (a request whose
+    /// publisher has exited may no longer be readable later). `Ok(false)`: a stop signal.
+    fn await_file(&mut self, path: &Path) -> Result<bool, RunError> {
+        while !path.exists() {
+            self.drain_disturbances()?;
+            if self.shell.sleep(START_FILE_POLL).is_err() {
+                return Ok(false);
+            }
+        }
+        self.drain_disturbances()?;
+        Ok(true)
+    }
 }
 
 /// Lockstep pause points: before publishing the sample of simulated time `times_ns[i]` the
@@ -393,32 +441,21 @@ struct Pauses<'a> {
 impl Pauses<'_> {
     /// Pauses if the current sim time is the next pause point. `Ok(false)`: a stop signal
     /// arrived while paused.
-    fn maybe_pause(
-        &mut self,
-        core: &mut PhysicsCore,
-        ports: &mut Ports,
-        transport: &Transport,
-        throttles: &mut Throttles,
-    ) -> Result<bool, RunError> {
-        let now = core.sim_time_ns();
+    fn maybe_pause(&mut self, tick: &mut Tick<'_>) -> Result<bool, RunError> {
+        let now = tick.core.sim_time_ns();
         while self.times_ns.get(self.next).is_some_and(|&t| t <= now) {
             let i = self.next;
             self.next += 1;
             let Some(dir) = self.dir else { continue };
             let paused = dir.join(format!("paused-{i}"));
-            let resume = dir.join(format!("resume-{i}"));
             std::fs::write(&paused, format!("{now}\n")).map_err(|source| RunError::PauseFile {
                 path: paused.clone(),
                 source,
             })?;
             tracing::info!(sim_time_s = now as f64 * 1e-9, pause = i, "paused");
-            while !resume.exists() {
-                drain_disturbances(core, ports, throttles)?;
-                if transport.wait(START_FILE_POLL).is_err() {
-                    return Ok(false);
-                }
+            if !tick.await_file(&dir.join(format!("resume-{i}")))? {
+                return Ok(false);
             }
-            drain_disturbances(core, ports, throttles)?;
             tracing::info!(pause = i, "resumed");
         }
         Ok(true)
@@ -435,115 +472,49 @@ enum Answer {
     Stop,
 }
 
-fn lockstep(
-    core: &mut PhysicsCore,
-    ports: &mut Ports,
-    transport: &Transport,
-    config: &RunConfig,
-    throttles: &mut Throttles,
-    outage_ticks: &mut u64,
-) -> Result<RunEnd, RunError> {
-    let strategy = transport.wait_strategy();
-    let period = Duration::from_nanos(config.period_ns);
-    let mut answered_once = false;
-    // Outage: a peer is gone or the wait limit passed. Each tick then waits at most one period
-    // (simulated time follows the wall clock while the chain is broken) until any valid
-    // command shows the chain is back.
-    let mut outage = false;
-    let mut peers = PeerWatch::new(PEERS, PEER_CHECK);
-    let mut pauses = Pauses {
-        times_ns: &config.pause_at_ns,
-        dir: config.pause_dir.as_deref(),
-        next: 0,
-    };
-    loop {
-        if !pauses.maybe_pause(core, ports, transport, throttles)? {
-            return Ok(RunEnd::Signal);
-        }
-        drain_disturbances(core, ports, throttles)?;
-        let sample = publish_current(core, ports)?;
-        if config.ticks == Some(core.steps()) {
-            return Ok(RunEnd::Duration);
-        }
-        if transport.stop_requested() {
-            return Ok(RunEnd::Signal);
-        }
+/// Lockstep: the state of the command chain (estimator → controller) between ticks.
+#[derive(Debug, Default)]
+struct Chain {
+    answered_once: bool,
+    /// A peer is gone or the wait limit passed. Each tick then waits at most one period
+    /// (simulated time follows the wall clock while the chain is broken) until any valid
+    /// command shows the chain is back.
+    outage: bool,
+}
+
+impl Chain {
+    /// Waits for the answer to `sample` (see [`Self::first_answer`], [`Self::next_answer`]);
+    /// `Ok(false)`: a stop signal.
+    fn answer(
+        &mut self,
+        tick: &mut Tick<'_>,
+        config: &RunConfig,
+        sample: &SensorSample,
+        counts: &mut Counts,
+    ) -> Result<bool, RunError> {
         let start = Instant::now();
-        let outage_before = outage;
-        let answer = if !answered_once {
-            // Start-up: republish until the first answer, give up after the timeout.
-            let timeout = config.lockstep_timeout;
-            loop {
-                if core.has_fresh_command() {
-                    break Answer::Fresh;
-                }
-                let waited = start.elapsed();
-                if waited >= timeout {
-                    return Err(RunError::PeerTimeout {
-                        seq: sample.header.seq,
-                        topic: topics::COMMAND,
-                        timeout_ms: timeout.as_millis(),
-                    });
-                }
-                match ports
-                    .command
-                    .wait_for((timeout - waited).min(RESEND_PERIOD), strategy)
-                {
-                    Ok(Some(cmd)) => {
-                        offer_command(core, &cmd, throttles);
-                    }
-                    Ok(None) => publish(ports, &sample)?,
-                    Err(WaitError::Interrupted) => break Answer::Stop,
-                    Err(e) => return Err(RunError::Wait(e)),
-                }
-            }
+        let outage_before = self.outage;
+        let answer = if self.answered_once {
+            let limit = if self.outage {
+                Duration::from_nanos(config.period_ns)
+            } else {
+                config.lockstep_wait
+            };
+            self.next_answer(tick, start, limit, sample)?
         } else {
-            let limit = if outage { period } else { config.lockstep_wait };
-            loop {
-                if core.has_fresh_command() {
-                    break Answer::Fresh;
-                }
-                let waited = start.elapsed();
-                if waited >= limit {
-                    break Answer::Missing;
-                }
-                let slice = (limit - waited).min(PEER_CHECK);
-                match ports.command.wait_for(slice, strategy) {
-                    Ok(Some(cmd)) => {
-                        if offer_command(core, &cmd, throttles) {
-                            // A valid command, fresh or late: the chain is back.
-                            outage = false;
-                        }
-                        continue;
-                    }
-                    Ok(None) => {}
-                    Err(WaitError::Interrupted) => break Answer::Stop,
-                    Err(e) => return Err(RunError::Wait(e)),
-                }
-                if !outage && let Some(i) = peers.check(transport, Instant::now(), false)? {
-                    tracing::warn!(
-                        peer = PEERS[i],
-                        seq = sample.header.seq,
-                        sim_time_s = sample.header.sim_time_ns as f64 * 1e-9,
-                        "peer gone (its iceoryx2 node is dead or removed): stepping on without \
-                         commands, safe mode after {} ticks",
-                        core.safe_mode_config().timeout_ticks
-                    );
-                    break Answer::Missing;
-                }
-            }
+            first_answer(tick, start, config.lockstep_timeout, sample)?
         };
         match answer {
             Answer::Fresh => {
-                if !answered_once || outage_before {
+                if !self.answered_once || outage_before {
                     // See the chain alive now, so that its loss is recognised later.
-                    peers.check(transport, Instant::now(), true)?;
+                    tick.shell.check_peers(true)?;
                 }
-                outage = false;
+                self.outage = false;
             }
-            Answer::Stop => return Ok(RunEnd::Signal),
+            Answer::Stop => return Ok(false),
             Answer::Missing => {
-                if !outage && throttles.outage.hit() {
+                if !self.outage && tick.throttles.outage.hit() {
                     tracing::warn!(
                         seq = sample.header.seq,
                         waited_ms = start.elapsed().as_secs_f64() * 1e3,
@@ -551,86 +522,156 @@ fn lockstep(
                          until commands return"
                     );
                 }
-                outage = true;
-                *outage_ticks += 1;
+                self.outage = true;
+                counts.outage_ticks += 1;
             }
         }
-        answered_once = true;
-        let was_safe = core.in_safe_mode();
-        step(core)?;
-        if core.in_safe_mode() != was_safe {
-            tracing::warn!(
-                sim_time_s = core.sim_time_ns() as f64 * 1e-9,
-                safe_mode = core.in_safe_mode(),
-                "safe mode {}",
-                if core.in_safe_mode() {
-                    "entered (brake ramp)"
-                } else {
-                    "left: valid commands are back"
+        self.answered_once = true;
+        Ok(true)
+    }
+
+    /// After the first answer: waits up to `limit` in slices of [`PEER_CHECK`]; outside an
+    /// outage a peer that is gone makes the tick missed at once.
+    fn next_answer(
+        &mut self,
+        tick: &mut Tick<'_>,
+        start: Instant,
+        limit: Duration,
+        sample: &SensorSample,
+    ) -> Result<Answer, RunError> {
+        loop {
+            if tick.core.has_fresh_command() {
+                return Ok(Answer::Fresh);
+            }
+            let waited = start.elapsed();
+            if waited >= limit {
+                return Ok(Answer::Missing);
+            }
+            match tick.receive_command((limit - waited).min(PEER_CHECK))? {
+                Next::Sample(valid) => {
+                    if valid {
+                        // A valid command, fresh or late: the chain is back.
+                        self.outage = false;
+                    }
+                    continue;
                 }
-            );
+                Next::Idle => {}
+                Next::Stop => return Ok(Answer::Stop),
+            }
+            if !self.outage
+                && let Some(i) = tick.shell.check_peers(false)?
+            {
+                tracing::warn!(
+                    peer = PEERS[i],
+                    seq = sample.header.seq,
+                    sim_time_s = sample.header.sim_time_ns as f64 * 1e-9,
+                    "peer gone (its iceoryx2 node is dead or removed): stepping on without \
+                     commands, safe mode after {} ticks",
+                    tick.core.safe_mode_config().timeout_ticks
+                );
+                return Ok(Answer::Missing);
+            }
         }
     }
 }
 
-fn realtime(
-    core: &mut PhysicsCore,
-    ports: &mut Ports,
-    transport: &Transport,
+/// Start-up: republishes `sample` every [`RESEND_PERIOD`] until the first answer; gives up
+/// after `timeout`.
+fn first_answer(
+    tick: &mut Tick<'_>,
+    start: Instant,
+    timeout: Duration,
+    sample: &SensorSample,
+) -> Result<Answer, RunError> {
+    loop {
+        if tick.core.has_fresh_command() {
+            return Ok(Answer::Fresh);
+        }
+        let waited = start.elapsed();
+        if waited >= timeout {
+            return Err(RunError::PeerTimeout {
+                seq: sample.header.seq,
+                topic: topics::COMMAND,
+                timeout_ms: timeout.as_millis(),
+            });
+        }
+        match tick.receive_command((timeout - waited).min(RESEND_PERIOD))? {
+            Next::Sample(_) => {}
+            Next::Idle => publish(tick.ports, sample)?,
+            Next::Stop => return Ok(Answer::Stop),
+        }
+    }
+}
+
+/// Lockstep: publish sample k, wait for the command answering it, step.
+fn lockstep(
+    tick: &mut Tick<'_>,
     config: &RunConfig,
-    throttles: &mut Throttles,
-    overruns: &mut u64,
+    counts: &mut Counts,
 ) -> Result<RunEnd, RunError> {
-    let strategy = transport.wait_strategy();
+    let mut chain = Chain::default();
+    let mut pauses = Pauses {
+        times_ns: &config.pause_at_ns,
+        dir: config.pause_dir.as_deref(),
+        next: 0,
+    };
+    loop {
+        if !pauses.maybe_pause(tick)? {
+            return Ok(RunEnd::Signal);
+        }
+        tick.drain_disturbances()?;
+        let sample = tick.publish_current()?;
+        if config.ticks == Some(tick.core.steps()) {
+            return Ok(RunEnd::Duration);
+        }
+        if tick.shell.stop_requested() || !chain.answer(tick, config, &sample, counts)? {
+            return Ok(RunEnd::Signal);
+        }
+        tick.step()?;
+    }
+}
+
+/// Realtime: one tick per period on absolute deadlines; a command that is not there within
+/// the command timeout is replaced by the last one's torques (counted as missed, safe mode
+/// after the timeout).
+fn realtime(
+    tick: &mut Tick<'_>,
+    config: &RunConfig,
+    counts: &mut Counts,
+) -> Result<RunEnd, RunError> {
     let period = config.period_ns;
     let command_timeout = config.command_timeout.as_nanos() as u64;
     let mut tick_start = monotonic_ns();
     loop {
-        drain_disturbances(core, ports, throttles)?;
-        publish_current(core, ports)?;
-        if config.ticks == Some(core.steps()) {
+        tick.drain_disturbances()?;
+        tick.publish_current()?;
+        if config.ticks == Some(tick.core.steps()) {
             return Ok(RunEnd::Duration);
         }
-        if transport.stop_requested() {
+        if tick.shell.stop_requested() {
             return Ok(RunEnd::Signal);
         }
         let deadline = tick_start + command_timeout;
-        while !core.has_fresh_command() {
+        while !tick.core.has_fresh_command() {
             let now = monotonic_ns();
             if now >= deadline {
                 break;
             }
-            match ports
-                .command
-                .wait_for(Duration::from_nanos(deadline - now), strategy)
-            {
-                Ok(Some(cmd)) => {
-                    offer_command(core, &cmd, throttles);
-                }
-                Ok(None) => break,
-                Err(WaitError::Interrupted) => return Ok(RunEnd::Signal),
-                Err(e) => return Err(RunError::Wait(e)),
+            match tick.receive_command(Duration::from_nanos(deadline - now))? {
+                Next::Sample(_) => {}
+                Next::Idle => break,
+                Next::Stop => return Ok(RunEnd::Signal),
             }
         }
-        // Without a fresh command the last torques act again (counted as missed), safe mode
-        // after the timeout.
-        let was_safe = core.in_safe_mode();
-        step(core)?;
-        if core.in_safe_mode() != was_safe {
-            tracing::warn!(
-                sim_time_s = core.sim_time_ns() as f64 * 1e-9,
-                safe_mode = core.in_safe_mode(),
-                "safe mode changed"
-            );
-        }
+        tick.step()?;
         tick_start += period;
         let now = monotonic_ns();
         if now > tick_start {
-            *overruns += 1;
-            if throttles.overrun.hit() {
+            counts.overruns += 1;
+            if tick.throttles.overrun.hit() {
                 tracing::warn!(
                     late_ns = now - tick_start,
-                    tick = core.steps(),
+                    tick = tick.core.steps(),
                     "tick overran its period"
                 );
             }
