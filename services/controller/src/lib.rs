@@ -19,8 +19,8 @@
 
 use aerobot_control::supervisor::{SupervisorError, SupervisorSettings};
 use aerobot_msgs::{
-    ActuatorCommand, ControllerStatus, MotionCommand, Plan, PlanRequest, ProcessId,
-    StateEstimate, controller_flags, topics,
+    ActuatorCommand, ControllerStatus, MotionCommand, Plan, PlanRequest, ProcessId, StateEstimate,
+    controller_flags, topics,
 };
 use aerobot_runtime::{LoadModelError, load_aerobot, monotonic_ns};
 use aerobot_service::{
@@ -28,7 +28,7 @@ use aerobot_service::{
     ShellOpenError,
 };
 use aerobot_transport::{
-    NodeListError, PeerStatus, PublishError, PublisherError, ReceiveError, Subscriber,
+    NodeListError, PeerStatus, PublishError, Publisher, PublisherError, ReceiveError, Subscriber,
     SubscriberError, WaitError, WaitStrategy,
 };
 use clap::{Parser, ValueEnum};
@@ -154,48 +154,78 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
     let shell_config =
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Controller);
     let mut shell = Shell::open(shell_config, peers(args.loss.on_physics_loss))?;
-    let mut estimates = shell.subscriber::<StateEstimate>(topics::ESTIMATE)?;
-    let mut motions = shell.subscriber::<MotionCommand>(topics::MOTION)?;
-    let mut plans = shell.subscriber::<Plan>(topics::PLAN)?;
-    let mut commands = shell.publisher::<ActuatorCommand>(topics::COMMAND)?;
-    let mut statuses = shell.publisher::<ControllerStatus>(topics::CONTROLLER_STATUS)?;
-    let mut requests = shell.publisher::<PlanRequest>(topics::PLAN_REQUEST)?;
+    let mut ports = Ports {
+        estimates: shell.subscriber(topics::ESTIMATE)?,
+        motions: shell.subscriber(topics::MOTION)?,
+        plans: shell.subscriber(topics::PLAN)?,
+        commands: shell.publisher(topics::COMMAND)?,
+        statuses: shell.publisher(topics::CONTROLLER_STATUS)?,
+        requests: shell.publisher(topics::PLAN_REQUEST)?,
+    };
     shell.ready()?;
     tracing::info!("controller ready ({:?})", args.clock);
+    let lockstep = args.clock == Clock::Lockstep;
     let plan_timeout = Duration::from_secs_f64(args.plan_timeout_s);
-    let result = (|| loop {
-        let e = match shell.next_or_idle(&mut estimates)? {
-            Next::Sample(e) => e,
-            Next::Idle => {
-                // No estimate (physics not started, or paused): take the motion commands now,
-                // while their short-lived `aerobot-ctl` publishers are still alive.
-                take_motions(&mut node, &mut motions)?;
-                continue;
-            }
-            Next::Stop => return Ok(()),
-        };
-        node.resync_if_needed(&e);
-        take_motions(&mut node, &mut motions)?;
-        take_plans(&mut node, &mut plans, &e)?;
-        if let Some(r) = node.due_request(&e) {
-            requests.publish(&r)?;
-            let lockstep = args.clock == Clock::Lockstep;
-            if lockstep && !await_plan(&mut shell, &mut node, &mut plans, &r, plan_timeout)? {
-                return Ok(());
-            }
-        }
-        let (command, status) = answer(&mut node, &e)?;
-        commands.publish(&command)?;
-        statuses.publish(&status)?;
-    })();
+    let result = serve(
+        &mut shell,
+        &mut ports,
+        &mut node,
+        lockstep.then_some(plan_timeout),
+    );
     tracing::info!(
         "controller stopped after {} estimates ({} failed plans, {} rejected motions, {} resyncs)",
-        estimates.received(),
+        ports.estimates.received(),
         node.failed_plans,
         node.rejected_motions,
         node.resyncs
     );
     result
+}
+
+/// The ports of the process.
+struct Ports {
+    estimates: Subscriber<StateEstimate>,
+    motions: Subscriber<MotionCommand>,
+    plans: Subscriber<Plan>,
+    commands: Publisher<ActuatorCommand>,
+    statuses: Publisher<ControllerStatus>,
+    requests: Publisher<PlanRequest>,
+}
+
+/// The loop: one command and one status per estimate, until a stop signal. `plan_timeout`:
+/// lockstep, the tick that asks for a plan waits for it that long.
+fn serve(
+    shell: &mut Shell<3>,
+    ports: &mut Ports,
+    node: &mut ControllerNode,
+    plan_timeout: Option<Duration>,
+) -> Result<(), ControllerError> {
+    loop {
+        let e = match shell.next_or_idle(&mut ports.estimates)? {
+            Next::Sample(e) => e,
+            Next::Idle => {
+                // No estimate (physics not started, or paused): take the motion commands now,
+                // while their short-lived `aerobot-ctl` publishers are still alive.
+                take_motions(node, &mut ports.motions)?;
+                continue;
+            }
+            Next::Stop => return Ok(()),
+        };
+        node.resync_if_needed(&e);
+        take_motions(node, &mut ports.motions)?;
+        take_plans(node, &mut ports.plans, &e)?;
+        if let Some(r) = node.due_request(&e) {
+            ports.requests.publish(&r)?;
+            if let Some(timeout) = plan_timeout
+                && !await_plan(shell, node, &mut ports.plans, &r, timeout)?
+            {
+                return Ok(());
+            }
+        }
+        let (command, status) = answer(node, &e)?;
+        ports.commands.publish(&command)?;
+        ports.statuses.publish(&status)?;
+    }
 }
 
 /// Queues the motion commands that arrived.

@@ -303,8 +303,8 @@ impl ControllerNode {
 mod tests {
     use super::*;
     use aerobot_model::Data;
-    use aerobot_runtime::load_aerobot;
     use aerobot_model::aerobot::sitting_pose;
+    use aerobot_runtime::load_aerobot;
 
     fn node() -> (ControllerNode, [f64; 9]) {
         let path =

@@ -20,7 +20,7 @@ use aerobot_service::{
     NextError, Peer, PhysicsLossArgs, ReadyFileError, ServiceArgs, Shell, ShellConfig,
     ShellOpenError,
 };
-use aerobot_transport::{PublishError, PublisherError, SubscriberError};
+use aerobot_transport::{PublishError, Publisher, PublisherError, Subscriber, SubscriberError};
 use clap::Parser;
 
 pub use aerobot_service::PEER_CHECK;
@@ -221,18 +221,26 @@ pub fn run(args: &Args) -> Result<(), EstimatorError> {
         config.a_corner_hz,
         config.rate_hz
     );
-    let result = (|| {
-        while let Some(s) = shell.next(&mut sensor)? {
-            estimate.publish(&estimator.update(&s))?;
-        }
-        Ok(())
-    })();
+    let result = serve(&mut shell, &mut sensor, &mut estimate, &mut estimator);
     tracing::info!(
         "estimator stopped after {} samples ({} filter restarts)",
         sensor.received(),
         estimator.restarts()
     );
     result
+}
+
+/// The loop: one estimate per sensor sample, until a stop signal.
+fn serve(
+    shell: &mut Shell<1>,
+    sensor: &mut Subscriber<SensorSample>,
+    estimate: &mut Publisher<StateEstimate>,
+    estimator: &mut Estimator,
+) -> Result<(), EstimatorError> {
+    while let Some(s) = shell.next(sensor)? {
+        estimate.publish(&estimator.update(&s))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

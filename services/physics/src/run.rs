@@ -237,7 +237,10 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
     if let Some(path) = &config.start_file {
         tracing::info!(file = %path.display(), "physics ready, waiting for the start file");
         if !tick.await_file(path)? {
-            return finish(config, summary(tick.core, RunEnd::Signal, Counts::default()));
+            return finish(
+                config,
+                summary(tick.core, RunEnd::Signal, Counts::default()),
+            );
         }
     }
     tracing::info!(
@@ -359,7 +362,6 @@ fn publish_current(core: &mut PhysicsCore, ports: &mut Ports) -> Result<SensorSa
     core.sample_published();
     Ok(sample)
 }
-
 
 /// What the loops work on, borrowed for the run.
 struct Tick<'a> {

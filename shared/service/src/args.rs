@@ -122,6 +122,9 @@ mod tests {
         let e = Cli::try_parse_from(["x", "--wait", "sometimes"])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("sometimes") && e.contains("block, spin, busy"), "{e}");
+        assert!(
+            e.contains("sometimes") && e.contains("block, spin, busy"),
+            "{e}"
+        );
     }
 }

@@ -143,8 +143,9 @@ struct Last {
 /// ```
 ///
 /// On a healthy tick [`Shell::next`] adds two clock reads to the wait (the heartbeat's and
-/// the sample's arrival) and allocates nothing; the node registry is read only while idle, on
-/// the first sample, and when samples return after an upstream loss.
+/// the sample's arrival) and allocates nothing itself (a heartbeat publish, every 100 ms,
+/// costs iceoryx2's one `Rc` per loan like any publish); the node registry is read only while
+/// idle, on the first sample, and when samples return after an upstream loss.
 #[derive(Debug)]
 pub struct Shell<const N: usize> {
     transport: Transport,
@@ -217,7 +218,10 @@ impl<const N: usize> Shell<N> {
 
     /// The next sample on `sub`; `None` on SIGINT/SIGTERM. Idle waits are handled here (see
     /// [`Self::next_or_idle`]).
-    pub fn next<T: WireMessage>(&mut self, sub: &mut Subscriber<T>) -> Result<Option<T>, NextError> {
+    pub fn next<T: WireMessage>(
+        &mut self,
+        sub: &mut Subscriber<T>,
+    ) -> Result<Option<T>, NextError> {
         loop {
             match self.next_or_idle(sub)? {
                 Next::Sample(s) => return Ok(Some(s)),
@@ -327,7 +331,11 @@ impl<const N: usize> Shell<N> {
     }
 
     fn on_idle(&mut self, topic: &'static str) -> Result<(), NextError> {
-        if self.peers.check(&self.transport, Instant::now(), false)?.is_none() {
+        if self
+            .peers
+            .check(&self.transport, Instant::now(), false)?
+            .is_none()
+        {
             return Ok(());
         }
         for i in 0..N {
