@@ -10,9 +10,10 @@
 #   launch/run.sh --realtime      wall-clock 1 kHz instead
 #   launch/run.sh --out DIR       another output folder
 #
-# One progress line per experiment: name, success (both contacts kept, no tip), hip height
-# change of its first motion, wall time. Exit status 1 if any experiment could not be run or
-# reported (the others still run), 2 on a usage error.
+# One progress line per experiment: name, success (both contacts kept, no tip), whether that is
+# the outcome the scenario documents (`expect`, default "survives"), hip height change of its
+# first motion, wall time. Exit status 1 if any experiment could not be run or reported, or
+# showed another outcome than its `expect` (the others still run), 2 on a usage error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -51,6 +52,7 @@ now() { date +%s%N; }
 field() { sed -n "s/.*\"$2\":\([^,}]*\).*/\1/p" <<<"$1"; }
 
 failed=()
+unexpected=()
 for name in "${names[@]}"; do
   file="launch/scenarios/$name.toml"
   run_dir="$out/$name"
@@ -74,15 +76,30 @@ for name in "${names[@]}"; do
   success=$(field "$line" success)
   dh=$(field "$line" height_change_m)
   if [ "$dh" = null ] || [ -z "$dh" ]; then dh="—"; else dh=$(printf '%+.3f m' "$dh"); fi
-  printf '%-24s  success %-5s  height change %-9s  wall %d.%03d s\n' \
-    "$name" "$success" "$dh" $((wall / 1000)) $((wall % 1000))
+  # The outcome the scenario documents: `expect = "tips"` for the paper's controllers under a
+  # push they were not made for; every other experiment must survive.
+  expected=true
+  if grep -Eq '^expect *= *"tips"' "$file"; then expected=false; fi
+  verdict="as expected"
+  if [ "$success" != "$expected" ]; then
+    verdict="UNEXPECTED (expected success $expected)"
+    unexpected+=("$name")
+  fi
+  printf '%-26s  success %-5s  %-11s  height change %-9s  wall %d.%03d s\n' \
+    "$name" "$success" "$verdict" "$dh" $((wall / 1000)) $((wall % 1000))
 done
 
 if ls "$out"/*/summary.json >/dev/null 2>&1; then
   "$bin/aerobot-record" table "$out" >/dev/null
   echo "== results in $out/ (table: $out/README.md)"
 fi
+status=0
 if [ ${#failed[@]} -gt 0 ]; then
   echo "run.sh: not run or not reported: ${failed[*]}" >&2
-  exit 1
+  status=1
 fi
+if [ ${#unexpected[@]} -gt 0 ]; then
+  echo "run.sh: outcome other than the scenario's expect: ${unexpected[*]}" >&2
+  status=1
+fi
+exit $status

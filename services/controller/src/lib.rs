@@ -17,6 +17,7 @@
 //! estimator, the process publishes a heartbeat every 100 ms of wall time and notices a dead
 //! physics process within ~[`PEER_CHECK`] of silence (`--on-physics-loss exit|wait`).
 
+use aerobot_control::balance::BalanceSettings;
 use aerobot_control::supervisor::{SupervisorError, SupervisorSettings};
 use aerobot_msgs::{
     ActuatorCommand, ControllerStatus, MotionCommand, Plan, PlanRequest, ProcessId, StateEstimate,
@@ -86,6 +87,33 @@ pub struct Args {
     /// estimates jumps by more than this (ms).
     #[arg(long, default_value_t = 5.0)]
     pub resync_gap_ms: f64,
+    /// The push response (beyond the paper): `on` feeds the estimator's external-force
+    /// estimate into the controllers' dynamics and lets the wheel yield to a push and brake
+    /// afterwards; `off` runs the paper's controllers as they are.
+    #[arg(long, value_enum, default_value_t = Balance::On)]
+    pub balance: Balance,
+}
+
+/// `--balance`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Balance {
+    /// Observer feed-forward and the yielding, braking wheel ([`BalanceSettings::ON`]).
+    On,
+    /// The paper's controllers ([`BalanceSettings::OFF`]).
+    Off,
+}
+
+impl Balance {
+    /// The supervisor settings of this choice.
+    pub fn settings(self) -> SupervisorSettings {
+        SupervisorSettings {
+            balance: match self {
+                Balance::On => BalanceSettings::ON,
+                Balance::Off => BalanceSettings::OFF,
+            },
+            ..SupervisorSettings::default()
+        }
+    }
 }
 
 /// Why the controller stopped with an error.
@@ -149,7 +177,8 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
         return Err(ControllerError::ResyncGap(args.resync_gap_ms));
     }
     let (model, contacts) = load_aerobot(&args.service.urdf)?;
-    let mut node = ControllerNode::new(model, contacts, SupervisorSettings::default());
+    let mut node = ControllerNode::new(model, contacts, args.balance.settings());
+    tracing::info!("push response {:?}", args.balance);
     node.set_resync_gap_ns((args.resync_gap_ms * 1e6).round() as u64);
     let shell_config =
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Controller);

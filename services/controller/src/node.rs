@@ -1,6 +1,7 @@
 //! [`ControllerNode`]: the pure controller — motion commands in, plan requests out, plans in,
 //! one actuator command and one status per state estimate. No transport, no clock.
 
+use aerobot_control::balance::DisturbancePhase;
 use aerobot_control::supervisor::{
     Mode, Supervisor, SupervisorError, SupervisorOutput, SupervisorSettings,
 };
@@ -8,7 +9,7 @@ use aerobot_control::tsid::controller::SolvePath;
 use aerobot_model::{ContactModel, Model};
 use aerobot_msgs::{
     ActuatorCommand, ControlMode, ControllerStatus, MotionCommand, MotionMethod, Plan, PlanKind,
-    PlanRequest, PlanStatus, StateEstimate, controller_flags,
+    PlanRequest, PlanStatus, StateEstimate, controller_flags, estimate_flags,
 };
 
 /// Capacity of the queue of motion commands waiting for their start time.
@@ -23,6 +24,14 @@ pub struct ControllerNode {
     supervisor: Option<Supervisor>,
     queue: Vec<MotionCommand>,
     awaiting: Option<(u32, MotionCommand)>,
+    /// The motion command whose plan runs now and the plan's end pose (re-planned to that
+    /// pose after a push interrupts it).
+    current: Option<(MotionCommand, [f64; 9])>,
+    /// A re-plan due at the next estimate.
+    replan: Option<(MotionCommand, [f64; 9])>,
+    /// Motions re-planned after a push.
+    pub replans: u64,
+    last_phase: DisturbancePhase,
     next_request: u32,
     status_seq: u64,
     command_seq: u64,
@@ -51,6 +60,10 @@ impl ControllerNode {
             supervisor: None,
             queue: Vec::with_capacity(MOTION_QUEUE),
             awaiting: None,
+            current: None,
+            replan: None,
+            replans: 0,
+            last_phase: DisturbancePhase::Nominal,
             next_request: 1,
             status_seq: 1,
             command_seq: 1,
@@ -115,6 +128,8 @@ impl ControllerNode {
         if self.awaiting.take().is_some() {
             self.failed_plans += 1;
         }
+        self.replan = None;
+        self.current = None;
         self.resyncs += 1;
         true
     }
@@ -151,20 +166,27 @@ impl ControllerNode {
             return None;
         }
         let t = e.header.sim_time_ns;
-        let idx = self.queue.iter().position(|m| m.at_sim_ns <= t)?;
-        let m = self.queue.remove(idx);
+        let (m, target, qn) = match self.replan.take() {
+            Some((m, qn)) => (m, u32::from(aerobot_msgs::MotionTarget::Pose), qn),
+            None => {
+                let idx = self.queue.iter().position(|m| m.at_sim_ns <= t)?;
+                let m = self.queue.remove(idx);
+                (m, m.target, [0.0; 9])
+            }
+        };
         let id = self.next_request;
         self.next_request = self.next_request.wrapping_add(1);
         self.awaiting = Some((id, m));
         let mut r = PlanRequest {
             id,
-            target: m.target,
+            target,
             method: m.method,
             profile: m.profile,
             height: m.height,
             q0: e.q,
             v0: e.v,
             a0: e.a,
+            qn,
             ..PlanRequest::default()
         };
         r.header.seq = self.request_seq;
@@ -182,7 +204,7 @@ impl ControllerNode {
     /// Takes a plan: if it answers the awaited request and is valid, the motion starts at `t`.
     /// Returns whether a motion started.
     pub fn on_plan(&mut self, p: &Plan, t: f64) -> bool {
-        let Some((id, _)) = self.awaiting else {
+        let Some((id, motion)) = self.awaiting else {
             return false;
         };
         if p.id != id {
@@ -201,6 +223,7 @@ impl ControllerNode {
         let Some(sup) = self.supervisor.as_mut() else {
             return false;
         };
+        self.current = Some((motion, p.qn));
         match PlanKind::try_from(p.kind) {
             Ok(PlanKind::Joint) => match aerobot_wire::decode_joint_plan(p) {
                 Ok(plan) => {
@@ -251,7 +274,44 @@ impl ControllerNode {
                 self.settings,
             )?),
         };
-        let out: SupervisorOutput = sup.update(t, &e.q, &e.v);
+        let external = if e.flags & estimate_flags::OBSERVER_VALID != 0 {
+            e.external_force
+        } else {
+            [0.0; 9]
+        };
+        let out: SupervisorOutput = sup.update_with(t, &e.q, &e.v, &external);
+        if out.disturbance != self.last_phase {
+            // A few lines per push, not per tick.
+            match out.disturbance {
+                DisturbancePhase::Pushed => tracing::info!(
+                    "push detected at {t:.3} s: estimated {:.0} N along the ground; the wheel yields",
+                    external[0]
+                ),
+                DisturbancePhase::Braking => {
+                    tracing::info!("push over at {t:.3} s: braking to rest")
+                }
+                DisturbancePhase::Nominal => tracing::info!(
+                    "at rest at {t:.3} s, {:+.3} m from where the motion or hold began",
+                    out.shift_x
+                ),
+            }
+            self.last_phase = out.disturbance;
+        }
+        let mut flags = 0;
+        if out.replan
+            && let Some((m, qn)) = self.current
+        {
+            // The push response interrupted this motion: plan it again, to the end pose it was
+            // going to, from the state the robot came to rest in (the next tick's request).
+            self.replan = Some((m, qn));
+            self.replans += 1;
+            flags |= controller_flags::REPLANNED;
+            tracing::info!(
+                "motion {} interrupted by a push at {:.3} s: re-planning from the measured state",
+                m.id,
+                t
+            );
+        }
         let mut cmd = ActuatorCommand {
             tau: out.tau,
             mode: u32::from(match (out.fault, out.mode) {
@@ -268,6 +328,10 @@ impl ControllerNode {
         self.command_seq += 1;
         let mut status = ControllerStatus {
             mode: cmd.mode,
+            flags,
+            disturbance: out.disturbance as u32,
+            pushes: sup.pushes(),
+            shift_x: out.shift_x,
             ..ControllerStatus::default()
         };
         status.header.seq = self.status_seq;

@@ -1,7 +1,10 @@
 //! The state estimator: the paper's first-order low-pass filters on `q` (980 Hz), `v` (500 Hz)
 //! and `a` (100 Hz, from the filtered `v`), then COM position/velocity/acceleration, ZMP and the
-//! support segment from the filtered state. [`Estimator::update`] is the pure node (called by
-//! tests with recorded inputs); [`run`] is its loop in the service shell.
+//! support segment from the filtered state; and the external-force observer (De Luca and
+//! Mattone's generalized-momentum residual, [`aerobot_observer`]) on the raw `q`, `v`, the
+//! applied torques and the measured contact forces, published as `external_force` and, as a
+//! force at the hip, `push_estimate`. [`Estimator::update`] is the pure node (called by tests
+//! with recorded inputs); [`run`] is its loop in the service shell.
 //!
 //! Watchdog ([`aerobot_service::Shell`]): the process publishes a [`aerobot_msgs::Heartbeat`]
 //! every 100 ms of wall time (state `Running`, `Degraded` while no sensor sample came for
@@ -15,6 +18,7 @@
 use aerobot_filters::{FilterConfigError, StateFilter, StateFilterConfig};
 use aerobot_model::{ContactModel, Data, Model, center_of_mass, contact_points, zmp};
 use aerobot_msgs::{NQ, ProcessId, SensorSample, StateEstimate, estimate_flags, topics};
+use aerobot_observer::{MomentumObserver, ObserverError, ObserverSettings};
 use aerobot_runtime::{LoadModelError, load_aerobot};
 use aerobot_service::{
     NextError, Peer, PhysicsLossArgs, ReadyFileError, ServiceArgs, Shell, ShellConfig,
@@ -54,6 +58,10 @@ pub struct Args {
     /// Corner frequency of the acceleration filter (Hz).
     #[arg(long, default_value_t = 100.0)]
     pub a_corner_hz: f64,
+    /// Gain of the external-force observer (1/s): its estimate follows a push with this
+    /// inverse time constant.
+    #[arg(long, default_value_t = ObserverSettings::default().gain)]
+    pub observer_gain: f64,
 }
 
 impl Args {
@@ -77,6 +85,9 @@ pub enum EstimatorError {
     /// Filter settings.
     #[error("filter configuration: {0}")]
     Filter(#[from] FilterConfigError),
+    /// Observer settings (`--observer-gain`, `--rate-hz`).
+    #[error("observer configuration: {0}")]
+    Observer(#[from] ObserverError),
     /// The shell (transport, single instance, heartbeat) could not be opened.
     #[error(transparent)]
     Open(#[from] ShellOpenError),
@@ -105,20 +116,28 @@ pub struct Estimator {
     data: Data,
     config: StateFilterConfig,
     filter: StateFilter<NQ>,
+    observer: MomentumObserver,
+    hip_frame: usize,
     seq: u64,
     last_sensor_seq: u64,
     restarts: u64,
 }
 
 impl Estimator {
-    /// Builds the filters (validated) for the model.
+    /// Builds the filters and the observer (validated) for the model.
     pub fn new(
         model: Model,
         contacts: ContactModel,
         config: &StateFilterConfig,
-    ) -> Result<Self, FilterConfigError> {
+        observer: ObserverSettings,
+    ) -> Result<Self, EstimatorError> {
+        let hip_frame = model.frame_id(aerobot_model::aerobot::HIP_FRAME).ok_or(
+            ObserverError::UnknownFrame(aerobot_model::aerobot::HIP_FRAME),
+        )?;
         Ok(Estimator {
             data: Data::new(&model),
+            observer: MomentumObserver::new(&model, &contacts, observer)?,
+            hip_frame,
             model,
             contacts,
             config: *config,
@@ -154,6 +173,7 @@ impl Estimator {
             ..StateEstimate::default()
         };
         self.com_and_zmp(&mut e);
+        self.external_force(s, &mut e);
         e.header.seq = self.seq;
         e.header.sim_time_ns = s.header.sim_time_ns;
         e.header.source_seq = s.header.seq;
@@ -169,9 +189,30 @@ impl Estimator {
             && let Ok(fresh) = StateFilter::new(&self.config)
         {
             self.filter = fresh;
+            self.observer.reset();
             self.restarts += 1;
         }
         self.last_sensor_seq = s.header.seq;
+    }
+
+    /// The observer's external generalized force, from the raw sample (the filters' lag would
+    /// delay it), and its equivalent force at the hip (fills `external_force`,
+    /// `push_estimate` and the `OBSERVER_VALID` flag).
+    fn external_force(&mut self, s: &SensorSample, e: &mut StateEstimate) {
+        let r = self
+            .observer
+            .update(&s.q, &s.v, &s.tau_applied, &s.contact_force);
+        if !r.valid {
+            return;
+        }
+        e.external_force = r.generalized;
+        if let Some(f) = self
+            .observer
+            .point_force(&s.q, self.hip_frame, [0.0, 0.0], &r.generalized)
+        {
+            e.push_estimate = f;
+        }
+        e.flags |= estimate_flags::OBSERVER_VALID;
     }
 
     /// The low-pass filtered `q`, `v` and `a` (from the filtered `v`).
@@ -207,7 +248,11 @@ impl Estimator {
 pub fn run(args: &Args) -> Result<(), EstimatorError> {
     let (model, contacts) = load_aerobot(&args.service.urdf)?;
     let config = args.filter_config();
-    let mut estimator = Estimator::new(model, contacts, &config)?;
+    let observer = ObserverSettings {
+        gain: args.observer_gain,
+        dt: 1.0 / args.rate_hz,
+    };
+    let mut estimator = Estimator::new(model, contacts, &config, observer)?;
     let shell_config =
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Estimator);
     let mut shell = Shell::open(shell_config, [Peer::physics(args.loss.on_physics_loss)])?;
@@ -215,11 +260,12 @@ pub fn run(args: &Args) -> Result<(), EstimatorError> {
     let mut estimate = shell.publisher::<StateEstimate>(topics::ESTIMATE)?;
     shell.ready()?;
     tracing::info!(
-        "estimator ready: filters q {} Hz, v {} Hz, a {} Hz at {} Hz",
+        "estimator ready: filters q {} Hz, v {} Hz, a {} Hz at {} Hz; observer gain {} /s",
         config.q_corner_hz,
         config.v_corner_hz,
         config.a_corner_hz,
-        config.rate_hz
+        config.rate_hz,
+        observer.gain
     );
     let result = serve(&mut shell, &mut sensor, &mut estimate, &mut estimator);
     tracing::info!(
@@ -255,7 +301,13 @@ mod tests {
         let (model, contacts) = load_aerobot(&path).unwrap();
         let q = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
         (
-            Estimator::new(model, contacts, &StateFilterConfig::default()).unwrap(),
+            Estimator::new(
+                model,
+                contacts,
+                &StateFilterConfig::default(),
+                ObserverSettings::default(),
+            )
+            .unwrap(),
             q,
         )
     }
@@ -314,7 +366,49 @@ mod tests {
             a_corner_hz: -5.0,
             ..Default::default()
         };
-        let err = Estimator::new(est.model.clone(), est.contacts.clone(), &bad).unwrap_err();
+        let err = Estimator::new(
+            est.model.clone(),
+            est.contacts.clone(),
+            &bad,
+            ObserverSettings::default(),
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("a_corner_hz"), "{err}");
+        let bad_gain = ObserverSettings {
+            gain: f64::NAN,
+            ..ObserverSettings::default()
+        };
+        let err = Estimator::new(
+            est.model.clone(),
+            est.contacts.clone(),
+            &StateFilterConfig::default(),
+            bad_gain,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("gain"), "{err}");
+    }
+
+    #[test]
+    fn the_observer_estimate_is_published() {
+        let (mut est, q) = estimator();
+        let mut s = SensorSample {
+            q,
+            ..SensorSample::default()
+        };
+        for k in 1..=3 {
+            s.header.seq = k;
+            let e = est.update(&s);
+            // The first sample starts the observer's integral; the next ones carry it.
+            assert_eq!(e.flags & estimate_flags::OBSERVER_VALID != 0, true);
+            assert!(e.external_force.iter().all(|x| x.is_finite()));
+        }
+        s.v[0] = f64::NAN;
+        s.header.seq = 4;
+        let e = est.update(&s);
+        assert_eq!(
+            e.flags & estimate_flags::OBSERVER_VALID,
+            0,
+            "a non-finite sample"
+        );
     }
 }

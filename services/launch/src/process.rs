@@ -82,6 +82,7 @@ impl Process {
                 scenario.clock,
                 &paths.ready_file(self),
                 scenario.on_physics_loss,
+                scenario.controller.balance,
             ),
         }
     }
@@ -177,8 +178,15 @@ pub fn estimator_args(urdf: &str, ready: &Path, loss: OnPhysicsLoss) -> Vec<Stri
     ]
 }
 
-/// `aerobot-controller --urdf URDF --clock CLOCK --ready-file READY --on-physics-loss LOSS`.
-pub fn controller_args(urdf: &str, clock: Clock, ready: &Path, loss: OnPhysicsLoss) -> Vec<String> {
+/// `aerobot-controller --urdf URDF --clock CLOCK --ready-file READY --on-physics-loss LOSS
+/// --balance on|off`.
+pub fn controller_args(
+    urdf: &str,
+    clock: Clock,
+    ready: &Path,
+    loss: OnPhysicsLoss,
+    balance: bool,
+) -> Vec<String> {
     vec![
         s("--urdf"),
         s(urdf),
@@ -188,6 +196,8 @@ pub fn controller_args(urdf: &str, clock: Clock, ready: &Path, loss: OnPhysicsLo
         path(ready),
         s("--on-physics-loss"),
         s(loss.as_arg()),
+        s("--balance"),
+        s(if balance { "on" } else { "off" }),
     ]
 }
 
@@ -393,8 +403,15 @@ mod tests {
                 "--ready-file",
                 "out/x/.ready/controller",
                 "--on-physics-loss",
-                "wait"
+                "wait",
+                "--balance",
+                "on"
             ]
+        );
+        let paper = scenario("name = \"x\"\nduration = 5.0\n[controller]\nbalance = false\n");
+        assert_eq!(
+            Process::Controller.args(&paper, &p, "u.urdf")[8..],
+            ["--balance", "off"]
         );
     }
 

@@ -21,6 +21,11 @@
 //! live = false             # true: sent at `at` by an injector started then (see [[kill]])
 //!
 //! on_physics_loss = "exit" # estimator/controller when physics dies: "exit" (code 1) or "wait"
+//! expect = "survives"      # or "tips": the outcome the experiment documents (run.sh checks it)
+//!
+//! [controller]
+//! balance = true           # the push response (observer feed-forward, yielding wheel); false:
+//!                          # the paper's controllers as they are
 //!
 //! [restart]                # per-process restart policy: "never" (default) or "on-failure"
 //! estimator = "on-failure" # estimator | controller | planner | record
@@ -341,6 +346,41 @@ pub struct Scenario {
     /// Estimator and controller when physics dies. Default exit.
     #[serde(default)]
     pub on_physics_loss: OnPhysicsLoss,
+    /// `[controller]`: the controller's options.
+    #[serde(default)]
+    pub controller: ControllerOptions,
+    /// What the experiment shows: `"survives"` (default: both contacts kept, no tip) or
+    /// `"tips"` (a documented failure, e.g. the paper's controllers under a push they were not
+    /// made for). `launch/run.sh` reports an experiment whose outcome differs as failed.
+    #[serde(default)]
+    pub expect: Expect,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerOptions {
+    /// The push response (observer feed-forward, a yielding and braking wheel; beyond the
+    /// paper). Default true; false runs the paper's controllers as they are.
+    #[serde(default = "yes")]
+    pub balance: bool,
+}
+
+impl Default for ControllerOptions {
+    fn default() -> Self {
+        ControllerOptions { balance: true }
+    }
+}
+
+/// `expect`: the outcome an experiment shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Expect {
+    /// Both contacts kept, no tip.
+    #[default]
+    Survives,
+    /// The robot tips or loses a contact.
+    Tips,
 }
 
 fn default_pose() -> String {

@@ -223,7 +223,7 @@ impl Planner {
     ) -> Result<Plan, PlanError> {
         let parsed = validate(request)?;
         let q0 = request.q0;
-        let qn = self.target_pose(&q0, parsed.target, request.height, details)?;
+        let qn = self.target_pose(&q0, parsed.target, request, details)?;
         details.target_hip_height = self.hip_height(&qn);
         let mut plan = Plan {
             status: PlanStatus::Ok.into(),
@@ -287,13 +287,14 @@ impl Planner {
         &mut self,
         q0: &[f64; NQ],
         target: MotionTarget,
-        height: f64,
+        request: &PlanRequest,
         details: &mut PlanDetails,
     ) -> Result<[f64; NQ], PlanError> {
         let pose_target = match target {
-            MotionTarget::Sit => return self.sit_target(q0),
+            MotionTarget::Sit => return self.posture_target(q0, &self.sitting),
+            MotionTarget::Pose => return self.posture_target(q0, &request.qn),
             MotionTarget::Stand => PoseTarget::Tallest,
-            MotionTarget::Height => PoseTarget::HipHeight(height),
+            MotionTarget::Height => PoseTarget::HipHeight(request.height),
         };
         let pose = optimise_final_pose(
             &self.model,
@@ -306,16 +307,16 @@ impl Planner {
         Ok(pose.q)
     }
 
-    /// `q0` with the sitting pose's TO joints, the base re-closed from `q0`'s wheel and base
-    /// (the sitting base height and pitch as Newton's start).
-    fn sit_target(&self, q0: &[f64; NQ]) -> Result<[f64; NQ], PlanError> {
+    /// `q0` with the TO joints of `pose` (the sitting pose, or a request's end pose), the base
+    /// re-closed from `q0`'s wheel and base (`pose`'s base height and pitch as Newton's start).
+    fn posture_target(&self, q0: &[f64; NQ], pose: &[f64; NQ]) -> Result<[f64; NQ], PlanError> {
         let mut qn = *q0;
         for &j in &TO_JOINTS {
-            qn[j] = self.sitting[j];
+            qn[j] = pose[j];
         }
         qn[WHEEL] = q0[WHEEL];
-        qn[BASE_Z] = self.sitting[BASE_Z];
-        qn[BASE_PITCH] = self.sitting[BASE_PITCH];
+        qn[BASE_Z] = pose[BASE_Z];
+        qn[BASE_PITCH] = pose[BASE_PITCH];
         let mut chain = ClosedChain::new(&self.model, &self.contacts, q0);
         chain
             .solve_position(&self.model, &self.contacts, &mut qn)
@@ -355,7 +356,7 @@ fn validate(r: &PlanRequest) -> Result<ParsedRequest, RequestError> {
         field: "profile",
         source,
     })?;
-    for (field, v) in [("q0", &r.q0), ("v0", &r.v0), ("a0", &r.a0)] {
+    for (field, v) in [("q0", &r.q0), ("v0", &r.v0), ("a0", &r.a0), ("qn", &r.qn)] {
         if let Some(index) = v.iter().position(|x| !x.is_finite()) {
             return Err(RequestError::NonFinite {
                 field,

@@ -315,6 +315,7 @@ fn target_name(t: MotionTarget) -> &'static str {
         MotionTarget::Stand => "stand",
         MotionTarget::Sit => "sit",
         MotionTarget::Height => "height",
+        MotionTarget::Pose => "pose",
     }
 }
 fn method_name(m: MotionMethod) -> &'static str {

@@ -50,6 +50,10 @@ wire_enum! {
         Sit = 1,
         /// The most stable pose with the hip at `height`.
         Height = 2,
+        /// The posture of the request's `qn` (its TO joints; the base closes the contacts from
+        /// `q0`): a motion re-planned to the end pose it was already going to, e.g. after a
+        /// push interrupted it.
+        Pose = 3,
     }
 }
 
@@ -143,6 +147,8 @@ pub struct PlanRequest {
     pub v0: [f64; NQ],
     /// Start acceleration.
     pub a0: [f64; NQ],
+    /// End pose for [`MotionTarget::Pose`] (ignored otherwise).
+    pub qn: [f64; NQ],
 }
 
 /// Planner → controller: a plan, or why there is none.

@@ -96,7 +96,7 @@ json_struct!(Heartbeat, "aerobot.Heartbeat", skip [], {
 json_struct!(MotionCommand, "aerobot.MotionCommand", skip [], {
     header: "common header",
     id: "caller's id of the motion",
-    target: "MotionTarget: 0 stand, 1 sit, 2 height",
+    target: "MotionTarget: 0 stand, 1 sit, 2 height, 3 pose (qn)",
     method: "MotionMethod: 0 TO, 1 TSID, 2 TSID improved",
     profile: "ProfileName: 0 slow, 1 fast",
     height: "hip height for the height target, m",
@@ -106,13 +106,14 @@ json_struct!(MotionCommand, "aerobot.MotionCommand", skip [], {
 json_struct!(PlanRequest, "aerobot.PlanRequest", skip [], {
     header: "common header; source_seq = the estimate the state comes from",
     id: "request id, echoed by the plan",
-    target: "MotionTarget: 0 stand, 1 sit, 2 height",
+    target: "MotionTarget: 0 stand, 1 sit, 2 height, 3 pose (qn)",
     method: "MotionMethod: 0 TO, 1 TSID, 2 TSID improved",
     profile: "ProfileName: 0 slow, 1 fast",
     height: "hip height for the height target, m",
     q0: "start configuration",
     v0: "start velocity",
     a0: "start acceleration",
+    qn: "end pose for the pose target",
 });
 
 json_struct!(Plan, "aerobot.Plan", skip [_pad], {

@@ -175,6 +175,7 @@ impl Rng {
             q0: self.fill(),
             v0: self.fill(),
             a0: self.fill(),
+            qn: self.fill(),
         }
     }
 
