@@ -36,8 +36,8 @@ pub use series::{TimeSeries, time_series};
 pub use settings::AnalysisSettings;
 pub use stats::{percentile_nearest_rank, rms};
 pub use summary::{
-    Contact, ContactLoss, ContactLossReason, Extremum, MotionSummary, PushSummary, Summary,
-    TipEvent, summarize,
+    Contact, ContactLoss, ContactLossReason, Extremum, MotionSummary, ObserverAccuracy,
+    PushResponse, PushSummary, Summary, TipEvent, summarize,
 };
 pub use table::{Experiment, UPRIGHT_TILT_RAD, comparison, results_table};
 pub use view::RecordingView;
