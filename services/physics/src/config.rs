@@ -58,9 +58,11 @@ pub struct Args {
     pub lockstep_timeout_ms: u64,
     /// Lockstep, after the first command: longest wall-clock wait for the answer to one sample
     /// while the peers (`estimator`, `controller`) are alive (ms). Longer than any plan the
-    /// controller waits for; a dead peer is noticed within `PEER_CHECK` instead. Past it the
-    /// tick is stepped as missed (safe mode after `--safe-timeout-ms`).
-    #[arg(long, default_value_t = 10_000)]
+    /// controller waits for (its `--plan-timeout-s`, 30 s: a TO re-plan from a pushed state has
+    /// taken 7–12 s on a loaded machine, and a shorter wait made lockstep runs depend on the
+    /// load); a dead peer is noticed within `PEER_CHECK` instead. Past it the tick is stepped
+    /// as missed (safe mode after `--safe-timeout-ms`).
+    #[arg(long, default_value_t = 35_000)]
     pub lockstep_wait_ms: u64,
     /// Safe mode: missed ticks during which the last command is held, as simulated time (ms).
     #[arg(long, default_value_t = 5.0)]

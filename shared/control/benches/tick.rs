@@ -13,7 +13,7 @@
 #![allow(clippy::unwrap_used, missing_docs)] // benchmark set-up
 
 use aerobot_control::inverse_dynamics::{PdGains, projected_inverse_dynamics};
-use aerobot_control::joint_control::JointController;
+use aerobot_control::joint_control::{ContactLimits, JointController, WheelCommand};
 use aerobot_control::solvers::ClarabelSolver;
 use aerobot_control::tsid::controller::TsidController;
 use aerobot_control::tsid::formulation::{TsidReference, TsidSettings, dims};
@@ -131,6 +131,19 @@ fn cases(s: &Setup) -> Vec<Bench<'_>> {
                 black_box(tsid.update(case.t, &case.q, &case.v, &case.reference));
             }),
         ));
+        // The same tick with the observer's estimate of a 300 N hip push in the dynamics (the
+        // push response's feed-forward): issue 13's budget is 1.5× the tick above.
+        let mut tsid =
+            TsidController::new(&s.model, &s.contacts, &s.q0, TsidSettings::improved()).unwrap();
+        let mut pushed = [0.0; NQ];
+        pushed[0] = 300.0;
+        pushed[2] = 260.0;
+        out.push((
+            format!("tsid_tick/{}/active_set_feed_forward", case.name),
+            Box::new(move || {
+                black_box(tsid.update_with(case.t, &case.q, &case.v, &case.reference, &pushed));
+            }),
+        ));
         let mut tsid =
             TsidController::new(&s.model, &s.contacts, &s.q0, TsidSettings::improved()).unwrap();
         let mut clarabel = ClarabelSolver::new(dims());
@@ -148,6 +161,31 @@ fn cases(s: &Setup) -> Vec<Bench<'_>> {
             format!("id_step/{}/track", case.name),
             Box::new(move || {
                 black_box(joint.track(&plan, case.t, &case.q, &case.v).unwrap().tau);
+            }),
+        ));
+        // The TO follower's step with the braking wheel: the wheel acceleration clamped to the
+        // contact limits (two more projections) and the external force in the dynamics.
+        let mut joint = JointController::new(&s.model, &s.contacts, &s.q0, PdGains::PAPER).unwrap();
+        joint.start_plan(&s.plan);
+        let plan = s.plan;
+        let mut pushed = [0.0; NQ];
+        pushed[0] = 300.0;
+        let wheel = WheelCommand::Accel {
+            accel: -5.0,
+            limits: ContactLimits {
+                min_normal_force: 25.0,
+                mu: s.contacts.mu,
+            },
+        };
+        out.push((
+            format!("id_step/{}/track_braking_wheel", case.name),
+            Box::new(move || {
+                black_box(
+                    joint
+                        .track_with(&plan, case.t, &case.q, &case.v, &pushed, wheel)
+                        .unwrap()
+                        .tau,
+                );
             }),
         ));
         let mut data = Data::new(&s.model);
