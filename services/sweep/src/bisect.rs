@@ -1,12 +1,13 @@
 //! The search of one cell: the largest push magnitude survived, by bisection.
 //!
 //! The bracket starts at `[min, max]` (N), `min` taken as survived (the unpushed reference run
-//! checks it once per controller). The first probe is `max` (survived: the limit is "≥ max");
-//! the goal force (the paper's 300 N) is probed as soon as it lies strictly inside the bracket,
-//! so the table's ✓/✗ against the goal is measured rather than inferred; then the bracket is
-//! halved until it is at most `tolerance` wide or `max_runs` trials have run. The lower end is
-//! the largest force survived, the upper end the smallest failed. Bisection assumes survival
-//! is monotone in the force; [`Bisection::monotone`] says whether the probes were.
+//! checks it once per controller). The goal force (the paper's 300 N) is probed first when it
+//! lies inside the bracket, so the table's ✓/✗ against the goal is measured rather than
+//! inferred (and a cell that fails it needs no run at `max`); then `max` (survived: the limit
+//! is "≥ max"); then the bracket is halved until it is at most `tolerance` wide or `max_runs`
+//! trials have run. The lower end is the largest force survived, the upper end the smallest
+//! failed. Bisection assumes survival is monotone in the force; [`Bisection::monotone`] says
+//! whether the probes were.
 
 use serde::Serialize;
 
@@ -15,14 +16,15 @@ use serde::Serialize;
 pub struct BisectSettings {
     /// Lower end of the starting bracket (N), taken as survived. Default 0.
     pub min_n: f64,
-    /// Upper end of the starting bracket (N), probed first. Default 1000 (the launcher's
-    /// interlock).
+    /// Upper end of the starting bracket (N), probed once the goal survived. Default 1000 (the
+    /// launcher's interlock).
     pub max_n: f64,
     /// Stop when the bracket is at most this wide (N). Default 10.
     pub tolerance_n: f64,
     /// Most trials per cell. Default 10.
     pub max_runs: u32,
-    /// Probed once it lies inside the bracket (N), if set. Default 300 (the paper's load).
+    /// Probed first when it lies inside the bracket (N), if set. Default 300 (the paper's
+    /// load).
     pub goal_n: Option<f64>,
 }
 
@@ -202,20 +204,22 @@ impl Bisection {
         if self.probes.len() >= self.settings.max_runs as usize {
             return None;
         }
-        if self.probes.is_empty() {
-            return Some(self.settings.max_n);
-        }
         let (lo, hi) = self.bracket();
-        let hi = hi?; // the upper end survived: "≥ max"
-        if hi - lo <= self.settings.tolerance_n {
-            return None;
-        }
         if let Some(g) = self.settings.goal_n
             && lo < g
-            && g < hi
+            && hi.is_none_or(|hi| g < hi)
+            && g < self.settings.max_n
             && !self.probes.iter().any(|p| p.force_n == g)
         {
             return Some(g);
+        }
+        let Some(hi) = hi else {
+            // Nothing failed yet: the upper end, once; if it survived, the limit is "≥ max".
+            let tried_max = self.probes.iter().any(|p| p.force_n == self.settings.max_n);
+            return (!tried_max).then_some(self.settings.max_n);
+        };
+        if hi - lo <= self.settings.tolerance_n {
+            return None;
         }
         let mid = 0.5 * (lo + hi);
         // Whole newtons read better in the table, as long as they stay inside the bracket.
@@ -283,18 +287,23 @@ mod tests {
     }
 
     #[test]
-    fn the_upper_end_surviving_ends_the_search_at_once() {
+    fn the_upper_end_surviving_ends_the_search() {
         let b = search(BisectSettings::default(), 5000.0);
-        assert_eq!(b.probes().len(), 1);
+        assert_eq!(b.probes().len(), 2);
+        let no_goal = BisectSettings {
+            goal_n: None,
+            ..BisectSettings::default()
+        };
+        assert_eq!(search(no_goal, 5000.0).probes().len(), 1);
         assert_eq!(b.limit(), Limit::AtLeast { survived_n: 1000.0 });
         assert_eq!(b.limit().survives(300.0), Some(true));
     }
 
     #[test]
-    fn the_goal_is_probed_second_then_the_bracket_halves() {
+    fn the_goal_is_probed_first_then_the_upper_end_then_the_bracket_halves() {
         let b = search(BisectSettings::default(), 437.0);
         let forces: Vec<f64> = b.probes().iter().map(|p| p.force_n).collect();
-        assert_eq!(&forces[..4], &[1000.0, 300.0, 650.0, 475.0]);
+        assert_eq!(&forces[..4], &[300.0, 1000.0, 650.0, 475.0]);
         let Limit::Between {
             survived_n,
             failed_n,
@@ -374,8 +383,10 @@ mod tests {
 
     #[test]
     fn worst_case_runs_counts_the_longest_branch() {
-        // 1000, then 300; [300, 1000] needs 7 halvings to 5.5 N, [0, 300] needs 5 to 9.4 N.
+        // 300, then 1000; [300, 1000] needs 7 halvings to 5.5 N. A cell failing 300 N needs
+        // 5 halvings of [0, 300] to 9.4 N: 6 runs.
         assert_eq!(Bisection::worst_case_runs(BisectSettings::default()), 9);
+        assert_eq!(search(BisectSettings::default(), 100.0).probes().len(), 6);
         let no_goal = BisectSettings {
             goal_n: None,
             ..BisectSettings::default()

@@ -65,7 +65,8 @@ pub struct Cli {
     /// Lower end of the bisection bracket (N), taken as survived.
     #[arg(long, value_name = "N", default_value_t = 0.0)]
     pub min_force_n: f64,
-    /// Upper end of the bracket (N), tried first; at most the launcher's 1000 N interlock.
+    /// Upper end of the bracket (N), tried once the goal survived; at most the launcher's
+    /// 1000 N interlock.
     #[arg(long, value_name = "N", default_value_t = 1000.0)]
     pub max_force_n: f64,
     /// Stop a cell's search when its bracket is at most this wide (N).
@@ -74,7 +75,7 @@ pub struct Cli {
     /// Most trials per cell.
     #[arg(long, value_name = "RUNS", default_value_t = 10)]
     pub max_runs: u32,
-    /// The goal force, marked in the table and figure and tried once inside the bracket (N).
+    /// The goal force, marked in the table and figure and tried first (N).
     #[arg(long, value_name = "N", default_value_t = 300.0)]
     pub goal_n: f64,
     /// Trials at once (each lockstep run uses about one core).

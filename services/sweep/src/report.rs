@@ -181,8 +181,8 @@ pub fn render_readme(config: &SweepConfig, result: &SweepResult, command: &str) 
     );
     let _ = writeln!(
         s,
-        "Bisection per cell: the bracket [{}, {}] N, the upper end tried first, the paper's {} N \
-         next when inside the bracket, then halved until at most {} N wide or {} runs. A cell \
+        "Bisection per cell: the bracket [{}, {}] N, the paper's {} N tried first, the upper \
+         end next if it survived, then halved until at most {} N wide or {} runs. A cell \
          shows the largest force survived and its impulse (force × duration); \"≥\": the upper \
          end survived; \"<\": every force tried failed. ✓ / ✗: the cell survives / does not \
          survive {} N at that duration (? : undecided). The search assumes survival is monotone \

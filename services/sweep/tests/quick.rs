@@ -76,8 +76,8 @@ fn quick_sweep_writes_the_map_and_deletes_the_recordings() {
     assert_eq!(cells.len(), 1);
     let trials = cells[0]["trials"].as_array().expect("trials");
     assert_eq!(trials.len(), runs);
-    // The first trial is the bracket's upper end, with its verdict.
-    assert_eq!(trials[0]["force_n"], 1000.0);
+    // The first trial is the paper's 300 N, with its verdict.
+    assert_eq!(trials[0]["force_n"], 300.0);
     assert!(
         trials[0]["verdict"]["survived"].is_boolean(),
         "{}",
