@@ -16,8 +16,9 @@ pub const INTERLOCK_N: f64 = 1000.0;
 pub const QUICK_MAX_RUNS: u32 = 3;
 
 /// Expected wall time of one lockstep trial, launch + report (s), for the estimate printed at
-/// the start (measured on the 2-core development machine).
-pub const EXPECTED_TRIAL_WALL_S: f64 = 3.0;
+/// the start: measured on the 2-core development machine, 2 trials at a time, 2.3–3 s on a
+/// quiet machine (a falling robot takes longer), a median of 4–5 s while other builds ran.
+pub const EXPECTED_TRIAL_WALL_S: f64 = 4.0;
 
 /// `aerobot-sweep`: the push-recovery map. For each controller × direction × phase ×
 /// duration, the largest hip push survived, found by bisection over lockstep runs of the real

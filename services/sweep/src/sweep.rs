@@ -147,6 +147,8 @@ struct Shared<'a> {
     done: AtomicUsize,
     total: usize,
     failures: Mutex<Vec<Failure>>,
+    /// Start of the sweep (the progress lines show the time since).
+    start: Instant,
 }
 
 impl Shared<'_> {
@@ -167,8 +169,9 @@ impl Shared<'_> {
             (None, None) => "NOT RUN".to_string(),
         };
         (self.progress)(&format!(
-            "[{n:>4}/≤{total}] {what}  {force_n:>7.1} N  {outcome:<8}  wall {wall_s:5.1} s  ({name})",
+            "[{n:>4}/≤{total} {elapsed:5.1} min] {what}  {force_n:>7.1} N  {outcome:<8}  wall {wall_s:5.1} s  ({name})",
             total = self.total,
+            elapsed = self.start.elapsed().as_secs_f64() / 60.0,
             name = spec.name,
         ));
         if let Some(message) = &error
@@ -275,6 +278,7 @@ pub fn run_sweep(config: &SweepConfig, runner: &dyn Runner, progress: Progress<'
         done: AtomicUsize::new(0),
         total: config.worst_case_runs(),
         failures: Mutex::new(Vec::new()),
+        start,
     };
     let references = if config.reference {
         let ks: Vec<usize> = (0..config.controllers.len()).collect();
