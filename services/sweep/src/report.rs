@@ -51,6 +51,7 @@ pub fn cell_text(r: &CellResult, tolerance_n: f64, goal_n: Option<f64>) -> Strin
     }
     let d = r.cell.duration_s;
     let mut s = match r.limit {
+        Limit::Untested if r.error.is_some() => return "not run (see sweep.json)".to_string(),
         Limit::Untested => "not run".to_string(),
         Limit::AtLeast { survived_n } => format!(
             "≥ {} N · ≥ {} N·s",
@@ -124,10 +125,14 @@ pub fn goal_sentences(config: &SweepConfig, result: &SweepResult) -> String {
             .iter()
             .filter(|c| c.skipped.is_none() && c.limit.survives(goal) == Some(true))
             .count();
+        let searched = |c: &&&CellResult| c.skipped.is_none() && c.error.is_none();
         let undecided = cells
             .iter()
-            .filter(|c| c.skipped.is_none() && c.limit.survives(goal).is_none())
+            .filter(searched)
+            .filter(|c| c.limit.survives(goal).is_none())
             .count();
+        let broken = cells.iter().filter(|c| c.error.is_some()).count();
+        let skipped = cells.iter().filter(|c| c.skipped.is_some()).count();
         let mut s = if d == GOAL_DURATION_S {
             format!(
                 "**Goal (≥ {} N × {} s everywhere): met in {met} of {} cells.**",
@@ -148,6 +153,12 @@ pub fn goal_sentences(config: &SweepConfig, result: &SweepResult) -> String {
                 s,
                 " {undecided} undecided (the search stopped around the goal)."
             );
+        }
+        if broken > 0 {
+            let _ = write!(s, " {broken} not fully searched (a trial did not run).");
+        }
+        if skipped > 0 {
+            let _ = write!(s, " {skipped} skipped (the unpushed reference run fails).");
         }
         let _ = writeln!(out, "{s}");
         out.push('\n');
@@ -471,6 +482,12 @@ mod tests {
         assert!(md.contains("**Goal (≥ 300 N × 0.1 s everywhere): met in 1 of 2 cells.**"));
         assert!(md.contains("At 0.5 s, 1 of 2 cells survive 300 N (150.0 N·s)."));
         assert!(md.contains("30 runs in 1.5 min"));
+        let mut r = result();
+        r.cells[0].error = Some("aerobot-launch failed; see trials/sw-1-2/launch.log".into());
+        r.cells[0].limit = Limit::Untested;
+        let md = render_readme(&config(), &r, "aerobot-sweep");
+        assert!(md.contains("| to | toward wheel (+fx) | standing | not run (see sweep.json) |"));
+        assert!(md.contains("met in 1 of 2 cells.** 1 not fully searched (a trial did not run)."));
         assert!(md.contains("figure.png"));
     }
 
