@@ -1,12 +1,15 @@
 //! Command line of `aerobot-sweep` (parsed by `main.rs`, turned into a sweep here).
 
+use std::io::Write;
 use std::path::PathBuf;
+use std::sync::Mutex;
 
 use clap::Parser;
 
 use crate::bisect::{BisectSettings, BisectSettingsError};
 use crate::plan::{Controller, Direction, MAX_PUSH_DURATION_S, Phase};
-use crate::sweep::SweepConfig;
+use crate::report::{OutputError, goal_sentences, write_outputs};
+use crate::sweep::{Failure, SweepConfig, run_sweep};
 use crate::trial::ProcessRunner;
 
 /// The launcher's push interlock (N): a trial cannot push harder.
@@ -261,6 +264,60 @@ pub fn plan_line(config: &SweepConfig) -> String {
     )
 }
 
+/// Why [`execute`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExecuteError {
+    /// The command line was rejected (exit status 2).
+    #[error(transparent)]
+    Usage(#[from] CliError),
+    /// The map could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// Some trials could not be run (the map was written).
+    #[error("{}", not_run_message(.0))]
+    NotRun(Vec<Failure>),
+}
+
+fn not_run_message(failures: &[Failure]) -> String {
+    let mut s = format!("{} trial(s) could not be run:", failures.len());
+    for f in failures {
+        s.push_str(&format!("\n  {}: {}", f.name, f.message));
+    }
+    s
+}
+
+/// Runs the sweep `cli` asks for, printing the plan line, one line per trial and the result
+/// to `out`; `command` is how it was started (for the README).
+pub fn execute(cli: &Cli, command: &str, out: &mut (dyn Write + Send)) -> Result<(), ExecuteError> {
+    let (config, runner) = cli.resolve()?;
+    let out = Mutex::new(out);
+    let print = |line: &str| {
+        if let Ok(mut o) = out.lock() {
+            let _ = writeln!(o, "{line}");
+            let _ = o.flush();
+        }
+    };
+    print(&plan_line(&config));
+    let result = run_sweep(&config, &runner, &print);
+    write_outputs(&cli.out, &config, &result, command)?;
+    print(&format!(
+        "aerobot-sweep: {} runs in {:.1} min; map in {}",
+        result.runs,
+        result.wall_s / 60.0,
+        cli.out.join("README.md").display()
+    ));
+    for line in goal_sentences(&config, &result).lines() {
+        if !line.is_empty() {
+            print(&format!("  {}", line.replace("**", "")));
+        }
+    }
+    if result.failures.is_empty() {
+        Ok(())
+    } else {
+        Err(ExecuteError::NotRun(result.failures))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -278,6 +335,103 @@ mod tests {
             std::fs::write(d.join(b), "").expect("write");
         }
         d
+    }
+
+    /// A bin dir whose `aerobot-launch` and `aerobot-record` are shell stand-ins: the launch
+    /// leaves a recording; the report writes a summary survived up to 400 N (`fail`: the
+    /// launch fails).
+    fn fake_bins(tag: &str, fail: bool) -> PathBuf {
+        use std::os::unix::fs::PermissionsExt;
+        let d = std::env::temp_dir().join(format!("aerobot-sweep-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).expect("mkdir");
+        let launch = if fail {
+            "#!/bin/sh\necho 'aerobot-launch: error: boom' >&2\nexit 1\n"
+        } else {
+            // run FILE --out DIR ...: the trial folder DIR/NAME exists, with FILE in it.
+            r#"#!/bin/sh
+name=$(sed -n 's/^name = "\(.*\)"$/\1/p' "$2")
+touch "$4/$name/recording.mcap"
+"#
+        };
+        // report REC --out DIR ...
+        let record = r#"#!/bin/sh
+fx=$(sed -n 's/^fx = //p' "$4/scenario.toml")
+ok=$(echo "$fx" | awk '{ print ($1 <= 400 && $1 >= -400) ? "true" : "false" }')
+echo "{\"success\": $ok, \"pushes\": [{\"id\": 1, \"survived\": $ok}]}" > "$4/summary.json"
+"#;
+        for (name, text) in [("aerobot-launch", launch), ("aerobot-record", record)] {
+            let p = d.join(name);
+            std::fs::write(&p, text).expect("write");
+            std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+        }
+        d
+    }
+
+    #[test]
+    fn a_sweep_over_stand_in_tools_finds_their_limit_and_deletes_the_recordings() {
+        let bins = fake_bins("fake-ok", false);
+        let out = bins.join("out");
+        let cli = parse(&[
+            "--controller",
+            "to",
+            "--direction",
+            "castor",
+            "--phase",
+            "standing",
+            "--duration-s",
+            "0.1",
+            "--no-reference",
+            "--bin-dir",
+            bins.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        let mut printed = Vec::new();
+        execute(&cli, "test", &mut printed).expect("sweep");
+        let printed = String::from_utf8(printed).expect("utf-8");
+        assert!(
+            printed.lines().filter(|l| l.starts_with('[')).count() >= 3,
+            "{printed}"
+        );
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("sweep.json")).expect("sweep.json"),
+        )
+        .expect("JSON");
+        let limit = &json["cells"][0]["limit"];
+        let (s, f) = (
+            limit["survived_n"].as_f64().expect("survived"),
+            limit["failed_n"].as_f64().expect("failed"),
+        );
+        assert!(s <= 400.0 && 400.0 < f && f - s <= 10.0, "{limit}");
+        assert!(!out.join("trials/sw-1-1/recording.mcap").exists());
+        assert!(out.join("trials/sw-1-1/summary.json").is_file());
+        assert!(out.join("README.md").is_file());
+        std::fs::remove_dir_all(&bins).expect("rm");
+    }
+
+    #[test]
+    fn a_trial_that_cannot_run_is_named_with_its_log() {
+        let bins = fake_bins("fake-fail", true);
+        let out = bins.join("out");
+        let cli = parse(&[
+            "--quick",
+            "--bin-dir",
+            bins.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
+        let e = execute(&cli, "test", &mut Vec::new()).expect_err("not run");
+        let text = e.to_string();
+        assert!(
+            matches!(e, ExecuteError::NotRun(ref f) if f.len() == 1),
+            "{text}"
+        );
+        assert!(text.contains("sw-1-1: aerobot-launch failed"), "{text}");
+        assert!(text.contains("trials/sw-1-1/launch.log"), "{text}");
+        // The map is still written.
+        assert!(out.join("README.md").is_file());
+        std::fs::remove_dir_all(&bins).expect("rm");
     }
 
     #[test]

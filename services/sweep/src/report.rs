@@ -262,6 +262,31 @@ pub fn render_readme(config: &SweepConfig, result: &SweepResult, command: &str) 
             join(&refs)
         );
     }
+    let trials: Vec<&crate::sweep::TrialRecord> = result
+        .references
+        .iter()
+        .chain(result.cells.iter().flat_map(|c| &c.trials))
+        .collect();
+    let rerun: Vec<String> = trials
+        .iter()
+        .filter(|t| t.attempts > 1)
+        .map(|t| format!("`{}`", t.name))
+        .collect();
+    if !rerun.is_empty() {
+        let lost = trials
+            .iter()
+            .filter(|t| t.attempts > 1 && t.verdict.is_none())
+            .count();
+        let _ = writeln!(
+            s,
+            "{} trial(s) lost lockstep (physics stepped on without the controller's answer, \
+             having waited longer than its `--lockstep-wait-ms`, e.g. for a slow TO plan on a \
+             loaded machine: the result would depend on the load) and were run again alone: \
+             {}; {lost} of them lost it again and count as not run.\n",
+            rerun.len(),
+            join(&rerun)
+        );
+    }
     if !result.failures.is_empty() {
         let names: Vec<String> = result
             .failures
@@ -488,6 +513,24 @@ mod tests {
         let md = render_readme(&config(), &r, "aerobot-sweep");
         assert!(md.contains("| to | toward wheel (+fx) | standing | not run (see sweep.json) |"));
         assert!(md.contains("met in 1 of 2 cells.** 1 not fully searched (a trial did not run)."));
+        let rerun = crate::sweep::TrialRecord {
+            name: "sw-4-2".into(),
+            cell: Some(4),
+            force_n: 650.0,
+            push: None,
+            verdict: None,
+            error: Some("lost lockstep in 2 attempts".into()),
+            wall_s: 20.0,
+            attempts: 2,
+            missed_commands: None,
+        };
+        r.cells[3].trials.push(rerun);
+        let md = render_readme(&config(), &r, "aerobot-sweep");
+        assert!(
+            md.contains("1 trial(s) lost lockstep")
+                && md.contains("run again alone: `sw-4-2`; 1 of them lost it again"),
+            "{md}"
+        );
         assert!(md.contains("figure.png"));
     }
 

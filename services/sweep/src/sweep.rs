@@ -2,20 +2,27 @@
 //! trials at a time (cells in parallel, each cell's trials in sequence), one progress line per
 //! trial.
 //!
+//! A trial that lost lockstep (physics stepped on without the controller, see
+//! [`crate::trial`]) is run again alone — no other trial of the sweep at the same time — up to
+//! [`LOCKSTEP_ATTEMPTS`] attempts in all; if it still loses lockstep it counts as not run.
+//!
 //! A controller whose reference run does not succeed (the robot falls with no push at all) has
 //! its cells skipped: every push would "fail" and the limits would say nothing. A trial that
 //! cannot be run (launcher or report error) ends its cell's search and is listed in
 //! [`SweepResult::failures`]; the other cells go on.
 
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, RwLock};
 use std::time::Instant;
 
 use serde::Serialize;
 
 use crate::bisect::{BisectSettings, Bisection, Limit};
 use crate::plan::{Cell, Controller, Direction, Phase, PushSpec, cells};
-use crate::trial::{MAX_NAME_LEN, Runner, TrialSpec};
+use crate::trial::{MAX_NAME_LEN, Runner, TrialError, TrialRun, TrialSpec};
+
+/// Attempts per trial when it loses lockstep (the reruns run alone).
+pub const LOCKSTEP_ATTEMPTS: u32 = 2;
 use crate::verdict::Verdict;
 
 /// What to sweep.
@@ -74,8 +81,13 @@ pub struct TrialRecord {
     pub verdict: Option<Verdict>,
     /// Why it could not run.
     pub error: Option<String>,
-    /// Wall time (s).
+    /// Wall time (s), every attempt.
     pub wall_s: f64,
+    /// Attempts (more than 1: an earlier one lost lockstep).
+    pub attempts: u32,
+    /// Steps physics took without the controller's answer in the attempt kept (`None`: not
+    /// known).
+    pub missed_commands: Option<u64>,
 }
 
 impl TrialRecord {
@@ -149,6 +161,8 @@ struct Shared<'a> {
     failures: Mutex<Vec<Failure>>,
     /// Start of the sweep (the progress lines show the time since).
     start: Instant,
+    /// Trials hold it shared; a rerun after a lost lockstep holds it alone.
+    exclusive: RwLock<()>,
 }
 
 impl Shared<'_> {
@@ -156,11 +170,12 @@ impl Shared<'_> {
     fn trial(&self, spec: TrialSpec, cell: Option<usize>, what: &str, force_n: f64) -> TrialRecord {
         debug_assert!(spec.name.len() <= MAX_NAME_LEN);
         let start = Instant::now();
-        let result = self.runner.run(&spec);
+        let (result, attempts) = self.attempts(&spec, what, force_n);
         let n = self.done.fetch_add(1, Ordering::SeqCst) + 1;
-        let (verdict, error, wall_s) = match result {
-            Ok(run) => (Some(run.verdict), None, run.wall_s),
-            Err(e) => (None, Some(e.to_string()), start.elapsed().as_secs_f64()),
+        let wall_s = start.elapsed().as_secs_f64();
+        let (verdict, error, missed_commands) = match result {
+            Ok(run) => (Some(run.verdict), None, run.missed_commands),
+            Err(e) => (None, Some(e.to_string()), None),
         };
         let outcome = match (&verdict, &error) {
             (Some(v), _) if v.survived => "survived".to_string(),
@@ -190,6 +205,54 @@ impl Shared<'_> {
             verdict,
             error,
             wall_s,
+            attempts,
+            missed_commands,
+        }
+    }
+
+    /// Runs `spec` until it keeps lockstep, at most [`LOCKSTEP_ATTEMPTS`] times (the reruns
+    /// alone); the result and the attempts made.
+    fn attempts(
+        &self,
+        spec: &TrialSpec,
+        what: &str,
+        force_n: f64,
+    ) -> (Result<TrialRun, TrialError>, u32) {
+        let mut attempt = 1;
+        loop {
+            let result = if attempt == 1 {
+                let _shared = self.exclusive.read().unwrap_or_else(|p| p.into_inner());
+                self.runner.run(spec)
+            } else {
+                let _alone = self.exclusive.write().unwrap_or_else(|p| p.into_inner());
+                self.runner.run(spec)
+            };
+            let run = match result {
+                Ok(run) => run,
+                Err(e) => return (Err(e), attempt),
+            };
+            let missed = run.missed_commands.unwrap_or(0);
+            if missed == 0 {
+                return (Ok(run), attempt);
+            }
+            if attempt >= LOCKSTEP_ATTEMPTS {
+                let log = run.dir.join("logs/physics.log");
+                return (
+                    Err(TrialError::LockstepLost {
+                        attempts: attempt,
+                        missed,
+                        log,
+                    }),
+                    attempt,
+                );
+            }
+            (self.progress)(&format!(
+                "[    rerun {:5.1} min] {what}  {force_n:>7.1} N  lost lockstep ({missed} steps \
+                 without the controller's answer): running it again alone  ({})",
+                self.start.elapsed().as_secs_f64() / 60.0,
+                spec.name
+            ));
+            attempt += 1;
         }
     }
 }
@@ -279,6 +342,7 @@ pub fn run_sweep(config: &SweepConfig, runner: &dyn Runner, progress: Progress<'
         total: config.worst_case_runs(),
         failures: Mutex::new(Vec::new()),
         start,
+        exclusive: RwLock::new(()),
     };
     let references = if config.reference {
         let ks: Vec<usize> = (0..config.controllers.len()).collect();
@@ -329,6 +393,22 @@ mod tests {
     /// cell's direction; controller 2 falls even unpushed; a named trial cannot run.
     struct Model {
         broken: &'static str,
+        /// Loses lockstep on its first attempt only.
+        flaky: &'static str,
+        /// Loses lockstep every time.
+        unsynced: &'static str,
+        attempts: Mutex<Vec<String>>,
+    }
+
+    impl Model {
+        fn new(broken: &'static str, flaky: &'static str, unsynced: &'static str) -> Model {
+            Model {
+                broken,
+                flaky,
+                unsynced,
+                attempts: Mutex::new(Vec::new()),
+            }
+        }
     }
 
     fn verdict(survived: bool) -> Verdict {
@@ -348,6 +428,17 @@ mod tests {
 
     impl Runner for Model {
         fn run(&self, spec: &TrialSpec) -> Result<TrialRun, TrialError> {
+            let earlier = {
+                let mut a = self.attempts.lock().expect("attempts");
+                a.push(spec.name.clone());
+                a.iter().filter(|n| **n == spec.name).count() - 1
+            };
+            let missed = if spec.name == self.unsynced || (spec.name == self.flaky && earlier == 0)
+            {
+                Some(100)
+            } else {
+                Some(0)
+            };
             if spec.name == self.broken {
                 use std::os::unix::process::ExitStatusExt;
                 return Err(TrialError::Launch {
@@ -364,6 +455,8 @@ mod tests {
             Ok(TrialRun {
                 verdict: verdict(survived),
                 wall_s: 0.01,
+                missed_commands: missed,
+                dir: format!("trials/{}", spec.name).into(),
             })
         }
     }
@@ -385,7 +478,7 @@ mod tests {
         let lines = Mutex::new(Vec::new());
         let progress = |l: &str| lines.lock().expect("lines").push(l.to_string());
         let cfg = config();
-        let r = run_sweep(&cfg, &Model { broken: "sw-3-2" }, &progress);
+        let r = run_sweep(&cfg, &Model::new("sw-3-2", "sw-1-2", "sw-2-3"), &progress);
         assert_eq!(r.references.len(), 3);
         assert_eq!(r.cells.len(), 6);
         // to, toward wheel: 120 N within the tolerance.
@@ -401,7 +494,7 @@ mod tests {
         };
         assert!(survived_n <= 120.0 && 120.0 < failed_n && failed_n - survived_n <= 10.0);
         assert_eq!(c1.limit.survives(300.0), Some(false));
-        // to, toward castor.
+        // to, toward castor: 300 N survived before the search ended.
         assert_eq!(r.cells[1].limit.survives(300.0), Some(true));
         // tsid, toward wheel: its second trial could not run.
         let c3 = &r.cells[2];
@@ -411,15 +504,32 @@ mod tests {
                 .as_deref()
                 .is_some_and(|e| e.contains("launch.log"))
         );
-        assert_eq!(r.failures.len(), 1);
-        assert_eq!(r.failures[0].name, "sw-3-2");
+        // sw-1-2 lost lockstep once and was rerun; sw-2-3 lost it twice: not run.
+        assert_eq!(r.cells[0].trials[1].attempts, 2);
+        assert_eq!(r.cells[0].trials[1].missed_commands, Some(0));
+        assert!(r.cells[0].trials[1].verdict.is_some());
+        let c2 = &r.cells[1];
+        assert_eq!(c2.trials.len(), 3);
+        assert!(
+            c2.error
+                .as_deref()
+                .is_some_and(|e| e.contains("lost lockstep in 2 attempts")
+                    && e.contains("trials/sw-2-3/logs/physics.log"))
+        );
+        let failed: Vec<&str> = r.failures.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(failed, ["sw-2-3", "sw-3-2"]);
         // tsid-improved falls unpushed: its cells are skipped, none of their trials ran.
         for c in &r.cells[4..] {
             assert!(c.skipped.as_deref().is_some_and(|s| s.contains("sw-r3")));
             assert!(c.trials.is_empty());
         }
         let lines = lines.into_inner().expect("lines");
-        assert_eq!(lines.len(), r.runs);
+        let reruns = lines
+            .iter()
+            .filter(|l| l.contains("running it again alone"))
+            .count();
+        assert_eq!(reruns, 2, "{lines:#?}");
+        assert_eq!(lines.len(), r.runs + reruns);
         assert!(r.runs <= cfg.worst_case_runs());
         assert!(
             lines
@@ -447,7 +557,7 @@ mod tests {
             jobs: 1,
             ..config()
         };
-        let r = run_sweep(&cfg, &Model { broken: "" }, &|_: &str| {});
+        let r = run_sweep(&cfg, &Model::new("", "", ""), &|_: &str| {});
         assert!(r.references.is_empty());
         assert!(r.cells.iter().all(|c| c.skipped.is_none()));
         // tsid-improved fails everything: below the smallest probe.

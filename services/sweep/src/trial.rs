@@ -4,13 +4,19 @@
 //!
 //! A trial's folder `TRIALS/<name>/` keeps `scenario.toml`, `summary.json`, `launch.log`,
 //! `report.log`, `events.jsonl` and the process logs.
+//!
+//! Lockstep integrity: the physics process steps on without the controller's answer when it
+//! waited longer than its `--lockstep-wait-ms` (10 s) — e.g. for a TO plan that takes that long
+//! on a loaded machine — and the run then depends on the machine's load. The physics' own
+//! summary (`logs/physics.summary.json`) counts those steps in `missed_commands`; the trial
+//! reports it ([`TrialRun::missed_commands`]) so the sweep can rerun such a trial.
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::plan::{Controller, PushSpec, scenario_text};
 use crate::verdict::{Verdict, VerdictError};
@@ -37,6 +43,27 @@ pub struct TrialRun {
     pub verdict: Verdict,
     /// Wall time of launch + report (s).
     pub wall_s: f64,
+    /// Steps physics took without the controller's answer (lockstep lost when > 0); `None`
+    /// when the physics summary is missing or unreadable.
+    pub missed_commands: Option<u64>,
+    /// The trial's folder.
+    pub dir: PathBuf,
+}
+
+/// The fields of the physics' `logs/physics.summary.json` the sweep reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub struct PhysicsSummary {
+    /// Steps without a fresh answer from the controller.
+    #[serde(default)]
+    pub missed_commands: Option<u64>,
+}
+
+/// `missed_commands` of the physics summary in the trial folder `dir`, if it can be read.
+pub fn missed_commands(dir: &Path) -> Option<u64> {
+    let text = std::fs::read_to_string(dir.join("logs/physics.summary.json")).ok()?;
+    serde_json::from_str::<PhysicsSummary>(&text)
+        .ok()?
+        .missed_commands
 }
 
 /// Why a trial could not be run or judged (the machinery failed; the robot falling is a
@@ -80,6 +107,19 @@ pub enum TrialError {
     /// The summary could not be judged.
     #[error(transparent)]
     Verdict(#[from] VerdictError),
+    /// The run lost lockstep (physics stepped on without the controller) in every attempt.
+    #[error(
+        "lost lockstep in {attempts} attempts ({missed} steps without the controller's answer: \
+         physics waited longer than its --lockstep-wait-ms, e.g. for a slow plan); see {log}"
+    )]
+    LockstepLost {
+        /// Attempts made.
+        attempts: u32,
+        /// Missed commands of the last attempt.
+        missed: u64,
+        /// The physics log of the last attempt.
+        log: PathBuf,
+    },
     /// A bulky output could not be deleted.
     #[error("cannot delete {path}: {source}")]
     Cleanup {
@@ -94,7 +134,9 @@ impl TrialError {
     /// The log that explains the failure, if one does.
     pub fn log(&self) -> Option<&Path> {
         match self {
-            TrialError::Launch { log, .. } | TrialError::Report { log, .. } => Some(log),
+            TrialError::Launch { log, .. }
+            | TrialError::Report { log, .. }
+            | TrialError::LockstepLost { log, .. } => Some(log),
             _ => None,
         }
     }
@@ -258,6 +300,8 @@ impl Runner for ProcessRunner {
         Ok(TrialRun {
             verdict,
             wall_s: start.elapsed().as_secs_f64(),
+            missed_commands: missed_commands(&dir),
+            dir,
         })
     }
 }
@@ -300,6 +344,21 @@ mod tests {
         for f in kept {
             assert!(dir.join(f).exists(), "{f} deleted");
         }
+        std::fs::remove_dir_all(&dir).expect("rm");
+    }
+
+    #[test]
+    fn missed_commands_come_from_the_physics_summary() {
+        let dir = std::env::temp_dir().join(format!("aerobot-sweep-missed-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("logs")).expect("mkdir");
+        assert_eq!(missed_commands(&dir), None);
+        std::fs::write(
+            dir.join("logs/physics.summary.json"),
+            r#"{"end": "Duration", "missed_commands": 333, "outage_ticks": 333, "steps": 6500}"#,
+        )
+        .expect("write");
+        assert_eq!(missed_commands(&dir), Some(333));
         std::fs::remove_dir_all(&dir).expect("rm");
     }
 }
