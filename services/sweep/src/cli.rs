@@ -89,8 +89,9 @@ pub struct Cli {
     /// of a controller that falls without a push).
     #[arg(long)]
     pub no_reference: bool,
-    /// Check the machinery in under a minute: the first controller, toward the castor,
-    /// standing, the first duration, at most 3 runs, no reference run.
+    /// Check the machinery in under a minute: the first controller, toward the castor, mid
+    /// sit-down (its plan is made before the push, so no slow re-plan), the first duration, at
+    /// most 3 runs, no reference run.
     #[arg(long)]
     pub quick: bool,
     /// Output folder.
@@ -210,7 +211,7 @@ impl Cli {
         if self.quick {
             config.controllers.truncate(1);
             config.directions = vec![Direction::Castor];
-            config.phases = vec![Phase::Standing];
+            config.phases = vec![Phase::SitDown];
             config.durations_s.truncate(1);
             bisect.max_runs = bisect.max_runs.min(QUICK_MAX_RUNS);
             config.bisect = bisect;

@@ -66,7 +66,7 @@ fn quick_sweep_writes_the_map_and_deletes_the_recordings() {
 
     let readme = std::fs::read_to_string(out.join("README.md")).expect("README.md");
     assert!(
-        readme.contains("| to | toward castor (−fx) | standing |"),
+        readme.contains("| to | toward castor (−fx) | mid sit-down |"),
         "{readme}"
     );
     let json: serde_json::Value =
