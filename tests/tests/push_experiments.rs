@@ -94,8 +94,13 @@ fn check_survived(name: &str, posture_tracked: bool) {
     assert!(p.drift_settled, "{name}: not at rest within 1.5 s");
     if posture_tracked {
         assert!(
-            p.posture_recovered,
+            p.posture_recovered == Some(true),
             "{name}: posture not back within 0.1 rad"
+        );
+    } else {
+        assert_eq!(
+            p.posture_recovered, None,
+            "{name}: the paper's TSID has no posture reference"
         );
     }
     assert!(

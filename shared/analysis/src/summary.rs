@@ -167,8 +167,11 @@ pub struct PushSummary {
     /// TSID does not track: its posture task has no stiffness).
     pub posture_error_after_rad: Option<f64>,
     /// `posture_error_after_rad` ≤ 0.1 rad: the posture is back at its reference within 1.5 s
-    /// (issue 13's criterion). False without the data.
-    pub posture_recovered: bool,
+    /// (issue 13's criterion); false without the data. `None` when the check falls in a motion
+    /// of the paper's TSID (method `tsid`), whose posture task has no stiffness: it tracks no
+    /// posture reference even unpushed, so the criterion does not apply (the motion's
+    /// completion is checked instead).
+    pub posture_recovered: Option<bool>,
     /// Time from the push's end until the base's speed stays below 0.05 m/s for 0.1 s (s);
     /// `None` if it never does inside the recovery window.
     pub drift_settle_s: Option<f64>,
@@ -1033,6 +1036,22 @@ fn push_summaries(
             None => end_s + RECOVERY_S,
         };
         let check_ns = (check_s * 1e9).round() as u64;
+        // In a TSID motion of the paper's formulation at the check (its mode then TrackCom)?
+        let in_com_mode = view
+            .controller_status
+            .iter()
+            .find(|s| s.header.sim_time_ns >= check_ns)
+            .is_some_and(|s| s.mode == u32::from(ControlMode::TrackCom));
+        let untracked = in_com_mode
+            && motions
+                .iter()
+                .filter(|m| {
+                    m.started_at_s
+                        .or(m.requested_at_s)
+                        .is_some_and(|t| t <= check_s)
+                })
+                .next_back()
+                .is_some_and(|m| m.method == "tsid");
         let posture_error_after_rad = view
             .controller_status
             .iter()
@@ -1086,7 +1105,8 @@ fn push_summaries(
             hip_drift_x_m: ticks[last].hip[0] - ticks[a].hip[0],
             recovery_end_s: recovery_end.unwrap_or(ticks[last].t),
             posture_error_after_rad,
-            posture_recovered: posture_error_after_rad.is_some_and(|e| e <= POSTURE_RECOVERED_RAD),
+            posture_recovered: (!untracked)
+                .then(|| posture_error_after_rad.is_some_and(|e| e <= POSTURE_RECOVERED_RAD)),
             drift_settle_s,
             drift_settled: drift_settle_s.is_some_and(|t| t <= RECOVERY_S),
             rolled_m,
