@@ -285,7 +285,7 @@ mod tests {
         assert_eq!(c.transport.node_name, NODE_NAME);
         assert_eq!(c.safe_mode.timeout_ticks, 5);
         assert_eq!(c.safe_mode.ramp_ticks, 20);
-        assert_eq!(c.lockstep_wait, Duration::from_secs(10));
+        assert_eq!(c.lockstep_wait, Duration::from_secs(35));
         assert!(c.pause_at_ns.is_empty());
     }
 
