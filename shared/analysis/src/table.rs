@@ -86,7 +86,21 @@ fn pushes(s: &Summary) -> String {
         .iter()
         .map(|p| p.peak_force_n[0].hypot(p.peak_force_n[1]))
         .fold(0.0, f64::max);
-    format!("{survived}/{} survived (peak {peak:.0} N)", s.pushes.len())
+    let mut out = format!("{survived}/{} survived (peak {peak:.0} N)", s.pushes.len());
+    for p in &s.pushes {
+        let fx = p.peak_force_n[0];
+        let toward = if fx >= 0.0 { "the wheel" } else { "the castor" };
+        out.push_str(&format!(
+            "; {fx:+.0} N toward {toward} at {:.2} s: rolled {:+.3} m, {}",
+            p.start_s,
+            p.rolled_m,
+            match p.drift_settle_s {
+                Some(t) => format!("at rest after {t:.2} s"),
+                None => "not at rest".into(),
+            }
+        ));
+    }
+    out
 }
 
 /// The markdown table, one row per experiment in the given order, followed by the
