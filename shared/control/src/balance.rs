@@ -58,8 +58,8 @@ impl BalanceSettings {
     pub const OFF: BalanceSettings = BalanceSettings {
         feed_forward: false,
         compliance: false,
-        detect_force: 40.0,
-        release_force: 20.0,
+        detect_force: 10.0,
+        release_force: 5.0,
         settle_speed: 0.02,
         settle_time: 0.05,
         brake_gain: 8.0,
