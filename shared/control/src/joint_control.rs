@@ -130,8 +130,8 @@ impl JointController {
             WheelCommand::Accel { accel, limits } => {
                 gains.p[0] = 0.0;
                 gains.d[0] = 0.0;
-                a_d[WHEEL] = self.feasible_wheel_accel(&m, &h, &jc, v, a_d, accel, limits)?;
-                self.close_base_acceleration(&jc, v, &mut a_d);
+                a_d[WHEEL] = self.feasible_wheel_accel(&m, &h, &jc, a_d, accel, limits)?;
+                self.close_base_acceleration(&jc, &mut a_d);
             }
         }
         let ff = projected_inverse_dynamics(&m, &h, &jc, &Vec9::from(a_d), &self.actuated)?;
@@ -152,7 +152,7 @@ impl JointController {
     /// Sets the base accelerations of `a` from its joint accelerations so that the contacts
     /// stay closed: `J_b q̈_b = −(J̇_c q̇ + J_j q̈_j)` (`J_b`, the base columns of `J_c`, is
     /// invertible while both contacts are closed). Unchanged if it is singular.
-    fn close_base_acceleration(&self, jc: &Mat3x9, _v: &[f64; NQ], a: &mut [f64; NQ]) {
+    fn close_base_acceleration(&self, jc: &Mat3x9, a: &mut [f64; NQ]) {
         let jb = jc.fixed_columns::<3>(0).into_owned();
         let mut rhs = nalgebra::Vector3::zeros();
         for r in 0..3 {
@@ -174,13 +174,11 @@ impl JointController {
     /// (the other joints at `a_d`, the base closing the chain), so two inverse-dynamics
     /// solutions give every constraint's interval; when the intervals do not meet, the middle
     /// of the gap is taken (the least violation of the two binding limits).
-    #[allow(clippy::too_many_arguments)]
     fn feasible_wheel_accel(
         &self,
         m: &Mat9,
         h: &Vec9,
         jc: &Mat3x9,
-        v: &[f64; NQ],
         a_d: [f64; NQ],
         wanted: f64,
         limits: ContactLimits,
@@ -188,7 +186,7 @@ impl JointController {
         let lambda_at = |aw: f64| -> Result<nalgebra::Vector3<f64>, JointControlError> {
             let mut a = a_d;
             a[WHEEL] = aw;
-            self.close_base_acceleration(jc, v, &mut a);
+            self.close_base_acceleration(jc, &mut a);
             Ok(projected_inverse_dynamics(m, h, jc, &Vec9::from(a), &self.actuated)?.lambda)
         };
         let l0 = lambda_at(0.0)?;
@@ -244,7 +242,7 @@ impl JointController {
     ) -> Result<JointCommand, JointControlError> {
         let (_, _, jc) = self.terms(q, v)?;
         let mut a = *a_d;
-        self.close_base_acceleration(&jc, v, &mut a);
+        self.close_base_acceleration(&jc, &mut a);
         self.command(q, v, *q_d, *v_d, a, external, wheel)
     }
 

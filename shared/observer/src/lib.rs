@@ -241,8 +241,9 @@ impl MomentumObserver {
                 self.predicted[i] +=
                     dt * (u[i] - 0.5 * (h[i] + self.h_prev[i]) + self.residual[i]) + mdot_v;
             }
-            for i in 0..NQ {
-                self.residual[i] = self.settings.gain * (p[i] - self.predicted[i]);
+            let gain = self.settings.gain;
+            for ((r, pi), pred) in self.residual.iter_mut().zip(&p).zip(&self.predicted) {
+                *r = gain * (pi - pred);
             }
         }
         self.m_prev = m;
