@@ -298,22 +298,26 @@ pub fn comparison(experiments: &[Experiment]) -> Vec<String> {
         let mut ok = Vec::new();
         let mut lost = Vec::new();
         for e in pushed {
+            // The controller's posture error 1.5 s after each push (where its reference is
+            // a posture: not inside a motion of the paper's TSID).
             let worst = e
                 .summary
                 .pushes
                 .iter()
-                .map(|p| p.posture_return_error_rad)
-                .fold(0.0, f64::max);
+                .filter(|p| p.posture_recovered.is_some())
+                .filter_map(|p| p.posture_error_after_rad)
+                .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x))));
             if e.summary.pushes.iter().all(|p| p.survived) {
                 let later = if e.summary.success {
                     ""
                 } else {
                     "; the run failed later"
                 };
-                ok.push(format!(
-                    "{} (posture back within {worst:.3} rad{later})",
-                    e.name
-                ));
+                let posture = match worst {
+                    Some(w) => format!("posture within {w:.3} rad of its reference 1.5 s after"),
+                    None => "no posture reference".into(),
+                };
+                ok.push(format!("{} ({posture}{later})", e.name));
             } else {
                 lost.push(e.name.clone());
             }

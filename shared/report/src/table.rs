@@ -12,6 +12,9 @@ use crate::report::{FIGURE_PNG, FIGURE_SVG, SUMMARY_FILE, TIMESERIES_FILE};
 
 /// File written by [`table`].
 pub const TABLE_FILE: &str = "README.md";
+/// The push-recovery map `launch/push-sweep.sh` writes beside the experiments, linked from the
+/// table when present.
+pub const PUSH_SWEEP_TABLE: &str = "push-sweep/README.md";
 
 /// Result of [`table`].
 #[derive(Debug, Clone)]
@@ -114,6 +117,20 @@ pub fn table(dir: &Path) -> Result<TableOutput, TableError> {
          limit (joint in brackets); solve time is the controller's whole tick.\n\n",
     );
     md.push_str(&results_table(&experiments));
+    md.push_str(
+        "\nPushes: the force along the ground (+ toward the wheel, − toward the castor), when it \
+         started, how far it rolled the robot and when the base was at rest again (|ẋ| < 0.05 m/s \
+         for 0.1 s); each push's posture, observer and push-response figures are in its \
+         `summary.json` (`pushes[]`).\n",
+    );
+    if dir.join(PUSH_SWEEP_TABLE).is_file() {
+        let _ = writeln!(
+            md,
+            "\n## Push-recovery map\n\nThe largest push each controller survives, per \
+             direction, phase and duration (`launch/push-sweep.sh`): \
+             [{PUSH_SWEEP_TABLE}]({PUSH_SWEEP_TABLE})."
+        );
+    }
     md.push_str("\n## Figures\n\n");
     for ((folder, _), e) in folders.iter().zip(&experiments) {
         let _ = writeln!(
