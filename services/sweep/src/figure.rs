@@ -6,7 +6,6 @@
 //! time as in the recorder's figures, so neither fontconfig nor freetype is needed.
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -18,11 +17,9 @@ use crate::bisect::Limit;
 use crate::report::force_text;
 use crate::sweep::{CellResult, SweepConfig, SweepResult};
 
-/// DejaVu Sans (Bitstream Vera licence, `launch/fonts/LICENSE-DejaVu.txt`).
-static FONT: &[u8] = include_bytes!("../../../launch/fonts/DejaVuSans.ttf");
-
-/// The font family name the figure asks for.
-const FAMILY: &str = "sans-serif";
+/// The font family name the figure asks for: the vendored DejaVu Sans that `aerobot-report`
+/// registers.
+const FAMILY: &str = aerobot_report::figure::FONT_FAMILY;
 
 /// Width of the PNG (px); its height grows with the number of controllers.
 const WIDTH: u32 = 1400;
@@ -59,12 +56,11 @@ pub enum FigureError {
 }
 
 fn register_font() -> Result<(), FigureError> {
-    static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| {
-        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok()
-            && plotters::style::register_font(FAMILY, FontStyle::Bold, FONT).is_ok()
-    });
-    if ok { Ok(()) } else { Err(FigureError::Font) }
+    if aerobot_report::figure::register_vendored_font() {
+        Ok(())
+    } else {
+        Err(FigureError::Font)
+    }
 }
 
 /// The figure's size (px) for `controllers` panels.

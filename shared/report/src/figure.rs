@@ -23,7 +23,8 @@ use plotters::style::FontStyle;
 static FONT: &[u8] = include_bytes!("../../../launch/fonts/DejaVuSans.ttf");
 
 /// The font family name the figure asks for.
-const FAMILY: &str = "sans-serif";
+pub const FONT_FAMILY: &str = "sans-serif";
+const FAMILY: &str = FONT_FAMILY;
 
 /// The ZMP line is clipped this far beyond the support segment (m): its spikes (e.g. while a
 /// contact opens) would otherwise flatten the rest of the panel.
@@ -62,13 +63,24 @@ pub enum FigureError {
     },
 }
 
-fn register_font() -> Result<(), FigureError> {
+/// Registers the vendored DejaVu Sans with plotters as [`FONT_FAMILY`] (normal and bold), once
+/// per process; false if the embedded font cannot be parsed (a broken build). Every figure of
+/// the project (this crate's, the push-recovery map's) draws its text with it, so that no
+/// system font library is needed.
+pub fn register_vendored_font() -> bool {
     static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| {
+    *DONE.get_or_init(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok()
             && plotters::style::register_font(FAMILY, FontStyle::Bold, FONT).is_ok()
-    });
-    if ok { Ok(()) } else { Err(FigureError::Font) }
+    })
+}
+
+fn register_font() -> Result<(), FigureError> {
+    if register_vendored_font() {
+        Ok(())
+    } else {
+        Err(FigureError::Font)
+    }
 }
 
 /// Writes the figure of `series` (with the squat start and pushes of `summary`) to `svg` and
