@@ -45,6 +45,12 @@ pub struct LoopConfig {
     pub rt: BTreeMap<String, RtSpec>,
     /// CPU of a spinning SCHED_OTHER hog during the run.
     pub hog_cpu: Option<usize>,
+    /// `aerobot-launch run --no-rt`: without `[rt.*]` tables, no default placement either.
+    #[serde(default)]
+    pub no_rt: bool,
+    /// Not the stack: the floor chain ([`crate::floor`]) with these settings.
+    #[serde(default)]
+    pub floor: bool,
 }
 
 /// Real-time settings of one process, as in the scenario table.
@@ -56,7 +62,47 @@ pub struct RtSpec {
     pub fifo: Option<i32>,
     /// mlockall.
     pub mlock: bool,
+    /// How it waits for its samples (loop processes; absent: the process's default, block).
+    #[serde(default)]
+    pub wait: Option<Wait>,
 }
+
+/// `[rt.<process>] wait`: the `--wait` of a loop process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Wait {
+    /// Sleep until the notification.
+    Block,
+    /// Block until shortly before the next sample is due, then poll.
+    Prewake,
+}
+
+impl Wait {
+    /// The `--wait` value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wait::Block => "block",
+            Wait::Prewake => "prewake",
+        }
+    }
+
+    /// The transport's strategy (the services' defaults for a pre-wake).
+    pub fn strategy(self) -> aerobot_transport::WaitStrategy {
+        match self {
+            Wait::Block => aerobot_transport::WaitStrategy::Block,
+            Wait::Prewake => aerobot_transport::WaitStrategy::PreWake {
+                period: Duration::from_nanos(PERIOD_NS),
+                lead: Duration::from_micros(PREWAKE_LEAD_US),
+                poll: Duration::from_micros(PREWAKE_POLL_US),
+            },
+        }
+    }
+}
+
+/// The services' default `--prewake-lead-us` (`aerobot_service::PREWAKE_LEAD_US`).
+pub const PREWAKE_LEAD_US: u64 = 20;
+/// The services' default `--prewake-poll-us`.
+pub const PREWAKE_POLL_US: u64 = 100;
 
 impl RtSpec {
     /// The `AEROBOT_RT` string.
@@ -107,6 +153,7 @@ fn config(
                 cpu: Some(cpu),
                 fifo: (fifo && is_loop).then_some(LOOP_FIFO),
                 mlock: fifo && is_loop,
+                wait: None,
             },
         );
     }
@@ -115,6 +162,40 @@ fn config(
         description: description.into(),
         rt,
         hog_cpu: hog,
+        no_rt: false,
+        floor: false,
+    }
+}
+
+/// The launcher's default placement (`aerobot_launch::rt::DEFAULT`) written out: physics on
+/// the other CPU, estimator (above the controller) and controller on the loop CPU, all three
+/// SCHED_FIFO + mlock with `wait`; recorder and planner on the other CPU.
+fn cross_placement(name: &str, description: &str, wait: Wait, floor: bool) -> LoopConfig {
+    let loop_rt = |cpu, fifo| RtSpec {
+        cpu: Some(cpu),
+        fifo: Some(fifo),
+        mlock: true,
+        wait: Some(wait),
+    };
+    let other = RtSpec {
+        cpu: Some(OTHER_CPU),
+        ..RtSpec::default()
+    };
+    let mut rt = BTreeMap::new();
+    rt.insert("physics".to_string(), loop_rt(OTHER_CPU, LOOP_FIFO));
+    rt.insert("estimator".to_string(), loop_rt(LOOP_CPU, LOOP_FIFO + 1));
+    rt.insert("controller".to_string(), loop_rt(LOOP_CPU, LOOP_FIFO));
+    if !floor {
+        rt.insert("planner".to_string(), other);
+        rt.insert("record".to_string(), other);
+    }
+    LoopConfig {
+        name: name.into(),
+        description: description.into(),
+        rt,
+        hog_cpu: None,
+        no_rt: false,
+        floor,
     }
 }
 
@@ -144,11 +225,33 @@ pub fn standard_configs() -> Vec<LoopConfig> {
         ("record", o),
     ];
     vec![
+        cross_placement(
+            "floor",
+            "the floor: the same chain over the same transport, each process only its pure compute (no heartbeat, watchdog, logging, recorder, planner process), placed and waiting as `cross-fifo-prewake`",
+            Wait::Prewake,
+            true,
+        ),
+        cross_placement(
+            "floor-block",
+            "the floor with blocking waits, placed as `cross-core-fifo`",
+            Wait::Block,
+            true,
+        ),
         LoopConfig {
             name: "default".into(),
-            description: "no settings: unpinned, SCHED_OTHER (what the stack does today)".into(),
+            description: "no [rt.*] tables: the launcher's default placement (today: as `cross-fifo-prewake`)".into(),
             rt: BTreeMap::new(),
             hog_cpu: None,
+            no_rt: false,
+            floor: false,
+        },
+        LoopConfig {
+            name: "none".into(),
+            description: "`--no-rt`: unpinned, SCHED_OTHER, blocking waits (the stack's default before the latency work)".into(),
+            rt: BTreeMap::new(),
+            hog_cpu: None,
+            no_rt: true,
+            floor: false,
         },
         config(
             "one-core",
@@ -192,6 +295,12 @@ pub fn standard_configs() -> Vec<LoopConfig> {
             true,
             Some(o),
         ),
+        cross_placement(
+            "cross-fifo-prewake",
+            "physics on CPU 0, estimator (FIFO 81) + controller (FIFO 80) on CPU 1, SCHED_FIFO + mlock, all three `--wait prewake`",
+            Wait::Prewake,
+            false,
+        ),
         config(
             "cross-core-fifo",
             "physics on CPU 0, estimator + controller on CPU 1 (two cross-core wake-ups per tick); SCHED_FIFO 80 + mlock",
@@ -215,6 +324,68 @@ pub struct LoopBenchOptions {
     pub urdf: PathBuf,
     /// Length of each run, wall s.
     pub duration_s: f64,
+    /// Profile the loop processes with `perf` for this long in each run (s; `None`: no
+    /// breakdown).
+    pub profile_s: Option<f64>,
+}
+
+/// When profiling starts, wall s after a run's processes appear (past the launch and the
+/// first plan).
+pub const PROFILE_START_S: f64 = 2.0;
+
+/// The profiler of one run: started once the loop processes have run [`PROFILE_START_S`].
+#[derive(Debug, Default)]
+struct RunProfile {
+    started: Option<Result<crate::profile::Profiler, String>>,
+}
+
+impl RunProfile {
+    fn poll(
+        &mut self,
+        opts: &LoopBenchOptions,
+        dir: &Path,
+        since: Instant,
+        procs: &[(String, u32)],
+    ) {
+        let Some(s) = opts.profile_s else { return };
+        let loop_procs: Vec<(String, u32)> = procs
+            .iter()
+            .filter(|(n, _)| LOOP_PROCESSES.contains(&n.as_str()))
+            .cloned()
+            .collect();
+        if self.started.is_none()
+            && loop_procs.len() == LOOP_PROCESSES.len()
+            && since.elapsed().as_secs_f64() >= PROFILE_START_S
+        {
+            let len = s.min(opts.duration_s - PROFILE_START_S - 1.0).max(0.5);
+            self.started = Some(crate::profile::Profiler::start(dir, &loop_procs, len));
+        }
+    }
+
+    /// µs per cycle per stage of each profiled process, and why there is none.
+    fn finish(
+        self,
+        cpu: &BTreeMap<String, ProcessCpu>,
+    ) -> (BTreeMap<String, BTreeMap<String, f64>>, Option<String>) {
+        match self.started {
+            None => (BTreeMap::new(), None),
+            Some(Err(why)) => (BTreeMap::new(), Some(why)),
+            Some(Ok(p)) => {
+                let mut out = BTreeMap::new();
+                for (name, shares) in p.finish() {
+                    let per_cycle = cpu.get(&name).map_or(0.0, |c| c.us_per_cycle);
+                    out.insert(
+                        name,
+                        shares
+                            .into_iter()
+                            .map(|(st, f)| (st.name().to_string(), f * per_cycle))
+                            .collect(),
+                    );
+                }
+                (out, None)
+            }
+        }
+    }
 }
 
 /// Why a full-loop run failed.
@@ -260,6 +431,9 @@ pub enum LoopBenchError {
     /// The recording could not be read.
     #[error(transparent)]
     Recording(#[from] aerobot_recording::ReadError),
+    /// The floor chain failed.
+    #[error("{0}")]
+    Floor(String),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LoopBenchError + '_ {
@@ -309,6 +483,15 @@ pub struct LoopResult {
     pub loadavg_before: String,
     /// Wall time of the whole launcher run, s.
     pub wall_s: f64,
+    /// What the misses coincided with.
+    #[serde(default)]
+    pub misses: MissAttribution,
+    /// Where each loop process's CPU goes: stage → µs per cycle ([`crate::profile`]).
+    #[serde(default)]
+    pub stages: BTreeMap<String, BTreeMap<String, f64>>,
+    /// Why there is no breakdown although one was asked for.
+    #[serde(default)]
+    pub profile_note: Option<String>,
     /// Histograms (not serialised).
     #[serde(skip)]
     pub histograms: Option<LoopHistograms>,
@@ -417,6 +600,9 @@ pub fn build_scenario(
             if spec.mlock {
                 e.insert("mlock".into(), toml::Value::Boolean(true));
             }
+            if let Some(w) = spec.wait {
+                e.insert("wait".into(), toml::Value::String(w.name().into()));
+            }
             rt.insert(p.clone(), toml::Value::Table(e));
         }
         t.insert("rt".into(), toml::Value::Table(rt));
@@ -458,6 +644,201 @@ struct CpuSample {
     t_ns: u64,
     cpu_ns: u64,
     nonvoluntary: u64,
+}
+
+/// The CPU time of a run's processes, read every [`SAMPLE_PERIOD`], and the machine's steal
+/// time (the hypervisor running something else on a virtual CPU).
+#[derive(Debug, Default)]
+pub(crate) struct CpuSamples {
+    by_name: BTreeMap<String, (u32, Vec<CpuSample>)>,
+    /// `(t_ns, steal ticks summed over CPUs)`.
+    steal: Vec<(u64, u64)>,
+}
+
+/// Steal time of every CPU so far, in `USER_HZ` ticks (`/proc/stat`, field 8 of the `cpu`
+/// line).
+fn steal_ticks() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let line = stat.lines().find(|l| l.starts_with("cpu "))?;
+    line.split_whitespace().nth(8)?.parse().ok()
+}
+
+/// Why the physics missed its deadline at some ticks.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct MissAttribution {
+    /// Misses in a [`SAMPLE_PERIOD`] window where a loop process was preempted (involuntary
+    /// context switch): the host made it wait.
+    pub preempted: u64,
+    /// Misses in a window where the hypervisor stole CPU time (no preemption seen inside).
+    pub steal: u64,
+    /// Misses with neither.
+    pub unattributed: u64,
+    /// Misses outside the sampled windows (the first and last tenth of a second).
+    pub outside: u64,
+}
+
+impl CpuSamples {
+    /// Attributes each miss (the sensor samples at which `missed_commands` grew) to what the
+    /// samples saw in its window.
+    pub(crate) fn attribute_misses(
+        &self,
+        sensor: &[aerobot_msgs::SensorSample],
+    ) -> MissAttribution {
+        let mut sorted: Vec<&aerobot_msgs::SensorSample> = sensor.iter().collect();
+        sorted.sort_by_key(|s| s.header.seq);
+        let mut out = MissAttribution::default();
+        for w in sorted.windows(2) {
+            let n = w[1].missed_commands.saturating_sub(w[0].missed_commands);
+            if n == 0 {
+                continue;
+            }
+            let t = w[1].header.wall_ns;
+            let preempted = self.by_name.iter().any(|(name, (_, v))| {
+                LOOP_PROCESSES.contains(&name.as_str())
+                    && v.windows(2).any(|p| {
+                        p[0].t_ns <= t && t <= p[1].t_ns && p[1].nonvoluntary > p[0].nonvoluntary
+                    })
+            });
+            let window = self.steal.windows(2).find(|p| p[0].0 <= t && t <= p[1].0);
+            match window {
+                None if !preempted => out.outside += n,
+                _ if preempted => out.preempted += n,
+                Some(p) if p[1].1 > p[0].1 => out.steal += n,
+                _ => out.unattributed += n,
+            }
+        }
+        out
+    }
+
+    /// Reads the CPU time and preemptions of each `(name, pid)` now.
+    pub(crate) fn sample(&mut self, processes: &[(String, u32)]) {
+        let now = monotonic_ns();
+        if let Some(st) = steal_ticks() {
+            self.steal.push((now, st));
+        }
+        for (name, pid) in processes {
+            let (Some(cpu_ns), Some((_, nonvoluntary))) =
+                (process_cpu_ns(*pid), context_switches(*pid))
+            else {
+                continue;
+            };
+            let entry = self
+                .by_name
+                .entry(name.clone())
+                .or_insert_with(|| (*pid, Vec::new()));
+            if entry.0 != *pid {
+                // Restarted: keep the newest incarnation only.
+                *entry = (*pid, Vec::new());
+            }
+            entry.1.push(CpuSample {
+                t_ns: now,
+                cpu_ns,
+                nonvoluntary,
+            });
+        }
+    }
+
+    /// CPU per process over the stepping window (first to last sensor sample, 0.2 s inside
+    /// each end), the loop processes' sum (% of a core) and the window's length (s).
+    pub(crate) fn summary(
+        &self,
+        sensor: &[aerobot_msgs::SensorSample],
+    ) -> (BTreeMap<String, ProcessCpu>, f64, f64) {
+        let first = sensor.iter().map(|s| s.header.wall_ns).min().unwrap_or(0);
+        let last = sensor.iter().map(|s| s.header.wall_ns).max().unwrap_or(0);
+        let (from, to) = (first + 200_000_000, last.saturating_sub(200_000_000));
+        let mut cpu = BTreeMap::new();
+        let mut loop_cpu_percent = 0.0;
+        let mut cpu_window_s: f64 = 0.0;
+        for (name, (pid, s)) in &self.by_name {
+            let Some((a, b)) = window_cpu(s, from, to) else {
+                continue;
+            };
+            let dt = (b.t_ns - a.t_ns) as f64;
+            let used = b.cpu_ns.saturating_sub(a.cpu_ns) as f64;
+            let cycles = dt / PERIOD_NS as f64;
+            let pc = ProcessCpu {
+                pid: *pid,
+                us_per_cycle: used / cycles / 1e3,
+                percent_of_core: 100.0 * used / dt,
+                preemptions_per_s: b.nonvoluntary.saturating_sub(a.nonvoluntary) as f64
+                    / (dt * 1e-9),
+            };
+            if LOOP_PROCESSES.contains(&name.as_str()) {
+                loop_cpu_percent += pc.percent_of_core;
+            }
+            cpu_window_s = cpu_window_s.max(dt * 1e-9);
+            cpu.insert(name.clone(), pc);
+        }
+        (cpu, loop_cpu_percent, cpu_window_s)
+    }
+}
+
+/// The floor of the full loop ([`crate::floor`]) in `config`'s placement, sampled and analysed
+/// as a stack run is.
+fn run_floor_config(
+    opts: &LoopBenchOptions,
+    config: &LoopConfig,
+    scenario: PathBuf,
+    motions: usize,
+) -> Result<LoopResult, LoopBenchError> {
+    let run_dir = opts.out.join("loop").join(format!("bench-{}", config.name));
+    let exe = opts.bin_dir.join("aerobot-bench");
+    let floor_err = |e: crate::floor::FloorError| LoopBenchError::Floor(e.to_string());
+    let loadavg_before = loadavg();
+    let started = Instant::now();
+    let mut run = crate::floor::FloorRun::start(
+        &exe,
+        config,
+        &run_dir,
+        &scenario,
+        &opts.urdf,
+        opts.duration_s,
+    )
+    .map_err(floor_err)?;
+    let pids: Vec<(String, u32)> = run
+        .pids()
+        .into_iter()
+        .map(|(n, p)| (n.to_string(), p))
+        .collect();
+    let mut samples = CpuSamples::default();
+    let mut profile = RunProfile::default();
+    while !run.physics_done().map_err(floor_err)? {
+        samples.sample(&pids);
+        profile.poll(opts, &run_dir, run.started, &pids);
+        std::thread::sleep(SAMPLE_PERIOD);
+    }
+    let (rec, rt_warnings) = run.finish().map_err(floor_err)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let (stats, histograms) = analyze_loop(
+        &rec.sensor,
+        &rec.estimate,
+        &rec.command,
+        &rec.status,
+        PERIOD_NS,
+        COMMAND_TIMEOUT_NS,
+    );
+    let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(&rec.sensor);
+    let (stages, profile_note) = profile.finish(&cpu);
+    let misses = samples.attribute_misses(&rec.sensor);
+    Ok(LoopResult {
+        misses,
+        stages,
+        profile_note,
+        config: config.clone(),
+        rt_via: "aerobot-bench floor-node arguments".into(),
+        scenario,
+        run_dir,
+        motions,
+        stats,
+        cpu,
+        loop_cpu_percent,
+        cpu_window_s,
+        rt_warnings,
+        loadavg_before,
+        wall_s,
+        histograms: Some(histograms),
+    })
 }
 
 fn window_cpu(samples: &[CpuSample], from_ns: u64, to_ns: u64) -> Option<(CpuSample, CpuSample)> {
@@ -509,6 +890,9 @@ pub fn run_loop_config(
         build_scenario(&template, &opts.template, config, opts.duration_s, rt_table)?;
     let scenario = loop_dir.join(format!("bench-{}.toml", config.name));
     std::fs::write(&scenario, text).map_err(io(&scenario))?;
+    if config.floor {
+        return run_floor_config(opts, config, scenario, motions);
+    }
     let run_dir = loop_dir.join(format!("bench-{}", config.name));
     let launcher_log = loop_dir.join(format!("bench-{}.launch.log", config.name));
     let log = std::fs::File::create(&launcher_log).map_err(io(&launcher_log))?;
@@ -525,6 +909,7 @@ pub fn run_loop_config(
         .arg("--urdf")
         .arg(&opts.urdf)
         .arg("--realtime")
+        .args(config.no_rt.then_some("--no-rt"))
         .stdin(Stdio::null())
         .stdout(log)
         .stderr(log_err)
@@ -550,7 +935,9 @@ pub fn run_loop_config(
         source,
     })?;
     let launcher_pid = child.id();
-    let mut samples: BTreeMap<String, (u32, Vec<CpuSample>)> = BTreeMap::new();
+    let mut samples = CpuSamples::default();
+    let mut profile = RunProfile::default();
+    let mut first_seen: Option<Instant> = None;
     let status = loop {
         match child.try_wait() {
             Ok(Some(status)) => break status,
@@ -562,31 +949,18 @@ pub fn run_loop_config(
                 });
             }
         }
-        let now = monotonic_ns();
-        for (pid, exe_name) in children_of(launcher_pid) {
-            let Some(name) = exe_name.strip_prefix("aerobot-") else {
-                continue;
-            };
-            if !PROCESSES.contains(&name) {
-                continue;
-            }
-            let (Some(cpu_ns), Some((_, nonvoluntary))) =
-                (process_cpu_ns(pid), context_switches(pid))
-            else {
-                continue;
-            };
-            let entry = samples
-                .entry(name.to_string())
-                .or_insert_with(|| (pid, Vec::new()));
-            if entry.0 != pid {
-                // Restarted: keep the newest incarnation only.
-                *entry = (pid, Vec::new());
-            }
-            entry.1.push(CpuSample {
-                t_ns: now,
-                cpu_ns,
-                nonvoluntary,
-            });
+        let children: Vec<(String, u32)> = children_of(launcher_pid)
+            .into_iter()
+            .filter_map(|(pid, exe_name)| {
+                let name = exe_name.strip_prefix("aerobot-")?;
+                PROCESSES.contains(&name).then(|| (name.to_string(), pid))
+            })
+            .collect();
+        samples.sample(&children);
+        if let Some(t) = first_seen {
+            profile.poll(opts, &run_dir, t, &children);
+        } else if children.len() >= LOOP_PROCESSES.len() {
+            first_seen = Some(Instant::now());
         }
         std::thread::sleep(SAMPLE_PERIOD);
     };
@@ -608,43 +982,13 @@ pub fn run_loop_config(
         PERIOD_NS,
         COMMAND_TIMEOUT_NS,
     );
-    // CPU over the stepping window (first to last sensor sample), 0.2 s inside each end.
-    let first = rec
-        .sensor
-        .iter()
-        .map(|s| s.header.wall_ns)
-        .min()
-        .unwrap_or(0);
-    let last = rec
-        .sensor
-        .iter()
-        .map(|s| s.header.wall_ns)
-        .max()
-        .unwrap_or(0);
-    let (from, to) = (first + 200_000_000, last.saturating_sub(200_000_000));
-    let mut cpu = BTreeMap::new();
-    let mut loop_cpu_percent = 0.0;
-    let mut cpu_window_s: f64 = 0.0;
-    for (name, (pid, s)) in &samples {
-        let Some((a, b)) = window_cpu(s, from, to) else {
-            continue;
-        };
-        let dt = (b.t_ns - a.t_ns) as f64;
-        let used = b.cpu_ns.saturating_sub(a.cpu_ns) as f64;
-        let cycles = dt / PERIOD_NS as f64;
-        let pc = ProcessCpu {
-            pid: *pid,
-            us_per_cycle: used / cycles / 1e3,
-            percent_of_core: 100.0 * used / dt,
-            preemptions_per_s: b.nonvoluntary.saturating_sub(a.nonvoluntary) as f64 / (dt * 1e-9),
-        };
-        if LOOP_PROCESSES.contains(&name.as_str()) {
-            loop_cpu_percent += pc.percent_of_core;
-        }
-        cpu_window_s = cpu_window_s.max(dt * 1e-9);
-        cpu.insert(name.clone(), pc);
-    }
+    let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(&rec.sensor);
+    let (stages, profile_note) = profile.finish(&cpu);
+    let misses = samples.attribute_misses(&rec.sensor);
     Ok(LoopResult {
+        misses,
+        stages,
+        profile_note,
         config: config.clone(),
         rt_via,
         scenario,
@@ -670,7 +1014,11 @@ mod tests {
 
     #[test]
     fn template_motions_are_repeated_within_the_queue() {
-        let cfg = &standard_configs()[4];
+        let cfg = standard_configs()
+            .into_iter()
+            .find(|c| c.name == "split-fifo")
+            .unwrap();
+        let cfg = &cfg;
         let (text, n) =
             build_scenario(TEMPLATE, Path::new("standsit.toml"), cfg, 60.0, true).unwrap();
         let t: toml::Table = toml::from_str(&text).unwrap();
@@ -714,6 +1062,7 @@ mod tests {
             cpu: Some(1),
             fifo: Some(80),
             mlock: true,
+            wait: None,
         };
         assert_eq!(s.env_value(), "cpu=1,fifo=80,mlock");
         assert_eq!(
@@ -759,6 +1108,7 @@ mod tests {
                     template: "x".into(),
                     urdf: "x".into(),
                     duration_s: f64::NAN,
+                    profile_s: None,
                 },
                 &standard_configs()[0],
                 false

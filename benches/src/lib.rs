@@ -15,7 +15,10 @@
 pub mod analysis;
 pub mod codec;
 pub mod cpu;
+pub mod floor;
 pub mod full_loop;
+pub mod lockstep;
+pub mod profile;
 pub mod report;
 pub mod stats;
 pub mod transport;

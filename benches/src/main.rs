@@ -45,6 +45,15 @@ enum Cmd {
         transport: TransportOpts,
         #[command(flatten)]
         full: LoopOpts,
+        #[command(flatten)]
+        lockstep: LockstepOpts,
+    },
+    /// Lockstep throughput only: simulated seconds per wall second of deterministic runs.
+    Lockstep {
+        #[command(flatten)]
+        common: Common,
+        #[command(flatten)]
+        lockstep: LockstepOpts,
     },
     /// Transport micro-benchmark only.
     Transport {
@@ -60,6 +69,9 @@ enum Cmd {
         #[command(flatten)]
         full: LoopOpts,
     },
+    /// One process of the full loop's floor chain (started by `loop`).
+    #[command(hide = true)]
+    FloorNode(aerobot_benches::floor::FloorNodeArgs),
     /// Echo peer of the transport benchmark (started by it).
     #[command(hide = true)]
     Echo {
@@ -114,6 +126,77 @@ struct TransportOpts {
 }
 
 #[derive(Debug, Args)]
+struct LockstepOpts {
+    /// Lockstep scenarios to time (default: tsid-slow, to, improved-slow-push).
+    #[arg(long, value_delimiter = ',')]
+    scenarios: Vec<PathBuf>,
+    /// Runs of each scenario (default 5; --quick 1); the report gives the median.
+    #[arg(long)]
+    repeat: Option<usize>,
+    /// Folder of the aerobot-* binaries (default: this binary's folder).
+    #[arg(long = "lockstep-bin-dir")]
+    bin_dir: Option<PathBuf>,
+}
+
+fn run_lockstep(common: &Common, l: &LockstepOpts, report: &mut BenchReport) -> Result<(), String> {
+    let bin_dir = match &l.bin_dir {
+        Some(d) => d.clone(),
+        None => std::env::current_exe()
+            .ok()
+            .and_then(|p| p.parent().map(|d| d.to_path_buf()))
+            .ok_or("cannot find this executable's folder; pass --lockstep-bin-dir")?,
+    };
+    let scenarios: Vec<PathBuf> = if l.scenarios.is_empty() {
+        aerobot_benches::lockstep::DEFAULT_SCENARIOS
+            .iter()
+            .map(PathBuf::from)
+            .collect()
+    } else {
+        l.scenarios.clone()
+    };
+    for s in &scenarios {
+        if !s.is_file() {
+            return Err(format!(
+                "--scenarios {}: no such scenario file",
+                s.display()
+            ));
+        }
+    }
+    let repeat = l.repeat.unwrap_or(if common.quick { 1 } else { 5 });
+    if !(1..=100).contains(&repeat) {
+        return Err(format!("--repeat {repeat}: expected 1..=100"));
+    }
+    let out = common.out.join("lockstep");
+    eprintln!(
+        "== lockstep throughput: {} scenarios x {repeat}",
+        scenarios.len()
+    );
+    for s in &scenarios {
+        for _ in 0..repeat {
+            match aerobot_benches::lockstep::time_scenario(&bin_dir, s, &out) {
+                Ok(r) => {
+                    eprintln!(
+                        "   {:<40} stepping {:5.1}x real time ({:6.1} µs/tick), whole run {:4.1}x",
+                        s.display(),
+                        r.stepping_speed(),
+                        r.us_per_tick(),
+                        r.total_speed()
+                    );
+                    report.lockstep.push(r);
+                }
+                Err(e) => {
+                    eprintln!("   {}: FAILED: {e}", s.display());
+                    report
+                        .failures
+                        .push((s.display().to_string(), e.to_string()));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[derive(Debug, Args)]
 struct LoopOpts {
     /// Wall seconds of each full-loop configuration (default 60; --quick 3).
     #[arg(long)]
@@ -127,6 +210,14 @@ struct LoopOpts {
     /// Length of the soak run, s (0: none; default none).
     #[arg(long, default_value_t = 0.0)]
     soak: f64,
+    /// After the configurations, run each of --profile-configs once more with `perf record`
+    /// on the loop processes for this long (s; 0: no breakdown), for the report's "where the
+    /// CPU goes" table. Kept apart so that profiling never disturbs the measured runs.
+    #[arg(long, default_value_t = 0.0)]
+    profile: f64,
+    /// Configurations to profile.
+    #[arg(long, value_delimiter = ',', default_value = "floor,default")]
+    profile_configs: Vec<String>,
     /// Folder of the aerobot-* binaries (default: this binary's folder).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
@@ -254,6 +345,15 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
             }
         }
     }
+    let mut profiled = Vec::new();
+    if l.profile > 0.0 {
+        for n in &l.profile_configs {
+            match all.iter().find(|c| &c.name == n) {
+                Some(c) => profiled.push(c.clone()),
+                None => return Err(format!("--profile-configs {n}: unknown configuration")),
+            }
+        }
+    }
     let soak = if l.soak > 0.0 {
         match all.iter().find(|c| c.name == l.soak_config) {
             Some(c) => Some(c.clone()),
@@ -284,21 +384,40 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
         template: l.template.clone(),
         urdf: l.urdf.clone(),
         duration_s: duration,
+        profile_s: None,
     };
-    let mut runs: Vec<(aerobot_benches::LoopConfig, f64, bool)> =
-        chosen.into_iter().map(|c| (c, duration, false)).collect();
-    if let Some(c) = soak {
-        runs.push((c, l.soak, true));
+    #[derive(PartialEq)]
+    enum Kind {
+        Measured,
+        Soak,
+        Profile,
     }
-    for (cfg, d, is_soak) in runs {
+    let mut runs: Vec<(aerobot_benches::LoopConfig, f64, Kind)> = chosen
+        .into_iter()
+        .map(|c| (c, duration, Kind::Measured))
+        .collect();
+    if let Some(c) = soak {
+        runs.push((c, l.soak, Kind::Soak));
+    }
+    let profile_len = l.profile + aerobot_benches::full_loop::PROFILE_START_S + 2.0;
+    for mut c in profiled {
+        c.name = format!("{}-profile", c.name);
+        runs.push((c, profile_len, Kind::Profile));
+    }
+    for (cfg, d, kind) in runs {
         let o = LoopBenchOptions {
             duration_s: d,
+            profile_s: (kind == Kind::Profile).then_some(l.profile),
             ..opts.clone()
         };
         eprintln!(
             "   {} ({d} s){} ...",
             cfg.name,
-            if is_soak { " [soak]" } else { "" }
+            match kind {
+                Kind::Measured => "",
+                Kind::Soak => " [soak]",
+                Kind::Profile => " [perf profile]",
+            }
         );
         match run_loop_config(&o, &cfg, rt_table) {
             Ok(r) => {
@@ -317,10 +436,10 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
                 for w in &r.rt_warnings {
                     eprintln!("     warning: {w}");
                 }
-                if is_soak {
-                    report.soak = Some(r);
-                } else {
-                    report.loops.push(r);
+                match kind {
+                    Kind::Measured => report.loops.push(r),
+                    Kind::Soak => report.soak = Some(r),
+                    Kind::Profile => report.profiles.push(r),
                 }
             }
             Err(e) => {
@@ -365,6 +484,13 @@ fn main() -> ExitCode {
         ..BenchReport::default()
     };
     match cli.command {
+        Cmd::FloorNode(args) => match aerobot_benches::floor::run_floor_node(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("aerobot-bench floor-node: error: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Cmd::Echo {
             mechanism,
             sample,
@@ -409,10 +535,21 @@ fn main() -> ExitCode {
             }
             finish(&common, report)
         }
+        Cmd::Lockstep { common, lockstep } => {
+            if let Err(e) = run_lockstep(&common, &lockstep, &mut report) {
+                return if e.starts_with("--") {
+                    bad_args(e)
+                } else {
+                    fail(e)
+                };
+            }
+            finish(&common, report)
+        }
         Cmd::All {
             common,
             transport,
             full,
+            lockstep,
         } => {
             if let Err(e) = run_transport(&common, &transport, &mut report) {
                 return if e.starts_with("--") {
@@ -422,6 +559,13 @@ fn main() -> ExitCode {
                 };
             }
             if let Err(e) = run_loops(&common, &full, &mut report) {
+                return if e.starts_with("--") {
+                    bad_args(e)
+                } else {
+                    fail(e)
+                };
+            }
+            if let Err(e) = run_lockstep(&common, &lockstep, &mut report) {
                 return if e.starts_with("--") {
                     bad_args(e)
                 } else {

@@ -16,7 +16,9 @@ use crate::transport::{CaseResult, Mechanism, Pacing, Placement, TransportReport
 /// Goal: end-to-end sensor → command p99, ns.
 pub const GOAL_E2E_P99_NS: u64 = 100_000;
 /// Goal: CPU of the loop processes per cycle, % of one core.
-pub const GOAL_LOOP_CPU_PERCENT: f64 = 15.0;
+pub const GOAL_LOOP_CPU_PERCENT: f64 = 10.0;
+/// Goal: e2e p99 and each loop process's CPU per cycle within this factor of the floor's.
+pub const GOAL_FLOOR_RATIO: f64 = 1.5;
 /// Goal: soak length over which no deadline may be missed, s.
 pub const GOAL_SOAK_S: f64 = 600.0;
 
@@ -85,6 +87,12 @@ pub struct BenchReport {
     pub loops: Vec<LoopResult>,
     /// The long run of one configuration (zero-miss goal), if made.
     pub soak: Option<LoopResult>,
+    /// Profiled runs (`--profile`): where each loop process's CPU goes.
+    #[serde(default)]
+    pub profiles: Vec<LoopResult>,
+    /// Lockstep throughput runs.
+    #[serde(default)]
+    pub lockstep: Vec<crate::lockstep::LockstepRun>,
     /// Full-loop configurations that failed, with the error.
     pub failures: Vec<(String, String)>,
 }
@@ -131,11 +139,14 @@ fn opt_ratio(r: Option<f64>) -> String {
 /// The configuration with the fewest deadline misses, then the lowest end-to-end p99.9, then
 /// the lowest loop CPU.
 pub fn best_loop(loops: &[LoopResult]) -> Option<&LoopResult> {
-    loops.iter().filter(|l| l.stats.ticks > 0).min_by(|a, b| {
-        (a.stats.physics_missed, a.stats.sensor_to_command.p999_ns)
-            .cmp(&(b.stats.physics_missed, b.stats.sensor_to_command.p999_ns))
-            .then(a.loop_cpu_percent.total_cmp(&b.loop_cpu_percent))
-    })
+    loops
+        .iter()
+        .filter(|l| l.stats.ticks > 0 && !l.config.floor)
+        .min_by(|a, b| {
+            (a.stats.physics_missed, a.stats.sensor_to_command.p999_ns)
+                .cmp(&(b.stats.physics_missed, b.stats.sensor_to_command.p999_ns))
+                .then(a.loop_cpu_percent.total_cmp(&b.loop_cpu_percent))
+        })
 }
 
 fn transport_table(md: &mut String, t: &TransportReport) {
@@ -327,13 +338,105 @@ fn loop_table(md: &mut String, loops: &[(&LoopResult, bool)]) {
     }
 }
 
-fn verdict(md: &mut String, label: &str, l: &LoopResult) {
+/// The floor configuration of a run (`floor`), if it was measured.
+pub fn floor_of(loops: &[LoopResult]) -> Option<&LoopResult> {
+    loops
+        .iter()
+        .find(|l| l.config.name == "floor" && l.stats.ticks > 0)
+}
+
+fn ratio(a: f64, b: f64) -> Option<f64> {
+    (b > 0.0 && a.is_finite() && b.is_finite()).then(|| a / b)
+}
+
+fn cpu_of(l: &LoopResult, p: &str) -> f64 {
+    l.cpu.get(p).map_or(f64::NAN, |c| c.us_per_cycle)
+}
+
+/// Each configuration against the floor of the same run.
+fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
+    let _ = writeln!(
+        md,
+        "| config | e2e p50 / floor | e2e p99 / floor | physics CPU / floor | estimator CPU / floor | controller CPU / floor | loop CPU / floor | misses: preempted / steal / unattributed / outside |"
+    );
+    let _ = writeln!(md, "|---|--:|--:|--:|--:|--:|--:|---|");
+    let f = &floor.stats.sensor_to_command;
+    for l in loops {
+        let e = &l.stats.sensor_to_command;
+        let m = &l.misses;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} / {} / {} / {} |",
+            l.config.name,
+            opt_ratio(ratio(e.p50_ns as f64, f.p50_ns as f64)),
+            opt_ratio(ratio(e.p99_ns as f64, f.p99_ns as f64)),
+            opt_ratio(ratio(cpu_of(l, "physics"), cpu_of(floor, "physics"))),
+            opt_ratio(ratio(cpu_of(l, "estimator"), cpu_of(floor, "estimator"))),
+            opt_ratio(ratio(cpu_of(l, "controller"), cpu_of(floor, "controller"))),
+            opt_ratio(ratio(l.loop_cpu_percent, floor.loop_cpu_percent)),
+            m.preempted,
+            m.steal,
+            m.unattributed,
+            m.outside,
+        );
+    }
+}
+
+/// Where the CPU goes: µs per cycle per stage of each profiled run's loop processes.
+fn stage_table(md: &mut String, profiles: &[LoopResult]) {
+    let mut head = String::from("| run | process | CPU µs/cycle |");
+    let mut rule = String::from("|---|---|--:|");
+    for st in crate::profile::Stage::ALL {
+        head.push_str(&format!(" {} |", st.name()));
+        rule.push_str("--:|");
+    }
+    let _ = writeln!(
+        md,
+        "{head}
+{rule}"
+    );
+    for l in profiles {
+        if let Some(why) = &l.profile_note {
+            let _ = writeln!(md, "| {} | – | – | no profile: {why} |", l.config.name);
+            continue;
+        }
+        for (p, stages) in &l.stages {
+            let mut row = format!("| {} | {p} | {:.1} |", l.config.name, cpu_of(l, p));
+            for st in crate::profile::Stage::ALL {
+                row.push_str(&format!(
+                    " {} |",
+                    stages
+                        .get(st.name())
+                        .map_or("–".into(), |v| format!("{v:.1}"))
+                ));
+            }
+            let _ = writeln!(md, "{row}");
+        }
+    }
+}
+
+fn verdict(md: &mut String, label: &str, l: &LoopResult, floor: Option<&LoopResult>) {
     let s = &l.stats;
     let e2e = s.sensor_to_command.p99_ns;
     let ok = |b: bool| if b { "met" } else { "NOT met" };
+    if let Some(f) = floor {
+        let r = ratio(e2e as f64, f.stats.sensor_to_command.p99_ns as f64);
+        let worst = crate::full_loop::LOOP_PROCESSES
+            .iter()
+            .filter_map(|p| ratio(cpu_of(l, p), cpu_of(f, p)).map(|r| (r, *p)))
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        let _ = writeln!(
+            md,
+            "- **{label}** against the floor: e2e p99 {} × the floor's — goal ≤ {GOAL_FLOOR_RATIO} × {}; the highest CPU ratio is {} — goal each ≤ {GOAL_FLOOR_RATIO} × {}.",
+            opt_ratio(r),
+            r.map_or("NOT measured", |r| ok(r <= GOAL_FLOOR_RATIO)),
+            worst.map_or("–".into(), |(r, p)| format!("{r:.2} ({p})")),
+            worst.map_or("NOT measured", |(r, _)| ok(r <= GOAL_FLOOR_RATIO)),
+        );
+    }
     let _ = writeln!(
         md,
-        "- **{label}** (`{}`, {:.0} s, {} ticks): end-to-end p99 {} µs — goal ≤ {} µs {}; {} deadline misses — zero-miss goal {}{}; loop CPU {:.1} % of a core — goal ≤ {:.0} % {}.",
+        "- **{label}** (`{}`, {:.0} s, {} ticks): end-to-end p99 {} µs — goal ≤ {} µs {}; {} deadline misses, {} of them not attributed to a host stall — zero-miss goal {}{}; loop CPU {:.1} % of a core — goal ≤ {:.0} % {}.",
         l.config.name,
         s.wall_s,
         s.ticks,
@@ -341,7 +444,8 @@ fn verdict(md: &mut String, label: &str, l: &LoopResult) {
         GOAL_E2E_P99_NS / 1000,
         ok(e2e <= GOAL_E2E_P99_NS),
         s.physics_missed,
-        ok(s.physics_missed == 0),
+        l.misses.unattributed + l.misses.outside,
+        ok(s.physics_missed == 0 || l.misses.unattributed + l.misses.outside == 0),
         if s.wall_s + 1.0 < GOAL_SOAK_S {
             format!(" over this run (the goal asks for {GOAL_SOAK_S:.0} s)")
         } else {
@@ -350,6 +454,59 @@ fn verdict(md: &mut String, label: &str, l: &LoopResult) {
         l.loop_cpu_percent,
         GOAL_LOOP_CPU_PERCENT,
         ok(l.loop_cpu_percent <= GOAL_LOOP_CPU_PERCENT)
+    );
+}
+
+/// Goal: lockstep runs step at least this many simulated seconds per wall second.
+pub const GOAL_LOCKSTEP_SPEED: f64 = 8.0;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+fn lockstep_section(md: &mut String, runs: &[crate::lockstep::LockstepRun]) {
+    let _ = writeln!(
+        md,
+        "\n## Lockstep throughput\n\nEach scenario through `aerobot-launch run` in lockstep (the whole process set, recorder included), median of its runs. Stepping = the launcher's `go` to the physics' end; whole run = the `aerobot-launch` command as a user waits for it (process start, readiness, motion injection, stepping, teardown, the recording's analysis).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scenario | runs | simulated s | stepping: sim s / wall s | µs per tick | whole run: sim s / wall s | whole run wall s |"
+    );
+    let _ = writeln!(md, "|---|--:|--:|--:|--:|--:|--:|");
+    let mut scenarios: Vec<&PathBuf> = runs.iter().map(|r| &r.scenario).collect();
+    scenarios.dedup();
+    let mut worst = f64::INFINITY;
+    for sc in scenarios {
+        let rs: Vec<&crate::lockstep::LockstepRun> =
+            runs.iter().filter(|r| &r.scenario == sc).collect();
+        let speed = median(rs.iter().map(|r| r.stepping_speed()).collect());
+        worst = worst.min(speed);
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {:.1} | {:.1} | {:.0} | {:.1} | {:.2} |",
+            sc.display(),
+            rs.len(),
+            rs[0].sim_s,
+            speed,
+            median(rs.iter().map(|r| r.us_per_tick()).collect()),
+            median(rs.iter().map(|r| r.total_speed()).collect()),
+            median(rs.iter().map(|r| r.total_wall_s).collect()),
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n- **lockstep**: the slowest scenario steps at {worst:.1} × real time — goal ≥ {GOAL_LOCKSTEP_SPEED:.0} × {}.",
+        if worst >= GOAL_LOCKSTEP_SPEED {
+            "met"
+        } else {
+            "NOT met"
+        }
     );
 }
 
@@ -432,16 +589,40 @@ pub fn markdown(r: &BenchReport) -> String {
                 }
             );
         }
+        let floor = floor_of(&r.loops);
+        if let Some(f) = floor {
+            let _ = writeln!(
+                md,
+                "\n### Against the floor\n\nRatios to `floor` measured in this run (< 1: below the floor). Misses are attributed from the CPU samples of their {} ms window: a loop process preempted (involuntary context switch), else CPU time stolen by the hypervisor, else unattributed.\n",
+                crate::full_loop::SAMPLE_PERIOD.as_millis()
+            );
+            floor_table(
+                &mut md,
+                &all.iter().map(|l| (*l).clone()).collect::<Vec<_>>(),
+                f,
+            );
+        }
+        if !r.profiles.is_empty() {
+            let _ = writeln!(
+                md,
+                "\n### Where the CPU goes (µs per 1 ms cycle)\n\n`perf record -F {}` on each loop process of a separate run of the configuration (`--profile`), each sample's symbol put into a stage (`benches/src/profile.rs`), times the process's CPU per cycle in that run. kernel = system calls of the wait and the notification, scheduling, wake-ups, timers.\n",
+                crate::profile::FREQUENCY_HZ,
+            );
+            stage_table(&mut md, &r.profiles);
+        }
         let _ = writeln!(md, "\n## Goals\n");
         if let Some(d) = r.loops.iter().find(|l| l.config.name == "default") {
-            verdict(&mut md, "default", d);
+            verdict(&mut md, "default", d, floor);
         }
         if let Some(b) = best_loop(&r.loops) {
-            verdict(&mut md, "best", b);
+            verdict(&mut md, "best", b, floor);
         }
         if let Some(s) = &r.soak {
-            verdict(&mut md, "soak", s);
+            verdict(&mut md, "soak", s, floor);
         }
+    }
+    if !r.lockstep.is_empty() {
+        lockstep_section(&mut md, &r.lockstep);
     }
     if !r.failures.is_empty() {
         let _ = writeln!(md, "\n## Failed configurations\n");

@@ -44,6 +44,7 @@
 mod events;
 pub mod paths;
 pub mod process;
+pub mod rt;
 pub mod scenario;
 mod start;
 pub mod supervise;
@@ -88,6 +89,9 @@ pub struct LaunchOptions {
     pub realtime: bool,
     /// Give up if the run takes longer than this (wall s); default from the scenario.
     pub timeout: Option<f64>,
+    /// Apply the default real-time placement to a realtime run without `[rt.*]` tables
+    /// ([`rt::DEFAULT`]; `aerobot-launch run --no-rt` turns it off).
+    pub rt_defaults: bool,
 }
 
 /// Why a run failed.
@@ -246,6 +250,8 @@ pub(crate) struct Run<'a> {
     pub paths: RunPaths,
     /// `opts.urdf` as an argument.
     pub urdf: String,
+    /// The real-time settings applied to the processes.
+    pub placement: rt::Placement,
 }
 
 fn run_stack(
@@ -259,8 +265,18 @@ fn run_stack(
         prefix,
         paths: RunPaths::new(&opts.out, &scenario.name),
         urdf: opts.urdf.display().to_string(),
+        placement: rt::placement(
+            scenario,
+            scenario.clock == Clock::Realtime,
+            opts.rt_defaults,
+            &rt::Capabilities::probe(),
+        ),
     };
     let mut events = prepare(&run)?;
+    events.log(None, "rt", "launch", &run.placement.summary);
+    for w in &run.placement.warnings {
+        events.log(None, "warning", "launch", w);
+    }
     // Dropped last on an error: the launcher's node goes before the processes are stopped.
     let mut set = ProcessSet::default();
     let (mut node, go) = start_stack(&run, &mut set, &mut events)?;

@@ -38,6 +38,10 @@ enum Cmd {
         /// Wall-time limit of the run (s).
         #[arg(long)]
         timeout: Option<f64>,
+        /// A realtime run without [rt.*] tables: no default placement (unpinned, SCHED_OTHER,
+        /// blocking waits).
+        #[arg(long)]
+        no_rt: bool,
     },
     /// Validate a scenario without starting anything.
     Check {
@@ -74,6 +78,7 @@ fn main() -> ExitCode {
             urdf,
             realtime,
             timeout,
+            no_rt,
         } => {
             install_signal_handlers();
             let bin_dir = bin_dir
@@ -90,6 +95,7 @@ fn main() -> ExitCode {
                 urdf,
                 realtime,
                 timeout,
+                rt_defaults: !no_rt,
             };
             match run(&opts) {
                 Ok(report) => {

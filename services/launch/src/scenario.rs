@@ -35,6 +35,10 @@
 //! cpu = 1                  # (all optional): "cpu=1,fifo=80,mlock"
 //! fifo = 80
 //! mlock = true
+//! wait = "prewake"         # physics/estimator/controller: --wait block|spin|busy|prewake
+//! prewake_lead_us = 20     # with wait = "prewake": poll from 20 µs before a sample is due
+//!                          # A realtime run without [rt.*] tables gets the default placement
+//!                          # (README, "Latency"); a scenario with any table gets only its own.
 //!
 //! [[kill]]                 # fault injection: SIGKILL a process at simulated time `at`
 //! at = 1.0                 # (lockstep: physics pauses there; realtime: wall s after start)
@@ -135,9 +139,51 @@ pub struct Rt {
     pub fifo: Option<u32>,
     /// mlockall.
     pub mlock: Option<bool>,
+    /// How the process waits for its samples (`--wait`; loop processes only).
+    pub wait: Option<RtWait>,
+    /// `--prewake-lead-us` of a `wait = "prewake"` process.
+    pub prewake_lead_us: Option<u64>,
+}
+
+/// `[rt.<process>] wait`: the `--wait` of a loop process (physics, estimator, controller).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RtWait {
+    /// Sleep until the sample's notification.
+    Block,
+    /// Poll 200 µs, then block.
+    Spin,
+    /// Poll (burns a core).
+    Busy,
+    /// Block until shortly before the next 1 kHz sample is due, then poll.
+    Prewake,
+}
+
+impl RtWait {
+    /// The `--wait` value.
+    pub fn name(self) -> &'static str {
+        match self {
+            RtWait::Block => "block",
+            RtWait::Spin => "spin",
+            RtWait::Busy => "busy",
+            RtWait::Prewake => "prewake",
+        }
+    }
 }
 
 impl Rt {
+    /// The process arguments these settings add (`--wait`, `--prewake-lead-us`).
+    pub fn args(&self) -> Vec<String> {
+        let mut a = Vec::new();
+        if let Some(w) = self.wait {
+            a.extend(["--wait".to_string(), w.name().to_string()]);
+        }
+        if let Some(l) = self.prewake_lead_us {
+            a.extend(["--prewake-lead-us".to_string(), l.to_string()]);
+        }
+        a
+    }
+
     /// The `AEROBOT_RT` value: `cpu=N,fifo=P,mlock`, absent settings left out (empty: none).
     pub fn env_value(&self) -> String {
         let mut parts = Vec::new();
@@ -589,6 +635,23 @@ impl Scenario {
                     "a SCHED_FIFO priority in 1..=99",
                 ));
             }
+            let is_loop = matches!(name.as_str(), "physics" | "estimator" | "controller");
+            if rt.wait.is_some() && !is_loop {
+                return Err(err(
+                    format!("rt.{name}.wait"),
+                    format!("{:?}", rt.wait.map(RtWait::name).unwrap_or_default()),
+                    "no wait setting: only physics, estimator and controller take one",
+                ));
+            }
+            if let Some(l) = rt.prewake_lead_us
+                && (rt.wait != Some(RtWait::Prewake) || l > 10_000)
+            {
+                return Err(err(
+                    format!("rt.{name}.prewake_lead_us"),
+                    l.to_string(),
+                    "0..=10000 µs, with wait = \"prewake\"",
+                ));
+            }
             if let Some(c) = rt.cpu
                 && c >= 1024
             {
@@ -750,6 +813,18 @@ mod tests {
             (
                 "name = \"x\"\nduration = 1.0\n[rt.physics]\ncpus = 1\n",
                 "unknown field `cpus`",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[rt.record]\nwait = \"prewake\"\n",
+                "rt.record.wait = \"prewake\": expected no wait setting",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[rt.physics]\nwait = \"sometimes\"\n",
+                "unknown variant `sometimes`",
+            ),
+            (
+                "name = \"x\"\nduration = 1.0\n[rt.physics]\nwait = \"block\"\nprewake_lead_us = 20\n",
+                "rt.physics.prewake_lead_us = 20: expected 0..=10000 µs, with wait = \"prewake\"",
             ),
             (
                 "name = \"x\"\nduration = 1.0\n[[kill]]\nat = 0.5\nprocess = \"launcher\"\n",

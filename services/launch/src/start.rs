@@ -123,15 +123,24 @@ pub(crate) fn prepare(run: &Run<'_>) -> Result<Events, LaunchError> {
 
 /// The first start's [`Spec`] of `process`: its command line and real-time settings.
 pub(crate) fn spec(run: &Run<'_>, process: Process) -> Spec {
+    with_rt(
+        run,
+        process,
+        process.args(run.scenario, &run.paths, &run.urdf),
+    )
+}
+
+/// A [`Spec`] of `process` with command line `args` plus the run's real-time settings for it
+/// (`AEROBOT_RT` and the `--wait` arguments).
+pub(crate) fn with_rt(run: &Run<'_>, process: Process, mut args: Vec<String>) -> Spec {
+    let rt = run.placement.rt.get(process.name());
+    if let Some(r) = rt {
+        args.extend(r.args());
+    }
     Spec {
         process,
-        args: process.args(run.scenario, &run.paths, &run.urdf),
-        rt: run
-            .scenario
-            .rt
-            .get(process.name())
-            .map(|r| r.env_value())
-            .filter(|v| !v.is_empty()),
+        args,
+        rt: rt.map(|r| r.env_value()).filter(|v| !v.is_empty()),
     }
 }
 
@@ -375,6 +384,7 @@ mod tests {
             urdf: PathBuf::from("u.urdf"),
             realtime: false,
             timeout: None,
+            rt_defaults: true,
         };
         let run = Run {
             scenario: &scenario,
@@ -382,6 +392,12 @@ mod tests {
             prefix: "p_",
             paths: RunPaths::new(&opts.out, &scenario.name),
             urdf: "u.urdf".into(),
+            placement: crate::rt::placement(
+                &scenario,
+                false,
+                true,
+                &crate::rt::Capabilities::probe(),
+            ),
         };
         let physics = spec(&run, Process::Physics);
         assert_eq!(physics.rt.as_deref(), Some("cpu=1,fifo=80,mlock"));
@@ -391,5 +407,47 @@ mod tests {
         );
         assert_eq!(spec(&run, Process::Planner).rt, None, "all settings off");
         assert_eq!(spec(&run, Process::Estimator).rt, None, "no table");
+    }
+
+    #[test]
+    fn a_wait_setting_becomes_the_process_arguments() {
+        let scenario = Scenario::parse(
+            "name = \"x\"\nduration = 1.0\n[rt.estimator]\ncpu = 1\nwait = \"prewake\"\nprewake_lead_us = 35\n",
+            Path::new("t.toml"),
+        )
+        .unwrap();
+        let opts = LaunchOptions {
+            scenario: PathBuf::from("t.toml"),
+            out: PathBuf::from("out"),
+            bin_dir: PathBuf::from("bin"),
+            urdf: PathBuf::from("u.urdf"),
+            realtime: true,
+            timeout: None,
+            rt_defaults: true,
+        };
+        let run = Run {
+            scenario: &scenario,
+            opts: &opts,
+            prefix: "p_",
+            paths: RunPaths::new(&opts.out, &scenario.name),
+            urdf: "u.urdf".into(),
+            placement: crate::rt::placement(
+                &scenario,
+                true,
+                true,
+                &crate::rt::Capabilities::probe(),
+            ),
+        };
+        let e = spec(&run, Process::Estimator);
+        assert_eq!(e.rt.as_deref(), Some("cpu=1"));
+        assert_eq!(
+            &e.args[e.args.len() - 4..],
+            ["--wait", "prewake", "--prewake-lead-us", "35"]
+        );
+        // The scenario's tables win over the default: the controller gets nothing.
+        assert_eq!(
+            spec(&run, Process::Controller).args,
+            Process::Controller.args(&scenario, &run.paths, "u.urdf")
+        );
     }
 }

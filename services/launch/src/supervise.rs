@@ -13,7 +13,7 @@ use aerobot_transport::Subscriber;
 use crate::events::Events;
 use crate::process::{Process, push_args};
 use crate::scenario::{Clock, KillTarget, RestartPolicy, Scenario};
-use crate::start::{Injector, LauncherNode, ProcessSet, Spec, spawn, start_injector};
+use crate::start::{Injector, LauncherNode, ProcessSet, spawn, start_injector, with_rt};
 use crate::{FAILURE_GRACE, LaunchError, PHYSICS_LOSS_GRACE, Run, interrupted, io};
 
 /// Period of the supervision loop.
@@ -424,11 +424,11 @@ impl Supervisor<'_, '_> {
         );
         p.restarts += 1;
         self.restarts += 1;
-        let spec = Spec {
+        let spec = with_rt(
+            run,
             process,
-            args: process.restart_args(run.scenario, &run.paths, &run.urdf, p.restarts),
-            rt: p.spec.rt.clone(),
-        };
+            process.restart_args(run.scenario, &run.paths, &run.urdf, p.restarts),
+        );
         let ready_file = run.paths.ready_file(process);
         let _ = std::fs::remove_file(&ready_file);
         let (child, log) = spawn(run, &spec, true)?;

@@ -230,7 +230,7 @@ impl RunConfig {
         if !pause_at_ns.is_empty() && args.pause_dir.is_none() {
             return Err(ConfigError::PauseDir);
         }
-        let mut transport = TransportConfig::new(NODE_NAME).with_wait(args.service.wait.strategy());
+        let mut transport = TransportConfig::new(NODE_NAME).with_wait(args.service.wait_strategy());
         if let Some(f) = &args.iceoryx_config {
             transport = transport.with_config_file(f);
         }

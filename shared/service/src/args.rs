@@ -20,15 +20,35 @@ pub enum Wait {
     Spin,
     /// Poll until the sample arrives (lowest latency, burns a core).
     Busy,
+    /// For the 1 kHz samples: block until `--prewake-lead-us` before the next one is due,
+    /// poll until `--prewake-poll-us` after, then block ([`WaitStrategy::PreWake`]).
+    Prewake,
 }
 
+/// Default of `--prewake-period-us`: the loop's period.
+pub const PREWAKE_PERIOD_US: u64 = 1000;
+/// Default of `--prewake-lead-us`.
+pub const PREWAKE_LEAD_US: u64 = 20;
+/// Default of `--prewake-poll-us`.
+pub const PREWAKE_POLL_US: u64 = 100;
+
 impl Wait {
-    /// The transport's wait strategy.
+    /// The transport's wait strategy, a pre-wake with the default timing.
     pub fn strategy(self) -> WaitStrategy {
+        self.strategy_with(PREWAKE_PERIOD_US, PREWAKE_LEAD_US, PREWAKE_POLL_US)
+    }
+
+    /// The transport's wait strategy; a pre-wake with this timing (µs).
+    pub fn strategy_with(self, period_us: u64, lead_us: u64, poll_us: u64) -> WaitStrategy {
         match self {
             Wait::Block => WaitStrategy::Block,
             Wait::Spin => WaitStrategy::SpinThenBlock { spin: SPIN },
             Wait::Busy => WaitStrategy::BusyPoll,
+            Wait::Prewake => WaitStrategy::PreWake {
+                period: Duration::from_micros(period_us),
+                lead: Duration::from_micros(lead_us),
+                poll: Duration::from_micros(poll_us),
+            },
         }
     }
 }
@@ -43,9 +63,30 @@ pub struct ServiceArgs {
     /// readiness check.
     #[arg(long)]
     pub ready_file: Option<PathBuf>,
-    /// How to wait for samples: block, spin (poll 200 µs, then block) or busy (poll).
+    /// How to wait for samples: block, spin (poll 200 µs, then block), busy (poll) or
+    /// prewake (block until shortly before the next periodic sample is due, then poll).
     #[arg(long, value_enum, default_value_t = Wait::Block)]
     pub wait: Wait,
+    /// `--wait prewake`: the samples' period, µs.
+    #[arg(long, default_value_t = PREWAKE_PERIOD_US, value_parser = clap::value_parser!(u64).range(100..=1_000_000))]
+    pub prewake_period_us: u64,
+    /// `--wait prewake`: how long before a sample is due polling starts, µs.
+    #[arg(long, default_value_t = PREWAKE_LEAD_US, value_parser = clap::value_parser!(u64).range(0..=10_000))]
+    pub prewake_lead_us: u64,
+    /// `--wait prewake`: how long after a sample is due polling goes on before blocking, µs.
+    #[arg(long, default_value_t = PREWAKE_POLL_US, value_parser = clap::value_parser!(u64).range(0..=10_000))]
+    pub prewake_poll_us: u64,
+}
+
+impl ServiceArgs {
+    /// The wait strategy these arguments ask for.
+    pub fn wait_strategy(&self) -> WaitStrategy {
+        self.wait.strategy_with(
+            self.prewake_period_us,
+            self.prewake_lead_us,
+            self.prewake_poll_us,
+        )
+    }
 }
 
 impl Default for ServiceArgs {
@@ -54,6 +95,9 @@ impl Default for ServiceArgs {
             urdf: PathBuf::from(DEFAULT_URDF),
             ready_file: None,
             wait: Wait::Block,
+            prewake_period_us: PREWAKE_PERIOD_US,
+            prewake_lead_us: PREWAKE_LEAD_US,
+            prewake_poll_us: PREWAKE_POLL_US,
         }
     }
 }
@@ -115,6 +159,32 @@ mod tests {
         );
         assert_eq!(c.loss.on_physics_loss, OnPhysicsLoss::Wait);
         assert_eq!(Wait::Busy.strategy(), WaitStrategy::BusyPoll);
+        let c = Cli::try_parse_from([
+            "x",
+            "--wait",
+            "prewake",
+            "--prewake-lead-us",
+            "35",
+            "--prewake-poll-us",
+            "80",
+        ])
+        .unwrap();
+        assert_eq!(
+            c.service.wait_strategy(),
+            WaitStrategy::PreWake {
+                period: Duration::from_micros(1000),
+                lead: Duration::from_micros(35),
+                poll: Duration::from_micros(80),
+            }
+        );
+    }
+
+    #[test]
+    fn a_prewake_period_out_of_range_is_refused() {
+        let e = Cli::try_parse_from(["x", "--prewake-period-us", "5"])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("prewake-period-us") && e.contains("100"), "{e}");
     }
 
     #[test]
@@ -123,7 +193,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("sometimes") && e.contains("block, spin, busy"),
+            e.contains("sometimes") && e.contains("block, spin, busy, prewake"),
             "{e}"
         );
     }

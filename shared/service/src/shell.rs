@@ -86,7 +86,7 @@ impl ShellConfig {
     /// no heartbeat, peers checked every [`PEER_CHECK`].
     pub fn new(node_name: &'static str, args: &ServiceArgs) -> ShellConfig {
         ShellConfig {
-            transport: TransportConfig::new(node_name).with_wait(args.wait.strategy()),
+            transport: TransportConfig::new(node_name).with_wait(args.wait_strategy()),
             heartbeat: None,
             ready_file: args.ready_file.clone(),
             check: PEER_CHECK,

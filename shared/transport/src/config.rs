@@ -39,6 +39,33 @@ pub enum WaitStrategy {
     /// Poll the subscriber queue until a sample arrives or the timeout passes. Lowest latency,
     /// burns a core.
     BusyPoll,
+    /// For periodic samples: block on the listener until `lead` before the next sample is due
+    /// (the last sample's publication time, [`aerobot_msgs::Header::wall_ns`], plus `period`),
+    /// then poll the queue until `poll` after it is due, then block for the rest of the
+    /// timeout. A sample that comes early still wakes the wait at once (the first phase is a
+    /// blocking wait); one that comes on time is picked up by the poll, so its publisher's
+    /// notification finds nobody asleep and the receiver pays no wake-up. Before the first
+    /// sample it is [`WaitStrategy::Block`].
+    PreWake {
+        /// Expected period of the samples.
+        period: Duration,
+        /// How long before the due time polling starts (covers the timer's lateness).
+        lead: Duration,
+        /// How long after the due time polling goes on before blocking.
+        poll: Duration,
+    },
+}
+
+impl WaitStrategy {
+    /// Short name, as in benchmark reports (`block`, `spin`, `busy`, `prewake`).
+    pub fn name(self) -> &'static str {
+        match self {
+            WaitStrategy::Block => "block",
+            WaitStrategy::SpinThenBlock { .. } => "spin",
+            WaitStrategy::BusyPoll => "busy",
+            WaitStrategy::PreWake { .. } => "prewake",
+        }
+    }
 }
 
 /// Longest time a blocking wait sleeps before re-checking for SIGINT/SIGTERM. A signal

@@ -1,4 +1,4 @@
-//! Typed subscriber with blocking, spinning and busy-polling waits.
+//! Typed subscriber with blocking, spinning, busy-polling and pre-waking waits.
 
 use core::fmt;
 use std::time::{Duration, Instant};
@@ -16,6 +16,10 @@ use crate::{ReceiveError, STOP_POLL_PERIOD, WaitError, WaitStrategy};
 /// latched flag).
 const SPIN_SIGNAL_POLL: Duration = Duration::from_millis(1);
 
+/// How long a blocking wait of a polled subscriber ([`crate::Transport::polled_subscriber`])
+/// sleeps between looks at its queue.
+pub const POLLED_SLEEP: Duration = Duration::from_millis(1);
+
 /// Upper bound of samples [`Subscriber::receive_latest`] drains in one call (a subscriber
 /// queue holds at most `subscriber_max_buffer_size` samples per publisher).
 pub const MAX_DRAIN: usize = 1024;
@@ -28,12 +32,15 @@ pub const MAX_DRAIN: usize = 1024;
 pub struct Subscriber<T: WireMessage> {
     pub(crate) topic: &'static str,
     pub(crate) port: IoxSubscriber<ipc::Service, T, ()>,
-    pub(crate) listener: Listener<ipc::Service>,
-    /// The listener's socket, polled by blocking waits.
-    pub(crate) listener_fd: i32,
+    /// The topic's event listener and its socket (polled by blocking waits); `None` for a
+    /// polled subscriber ([`crate::Transport::polled_subscriber`]), which no publisher wakes.
+    pub(crate) listener: Option<(Listener<ipc::Service>, i32)>,
     pub(crate) service: PubSubFactory<ipc::Service, T, ()>,
     pub(crate) received: u64,
     pub(crate) dropped: u64,
+    /// Publication time ([`aerobot_msgs::Header::wall_ns`]) of the newest sample received;
+    /// 0 before the first. [`WaitStrategy::PreWake`] predicts the next one from it.
+    pub(crate) last_publish_ns: u64,
 }
 
 impl<T: WireMessage> fmt::Debug for Subscriber<T> {
@@ -83,6 +90,10 @@ fn poll_readable(fd: i32, timeout: Duration) -> Result<Poll, i32> {
     }
 }
 
+fn duration_ns(d: Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
+}
+
 /// The raw socket of an event listener (stable for the listener's lifetime).
 pub(crate) fn listener_fd(listener: &Listener<ipc::Service>) -> i32 {
     // SAFETY: only the number is read; the descriptor stays owned by the listener, which
@@ -97,7 +108,9 @@ impl<T: WireMessage> Subscriber<T> {
         match self.port.receive() {
             Ok(Some(sample)) => {
                 self.received += 1;
-                Ok(Some(*sample.payload()))
+                let s = *sample.payload();
+                self.last_publish_ns = s.header().wall_ns;
+                Ok(Some(s))
             }
             Ok(None) => Ok(None),
             Err(source) => Err(ReceiveError::Receive { topic, source }),
@@ -160,55 +173,108 @@ impl<T: WireMessage> Subscriber<T> {
             return Ok(Some(s));
         }
         let start = Instant::now();
-        let spin = match strategy {
-            WaitStrategy::Block => Duration::ZERO,
-            WaitStrategy::SpinThenBlock { spin } => spin.min(timeout),
-            WaitStrategy::BusyPoll => timeout,
-        };
-
-        if !spin.is_zero() {
-            let mut last_signal_poll = start;
-            loop {
-                if let Some(s) = recv(self)? {
+        let deadline = start + timeout;
+        match strategy {
+            WaitStrategy::Block => {}
+            WaitStrategy::SpinThenBlock { spin } => {
+                if let Some(s) = self.spin_until(start, start + spin.min(timeout), recv)? {
                     return Ok(Some(s));
                 }
-                let now = Instant::now();
-                let elapsed = now.saturating_duration_since(start);
-                if elapsed >= timeout {
-                    return Ok(None);
+            }
+            WaitStrategy::BusyPoll => return self.spin_until(start, deadline, recv),
+            WaitStrategy::PreWake { period, lead, poll } => {
+                if let Some(s) = self.pre_wake(start, deadline, (period, lead, poll), recv)? {
+                    return Ok(Some(s));
                 }
-                if elapsed >= spin {
-                    break;
-                }
-                if stop_latched() {
-                    return Err(WaitError::Interrupted);
-                }
-                if now.saturating_duration_since(last_signal_poll) >= SPIN_SIGNAL_POLL {
-                    last_signal_poll = now;
-                    if stop_requested() {
-                        return Err(WaitError::Interrupted);
-                    }
-                }
-                core::hint::spin_loop();
             }
         }
+        self.block_until(deadline, recv)
+    }
 
-        let topic = self.topic;
+    /// The first two phases of [`WaitStrategy::PreWake`]: block until `lead` before the next
+    /// sample is due, then poll until `poll` after it. `Ok(None)`: nothing yet (block on).
+    fn pre_wake(
+        &mut self,
+        start: Instant,
+        deadline: Instant,
+        (period, lead, poll): (Duration, Duration, Duration),
+        recv: fn(&mut Self) -> Result<Option<T>, ReceiveError>,
+    ) -> Result<Option<T>, WaitError> {
+        if self.last_publish_ns == 0 {
+            return Ok(None);
+        }
+        // `Instant` is CLOCK_MONOTONIC, the clock of the header stamps: offsets from one
+        // reading of each carry the due time over.
+        let now_ns = crate::monotonic_ns();
+        let due_ns = self.last_publish_ns.saturating_add(duration_ns(period));
+        let at = |t_ns: u64| start + Duration::from_nanos(t_ns.saturating_sub(now_ns));
+        let wake_ns = due_ns.saturating_sub(duration_ns(lead));
+        if wake_ns > now_ns
+            && let Some(s) = self.block_until(at(wake_ns).min(deadline), recv)?
+        {
+            return Ok(Some(s));
+        }
+        let end = at(due_ns.saturating_add(duration_ns(poll))).min(deadline);
+        self.spin_until(Instant::now(), end, recv)
+    }
+
+    /// Polls the queue until `end` (checking for SIGINT/SIGTERM). `Ok(None)`: nothing came.
+    fn spin_until(
+        &mut self,
+        start: Instant,
+        end: Instant,
+        recv: fn(&mut Self) -> Result<Option<T>, ReceiveError>,
+    ) -> Result<Option<T>, WaitError> {
+        let mut last_signal_poll = start;
         loop {
-            let elapsed = start.elapsed();
-            if elapsed >= timeout {
+            if let Some(s) = recv(self)? {
+                return Ok(Some(s));
+            }
+            let now = Instant::now();
+            if now >= end {
                 return Ok(None);
             }
-            let slice = (timeout - elapsed).min(STOP_POLL_PERIOD);
-            match poll_readable(self.listener_fd, slice) {
-                Ok(Poll::Ready) => {
-                    // Consume the notification so the next ppoll blocks again.
-                    self.listener
-                        .try_wait(|_| {})
-                        .map_err(|source| WaitError::Listener { topic, source })?;
+            if stop_latched() {
+                return Err(WaitError::Interrupted);
+            }
+            if now.saturating_duration_since(last_signal_poll) >= SPIN_SIGNAL_POLL {
+                last_signal_poll = now;
+                if stop_requested() {
+                    return Err(WaitError::Interrupted);
                 }
-                Ok(Poll::TimedOut | Poll::Interrupted) => {}
-                Err(errno) => return Err(WaitError::Poll { topic, errno }),
+            }
+            core::hint::spin_loop();
+        }
+    }
+
+    /// Sleeps in `ppoll(2)` on the listener's socket until a sample is queued or `end`. A
+    /// notification left by a sample that a poll picked up ends the first `ppoll` at once; it
+    /// is consumed then and the sleep goes on. `Ok(None)`: `end` passed.
+    fn block_until(
+        &mut self,
+        end: Instant,
+        recv: fn(&mut Self) -> Result<Option<T>, ReceiveError>,
+    ) -> Result<Option<T>, WaitError> {
+        let topic = self.topic;
+        loop {
+            let now = Instant::now();
+            if now >= end {
+                return Ok(None);
+            }
+            let slice = (end - now).min(STOP_POLL_PERIOD);
+            match &self.listener {
+                Some((listener, fd)) => match poll_readable(*fd, slice) {
+                    Ok(Poll::Ready) => {
+                        // Consume the notification(s) so the next ppoll blocks again.
+                        listener
+                            .try_wait(|_| {})
+                            .map_err(|source| WaitError::Listener { topic, source })?;
+                    }
+                    Ok(Poll::TimedOut | Poll::Interrupted) => {}
+                    Err(errno) => return Err(WaitError::Poll { topic, errno }),
+                },
+                // Nobody wakes a polled subscriber: look again every POLLED_SLEEP.
+                None => std::thread::sleep(slice.min(POLLED_SLEEP)),
             }
             if stop_requested() {
                 return Err(WaitError::Interrupted);

@@ -256,6 +256,27 @@ impl Transport {
         topic: &'static str,
         qos: &PubSubQos,
     ) -> Result<Subscriber<T>, SubscriberError> {
+        self.subscriber_impl(topic, qos, true)
+    }
+
+    /// A subscriber without a listener: publishers do not notify it (no system call, no
+    /// wake-up on their side), and its waits look at the queue every
+    /// [`crate::subscriber::POLLED_SLEEP`]. For a consumer that drains its queues
+    /// periodically and must not add to the loop's cost, like the recorder.
+    pub fn polled_subscriber<T: WireMessage>(
+        &self,
+        topic: &'static str,
+        qos: &PubSubQos,
+    ) -> Result<Subscriber<T>, SubscriberError> {
+        self.subscriber_impl(topic, qos, false)
+    }
+
+    fn subscriber_impl<T: WireMessage>(
+        &self,
+        topic: &'static str,
+        qos: &PubSubQos,
+        listen: bool,
+    ) -> Result<Subscriber<T>, SubscriberError> {
         let t = open_topic::<T>(&self.node, &self.layout, topic, qos).map_err(|f| match f {
             TopicFailure::Qos(field, value, expected) => SubscriberError::InvalidQos {
                 topic,
@@ -267,26 +288,31 @@ impl Transport {
             TopicFailure::PubSub(source) => SubscriberError::Service { topic, source },
             TopicFailure::Event(source) => SubscriberError::EventService { topic, source },
         })?;
-        let listener = t
-            .event
-            .listener_builder()
-            .create()
-            .map_err(|source| SubscriberError::Listener { topic, source })?;
+        let listener = if listen {
+            let l = t
+                .event
+                .listener_builder()
+                .create()
+                .map_err(|source| SubscriberError::Listener { topic, source })?;
+            let fd = crate::subscriber::listener_fd(&l);
+            Some((l, fd))
+        } else {
+            None
+        };
         let port = t
             .pubsub
             .subscriber_builder()
             .buffer_size(qos.subscriber_max_buffer_size)
             .create()
             .map_err(|source| SubscriberError::Port { topic, source })?;
-        let listener_fd = crate::subscriber::listener_fd(&listener);
         Ok(Subscriber {
             topic,
             port,
-            listener_fd,
             listener,
             service: t.pubsub,
             received: 0,
             dropped: 0,
+            last_publish_ns: 0,
         })
     }
 

@@ -100,6 +100,9 @@ fn hot_path_heap_use_in_steady_state() {
             .subscriber::<ActuatorCommand>(topics::COMMAND, &qos)
             .unwrap();
 
+        let mut polled = t
+            .polled_subscriber::<SensorSample>(topics::SENSOR, &qos)
+            .unwrap();
         let mut publish_heap = Heap::default();
         let mut receive_heap = Heap::default();
         let mut sample = SensorSample::default();
@@ -132,6 +135,11 @@ fn hot_path_heap_use_in_steady_state() {
                         spin: Duration::from_micros(50),
                     },
                     WaitStrategy::BusyPoll,
+                    WaitStrategy::PreWake {
+                        period: Duration::from_micros(100),
+                        lead: Duration::from_micros(30),
+                        poll: Duration::from_micros(20),
+                    },
                 ] {
                     assert_eq!(
                         cmd_sub
@@ -143,6 +151,14 @@ fn hot_path_heap_use_in_steady_state() {
                 t.wait(Duration::from_micros(100)).unwrap();
                 let _ = stop_requested();
                 let _ = monotonic_ns();
+                assert!(polled.try_receive().unwrap().is_some());
+                let _ = polled.receive_latest().unwrap();
+                assert_eq!(
+                    polled
+                        .wait_for(Duration::from_micros(50), WaitStrategy::Block)
+                        .unwrap(),
+                    None
+                );
                 let _ = sensor_sub.publisher_count();
                 let _ = sensor_pub.subscriber_count();
             });

@@ -37,11 +37,7 @@ const QOS: PubSubQos = PubSubQos {
 };
 
 fn strategy_name(s: WaitStrategy) -> &'static str {
-    match s {
-        WaitStrategy::Block => "block",
-        WaitStrategy::SpinThenBlock { .. } => "spin",
-        WaitStrategy::BusyPoll => "busy",
-    }
+    s.name()
 }
 
 fn strategy_from_name(s: &str) -> WaitStrategy {
@@ -51,6 +47,13 @@ fn strategy_from_name(s: &str) -> WaitStrategy {
             spin: Duration::from_micros(200),
         },
         "busy" => WaitStrategy::BusyPoll,
+        // Pings come back to back, far earlier than the 1 ms period predicts: every answer
+        // ends the first (blocking) phase.
+        "prewake" => WaitStrategy::PreWake {
+            period: Duration::from_millis(1),
+            lead: Duration::from_micros(20),
+            poll: Duration::from_micros(100),
+        },
         other => panic!("unknown strategy {other}"),
     }
 }
@@ -245,6 +248,7 @@ fn ping_pong_1000_samples_between_processes_with_every_strategy() {
         WaitStrategy::Block,
         strategy_from_name("spin"),
         WaitStrategy::BusyPoll,
+        strategy_from_name("prewake"),
     ] {
         let env = TestEnv::new("pp");
         {

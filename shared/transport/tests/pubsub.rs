@@ -536,3 +536,114 @@ fn transport_wait_sleeps_the_cycle() {
     }
     env.finish();
 }
+
+/// A pre-waking wait picks up a periodic sample by polling, and a sample that comes earlier
+/// than predicted still ends the wait at once (its first phase blocks on the listener).
+#[test]
+fn a_prewake_wait_gets_periodic_and_early_samples() {
+    let env = TestEnv::new("pw");
+    {
+        let t = Transport::open(&env.config("prewake")).unwrap();
+        let mut s = t.subscriber::<SensorSample>(topics::SENSOR, &QOS).unwrap();
+        let publisher_config = env.config("prewake_pub");
+        let strategy = WaitStrategy::PreWake {
+            period: Duration::from_millis(20),
+            lead: Duration::from_millis(5),
+            poll: Duration::from_millis(5),
+        };
+        // Before any sample it blocks like Block: times out.
+        assert_eq!(
+            s.wait_for(Duration::from_millis(2), strategy).unwrap(),
+            None
+        );
+        std::thread::scope(|scope| {
+            let publisher = scope.spawn(move || {
+                // Publishers are not Send: this thread has a node of its own.
+                let t = Transport::open(&publisher_config).unwrap();
+                let mut p = t.publisher::<SensorSample>(topics::SENSOR, &QOS).unwrap();
+                for (k, delay_ms) in [(1u64, 0u64), (2, 20), (3, 3)] {
+                    std::thread::sleep(Duration::from_millis(delay_ms));
+                    let mut m = SensorSample::default();
+                    m.header.seq = k;
+                    p.publish(&m).unwrap();
+                }
+            });
+            let got = s
+                .wait_for(Duration::from_secs(2), strategy)
+                .unwrap()
+                .unwrap();
+            assert_eq!(got.header.seq, 1);
+            // On time (20 ms later): found by the poll phase or the listener, either way it
+            // arrives within a few ms of its publication.
+            let got = s
+                .wait_for(Duration::from_secs(2), strategy)
+                .unwrap()
+                .unwrap();
+            assert_eq!(got.header.seq, 2);
+            let late = monotonic_ns().saturating_sub(got.header.wall_ns);
+            assert!(late < 5_000_000, "on-time sample picked up {late} ns late");
+            // Early (3 ms after, while the wait expects it 20 ms after): wakes at once.
+            let start = Instant::now();
+            let got = s
+                .wait_for(Duration::from_secs(2), strategy)
+                .unwrap()
+                .unwrap();
+            assert_eq!(got.header.seq, 3);
+            let late = monotonic_ns().saturating_sub(got.header.wall_ns);
+            assert!(late < 5_000_000, "early sample picked up {late} ns late");
+            assert!(start.elapsed() < Duration::from_millis(15));
+            publisher.join().unwrap();
+        });
+        // Nothing more: the wait ends at its timeout.
+        let start = Instant::now();
+        assert_eq!(
+            s.wait_for(Duration::from_millis(30), strategy).unwrap(),
+            None
+        );
+        assert!(start.elapsed() >= Duration::from_millis(30));
+    }
+    env.finish();
+}
+
+/// A polled subscriber gets every sample without a listener; its waits poll.
+#[test]
+fn a_polled_subscriber_gets_every_sample_and_waits_by_polling() {
+    let env = TestEnv::new("po");
+    {
+        let t = Transport::open(&env.config("polled")).unwrap();
+        let mut p = t.publisher::<SensorSample>(topics::SENSOR, &QOS).unwrap();
+        let mut s = t
+            .polled_subscriber::<SensorSample>(topics::SENSOR, &QOS)
+            .unwrap();
+        let publisher_config = env.config("polled_pub");
+        assert_eq!(p.subscriber_count(), 1);
+        for k in 1..=3 {
+            let mut m = SensorSample::default();
+            m.header.seq = k;
+            p.publish(&m).unwrap();
+        }
+        for k in 1..=3 {
+            assert_eq!(s.try_receive().unwrap().unwrap().header.seq, k);
+        }
+        let start = Instant::now();
+        assert_eq!(
+            s.wait_for(Duration::from_millis(5), WaitStrategy::Block)
+                .unwrap(),
+            None
+        );
+        assert!(start.elapsed() >= Duration::from_millis(5));
+        std::thread::scope(|scope| {
+            scope.spawn(move || {
+                let t = Transport::open(&publisher_config).unwrap();
+                let mut p = t.publisher::<SensorSample>(topics::SENSOR, &QOS).unwrap();
+                std::thread::sleep(Duration::from_millis(3));
+                p.publish(&SensorSample::default()).unwrap();
+            });
+            let got = s
+                .wait_for(Duration::from_secs(1), WaitStrategy::Block)
+                .unwrap();
+            assert!(got.is_some());
+        });
+    }
+    env.finish();
+}
