@@ -362,15 +362,14 @@ impl RunProfile {
         }
     }
 
-    /// µs per cycle per stage of each profiled process, and why there is none.
-    fn finish(
-        self,
-        cpu: &BTreeMap<String, ProcessCpu>,
-    ) -> (BTreeMap<String, BTreeMap<String, f64>>, Option<String>) {
+    /// µs per cycle per stage of each profiled process, its system calls per cycle, and why
+    /// there is no profile.
+    fn finish(self, cpu: &BTreeMap<String, ProcessCpu>) -> RunProfileResult {
         match self.started {
-            None => (BTreeMap::new(), None),
-            Some(Err(why)) => (BTreeMap::new(), Some(why)),
-            Some(Ok(p)) => {
+            None => (BTreeMap::new(), BTreeMap::new(), None),
+            Some(Err(why)) => (BTreeMap::new(), BTreeMap::new(), Some(why)),
+            Some(Ok(mut p)) => {
+                let syscalls = p.syscalls();
                 let mut out = BTreeMap::new();
                 for (name, shares) in p.finish() {
                     let per_cycle = cpu.get(&name).map_or(0.0, |c| c.us_per_cycle);
@@ -382,11 +381,18 @@ impl RunProfile {
                             .collect(),
                     );
                 }
-                (out, None)
+                (out, syscalls, None)
             }
         }
     }
 }
+
+/// Stages, system calls and the reason for no profile (see [`RunProfile::finish`]).
+type RunProfileResult = (
+    BTreeMap<String, BTreeMap<String, f64>>,
+    BTreeMap<String, crate::profile::SyscallCounts>,
+    Option<String>,
+);
 
 /// Why a full-loop run failed.
 #[derive(Debug, thiserror::Error)]
@@ -489,6 +495,9 @@ pub struct LoopResult {
     /// Where each loop process's CPU goes: stage → µs per cycle ([`crate::profile`]).
     #[serde(default)]
     pub stages: BTreeMap<String, BTreeMap<String, f64>>,
+    /// System calls and context switches per cycle of each profiled loop process.
+    #[serde(default)]
+    pub syscalls: BTreeMap<String, crate::profile::SyscallCounts>,
     /// Why there is no breakdown although one was asked for.
     #[serde(default)]
     pub profile_note: Option<String>,
@@ -819,11 +828,12 @@ fn run_floor_config(
         COMMAND_TIMEOUT_NS,
     );
     let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(&rec.sensor);
-    let (stages, profile_note) = profile.finish(&cpu);
+    let (stages, syscalls, profile_note) = profile.finish(&cpu);
     let misses = samples.attribute_misses(&rec.sensor);
     Ok(LoopResult {
         misses,
         stages,
+        syscalls,
         profile_note,
         config: config.clone(),
         rt_via: "aerobot-bench floor-node arguments".into(),
@@ -983,11 +993,12 @@ pub fn run_loop_config(
         COMMAND_TIMEOUT_NS,
     );
     let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(&rec.sensor);
-    let (stages, profile_note) = profile.finish(&cpu);
+    let (stages, syscalls, profile_note) = profile.finish(&cpu);
     let misses = samples.attribute_misses(&rec.sensor);
     Ok(LoopResult {
         misses,
         stages,
+        syscalls,
         profile_note,
         config: config.clone(),
         rt_via,

@@ -130,10 +130,47 @@ pub fn shares(report: &str) -> BTreeMap<Stage, f64> {
     out
 }
 
-/// `perf record` of several processes at once.
+/// System calls and context switches of one process, per 1 ms cycle (`perf stat`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct SyscallCounts {
+    /// Every system call (`raw_syscalls:sys_enter`).
+    pub syscalls: f64,
+    /// `futex` calls (a contended lock or a condition variable).
+    pub futex: f64,
+    /// Context switches.
+    pub context_switches: f64,
+}
+
+/// The counts of a `perf stat -x,` output (its stderr) over `cycles` cycles.
+pub fn parse_stat(text: &str, cycles: f64) -> Option<SyscallCounts> {
+    let mut c = SyscallCounts::default();
+    let mut seen = 0;
+    for line in text.lines() {
+        let mut f = line.split(',');
+        let (Some(count), Some(_unit), Some(event)) = (f.next(), f.next(), f.next()) else {
+            continue;
+        };
+        let Ok(n) = count.trim().parse::<f64>() else {
+            continue;
+        };
+        let slot = match event.trim() {
+            "raw_syscalls:sys_enter" => &mut c.syscalls,
+            "syscalls:sys_enter_futex" => &mut c.futex,
+            "context-switches" | "cs" => &mut c.context_switches,
+            _ => continue,
+        };
+        *slot = n / cycles;
+        seen += 1;
+    }
+    (seen > 0 && cycles > 0.0).then_some(c)
+}
+
+/// `perf record` and `perf stat` of several processes at once.
 #[derive(Debug)]
 pub struct Profiler {
     runs: Vec<(String, Child, PathBuf)>,
+    stats: Vec<(String, Child)>,
+    seconds: f64,
 }
 
 impl Profiler {
@@ -161,12 +198,53 @@ impl Profiler {
                 .map_err(|e| format!("perf record: {e} (install linux-perf for the breakdown)"))?;
             runs.push((name.clone(), child, data));
         }
-        Ok(Profiler { runs })
+        let mut stats = Vec::new();
+        for (name, pid) in processes {
+            let child = Command::new("perf")
+                .args([
+                    "stat",
+                    "-x,",
+                    "-e",
+                    "raw_syscalls:sys_enter,syscalls:sys_enter_futex,context-switches",
+                    "-p",
+                ])
+                .arg(pid.to_string())
+                .args(["--", "sleep", &format!("{seconds:.1}")])
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .map_err(|e| format!("perf stat: {e}"))?;
+            stats.push((name.clone(), child));
+        }
+        Ok(Profiler {
+            runs,
+            stats,
+            seconds,
+        })
+    }
+
+    /// Waits for every `perf stat` and returns each process's counts per cycle (a process
+    /// whose count failed, e.g. without tracepoint access, is left out).
+    pub fn syscalls(&mut self) -> BTreeMap<String, SyscallCounts> {
+        let cycles = self.seconds * 1e3;
+        let mut out = BTreeMap::new();
+        for (name, child) in std::mem::take(&mut self.stats) {
+            let Ok(o) = child.wait_with_output() else {
+                continue;
+            };
+            if let Some(c) = parse_stat(&String::from_utf8_lossy(&o.stderr), cycles) {
+                out.insert(name, c);
+            }
+        }
+        out
     }
 
     /// Waits for every `perf record` and returns each process's stage shares (a process whose
     /// profile failed is left out).
-    pub fn finish(self) -> BTreeMap<String, BTreeMap<Stage, f64>> {
+    pub fn finish(mut self) -> BTreeMap<String, BTreeMap<Stage, f64>> {
+        // Reap the counters too (their results are read by `syscalls` before this).
+        let _ = self.syscalls();
         let mut out = BTreeMap::new();
         for (name, mut child, data) in self.runs {
             if !child.wait().is_ok_and(|s| s.success()) {
@@ -242,6 +320,16 @@ mod tests {
             ),
             Stage::Logging
         );
+    }
+
+    #[test]
+    fn perf_stat_counts_are_read_per_cycle() {
+        let text = "3000,,raw_syscalls:sys_enter,1000000,100.00,,\n\
+                    0,,syscalls:sys_enter_futex,1000000,100.00,,\n\
+                    2000,,context-switches,1000000,100.00,,\n";
+        let c = parse_stat(text, 1000.0).unwrap();
+        assert_eq!((c.syscalls, c.futex, c.context_switches), (3.0, 0.0, 2.0));
+        assert!(parse_stat("<not supported>,,raw_syscalls:sys_enter", 10.0).is_none());
     }
 
     #[test]

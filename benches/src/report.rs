@@ -384,8 +384,10 @@ fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
 
 /// Where the CPU goes: µs per cycle per stage of each profiled run's loop processes.
 fn stage_table(md: &mut String, profiles: &[LoopResult]) {
-    let mut head = String::from("| run | process | CPU µs/cycle |");
-    let mut rule = String::from("|---|---|--:|");
+    let mut head = String::from(
+        "| run | process | CPU µs/cycle | syscalls / futex / context switches per cycle |",
+    );
+    let mut rule = String::from("|---|---|--:|--:|");
     for st in crate::profile::Stage::ALL {
         head.push_str(&format!(" {} |", st.name()));
         rule.push_str("--:|");
@@ -401,7 +403,13 @@ fn stage_table(md: &mut String, profiles: &[LoopResult]) {
             continue;
         }
         for (p, stages) in &l.stages {
-            let mut row = format!("| {} | {p} | {:.1} |", l.config.name, cpu_of(l, p));
+            let sc = l.syscalls.get(p).map_or("–".into(), |c| {
+                format!(
+                    "{:.2} / {:.2} / {:.2}",
+                    c.syscalls, c.futex, c.context_switches
+                )
+            });
+            let mut row = format!("| {} | {p} | {:.1} | {sc} |", l.config.name, cpu_of(l, p));
             for st in crate::profile::Stage::ALL {
                 row.push_str(&format!(
                     " {} |",

@@ -17,7 +17,14 @@ fn three_seconds_of_the_floor_chain_are_measured_like_the_stack() {
     let out = std::env::temp_dir().join(format!("aerobot-floor-quick-{}", std::process::id()));
     let o = Command::new(EXE)
         .current_dir(root())
-        .args(["loop", "--configs", "floor-block", "--duration", "3", "--out"])
+        .args([
+            "loop",
+            "--configs",
+            "floor-block",
+            "--duration",
+            "3",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -31,7 +38,10 @@ fn three_seconds_of_the_floor_chain_are_measured_like_the_stack() {
     // Three seconds at 1 kHz, each tick answered (a loaded machine may miss a few).
     let ticks = stats["ticks"].as_u64().unwrap();
     assert!((2900..=3001).contains(&ticks), "{ticks} ticks");
-    assert!(stats["applied_in_time_fraction"].as_f64().unwrap() > 0.5, "{stats}");
+    assert!(
+        stats["applied_in_time_fraction"].as_f64().unwrap() > 0.5,
+        "{stats}"
+    );
     assert!(stats["sensor_to_command"]["p50_ns"].as_u64().unwrap() > 0);
     for p in ["physics", "estimator", "controller"] {
         let us = floor["cpu"][p]["us_per_cycle"].as_f64().unwrap();
@@ -55,7 +65,13 @@ fn a_lockstep_run_is_timed_two_ways() {
     let out = std::env::temp_dir().join(format!("aerobot-lockstep-quick-{}", std::process::id()));
     let o = Command::new(EXE)
         .current_dir(root())
-        .args(["lockstep", "--quick", "--scenarios", "launch/scenarios/hold.toml", "--out"])
+        .args([
+            "lockstep",
+            "--quick",
+            "--scenarios",
+            "launch/scenarios/hold.toml",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -78,7 +94,13 @@ fn a_lockstep_run_is_timed_two_ways() {
 fn an_unknown_lockstep_scenario_exits_2() {
     let o = Command::new(EXE)
         .current_dir(root())
-        .args(["lockstep", "--scenarios", "no/such.toml", "--out", "/tmp/aerobot-x"])
+        .args([
+            "lockstep",
+            "--scenarios",
+            "no/such.toml",
+            "--out",
+            "/tmp/aerobot-x",
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));

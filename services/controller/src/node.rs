@@ -169,7 +169,15 @@ impl ControllerNode {
         let (m, target, qn) = match self.replan.take() {
             Some((m, qn)) => (m, u32::from(aerobot_msgs::MotionTarget::Pose), qn),
             None => {
-                let idx = self.queue.iter().position(|m| m.at_sim_ns <= t)?;
+                // The earliest due motion (then the lowest id): the order in which the
+                // commands arrived does not matter.
+                let idx = self
+                    .queue
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, m)| m.at_sim_ns <= t)
+                    .min_by_key(|(_, m)| (m.at_sim_ns, m.id))
+                    .map(|(i, _)| i)?;
                 let m = self.queue.remove(idx);
                 (m, m.target, [0.0; 9])
             }

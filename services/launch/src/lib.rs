@@ -287,5 +287,5 @@ fn run_stack(
         "physics",
         "duration reached",
     );
-    finish(&run, &mut set, node, supervised, events.start())
+    finish(&run, &mut set, node, supervised, &mut events)
 }

@@ -271,14 +271,32 @@ pub(crate) fn start_stack(
     for process in rest {
         wait_ready(set, process, &run.paths.ready_file(process), READY_TIMEOUT)?;
     }
+    events.log(None, "ready", "launch", "every process is ready");
+    // The scheduled pushes one after the other (the physics sums overlapping pushes in the
+    // order they came), then the motions all at once: each injector lingers a fraction of a
+    // second until its subscriber has taken the sample, and the controller starts its queued
+    // motions by time, whatever order they came in.
+    let mut injected = 0;
     for (i, p) in run.scenario.push.iter().enumerate() {
         if !p.live {
             inject(run, "aerobot-disturb", &push_args(p, i + 1, &run.urdf))?;
+            injected += 1;
         }
     }
-    for (i, m) in run.scenario.motion.iter().enumerate() {
-        inject(run, "aerobot-ctl", &motion_args(m, i + 1))?;
-    }
+    let motions: Vec<(&str, Vec<String>)> = run
+        .scenario
+        .motion
+        .iter()
+        .enumerate()
+        .map(|(i, m)| ("aerobot-ctl", motion_args(m, i + 1)))
+        .collect();
+    inject_all(run, &motions)?;
+    events.log(
+        None,
+        "injected",
+        "launch",
+        &format!("{injected} scheduled pushes, {} motions", motions.len()),
+    );
     // Everything is listening and scheduled: let the physics start stepping.
     let go_file = run.paths.go_file();
     std::fs::write(&go_file, b"go\n").map_err(io(&go_file))?;
@@ -290,25 +308,52 @@ pub(crate) fn start_stack(
 /// Runs `tool` (a binary of the run's binary folder) with `args` to completion; fails naming
 /// it, with its stderr, if it exits non-zero.
 pub(crate) fn inject(run: &Run<'_>, tool: &str, args: &[String]) -> Result<(), LaunchError> {
-    let binary = run.opts.bin_dir.join(tool);
-    let out = Command::new(&binary)
-        .args(args)
-        .env(ENV_PREFIX, run.prefix)
-        .stdin(Stdio::null())
-        .output()
-        .map_err(|source| LaunchError::Spawn {
-            process: tool.to_string(),
-            binary: binary.clone(),
-            source,
-        })?;
-    if !out.status.success() {
-        return Err(LaunchError::Inject {
-            tool: tool.to_string(),
-            status: out.status.to_string(),
-            stderr: String::from_utf8_lossy(&out.stderr).trim().to_string(),
-        });
+    inject_all(run, &[(tool, args.to_vec())])
+}
+
+/// Runs every `(tool, args)` at once and waits for all; fails naming the first (in the given
+/// order) that could not start or exited non-zero, with its stderr.
+pub(crate) fn inject_all(run: &Run<'_>, tools: &[(&str, Vec<String>)]) -> Result<(), LaunchError> {
+    let mut children = Vec::with_capacity(tools.len());
+    for (tool, args) in tools {
+        let binary = run.opts.bin_dir.join(tool);
+        let child = Command::new(&binary)
+            .args(args)
+            .env(ENV_PREFIX, run.prefix)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|source| LaunchError::Spawn {
+                process: tool.to_string(),
+                binary: binary.clone(),
+                source,
+            });
+        children.push((tool, child));
     }
-    Ok(())
+    let mut first_error = None;
+    for (tool, child) in children {
+        let result = child.and_then(|c| {
+            c.wait_with_output().map_err(|source| LaunchError::Spawn {
+                process: tool.to_string(),
+                binary: run.opts.bin_dir.join(tool),
+                source,
+            })
+        });
+        let err = match result {
+            Ok(out) if out.status.success() => None,
+            Ok(out) => Some(LaunchError::Inject {
+                tool: tool.to_string(),
+                status: out.status.to_string(),
+                stderr: String::from_utf8_lossy(&out.stderr).trim().to_string(),
+            }),
+            Err(e) => Some(e),
+        };
+        if first_error.is_none() {
+            first_error = err;
+        }
+    }
+    first_error.map_or(Ok(()), Err)
 }
 
 /// A live push's injector: started at its time, killed or reaped later.

@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use aerobot_transport::{Transport, TransportConfig};
 
+use crate::events::Events;
 use crate::process::{Process, export_args};
 use crate::start::{Injector, LauncherNode, ProcessSet, inject};
 use crate::supervise::Supervised;
@@ -43,10 +44,11 @@ pub(crate) fn finish(
     set: &mut ProcessSet,
     node: LauncherNode,
     supervised: Supervised,
-    start: std::time::Instant,
+    events: &mut Events,
 ) -> Result<RunReport, LaunchError> {
     shutdown_in_order(set, node, supervised.injectors);
-    let wall_s = start.elapsed().as_secs_f64();
+    events.log(None, "stopped", "launch", "every process has exited");
+    let wall_s = events.start().elapsed().as_secs_f64();
     let paths = &run.paths;
     let recorder_summary = std::fs::read_to_string(paths.recorder_summary()).ok();
     let physics_summary = std::fs::read_to_string(&paths.physics_summary).ok();
@@ -56,6 +58,7 @@ pub(crate) fn finish(
             Process::Record.binary().as_str(),
             &export_args(&paths.recording, &paths.csv()),
         )?;
+        events.log(None, "exported", "launch", "recording exported to CSV");
     }
     Ok(RunReport {
         dir: paths.dir.clone(),
