@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Latency benchmarks (issue 7): builds the stack in release and runs aerobot-bench — the transport
-# micro-benchmark (iceoryx2 wait strategies vs a Unix-socket baseline vs crossbeam) and the full
-# 1 kHz loop in several real-time configurations — then writes the report (report.md, bench.json,
-# latency.svg) under the output folder.
+# Latency benchmarks: builds the stack in release and runs aerobot-bench — the transport
+# micro-benchmark (iceoryx2 wait strategies vs a Unix-socket baseline vs crossbeam), the full
+# 1 kHz loop in several real-time configurations against its floor (the same chain, pure
+# compute only), a perf breakdown of where each loop process's CPU goes, and the lockstep
+# throughput — then writes the report (report.md, bench.json, latency.svg) under the output folder.
 #
-#   launch/bench.sh                  everything: transport, 8 loop configurations x 60 s, 600 s soak
+#   launch/bench.sh                  everything: transport, 12 loop configurations x 60 s, perf
+#                                    profiles, lockstep throughput, a 600 s soak of `default`
 #   launch/bench.sh --quick          a short variant that checks the machinery (< 1 min after the build)
 #   launch/bench.sh --duration S     seconds per loop configuration (default 60)
 #   launch/bench.sh --soak S         soak length of the best-guess configuration (default 600; 0: none)
@@ -51,6 +53,8 @@ args=(all --out "$out" --bin-dir "$bin")
 if [ "$quick" = 1 ]; then
   args+=(--quick)
   soak=0
+else
+  args+=(--profile 5)
 fi
 if [ -n "$duration" ]; then args+=(--duration "$duration"); fi
 args+=(--soak "$soak")

@@ -1,4 +1,4 @@
-//! Latency benchmarks of the Aerobot stack (issue 7), run by `launch/bench.sh` through the
+//! Latency benchmarks of the Aerobot stack, run by `launch/bench.sh` through the
 //! `aerobot-bench` binary:
 //!
 //! * [`transport`] — round trips of the real wire samples between two processes over iceoryx2
@@ -8,6 +8,11 @@
 //! * [`full_loop`] — the real process set under `aerobot-launch --realtime` with repeated
 //!   improved-TSID stand/sit motions, in several real-time configurations; [`analysis`] turns
 //!   the recording's time stamps into per-hop latencies, misses and tick lateness.
+//! * [`floor`] — the same three-process chain with only each process's pure compute: the
+//!   floor every configuration is compared with, in the same run.
+//! * [`profile`] — `perf record`/`perf stat` of the loop processes: CPU per cycle by stage,
+//!   system calls per cycle.
+//! * [`lockstep`] — simulated seconds per wall second of deterministic runs.
 //! * [`report`] — `bench.json`, `report.md` and `latency.svg`.
 //!
 //! Percentiles come from [`hdrhistogram`] histograms in ns ([`stats`]).

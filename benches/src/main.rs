@@ -1,11 +1,13 @@
 //! `aerobot-bench`: the latency benchmarks (see the crate docs and `launch/bench.sh`).
 //!
-//! - `aerobot-bench all [--quick] [--out DIR] [--duration S] [--soak S] ...` — transport and
-//!   full loop, one report.
+//! - `aerobot-bench all [--quick] [--out DIR] [--duration S] [--soak S] [--profile S] ...` —
+//!   transport, full loop and lockstep throughput, one report.
 //! - `aerobot-bench transport [--quick] [--out DIR] ...` — the transport micro-benchmark only.
 //! - `aerobot-bench loop [--quick] [--out DIR] [--duration S] [--configs a,b] ...` — the full
-//!   loop only.
-//! - `aerobot-bench echo ...` — the echo peer the transport benchmark starts (internal).
+//!   loop only (with its floor, `--profile S` for the perf breakdown).
+//! - `aerobot-bench lockstep [--scenarios a.toml,b.toml] [--repeat N]` — lockstep throughput.
+//! - `aerobot-bench echo ...`, `aerobot-bench floor-node ...` — the transport benchmark's echo
+//!   peer and the floor chain's processes (internal).
 //!
 //! Exit status: 0 done, 1 a benchmark failed, 2 invalid arguments.
 
@@ -201,11 +203,11 @@ struct LoopOpts {
     /// Wall seconds of each full-loop configuration (default 60; --quick 3).
     #[arg(long)]
     duration: Option<f64>,
-    /// Configurations to run (default all; --quick: default, split-fifo).
+    /// Configurations to run (default all; --quick: floor, default, none).
     #[arg(long, value_delimiter = ',')]
     configs: Vec<String>,
     /// After the configurations, run this one for --soak seconds (the zero-miss goal).
-    #[arg(long, default_value = "split-fifo")]
+    #[arg(long, default_value = "default")]
     soak_config: String,
     /// Length of the soak run, s (0: none; default none).
     #[arg(long, default_value_t = 0.0)]
@@ -326,7 +328,7 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
     let names: Vec<String> = if !l.configs.is_empty() {
         l.configs.clone()
     } else if common.quick {
-        vec!["default".into(), "split-fifo".into()]
+        vec!["floor".into(), "default".into(), "none".into()]
     } else {
         all.iter().map(|c| c.name.clone()).collect()
     };
