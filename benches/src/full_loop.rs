@@ -167,6 +167,39 @@ fn config(
     }
 }
 
+/// The whole loop on one CPU, SCHED_FIFO + mlock, physics on top (82) and blocking, the
+/// estimator (81) and the controller (80) pre-waking: a poller never holds the CPU that the
+/// sample it waits for needs (the physics preempts both, the estimator the controller), and
+/// no wake-up crosses CPUs. Recorder and planner on the other CPU.
+fn split_prewake(name: &str, description: &str, floor: bool) -> LoopConfig {
+    let loop_rt = |fifo, wait| RtSpec {
+        cpu: Some(LOOP_CPU),
+        fifo: Some(fifo),
+        mlock: true,
+        wait: Some(wait),
+    };
+    let mut rt = BTreeMap::new();
+    rt.insert("physics".to_string(), loop_rt(LOOP_FIFO + 2, Wait::Block));
+    rt.insert("estimator".to_string(), loop_rt(LOOP_FIFO + 1, Wait::Prewake));
+    rt.insert("controller".to_string(), loop_rt(LOOP_FIFO, Wait::Prewake));
+    if !floor {
+        let other = RtSpec {
+            cpu: Some(OTHER_CPU),
+            ..RtSpec::default()
+        };
+        rt.insert("planner".to_string(), other);
+        rt.insert("record".to_string(), other);
+    }
+    LoopConfig {
+        name: name.into(),
+        description: description.into(),
+        rt,
+        hog_cpu: None,
+        no_rt: false,
+        floor,
+    }
+}
+
 /// The launcher's default placement (`aerobot_launch::rt::DEFAULT`) written out: physics on
 /// the other CPU, estimator (above the controller) and controller on the loop CPU, all three
 /// SCHED_FIFO + mlock with `wait`; recorder and planner on the other CPU.
@@ -294,6 +327,16 @@ pub fn standard_configs() -> Vec<LoopConfig> {
             &split,
             true,
             Some(o),
+        ),
+        split_prewake(
+            "split-fifo-prewake",
+            "the loop on CPU 1, SCHED_FIFO + mlock: physics (82) blocking, estimator (81) and controller (80) `--wait prewake`; recorder + planner on CPU 0",
+            false,
+        ),
+        split_prewake(
+            "floor-split-prewake",
+            "the floor placed and waiting as `split-fifo-prewake`",
+            true,
         ),
         cross_placement(
             "cross-fifo-prewake",
