@@ -19,6 +19,7 @@
 
 use aerobot_control::balance::BalanceSettings;
 use aerobot_control::supervisor::{SupervisorError, SupervisorSettings};
+use aerobot_control::tsid::formulation::TsidSettings;
 use aerobot_msgs::{
     ActuatorCommand, ControllerStatus, MotionCommand, Plan, PlanRequest, ProcessId, StateEstimate,
     controller_flags, topics,
@@ -92,6 +93,44 @@ pub struct Args {
     /// afterwards; `off` runs the paper's controllers as they are.
     #[arg(long, value_enum, default_value_t = Balance::On)]
     pub balance: Balance,
+    /// The formulation the `tsid` method runs: `paper` (the paper's COM tasks plus joint
+    /// damping and the wheel task, [`TsidSettings::paper`]) or `strict` (the paper's eqs. 15–17
+    /// exactly, [`TsidSettings::strict`]).
+    #[arg(long, value_enum, default_value_t = TsidFormulation::Paper)]
+    pub tsid_formulation: TsidFormulation,
+    /// Rate of the TO follower's feed-forward (Hz; the paper: 500, held between updates);
+    /// without it the feed-forward is recomputed every tick.
+    #[arg(long)]
+    pub to_feedforward_hz: Option<f64>,
+}
+
+/// `--tsid-formulation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TsidFormulation {
+    /// [`TsidSettings::paper`].
+    Paper,
+    /// [`TsidSettings::strict`].
+    Strict,
+}
+
+impl Args {
+    /// The supervisor settings of `--balance`, `--tsid-formulation` and
+    /// `--to-feedforward-hz` (validated by the supervisor).
+    pub fn settings(&self) -> Result<SupervisorSettings, ControllerError> {
+        let period = match self.to_feedforward_hz {
+            None => 0.0,
+            Some(hz) if hz.is_finite() && hz > 0.0 => 1.0 / hz,
+            Some(hz) => return Err(ControllerError::FeedForwardRate(hz)),
+        };
+        Ok(SupervisorSettings {
+            tsid_paper: match self.tsid_formulation {
+                TsidFormulation::Paper => TsidSettings::paper(),
+                TsidFormulation::Strict => TsidSettings::strict(),
+            },
+            to_feedforward_period: period,
+            ..self.balance.settings()
+        })
+    }
 }
 
 /// `--balance`.
@@ -128,6 +167,9 @@ pub enum ControllerError {
     /// `--plan-timeout-s` not a positive finite number.
     #[error("--plan-timeout-s {0}: expected a finite time > 0 s")]
     PlanTimeout(f64),
+    /// `--to-feedforward-hz` not a positive finite number.
+    #[error("--to-feedforward-hz {0}: expected a finite rate > 0 Hz")]
+    FeedForwardRate(f64),
     /// `--resync-gap-ms` not a positive finite number.
     #[error("--resync-gap-ms {0}: expected a finite time > 0 ms")]
     ResyncGap(f64),
@@ -177,7 +219,7 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
         return Err(ControllerError::ResyncGap(args.resync_gap_ms));
     }
     let (model, contacts) = load_aerobot(&args.service.urdf)?;
-    let mut node = ControllerNode::new(model, contacts, args.balance.settings());
+    let mut node = ControllerNode::new(model, contacts, args.settings()?);
     tracing::info!("push response {:?}", args.balance);
     node.set_resync_gap_ns((args.resync_gap_ms * 1e6).round() as u64);
     let shell_config =

@@ -1,5 +1,5 @@
 //! The state estimator: the paper's first-order low-pass filters on `q` (980 Hz), `v` (500 Hz)
-//! and `a` (100 Hz, from the filtered `v`), then COM position/velocity/acceleration, ZMP and the
+//! and `a` (100 Hz, from the filtered `v`; corners as −3 dB points, see [`aerobot_filters`]), then COM position/velocity/acceleration, ZMP and the
 //! support segment from the filtered state; and the external-force observer (De Luca and
 //! Mattone's generalized-momentum residual, [`aerobot_observer`]) on the raw `q`, `v`, the
 //! applied torques and the measured contact forces, published as `external_force` and, as a
@@ -15,7 +15,7 @@
 //! it and waits for a new physics (its filters restart on the new physics' first sample). A
 //! sensor seq that goes back (a new physics) also restarts the filters.
 
-use aerobot_filters::{FilterConfigError, StateFilter, StateFilterConfig};
+use aerobot_filters::{Discretisation, FilterConfigError, StateFilter, StateFilterConfig};
 use aerobot_model::{ContactModel, Data, Model, center_of_mass, contact_points, zmp};
 use aerobot_msgs::{NQ, ProcessId, SensorSample, StateEstimate, estimate_flags, topics};
 use aerobot_observer::{MomentumObserver, ObserverError, ObserverSettings};
@@ -58,6 +58,11 @@ pub struct Args {
     /// Corner frequency of the acceleration filter (Hz).
     #[arg(long, default_value_t = 100.0)]
     pub a_corner_hz: f64,
+    /// How the corners become the filters' smoothing factors: `corner-matched` (the corners are
+    /// the −3 dB points; at or above Nyquist the band edge gets the continuous filter's
+    /// attenuation) or `backward-euler` (α = ωΔt/(1+ωΔt), the filters before 2026-12-17).
+    #[arg(long, value_enum, default_value_t = FilterDiscretisation::CornerMatched)]
+    pub filter_discretisation: FilterDiscretisation,
     /// Gain of the external-force observer (1/s): its estimate follows a push with this
     /// inverse time constant.
     #[arg(long, default_value_t = ObserverSettings::default().gain)]
@@ -72,6 +77,25 @@ impl Args {
             q_corner_hz: self.q_corner_hz,
             v_corner_hz: self.v_corner_hz,
             a_corner_hz: self.a_corner_hz,
+            discretisation: self.filter_discretisation.into(),
+        }
+    }
+}
+
+/// `--filter-discretisation` ([`Discretisation`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FilterDiscretisation {
+    /// [`Discretisation::CornerMatched`].
+    CornerMatched,
+    /// [`Discretisation::BackwardEuler`].
+    BackwardEuler,
+}
+
+impl From<FilterDiscretisation> for Discretisation {
+    fn from(d: FilterDiscretisation) -> Self {
+        match d {
+            FilterDiscretisation::CornerMatched => Discretisation::CornerMatched,
+            FilterDiscretisation::BackwardEuler => Discretisation::BackwardEuler,
         }
     }
 }

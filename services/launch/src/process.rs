@@ -7,7 +7,10 @@ use std::path::Path;
 use aerobot_msgs::ProcessId;
 
 use crate::paths::RunPaths;
-use crate::scenario::{Clock, Motion, OnPhysicsLoss, Push, Scenario};
+use crate::scenario::{
+    Clock, ControllerOptions, EstimatorOptions, FilterDiscretisation, Motion, OnPhysicsLoss, Push,
+    Scenario, TsidFormulation,
+};
 
 /// A supervised process of the stack (binary `aerobot-<name>`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -75,14 +78,19 @@ impl Process {
             Process::Physics => physics_args(scenario, paths, urdf),
             Process::Planner => planner_args(urdf, &paths.ready_file(self)),
             Process::Estimator => {
-                estimator_args(urdf, &paths.ready_file(self), scenario.on_physics_loss)
+                estimator_args(
+                    urdf,
+                    &paths.ready_file(self),
+                    scenario.on_physics_loss,
+                    &scenario.estimator,
+                )
             }
             Process::Controller => controller_args(
                 urdf,
                 scenario.clock,
                 &paths.ready_file(self),
                 scenario.on_physics_loss,
-                scenario.controller.balance,
+                &scenario.controller,
             ),
         }
     }
@@ -167,27 +175,39 @@ pub fn planner_args(urdf: &str, ready: &Path) -> Vec<String> {
 }
 
 /// `aerobot-estimator --urdf URDF --ready-file READY --on-physics-loss LOSS`.
-pub fn estimator_args(urdf: &str, ready: &Path, loss: OnPhysicsLoss) -> Vec<String> {
-    vec![
+/// (`--filter-discretisation backward-euler` when `[estimator] filters` asks for it).
+pub fn estimator_args(
+    urdf: &str,
+    ready: &Path,
+    loss: OnPhysicsLoss,
+    options: &EstimatorOptions,
+) -> Vec<String> {
+    let mut args = vec![
         s("--urdf"),
         s(urdf),
         s("--ready-file"),
         path(ready),
         s("--on-physics-loss"),
         s(loss.as_arg()),
-    ]
+    ];
+    if options.filters == FilterDiscretisation::BackwardEuler {
+        args.extend([s("--filter-discretisation"), s("backward-euler")]);
+    }
+    args
 }
 
 /// `aerobot-controller --urdf URDF --clock CLOCK --ready-file READY --on-physics-loss LOSS
-/// --balance on|off`.
+/// --balance on|off` (`--tsid-formulation strict`, `--to-feedforward-hz HZ` when `[controller]`
+/// asks for them).
 pub fn controller_args(
     urdf: &str,
     clock: Clock,
     ready: &Path,
     loss: OnPhysicsLoss,
-    balance: bool,
+    options: &ControllerOptions,
 ) -> Vec<String> {
-    vec![
+    let balance = options.balance;
+    let mut args = vec![
         s("--urdf"),
         s(urdf),
         s("--clock"),
@@ -198,7 +218,14 @@ pub fn controller_args(
         s(loss.as_arg()),
         s("--balance"),
         s(if balance { "on" } else { "off" }),
-    ]
+    ];
+    if options.tsid == TsidFormulation::Strict {
+        args.extend([s("--tsid-formulation"), s("strict")]);
+    }
+    if let Some(hz) = options.to_feedforward_hz {
+        args.extend([s("--to-feedforward-hz"), hz.to_string()]);
+    }
+    args
 }
 
 /// `aerobot-disturb push ...` for the scenario's push `p`, request id `id` (1-based).
@@ -413,6 +440,35 @@ mod tests {
             Process::Controller.args(&paper, &p, "u.urdf")[8..],
             ["--balance", "off"]
         );
+    }
+
+    #[test]
+    fn paper_fidelity_options_reach_the_command_lines() {
+        let p = paths();
+        let sc = scenario(
+            "name = \"x\"\nduration = 5.0\n[controller]\ntsid = \"strict\"\n\
+             to_feedforward_hz = 500.0\n[estimator]\nfilters = \"backward-euler\"\n",
+        );
+        assert_eq!(
+            Process::Controller.args(&sc, &p, "u.urdf")[10..],
+            ["--tsid-formulation", "strict", "--to-feedforward-hz", "500"]
+        );
+        assert_eq!(
+            Process::Estimator.args(&sc, &p, "u.urdf")[6..],
+            ["--filter-discretisation", "backward-euler"]
+        );
+        let bad = Scenario::parse(
+            "name = \"x\"\nduration = 5.0\n[controller]\nto_feedforward_hz = 0.0\n",
+            Path::new("bad.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(bad.contains("controller.to_feedforward_hz"), "{bad}");
+        let typo = Scenario::parse(
+            "name = \"x\"\nduration = 5.0\n[estimator]\nfilter = \"x\"\n",
+            Path::new("typo.toml"),
+        );
+        assert!(typo.is_err());
     }
 
     #[test]

@@ -26,6 +26,12 @@
 //! [controller]
 //! balance = true           # the push response (observer feed-forward, yielding wheel); false:
 //!                          # the paper's controllers as they are
+//! tsid = "paper"           # what method "tsid" runs: "paper" (eqs. 15-17 + joint damping +
+//!                          # wheel task) or "strict" (eqs. 15-17 exactly)
+//! to_feedforward_hz = 500  # the TO follower's feed-forward rate (default: every tick)
+//!
+//! [estimator]
+//! filters = "corner-matched" # or "backward-euler" (the filters before 2026-12-17)
 //!
 //! [restart]                # per-process restart policy: "never" (default) or "on-failure"
 //! estimator = "on-failure" # estimator | controller | planner | record
@@ -349,6 +355,9 @@ pub struct Scenario {
     /// `[controller]`: the controller's options.
     #[serde(default)]
     pub controller: ControllerOptions,
+    /// `[estimator]`: the estimator's options.
+    #[serde(default)]
+    pub estimator: EstimatorOptions,
     /// What the experiment shows: `"survives"` (default: both contacts kept, no tip) or
     /// `"tips"` (a documented failure, e.g. the paper's controllers under a push they were not
     /// made for). `launch/run.sh` reports an experiment whose outcome differs as failed.
@@ -357,19 +366,61 @@ pub struct Scenario {
 }
 
 /// `[controller]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerOptions {
     /// The push response (observer feed-forward, a yielding and braking wheel; beyond the
     /// paper). Default true; false runs the paper's controllers as they are.
     #[serde(default = "yes")]
     pub balance: bool,
+    /// The formulation the `tsid` method runs. Default `paper`.
+    #[serde(default)]
+    pub tsid: TsidFormulation,
+    /// The TO follower's feed-forward rate (Hz; the paper: 500); `None` (default): every tick.
+    #[serde(default)]
+    pub to_feedforward_hz: Option<f64>,
 }
 
 impl Default for ControllerOptions {
     fn default() -> Self {
-        ControllerOptions { balance: true }
+        ControllerOptions {
+            balance: true,
+            tsid: TsidFormulation::default(),
+            to_feedforward_hz: None,
+        }
     }
+}
+
+/// `[controller] tsid`: `aerobot-controller --tsid-formulation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum TsidFormulation {
+    /// The paper's COM tasks with joint damping and the wheel task (the default).
+    #[default]
+    Paper,
+    /// The paper's eqs. 15-17 exactly: the COM tasks and the regularisation, nothing else.
+    Strict,
+}
+
+/// `[estimator]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorOptions {
+    /// How the filters' corners become their smoothing factors
+    /// (`aerobot-estimator --filter-discretisation`). Default `corner-matched`.
+    #[serde(default)]
+    pub filters: FilterDiscretisation,
+}
+
+/// `[estimator] filters`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FilterDiscretisation {
+    /// The corners are the −3 dB points (the default).
+    #[default]
+    CornerMatched,
+    /// α = ωΔt/(1+ωΔt): the filters before 2026-12-17.
+    BackwardEuler,
 }
 
 /// `expect`: the outcome an experiment shows.
@@ -468,6 +519,15 @@ impl Scenario {
                 "duration".into(),
                 self.duration.to_string(),
                 "a simulated time in (0, 3600] s",
+            ));
+        }
+        if let Some(hz) = self.controller.to_feedforward_hz
+            && !(hz.is_finite() && hz > 0.0 && hz <= 1000.0)
+        {
+            return Err(err(
+                "controller.to_feedforward_hz".into(),
+                hz.to_string(),
+                "a rate in (0, 1000] Hz",
             ));
         }
         for (i, m) in self.motion.iter().enumerate() {

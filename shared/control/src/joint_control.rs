@@ -52,7 +52,16 @@ pub struct JointController {
     gains: PdGains,
     actuated: [usize; NU],
     effort: [f64; NU],
+    /// Period of the TO feed-forward (s); 0: recomputed every tick.
+    ff_period: f64,
+    /// The feed-forward held between updates and the plan time it was computed at.
+    held_ff: Option<(f64, IdSolution)>,
 }
+
+/// Why a feed-forward period was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("feed-forward period {0} s: expected a finite time >= 0 s (0: every tick)")]
+pub struct FeedForwardPeriodError(pub f64);
 
 impl JointController {
     /// A controller for Aerobot's `model` (nu = 6) with `gains`.
@@ -77,11 +86,29 @@ impl JointController {
             gains,
             actuated,
             effort,
+            ff_period: 0.0,
+            held_ff: None,
         })
+    }
+
+    /// Updates the feed-forward of [`Self::track_with`] (the inverse dynamics of the plan's
+    /// acceleration) only every `period` seconds of plan time and holds it in between, as the
+    /// paper does at 500 Hz (`period` 0.002 s) inside its 1 kHz loop; the PD stays at the tick
+    /// rate. 0 (the default) recomputes it every tick. The feed-forward is recomputed every
+    /// tick whatever the period while the push response commands the wheel (its
+    /// contact-feasible acceleration changes each tick).
+    pub fn set_feedforward_period(&mut self, period: f64) -> Result<(), FeedForwardPeriodError> {
+        if !(period.is_finite() && period >= 0.0) {
+            return Err(FeedForwardPeriodError(period));
+        }
+        self.ff_period = period;
+        self.held_ff = None;
+        Ok(())
     }
 
     /// Anchors the plan's closed chain: call when a new plan starts.
     pub fn start_plan(&mut self, plan: &JointPlan) {
+        self.held_ff = None;
         self.chain
             .set_rolling_reference(&self.model, &self.contacts, &plan.q0);
     }
@@ -114,6 +141,7 @@ impl JointController {
         mut a_d: [f64; NQ],
         external: &[f64; NQ],
         wheel: WheelCommand,
+        plan_t: Option<f64>,
     ) -> Result<JointCommand, JointControlError> {
         let (m, mut h, jc) = self.terms(q, v)?;
         // M q̈ + h = Sᵀ τ + J_cᵀ λ + τ_ext: the external force enters as −τ_ext in h.
@@ -134,7 +162,25 @@ impl JointController {
                 self.close_base_acceleration(&jc, &mut a_d);
             }
         }
-        let ff = projected_inverse_dynamics(&m, &h, &jc, &Vec9::from(a_d), &self.actuated)?;
+        // The held feed-forward (a period set, the wheel on its PD, within the period of the
+        // plan time it was computed at), or a new one.
+        let hold = match (plan_t, wheel) {
+            (Some(t), WheelCommand::Pd { .. }) if self.ff_period > 0.0 => Some(t),
+            _ => None,
+        };
+        let held = match (hold, self.held_ff) {
+            (Some(t), Some((t0, ff))) if t >= t0 && t - t0 < self.ff_period - 1e-9 => Some(ff),
+            _ => None,
+        };
+        let ff = match held {
+            Some(ff) => ff,
+            None => {
+                let ff =
+                    projected_inverse_dynamics(&m, &h, &jc, &Vec9::from(a_d), &self.actuated)?;
+                self.held_ff = hold.map(|t| (t, ff));
+                ff
+            }
+        };
         let u: VecU = ff.tau + gains.feedback(&self.actuated, &q_d, q, &v_d, v);
         let mut tau = [0.0; NU];
         for k in 0..NU {
@@ -223,7 +269,7 @@ impl JointController {
         external: &[f64; NQ],
         wheel: WheelCommand,
     ) -> Result<JointCommand, JointControlError> {
-        self.command(q, v, *q_hold, [0.0; NQ], [0.0; NQ], external, wheel)
+        self.command(q, v, *q_hold, [0.0; NQ], [0.0; NQ], external, wheel, None)
     }
 
     /// Follows the joint state `(q_d, v_d, a_d)` (its actuated entries; the base accelerations
@@ -243,7 +289,7 @@ impl JointController {
         let (_, _, jc) = self.terms(q, v)?;
         let mut a = *a_d;
         self.close_base_acceleration(&jc, &mut a);
-        self.command(q, v, *q_d, *v_d, a, external, wheel)
+        self.command(q, v, *q_d, *v_d, a, external, wheel, None)
     }
 
     /// `track-to`: follows `plan` at `t` seconds after its start (held at its end pose after
@@ -280,7 +326,7 @@ impl JointController {
             &mut v_d,
             &mut a_d,
         )?;
-        self.command(q, v, q_d, v_d, a_d, external, wheel)
+        self.command(q, v, q_d, v_d, a_d, external, wheel, Some(t))
     }
 }
 

@@ -59,6 +59,9 @@ pub struct SupervisorSettings {
     pub tsid_paper: TsidSettings,
     /// TSID formulation of the improved method (torso and posture tasks).
     pub tsid_improved: TsidSettings,
+    /// Period of the TO follower's feed-forward (s): 0.002 is the paper's 500 Hz; 0 (the
+    /// default) recomputes it every tick (see [`JointController::set_feedforward_period`]).
+    pub to_feedforward_period: f64,
     /// The push response of every mode (beyond the paper). Default [`BalanceSettings::OFF`]:
     /// the paper's controllers; the controller service turns it on unless told otherwise.
     pub balance: BalanceSettings,
@@ -72,6 +75,7 @@ impl Default for SupervisorSettings {
             gains: PdGains::PAPER,
             tsid_paper: TsidSettings::paper(),
             tsid_improved: TsidSettings::improved(),
+            to_feedforward_period: 0.0,
             balance: BalanceSettings::OFF,
         }
     }
@@ -115,6 +119,9 @@ pub enum SupervisorError {
     /// Invalid timing setting.
     #[error("supervisor setting `{0}` must be a finite time >= 0 s")]
     Timing(&'static str),
+    /// Invalid feed-forward period.
+    #[error(transparent)]
+    FeedForward(#[from] crate::joint_control::FeedForwardPeriodError),
     /// Invalid balance setting.
     #[error(transparent)]
     Balance(#[from] BalanceSettingsError),
@@ -163,10 +170,12 @@ impl Supervisor {
             }
         }
         settings.balance.validate()?;
+        let mut joint = JointController::new(model, contacts, q_hold, settings.gains)?;
+        joint.set_feedforward_period(settings.to_feedforward_period)?;
         Ok(Supervisor {
             model: model.clone(),
             contacts: contacts.clone(),
-            joint: JointController::new(model, contacts, q_hold, settings.gains)?,
+            joint,
             tsid_paper: TsidController::new(model, contacts, q_hold, settings.tsid_paper)?,
             tsid_improved: TsidController::new(model, contacts, q_hold, settings.tsid_improved)?,
             chain: ClosedChain::new(model, contacts, q_hold),

@@ -27,8 +27,8 @@ pub struct TsidSettings {
 }
 
 impl TsidSettings {
-    /// The paper's formulation: the COM tasks with the paper's gains, no torso and no posture
-    /// reference — plus the two least additions without which this robot falls in simulation,
+    /// The paper's formulation as the `tsid` method runs it: [`Self::strict`] (the COM tasks
+    /// with the paper's gains, no torso and no posture reference) plus the two least additions without which this robot falls in simulation,
     /// both regularisations rather than references to a pose:
     ///
     /// * joint damping, `q̈_j ≈ −10 q̇_j` on the actuated joints except the wheel (the posture
@@ -55,6 +55,20 @@ impl TsidSettings {
             wheel: Some(WheelTask::default()),
             constraints: ConstraintSettings::default(),
             reg: [1e-3, 1e-9, 1e-10],
+        }
+    }
+
+    /// The paper's eqs. 15–17 exactly: the COM tasks with the paper's gains (eq. 15–16) and the
+    /// regularisation `λ_reg‖x‖²` (eq. 17), under the dynamics, contact, torque, friction and
+    /// joint-limit constraints; nothing else (no joint damping, no wheel task, no torso or
+    /// posture task). `λ_reg` is per block as in every formulation here (the paper gives no
+    /// value; `q̈`, `τ` and `λ` have different units). The `tsid-strict-*` experiments run it:
+    /// they are the evidence for what [`Self::paper`] adds.
+    pub fn strict() -> Self {
+        TsidSettings {
+            posture: None,
+            wheel: None,
+            ..Self::paper()
         }
     }
 
