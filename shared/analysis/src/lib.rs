@@ -23,6 +23,7 @@
 
 mod error;
 mod kinematics;
+mod planned;
 mod series;
 mod settings;
 mod stats;

@@ -1,7 +1,10 @@
 //! [`time_series`]: the figure's series, one row per valid state estimate.
 
-use aerobot_model::Model;
+use aerobot_model::aerobot::NU;
+use aerobot_model::{ContactModel, Model};
 use aerobot_msgs::{estimate_flags, idx};
+
+use crate::planned::PlannedCom;
 
 use crate::error::finite;
 use crate::summary::secs;
@@ -36,11 +39,29 @@ pub struct TimeSeries {
     pub push_fx_n: Vec<f64>,
     /// Whether a push was being applied (1) or not (0).
     pub push_active: Vec<u8>,
+    /// Planned COM x (m): what the controller was following this tick (the TSID's COM
+    /// reference, the COM of the TO plan's state); NaN while holding.
+    pub planned_com_x_m: Vec<f64>,
+    /// Planned COM z (m), as [`Self::planned_com_x_m`].
+    pub planned_com_z_m: Vec<f64>,
+    /// `|τ_applied| / effort limit` of each actuator (actuator order, see
+    /// [`TimeSeries::ACTUATORS`]), from the sensor sample.
+    pub torque_ratio: Vec<[f64; NU]>,
 }
 
 impl TimeSeries {
+    /// The actuators of [`Self::torque_ratio`], in order (the URDF's actuated joints).
+    pub const ACTUATORS: [&'static str; NU] = [
+        "wheel",
+        "stabiliser",
+        "thigh",
+        "torso",
+        "left_shoulder",
+        "right_shoulder",
+    ];
+
     /// CSV column names of [`Self::row`], with units.
-    pub const COLUMNS: [&'static str; 12] = [
+    pub const COLUMNS: [&'static str; 20] = [
         "t_s",
         "com_x_m",
         "com_z_m",
@@ -53,6 +74,14 @@ impl TimeSeries {
         "castor_fz_n",
         "push_fx_n",
         "push_active",
+        "planned_com_x_m",
+        "planned_com_z_m",
+        "torque_ratio_wheel",
+        "torque_ratio_stabiliser",
+        "torque_ratio_thigh",
+        "torque_ratio_torso",
+        "torque_ratio_left_shoulder",
+        "torque_ratio_right_shoulder",
     ];
 
     /// Number of rows.
@@ -66,7 +95,8 @@ impl TimeSeries {
     }
 
     /// Row `i` in [`Self::COLUMNS`] order; `None` past the end.
-    pub fn row(&self, i: usize) -> Option<[f64; 12]> {
+    pub fn row(&self, i: usize) -> Option<[f64; 20]> {
+        let r = self.torque_ratio.get(i)?;
         Some([
             *self.t_s.get(i)?,
             *self.com_x_m.get(i)?,
@@ -80,6 +110,14 @@ impl TimeSeries {
             *self.castor_fz_n.get(i)?,
             *self.push_fx_n.get(i)?,
             f64::from(*self.push_active.get(i)?),
+            *self.planned_com_x_m.get(i)?,
+            *self.planned_com_z_m.get(i)?,
+            r[0],
+            r[1],
+            r[2],
+            r[3],
+            r[4],
+            r[5],
         ])
     }
 
@@ -97,6 +135,9 @@ impl TimeSeries {
             castor_fz_n: Vec::with_capacity(n),
             push_fx_n: Vec::with_capacity(n),
             push_active: Vec::with_capacity(n),
+            planned_com_x_m: Vec::with_capacity(n),
+            planned_com_z_m: Vec::with_capacity(n),
+            torque_ratio: Vec::with_capacity(n),
         }
     }
 }
@@ -105,10 +146,27 @@ impl TimeSeries {
 /// whose sensor sample is not in the recording, are left out. A NaN `zmp_x` (the estimator's
 /// "undefined ZMP") stays NaN; every other non-finite number is an error.
 ///
+/// The planned COM comes from the controller status answering each estimate and the joint
+/// plans of the run (see [`TimeSeries::planned_com_x_m`]), evaluated with `contacts`.
+///
 /// Errors: [`AnalysisError::Empty`] when no row can be formed; [`AnalysisError::NonFinite`]
 /// for a NaN/∞ in a field used; model errors.
-pub fn time_series(model: &Model, view: &RecordingView<'_>) -> Result<TimeSeries, AnalysisError> {
+pub fn time_series(
+    model: &Model,
+    contacts: &ContactModel,
+    view: &RecordingView<'_>,
+) -> Result<TimeSeries, AnalysisError> {
     let mut kin = HipKinematics::new(model)?;
+    let mut planned = PlannedCom::new(model, contacts, view.plan);
+    let mut effort = [f64::INFINITY; NU];
+    for (k, &j) in model.actuated.iter().take(NU).enumerate() {
+        let e = model.joints[j].limits.effort;
+        if e > 0.0 {
+            effort[k] = e;
+        }
+    }
+    let status = view.controller_status;
+    let mut js = 0;
     let mut out = TimeSeries::with_capacity(view.estimate.len());
     let sensor = view.sensor;
     let mut j = 0;
@@ -173,6 +231,21 @@ pub fn time_series(model: &Model, view: &RecordingView<'_>) -> Result<TimeSeries
             0.0
         });
         out.push_active.push(u8::from(active));
+        // The status answering this estimate (both in publication order: merge).
+        while js < status.len() && status[js].header.source_seq < e.header.seq {
+            js += 1;
+        }
+        let st = status
+            .get(js)
+            .filter(|st| st.header.source_seq == e.header.seq);
+        let [px, pz] = planned.at(e, st);
+        out.planned_com_x_m.push(px);
+        out.planned_com_z_m.push(pz);
+        let mut ratio = [0.0; NU];
+        for (r, (t, lim)) in ratio.iter_mut().zip(s.tau_applied.iter().zip(&effort)) {
+            *r = if t.is_finite() { t.abs() / lim } else { f64::NAN };
+        }
+        out.torque_ratio.push(ratio);
     }
     if out.is_empty() {
         return Err(AnalysisError::Empty {

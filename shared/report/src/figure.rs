@@ -1,10 +1,13 @@
 //! The experiment figure in the style of the paper's Fig. 2, drawn with `plotters` into an SVG
 //! and a PNG ([`write_figures`]).
 //!
-//! Panels, all against simulated time: (1) COM x and ZMP x with the support segment shaded;
-//! (2) COM height and hip height; (3) torso angle from vertical; (4) wheel and castor normal
-//! forces with the 30 N line. Every panel marks the squat start (dashed vertical line) and the
-//! later motions' starts (grey dashes) and shades the push intervals.
+//! Panels, all against simulated time: (1) COM x, measured and planned (dashed: what the
+//! controller followed), with the support segment shaded; (2) ZMP − COM x in mm; (3) COM
+//! height, measured and planned, and hip height; (4) torso angle from vertical; (5) wheel and
+//! castor normal forces with the 30 N line; (6) each actuator's |τ| over its effort limit (%).
+//! Every panel marks the squat start (dashed vertical line) and the later motions' starts
+//! (grey dashes) and shades the push intervals; one legend, right of the panels, names every
+//! line of the figure once.
 //!
 //! Text is rendered with `ab_glyph` from DejaVu Sans, embedded from `launch/fonts/` at compile
 //! time, so neither fontconfig nor freetype is needed.
@@ -35,7 +38,7 @@ pub const ZMP_CLIP_M: f64 = 0.1;
 pub const FORCE_CLIP_FACTOR: f64 = 2.5;
 
 /// PNG size, pixels (the SVG uses the same logical size).
-pub const FIGURE_SIZE: (u32, u32) = (1400, 1600);
+pub const FIGURE_SIZE: (u32, u32) = (1500, 2000);
 
 /// The normal-force line drawn in the force panel (N): the minimum contact force the paper's
 /// controllers keep.
@@ -118,7 +121,7 @@ pub fn write_figures(
 }
 
 /// `[lo, hi]` of `values`, widened by `pad` of the span (and to at least `min_span`).
-fn range_of<'a>(values: impl IntoIterator<Item = &'a f64>, pad: f64, min_span: f64) -> Range<f64> {
+pub(crate) fn range_of<'a>(values: impl IntoIterator<Item = &'a f64>, pad: f64, min_span: f64) -> Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &v in values {
         if v.is_finite() {
@@ -135,16 +138,35 @@ fn range_of<'a>(values: impl IntoIterator<Item = &'a f64>, pad: f64, min_span: f
 }
 
 const COM_COLOR: RGBColor = RGBColor(31, 90, 180);
+const PLANNED_COLOR: RGBColor = RGBColor(0, 0, 0);
 const ZMP_COLOR: RGBColor = RGBColor(200, 40, 40);
 const SUPPORT_COLOR: RGBColor = RGBColor(60, 170, 90);
 const PUSH_COLOR: RGBColor = RGBColor(240, 150, 40);
 const HIP_COLOR: RGBColor = RGBColor(120, 60, 160);
 const TORSO_COLOR: RGBColor = RGBColor(20, 120, 120);
-const WHEEL_COLOR: RGBColor = RGBColor(31, 90, 180);
+const WHEEL_COLOR: RGBColor = RGBColor(0, 110, 60);
 const CASTOR_COLOR: RGBColor = RGBColor(200, 110, 20);
+/// One colour per actuator of the torque panel ([`TimeSeries::ACTUATORS`] order).
+const ACTUATOR_COLORS: [RGBColor; 6] = [
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(110, 110, 110),
+    RGBColor(160, 160, 20),
+    RGBColor(23, 170, 190),
+    RGBColor(60, 60, 200),
+];
+/// The actuators in words, for the legend.
+const ACTUATOR_WORDS: [&str; 6] = [
+    "wheel torque",
+    "stabiliser torque",
+    "thigh torque",
+    "torso torque",
+    "left shoulder torque",
+    "right shoulder torque",
+];
 
-/// A labelled data line of a panel: legend label, colour, `(t, value)` points.
-type DataLine<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
+/// A data line of a panel: legend label, colour, dashed, `(t, value)` points.
+type DataLine<'a> = (&'a str, RGBColor, bool, Vec<(f64, f64)>);
 
 /// One panel: its y label, y range and what to draw on it.
 struct Panel<'a> {
@@ -173,7 +195,7 @@ where
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
     let root = root
-        .titled(title, (FAMILY, 30).into_font().style(FontStyle::Bold))
+        .titled(title, (FAMILY, 26).into_font().style(FontStyle::Bold))
         .map_err(err)?;
 
     let t_first = ts.t_s.first().copied().unwrap_or(0.0);
@@ -182,31 +204,14 @@ where
     let pts =
         |y: &[f64]| -> Vec<(f64, f64)> { ts.t_s.iter().copied().zip(y.iter().copied()).collect() };
 
-    // Panel 1: COM x, ZMP x, support segment. The y range covers the support segment and the
-    // COM; the ZMP is clipped to 10 cm beyond the segment so one spike cannot flatten the rest.
-    let support_lo = ts
-        .support_min_m
-        .iter()
-        .copied()
-        .fold(f64::INFINITY, f64::min);
-    let support_hi = ts
-        .support_max_m
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let zmp_lim = (support_lo - ZMP_CLIP_M, support_hi + ZMP_CLIP_M);
-    let zmp_clipped: Vec<f64> = ts
-        .zmp_x_m
-        .iter()
-        .map(|&z| z.clamp(zmp_lim.0, zmp_lim.1))
-        .collect();
-    let zmp_was_clipped = ts.zmp_x_m.iter().any(|&z| z < zmp_lim.0 || z > zmp_lim.1);
+    // Panel 1: COM x measured and planned, support segment. The y range covers the segment and
+    // the COM.
     let x_range = range_of(
         ts.support_min_m
             .iter()
             .chain(&ts.support_max_m)
             .chain(&ts.com_x_m)
-            .chain(&zmp_clipped),
+            .chain(&ts.planned_com_x_m),
         0.05,
         0.05,
     );
@@ -218,6 +223,19 @@ where
             .zip(ts.support_min_m.iter().copied())
             .rev(),
     );
+    // Panel 2: ZMP − COM x in mm, clipped at ZMP_CLIP_M so one spike cannot flatten the rest.
+    let clip_mm = ZMP_CLIP_M * 1000.0;
+    let zmp_com: Vec<f64> = ts
+        .zmp_x_m
+        .iter()
+        .zip(&ts.com_x_m)
+        .map(|(z, c)| ((z - c) * 1000.0).clamp(-clip_mm, clip_mm))
+        .collect();
+    let zmp_was_clipped = ts
+        .zmp_x_m
+        .iter()
+        .zip(&ts.com_x_m)
+        .any(|(z, c)| ((z - c) * 1000.0).abs() > clip_mm);
     let torso_deg: Vec<f64> = ts.torso_angle_rad.iter().map(|a| a.to_degrees()).collect();
     // Forces: up to FORCE_CLIP_FACTOR times the median total normal force (≈ the weight), so
     // impact spikes do not flatten the rest.
@@ -250,35 +268,68 @@ where
         );
         r.start.min(0.0)..r.end
     };
+    // Torques over their limits (%), and how many ticks some actuator was at its limit.
+    let ratio_pct: Vec<Vec<f64>> = (0..6)
+        .map(|k| ts.torque_ratio.iter().map(|r| 100.0 * r[k]).collect())
+        .collect();
+    let at_limit = ts
+        .torque_ratio
+        .iter()
+        .filter(|r| r.iter().any(|&x| x >= 0.999))
+        .count();
+    let ratio_max = ratio_pct
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
     let clip_note = |clipped: bool, note: String| if clipped { note } else { String::new() };
+    let has_plan = ts.planned_com_x_m.iter().any(|v| v.is_finite());
+    let mut com_x_lines = vec![("COM (measured)", COM_COLOR, false, pts(&ts.com_x_m))];
+    let mut com_z_lines = vec![("COM (measured)", COM_COLOR, false, pts(&ts.com_z_m))];
+    if has_plan {
+        com_x_lines.push(("COM (planned)", PLANNED_COLOR, true, pts(&ts.planned_com_x_m)));
+        com_z_lines.push(("COM (planned)", PLANNED_COLOR, true, pts(&ts.planned_com_z_m)));
+    }
+    com_z_lines.push(("hip height", HIP_COLOR, false, pts(&ts.hip_z_m)));
     let panels = [
         Panel {
-            title: format!(
-                "COM x and ZMP x (support segment shaded){}",
-                clip_note(
-                    zmp_was_clipped,
-                    format!("; ZMP clipped {:.0} cm beyond it", ZMP_CLIP_M * 100.0)
-                )
-            ),
+            title: "COM x, measured and planned (support segment shaded)".into(),
             y_label: "x (m)",
             decimals: 2,
             y: x_range,
-            lines: vec![
-                ("COM x", COM_COLOR, pts(&ts.com_x_m)),
-                ("ZMP x", ZMP_COLOR, pts(&ts.zmp_x_m)),
-            ],
-            band: Some(("support segment", band)),
+            lines: com_x_lines,
+            band: Some(("support (castor–wheel)", band)),
             hline: None,
         },
         Panel {
-            title: "Heights".into(),
+            title: format!(
+                "ZMP − COM x{}",
+                clip_note(
+                    zmp_was_clipped,
+                    format!("; clipped at ±{clip_mm:.0} mm")
+                )
+            ),
+            y_label: "ZMP − COM (mm)",
+            decimals: 0,
+            y: range_of(zmp_com.iter().chain(&[0.0]), 0.08, 10.0),
+            lines: vec![("ZMP − COM x", ZMP_COLOR, false, pts(&zmp_com))],
+            band: None,
+            hline: None,
+        },
+        Panel {
+            title: "Heights, measured and planned".into(),
             y_label: "z (m)",
             decimals: 2,
-            y: range_of(ts.com_z_m.iter().chain(&ts.hip_z_m), 0.08, 0.05),
-            lines: vec![
-                ("COM height", COM_COLOR, pts(&ts.com_z_m)),
-                ("hip height", HIP_COLOR, pts(&ts.hip_z_m)),
-            ],
+            y: range_of(
+                ts.com_z_m
+                    .iter()
+                    .chain(&ts.hip_z_m)
+                    .chain(&ts.planned_com_z_m),
+                0.08,
+                0.05,
+            ),
+            lines: com_z_lines,
             band: None,
             hline: None,
         },
@@ -287,9 +338,9 @@ where
             y_label: "angle (deg)",
             decimals: 1,
             y: range_of(torso_deg.iter().chain(&[0.0]), 0.1, 2.0),
-            lines: vec![("torso angle", TORSO_COLOR, pts(&torso_deg))],
+            lines: vec![("torso angle", TORSO_COLOR, false, pts(&torso_deg))],
             band: None,
-            hline: Some(("upright".into(), 0.0)),
+            hline: Some(("upright / zero".into(), 0.0)),
         },
         Panel {
             title: format!(
@@ -303,19 +354,38 @@ where
             decimals: 0,
             y: force_range,
             lines: vec![
-                ("wheel", WHEEL_COLOR, pts(&ts.wheel_fz_n)),
-                ("castor", CASTOR_COLOR, pts(&ts.castor_fz_n)),
+                ("wheel normal force", WHEEL_COLOR, false, pts(&ts.wheel_fz_n)),
+                ("castor normal force", CASTOR_COLOR, false, pts(&ts.castor_fz_n)),
             ],
             band: None,
-            hline: Some((format!("{FORCE_LINE_N:.0} N"), FORCE_LINE_N)),
+            hline: Some((format!("{FORCE_LINE_N:.0} N floor"), FORCE_LINE_N)),
+        },
+        Panel {
+            title: format!(
+                "Torques over their limits |τ| / τ_max ({at_limit} ticks with an actuator at its limit)"
+            ),
+            y_label: "|τ| / τ_max (%)",
+            decimals: 0,
+            y: 0.0..(ratio_max.max(100.0) * 1.06),
+            lines: (0..6)
+                .map(|k| {
+                    (
+                        ACTUATOR_WORDS[k],
+                        ACTUATOR_COLORS[k],
+                        false,
+                        pts(&ratio_pct[k]),
+                    )
+                })
+                .collect(),
+            band: None,
+            hline: Some(("100 % (effort limit)".into(), 100.0)),
         },
     ];
 
-    let (w, h) = root.dim_in_pixel();
-    let top_h = (f64::from(h) * 0.34) as u32;
-    let (top, rest) = root.split_vertically(top_h);
-    let mut areas = vec![top];
-    areas.extend(rest.split_evenly((3, 1)));
+    let (w, _h) = root.dim_in_pixel();
+    // One legend for the whole figure, in a column right of the panels.
+    let (plots, legend_area) = root.split_horizontally(w.saturating_sub(LEGEND_W));
+    let areas = plots.split_evenly((panels.len(), 1));
 
     let pushes: Vec<(f64, f64)> = summary
         .pushes
@@ -335,18 +405,22 @@ where
         })
         .filter(|t| t_range.contains(t))
         .collect();
+    let mut legend: Vec<(String, Swatch)> = Vec::new();
+    let add = |legend: &mut Vec<(String, Swatch)>, label: String, swatch: Swatch| {
+        if !legend.iter().any(|(l, _)| *l == label) {
+            legend.push((label, swatch));
+        }
+    };
     let n = panels.len();
-    for (k, (panel, area)) in panels.iter().zip(&areas).enumerate() {
+    for (k, (panel, plot_area)) in panels.iter().zip(&areas).enumerate() {
         let last = k + 1 == n;
-        // The legend gets its own column right of the plot, so it never hides data.
-        let (plot_area, legend_area) = area.split_horizontally(w.saturating_sub(LEGEND_W));
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption(&panel.title, (FAMILY, 22))
+        let mut chart = ChartBuilder::on(plot_area)
+            .caption(&panel.title, (FAMILY, 20))
             .margin_left(12)
             .margin_right(16)
             .margin_top(4)
             .margin_bottom(4)
-            .x_label_area_size(if last { 56 } else { 30 })
+            .x_label_area_size(if last { 52 } else { 28 })
             .y_label_area_size(92)
             .build_cartesian_2d(t_range.clone(), panel.y.clone())
             .map_err(err)?;
@@ -368,8 +442,8 @@ where
         mesh.y_desc(panel.y_label)
             .y_label_formatter(&y_fmt)
             .x_label_formatter(&x_fmt)
-            .label_style((FAMILY, 18))
-            .axis_desc_style((FAMILY, 20))
+            .label_style((FAMILY, 17))
+            .axis_desc_style((FAMILY, 18))
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(210, 210, 210));
         if last {
@@ -377,7 +451,6 @@ where
         }
         mesh.draw().map_err(err)?;
 
-        let mut legend: Vec<(String, Swatch)> = Vec::new();
         let (y0, y1) = (panel.y.start, panel.y.end);
         // Pushes (drawn first, under the data).
         for &(a, b) in &pushes {
@@ -389,7 +462,7 @@ where
                 .map_err(err)?;
         }
         if !pushes.is_empty() {
-            legend.push(("push".into(), Swatch::Fill(PUSH_COLOR, 0.35)));
+            add(&mut legend, "push".into(), Swatch::Fill(PUSH_COLOR, 0.35));
         }
         if let Some((label, band)) = &panel.band {
             chart
@@ -398,7 +471,7 @@ where
                     SUPPORT_COLOR.mix(0.18).filled(),
                 )))
                 .map_err(err)?;
-            legend.push(((*label).into(), Swatch::Fill(SUPPORT_COLOR, 0.3)));
+            add(&mut legend, (*label).into(), Swatch::Fill(SUPPORT_COLOR, 0.3));
         }
         if let Some((label, y)) = &panel.hline {
             let y = *y;
@@ -410,20 +483,30 @@ where
                     BLACK.mix(0.6).stroke_width(2),
                 )))
                 .map_err(err)?;
-            legend.push((label.clone(), Swatch::Dashed(RGBColor(100, 100, 100))));
+            add(
+                &mut legend,
+                label.clone(),
+                Swatch::Dashed(RGBColor(100, 100, 100)),
+            );
         }
         let px = chart.plotting_area().get_pixel_range().0;
         let columns = usize::try_from((px.end - px.start).max(1)).unwrap_or(1);
-        for (label, color, data) in &panel.lines {
+        for (label, color, dashed, data) in &panel.lines {
             let style = color.stroke_width(2);
-            // One line per run of defined values (a NaN, e.g. an undefined ZMP, breaks the
-            // line), clipped to the panel's y range and reduced to its min and max per pixel
-            // column.
+            // One line per run of defined values (a NaN, e.g. an undefined ZMP or no plan,
+            // breaks the line), clipped to the panel's y range and reduced to its min and max
+            // per pixel column.
             for run in data.split(|(_, v)| v.is_nan()).filter(|r| !r.is_empty()) {
                 let clipped: Vec<(f64, f64)> =
                     run.iter().map(|&(t, v)| (t, v.clamp(y0, y1))).collect();
                 let reduced = min_max_per_column(&clipped, &t_range, columns);
-                if segments {
+                if *dashed {
+                    chart
+                        .draw_series(std::iter::once(DashedPathElement::new(
+                            reduced, 7, 5, style,
+                        )))
+                        .map_err(err)?;
+                } else if segments {
                     // Separate two-point segments between distinct pixels: the bitmap
                     // rasteriser's joins of a wide polyline spike at sharp reversals.
                     let mut segs = Vec::with_capacity(reduced.len());
@@ -444,7 +527,12 @@ where
                         .map_err(err)?;
                 }
             }
-            legend.push(((*label).into(), Swatch::Line(*color)));
+            let swatch = if *dashed {
+                Swatch::Dashed(*color)
+            } else {
+                Swatch::Line(*color)
+            };
+            add(&mut legend, (*label).into(), swatch);
         }
         for &t in &later {
             chart
@@ -457,10 +545,11 @@ where
                 .map_err(err)?;
         }
         if !later.is_empty() {
-            legend.push((
+            add(
+                &mut legend,
                 "later motion start".into(),
                 Swatch::Dashed(RGBColor(128, 128, 128)),
-            ));
+            );
         }
         if let Some(t) = squat {
             chart
@@ -471,25 +560,29 @@ where
                     BLACK.stroke_width(2),
                 )))
                 .map_err(err)?;
-            legend.push((format!("squat start {t:.2} s"), Swatch::Dashed(BLACK)));
+            add(
+                &mut legend,
+                format!("squat start {t:.2} s"),
+                Swatch::Dashed(BLACK),
+            );
         }
-        draw_legend(&legend_area, &legend).map_err(err)?;
     }
+    draw_legend(&legend_area, &legend).map_err(err)?;
     Ok(())
 }
 
-/// Width of the legend column right of each panel (px).
-const LEGEND_W: u32 = 250;
+/// Width of the figure's one legend column, right of the panels (px).
+pub(crate) const LEGEND_W: u32 = 290;
 
 /// What a legend entry shows.
 #[derive(Debug, Clone, Copy)]
-enum Swatch {
+pub(crate) enum Swatch {
     Line(RGBColor),
     Dashed(RGBColor),
     Fill(RGBColor, f64),
 }
 
-fn draw_legend<DB: DrawingBackend>(
+pub(crate) fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[(String, Swatch)],
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
@@ -523,7 +616,7 @@ fn draw_legend<DB: DrawingBackend>(
 
 /// `points` (in time order) reduced to at most two per pixel column of `t_range` split into
 /// `columns`: each column's smallest and largest value, in time order, so spikes survive.
-fn min_max_per_column(
+pub(crate) fn min_max_per_column(
     points: &[(f64, f64)],
     t_range: &Range<f64>,
     columns: usize,

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use aerobot_analysis::{
     AnalysisError, AnalysisSettings, Experiment, RecordingView, TimeSeries, summarize, time_series,
 };
-use aerobot_model::Model;
+use aerobot_model::{ContactModel, Model};
 use aerobot_recording::{ReadError, Recording, read_recording};
 use aerobot_runtime::LoadModelError;
 
@@ -171,9 +171,11 @@ pub fn timeseries_csv(ts: &TimeSeries) -> String {
     out
 }
 
-/// Analyses `model` against the recording `rec` (already read from `path`), without writing.
+/// Analyses `model` (with its `contacts`, for the planned COM of TO plans) against the
+/// recording `rec` (already read from `path`), without writing.
 pub fn analyse(
     model: &Model,
+    contacts: &ContactModel,
     rec: &Recording,
     path: &Path,
     name: String,
@@ -185,7 +187,7 @@ pub fn analyse(
     };
     let v = view(rec);
     let summary = summarize(model, &v, settings).map_err(wrap)?;
-    let series = time_series(model, &v).map_err(wrap)?;
+    let series = time_series(model, contacts, &v).map_err(wrap)?;
     Ok((Experiment { name, summary }, series))
 }
 
@@ -193,9 +195,10 @@ pub fn analyse(
 /// `summary.json`, `timeseries.csv`, `figure.svg` and `figure.png` into `opts.out`.
 pub fn report(opts: &ReportOptions) -> Result<ReportOutput, ReportError> {
     let rec = read_recording(&opts.mcap)?;
-    let (model, _contacts) = aerobot_runtime::load_aerobot(&opts.urdf)?;
+    let (model, contacts) = aerobot_runtime::load_aerobot(&opts.urdf)?;
     let (experiment, series) = analyse(
         &model,
+        &contacts,
         &rec,
         &opts.mcap,
         opts.experiment_name(),
@@ -227,32 +230,74 @@ pub fn report(opts: &ReportOptions) -> Result<ReportOutput, ReportError> {
     })
 }
 
-/// "to — stand (to) at 0.50 s; sit (to) at 4.00 s — 300 N push at 2.00 s".
+/// The controller of `method` (`to`, `tsid`, `tsid-improved`) in words.
+fn method_words(method: &str, profile: &str, name: &str) -> String {
+    let tokens: Vec<&str> = name.split(['-', '_']).collect();
+    let controller = match method {
+        "to" => "TO plan + inverse dynamics/PD".to_string(),
+        "tsid" if tokens.contains(&"strict") => "paper's TSID as written (eqs. 15–17)".into(),
+        "tsid" => "paper's TSID".into(),
+        "tsid-improved" => "improved TSID".into(),
+        other => other.to_string(),
+    };
+    if method == "to" {
+        controller
+    } else {
+        format!("{controller}, {profile} profile")
+    }
+}
+
+/// The figure's title, in words: the controller, the motions and the pushes, e.g. "Paper's
+/// TSID, fast profile: stand up at 0.50 s, sit down at 4.00 s; 300 N push toward the castor at
+/// 3.00 s". Variants the recording cannot tell apart are read from the experiment name's
+/// words: `strict` (the paper's TSID as written), `ff500` (the TO feed-forward at 500 Hz),
+/// `paper` after a push (without the push response).
 fn figure_title(e: &Experiment) -> String {
-    let mut t = e.name.clone();
+    let name = e.name.as_str();
+    let tokens: Vec<&str> = name.split(['-', '_']).collect();
+    let mut t = match e.summary.motions.first() {
+        Some(m) => method_words(&m.method, &m.profile, name),
+        None => "Holding".to_string(),
+    };
+    if tokens.contains(&"ff500") {
+        t.push_str(", feed-forward at 500 Hz");
+    }
+    if tokens.contains(&"paper") && !e.summary.pushes.is_empty() {
+        t.push_str(", without the push response");
+    }
     let motions: Vec<String> = e
         .summary
         .motions
         .iter()
         .map(|m| {
-            let method = if m.method == "to" {
-                m.method.clone()
-            } else {
-                format!("{} {}", m.method, m.profile)
+            let what = match m.target.as_str() {
+                "stand" => "stand up",
+                "sit" => "sit down",
+                other => other,
             };
-            format!("{} ({method}) at {:.2} s", m.target, m.commanded_at_s)
+            format!("{what} at {:.2} s", m.commanded_at_s)
         })
         .collect();
     if !motions.is_empty() {
-        let _ = write!(t, " — {}", motions.join("; "));
+        let _ = write!(t, ": {}", motions.join(", "));
     }
     for p in &e.summary.pushes {
+        let fx = p.peak_force_n[0];
+        let toward = if fx > 0.0 {
+            "toward the wheel"
+        } else {
+            "toward the castor"
+        };
         let _ = write!(
             t,
-            " — {:.0} N push at {:.2} s",
+            "; {:.0} N push {toward} at {:.2} s",
             p.peak_force_n[0].hypot(p.peak_force_n[1]),
             p.start_s
         );
     }
-    t
+    let mut c = t.chars();
+    match c.next() {
+        Some(first) => first.to_uppercase().chain(c).collect(),
+        None => t,
+    }
 }
