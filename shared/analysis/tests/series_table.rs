@@ -5,19 +5,21 @@ mod common;
 
 use aerobot_analysis::*;
 use aerobot_model::aerobot::BASE_Z;
-use aerobot_msgs::{contact_flags, estimate_flags};
+use aerobot_model::ContactModel;
+use aerobot_msgs::{ControlMode, contact_flags, estimate_flags};
 use common::{Run, aerobot};
 
 #[test]
 fn the_series_joins_estimates_with_their_sensor_samples() {
     let model = aerobot();
+    let contacts = ContactModel::aerobot(&model).unwrap();
     let mut run = Run::still(&model, 1000);
     run.push(400, 450, 250.0, 1);
     run.sensor[700].q[BASE_Z] += 0.05;
     run.sensor[700].contact_force[2] = 42.0;
     run.estimate[300].zmp_x = -0.2;
     run.estimate[301].zmp_x = f64::NAN;
-    let ts = time_series(&model, &run.view()).unwrap();
+    let ts = time_series(&model, &contacts, &run.view()).unwrap();
     assert!(ts.zmp_x_m[301].is_nan(), "an undefined ZMP stays NaN");
     assert_eq!(ts.len(), 1000);
     assert_eq!(TimeSeries::COLUMNS.len(), ts.row(0).unwrap().len());
@@ -41,7 +43,7 @@ fn the_series_joins_estimates_with_their_sensor_samples() {
     // A missing sensor sample drops its estimate's row; an invalid estimate is left out.
     run.sensor.remove(500);
     run.estimate[600].flags &= !estimate_flags::VALID;
-    let ts = time_series(&model, &run.view()).unwrap();
+    let ts = time_series(&model, &contacts, &run.view()).unwrap();
     assert_eq!(ts.len(), 998);
     assert!((ts.t_s[500] - 0.501).abs() < 1e-12);
 
@@ -49,11 +51,40 @@ fn the_series_joins_estimates_with_their_sensor_samples() {
     for e in &mut run.estimate {
         e.header.source_seq += 10_000;
     }
-    let err = time_series(&model, &run.view()).unwrap_err();
+    let err = time_series(&model, &contacts, &run.view()).unwrap_err();
     assert!(
         err.to_string().contains("matching a sensor sample"),
         "{err}"
     );
+}
+
+/// The planned COM of TSID ticks is the COM task's reference (estimate + the status's error),
+/// none while holding; the torque ratio is |τ_applied| over the URDF effort.
+#[test]
+fn the_series_carries_the_planned_com_and_the_torque_ratios() {
+    let model = aerobot();
+    let contacts = ContactModel::aerobot(&model).unwrap();
+    let mut run = Run::still(&model, 200);
+    for (k, st) in run.status.iter_mut().enumerate() {
+        st.header.source_seq = k as u64 + 1;
+        if (50..150).contains(&k) {
+            st.mode = ControlMode::TrackCom.into();
+            st.task_errors[0] = 0.01;
+            st.task_errors[1] = 0.002 * (k - 50) as f64;
+        }
+    }
+    let ts = time_series(&model, &contacts, &run.view()).unwrap();
+    assert!(ts.planned_com_x_m[10].is_nan() && ts.planned_com_z_m[160].is_nan());
+    assert!((ts.planned_com_x_m[60] - (-0.10 + 0.01)).abs() < 1e-12);
+    assert!((ts.planned_com_z_m[100] - (0.53 + 0.1)).abs() < 1e-12);
+    let thigh = model.actuated[2];
+    let effort = model.joints[thigh].limits.effort;
+    assert!((ts.torque_ratio[0][2] - 100.0 / effort).abs() < 1e-12);
+    assert!(ts.torque_ratio.iter().flatten().all(|r| (0.0..=1.0).contains(r)));
+    let row = ts.row(60).unwrap();
+    let col = |name: &str| TimeSeries::COLUMNS.iter().position(|c| *c == name).unwrap();
+    assert_eq!(row[col("planned_com_x_m")], ts.planned_com_x_m[60]);
+    assert_eq!(row[col("torque_ratio_thigh")], ts.torque_ratio[60][2]);
 }
 
 fn experiment(name: &str, run: &Run) -> Experiment {

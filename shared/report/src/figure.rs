@@ -33,6 +33,10 @@ const FAMILY: &str = FONT_FAMILY;
 /// contact opens) would otherwise flatten the rest of the panel.
 pub const ZMP_CLIP_M: f64 = 0.1;
 
+/// The COM x panel's range stops this far either side of the starting COM x (m), so that a
+/// robot that tipped and rolled away does not flatten it.
+pub const COM_X_CLIP_M: f64 = 0.5;
+
 /// The force panel's range ends at this multiple of the median total normal force (≈ the
 /// robot's weight) when impact spikes go beyond it.
 pub const FORCE_CLIP_FACTOR: f64 = 2.5;
@@ -206,21 +210,39 @@ where
 
     // Panel 1: COM x measured and planned, support segment. The y range covers the segment and
     // the COM.
+    // A robot that tipped and rolled away would flatten the panel: the range stops
+    // COM_X_CLIP_M either side of the starting COM.
+    let x0 = ts.com_x_m.first().copied().unwrap_or(0.0);
+    let (x_lo, x_hi) = (x0 - COM_X_CLIP_M, x0 + COM_X_CLIP_M);
+    let x_clipped = ts
+        .com_x_m
+        .iter()
+        .chain(&ts.support_min_m)
+        .chain(&ts.support_max_m)
+        .any(|&x| x < x_lo || x > x_hi);
     let x_range = range_of(
         ts.support_min_m
             .iter()
             .chain(&ts.support_max_m)
             .chain(&ts.com_x_m)
-            .chain(&ts.planned_com_x_m),
+            .chain(&ts.planned_com_x_m)
+            .map(|x| x.clamp(x_lo, x_hi))
+            .collect::<Vec<_>>()
+            .iter(),
         0.05,
         0.05,
     );
-    let mut band: Vec<(f64, f64)> = pts(&ts.support_max_m);
+    let mut band: Vec<(f64, f64)> = ts
+        .t_s
+        .iter()
+        .copied()
+        .zip(ts.support_max_m.iter().map(|x| x.clamp(x_lo, x_hi)))
+        .collect();
     band.extend(
         ts.t_s
             .iter()
             .copied()
-            .zip(ts.support_min_m.iter().copied())
+            .zip(ts.support_min_m.iter().map(|x| x.clamp(x_lo, x_hi)))
             .rev(),
     );
     // Panel 2: ZMP − COM x in mm, clipped at ZMP_CLIP_M so one spike cannot flatten the rest.
@@ -294,7 +316,13 @@ where
     com_z_lines.push(("hip height", HIP_COLOR, false, pts(&ts.hip_z_m)));
     let panels = [
         Panel {
-            title: "COM x, measured and planned (support segment shaded)".into(),
+            title: format!(
+                "COM x, measured and planned (support segment shaded){}",
+                clip_note(
+                    x_clipped,
+                    format!("; clipped {COM_X_CLIP_M:.1} m from the start")
+                )
+            ),
             y_label: "x (m)",
             decimals: 2,
             y: x_range,

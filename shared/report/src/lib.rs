@@ -7,8 +7,13 @@
 //! * [`table()`]: every `DIR/*/summary.json` → `DIR/README.md`, the results table over all
 //!   experiments with its generated comparison.
 //!
+//! * [`comparison::write_comparison`] (called by [`table()`]): the Fig. 2-style comparison of
+//!   the TO follower and both TSIDs, slow and fast, with and without a push
+//!   (`DIR/comparison.png`, `.svg`).
+//!
 //! `aerobot-record report` and `aerobot-record table` are thin command lines over these two.
 
+pub mod comparison;
 pub mod figure;
 mod report;
 mod table;

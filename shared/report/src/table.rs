@@ -58,6 +58,9 @@ pub enum TableError {
         /// serde_json's error (names line, column and field).
         source: serde_json::Error,
     },
+    /// The comparison figure cannot be drawn.
+    #[error(transparent)]
+    Comparison(#[from] crate::comparison::ComparisonError),
     /// The table cannot be written.
     #[error("cannot write {path}: {source}")]
     Write {
@@ -70,7 +73,8 @@ pub enum TableError {
 
 /// Reads every `dir/*/summary.json` (sub-folders in name order) and writes `dir/README.md`:
 /// the results table over all experiments with its generated comparison, and a link to each
-/// experiment's figure.
+/// experiment's figure; and the comparison figure (`dir/comparison.png`, `.svg`,
+/// [`crate::comparison::write_comparison`]) when the folder holds its experiments.
 pub fn table(dir: &Path) -> Result<TableOutput, TableError> {
     let entries = std::fs::read_dir(dir).map_err(|source| TableError::ReadDir {
         path: dir.to_path_buf(),
@@ -129,6 +133,17 @@ pub fn table(dir: &Path) -> Result<TableOutput, TableError> {
             "\n## Push-recovery map\n\nThe largest push each controller survives, per \
              direction, phase and duration (`launch/push-sweep.sh`): \
              [{PUSH_SWEEP_TABLE}]({PUSH_SWEEP_TABLE})."
+        );
+    }
+    let compared = crate::comparison::write_comparison(dir)?;
+    if !compared.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n## Comparison\n\n![comparison]({png})\n\nThe TO follower, the paper's TSID and the \
+             improved TSID, slow and fast, without and with the 300 N push ({svg}; from {}).",
+            compared.join(", "),
+            png = crate::comparison::COMPARISON_PNG,
+            svg = crate::comparison::COMPARISON_SVG,
         );
     }
     md.push_str("\n## Figures\n\n");
