@@ -77,14 +77,12 @@ impl Process {
             Process::Record => record_args(&paths.recording, &paths.ready_file(self)),
             Process::Physics => physics_args(scenario, paths, urdf),
             Process::Planner => planner_args(urdf, &paths.ready_file(self)),
-            Process::Estimator => {
-                estimator_args(
-                    urdf,
-                    &paths.ready_file(self),
-                    scenario.on_physics_loss,
-                    &scenario.estimator,
-                )
-            }
+            Process::Estimator => estimator_args(
+                urdf,
+                &paths.ready_file(self),
+                scenario.on_physics_loss,
+                &scenario.estimator,
+            ),
             Process::Controller => controller_args(
                 urdf,
                 scenario.clock,

@@ -21,6 +21,7 @@
 //! torso angle is the torso frame's absolute angle about +y (0 = upright, positive = leaning
 //! forward), both by forward kinematics of the model on the measured `q`.
 
+mod criteria;
 mod error;
 mod kinematics;
 mod planned;
@@ -31,6 +32,7 @@ mod summary;
 mod table;
 mod view;
 
+pub use criteria::criteria_markdown;
 pub use error::AnalysisError;
 pub use kinematics::HipKinematics;
 pub use series::{TimeSeries, time_series};

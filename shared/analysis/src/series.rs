@@ -243,7 +243,11 @@ pub fn time_series(
         out.planned_com_z_m.push(pz);
         let mut ratio = [0.0; NU];
         for (r, (t, lim)) in ratio.iter_mut().zip(s.tau_applied.iter().zip(&effort)) {
-            *r = if t.is_finite() { t.abs() / lim } else { f64::NAN };
+            *r = if t.is_finite() {
+                t.abs() / lim
+            } else {
+                f64::NAN
+            };
         }
         out.torque_ratio.push(ratio);
     }

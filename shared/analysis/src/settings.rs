@@ -15,9 +15,10 @@ pub struct AnalysisSettings {
     pub max_base_pitch_rad: f64,
     /// The robot has tipped when the torso's tilt from vertical exceeds this. Default 1.4 rad
     /// (80°): the upper body is then lying almost flat, a fall even with both contacts held.
-    /// A smaller lean is a posture, not a tip — the paper's TSID (COM tasks only) leans the
+    /// A smaller lean is a posture, not a tip — the paper's TSID (no torso task) leans the
     /// torso forward by up to ~60° on the fast descent while the robot stays on both contacts;
-    /// the table reports the tilt in its own column.
+    /// the table reports the tilt in its own column. Widened from 0.8 rad on 2026-12-14
+    /// (9d338f2) for that reason; every criterion and its history: `criteria_markdown`.
     pub max_torso_tilt_rad: f64,
     /// A motion has reached its height once the hip stays within this of the motion's final
     /// hip height. Default 0.01 m.
@@ -27,7 +28,8 @@ pub struct AnalysisSettings {
     pub start_window_s: f64,
     /// The ZMP is not judged while a push acts and for this long after it ends. Default
     /// 0.01 s: the estimated ZMP comes from filtered accelerations (the estimator's 100 Hz
-    /// first-order filter, time constant 1.6 ms) that still carry the force step for a few
+    /// first-order filter, time constant 1.2 ms; 1.6 ms with the backward-Euler filters before
+    /// 2026-12-17) that still carry the force step for a few
     /// ticks after the push switches off.
     pub push_zmp_settle_s: f64,
 }

@@ -920,15 +920,15 @@ fn push_end(ticks: &[Tick], b: usize) -> f64 {
 
 /// Issue 13's recovery time: the posture back and the base at rest within this of the push's
 /// end (s).
-const RECOVERY_S: f64 = 1.5;
+pub(crate) const RECOVERY_S: f64 = 1.5;
 /// Issue 13's posture criterion (rad).
-const POSTURE_RECOVERED_RAD: f64 = 0.1;
+pub(crate) const POSTURE_RECOVERED_RAD: f64 = 0.1;
 /// Base speed below which the robot is at rest (m/s) ...
-const SETTLE_SPEED: f64 = 0.05;
+pub(crate) const SETTLE_SPEED: f64 = 0.05;
 /// ... for this long (s).
-const SETTLE_HOLD_S: f64 = 0.1;
+pub(crate) const SETTLE_HOLD_S: f64 = 0.1;
 /// How long after a push's end its estimate is still summed (s).
-const OBSERVER_TAIL_S: f64 = 0.05;
+pub(crate) const OBSERVER_TAIL_S: f64 = 0.05;
 
 /// The observer's `push_estimate` over `[start, end + 50 ms]` against the true push.
 fn observer_accuracy(

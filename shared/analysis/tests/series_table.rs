@@ -4,8 +4,8 @@
 mod common;
 
 use aerobot_analysis::*;
-use aerobot_model::aerobot::BASE_Z;
 use aerobot_model::ContactModel;
+use aerobot_model::aerobot::BASE_Z;
 use aerobot_msgs::{ControlMode, contact_flags, estimate_flags};
 use common::{Run, aerobot};
 
@@ -80,7 +80,12 @@ fn the_series_carries_the_planned_com_and_the_torque_ratios() {
     let thigh = model.actuated[2];
     let effort = model.joints[thigh].limits.effort;
     assert!((ts.torque_ratio[0][2] - 100.0 / effort).abs() < 1e-12);
-    assert!(ts.torque_ratio.iter().flatten().all(|r| (0.0..=1.0).contains(r)));
+    assert!(
+        ts.torque_ratio
+            .iter()
+            .flatten()
+            .all(|r| (0.0..=1.0).contains(r))
+    );
     let row = ts.row(60).unwrap();
     let col = |name: &str| TimeSeries::COLUMNS.iter().position(|c| *c == name).unwrap();
     assert_eq!(row[col("planned_com_x_m")], ts.planned_com_x_m[60]);

@@ -175,8 +175,7 @@ impl JointController {
         let ff = match held {
             Some(ff) => ff,
             None => {
-                let ff =
-                    projected_inverse_dynamics(&m, &h, &jc, &Vec9::from(a_d), &self.actuated)?;
+                let ff = projected_inverse_dynamics(&m, &h, &jc, &Vec9::from(a_d), &self.actuated)?;
                 self.held_ff = hold.map(|t| (t, ff));
                 ff
             }

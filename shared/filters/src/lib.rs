@@ -436,7 +436,10 @@ mod measured_response {
         let edge_cm = db(measured_gain(cm(980.0), 500.0));
         let edge_be = db(measured_gain(be(980.0), 500.0));
         let continuous = db(1.0 / (1.0 + (500.0f64 / 980.0).powi(2)).sqrt());
-        assert!((edge_cm - continuous).abs() < 0.02, "{edge_cm} vs {continuous}");
+        assert!(
+            (edge_cm - continuous).abs() < 0.02,
+            "{edge_cm} vs {continuous}"
+        );
         assert!((edge_cm + 1.0).abs() < 0.05, "{edge_cm}");
         assert!((edge_be + 2.4).abs() < 0.05, "{edge_be}");
         // The α of the documentation's table.

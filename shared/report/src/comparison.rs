@@ -236,7 +236,13 @@ where
             0,
             10.0,
         ),
-        ("Torso angle (+ = forward)", "angle (deg)", |s| &s.torso_deg, 0, 2.0),
+        (
+            "Torso angle (+ = forward)",
+            "angle (deg)",
+            |s| &s.torso_deg,
+            0,
+            2.0,
+        ),
     ];
     let t_end = runs
         .iter()
@@ -303,12 +309,8 @@ where
             for (k, _, s) in runs.iter().filter(|(_, p, _)| *p == pushed) {
                 let e = &ENTRIES[*k];
                 let style = e.color.stroke_width(2);
-                let pts: Vec<(f64, f64)> = s
-                    .t
-                    .iter()
-                    .copied()
-                    .zip(pick(s).iter().copied())
-                    .collect();
+                let pts: Vec<(f64, f64)> =
+                    s.t.iter().copied().zip(pick(s).iter().copied()).collect();
                 for run in pts.split(|(_, v)| !v.is_finite()).filter(|r| !r.is_empty()) {
                     let reduced = min_max_per_column(run, &t_range, columns);
                     if e.dashed {

@@ -125,7 +125,11 @@ pub fn write_figures(
 }
 
 /// `[lo, hi]` of `values`, widened by `pad` of the span (and to at least `min_span`).
-pub(crate) fn range_of<'a>(values: impl IntoIterator<Item = &'a f64>, pad: f64, min_span: f64) -> Range<f64> {
+pub(crate) fn range_of<'a>(
+    values: impl IntoIterator<Item = &'a f64>,
+    pad: f64,
+    min_span: f64,
+) -> Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &v in values {
         if v.is_finite() {
@@ -310,8 +314,18 @@ where
     let mut com_x_lines = vec![("COM (measured)", COM_COLOR, false, pts(&ts.com_x_m))];
     let mut com_z_lines = vec![("COM (measured)", COM_COLOR, false, pts(&ts.com_z_m))];
     if has_plan {
-        com_x_lines.push(("COM (planned)", PLANNED_COLOR, true, pts(&ts.planned_com_x_m)));
-        com_z_lines.push(("COM (planned)", PLANNED_COLOR, true, pts(&ts.planned_com_z_m)));
+        com_x_lines.push((
+            "COM (planned)",
+            PLANNED_COLOR,
+            true,
+            pts(&ts.planned_com_x_m),
+        ));
+        com_z_lines.push((
+            "COM (planned)",
+            PLANNED_COLOR,
+            true,
+            pts(&ts.planned_com_z_m),
+        ));
     }
     com_z_lines.push(("hip height", HIP_COLOR, false, pts(&ts.hip_z_m)));
     let panels = [
@@ -333,10 +347,7 @@ where
         Panel {
             title: format!(
                 "ZMP − COM x{}",
-                clip_note(
-                    zmp_was_clipped,
-                    format!("; clipped at ±{clip_mm:.0} mm")
-                )
+                clip_note(zmp_was_clipped, format!("; clipped at ±{clip_mm:.0} mm"))
             ),
             y_label: "ZMP − COM (mm)",
             decimals: 0,
@@ -382,8 +393,18 @@ where
             decimals: 0,
             y: force_range,
             lines: vec![
-                ("wheel normal force", WHEEL_COLOR, false, pts(&ts.wheel_fz_n)),
-                ("castor normal force", CASTOR_COLOR, false, pts(&ts.castor_fz_n)),
+                (
+                    "wheel normal force",
+                    WHEEL_COLOR,
+                    false,
+                    pts(&ts.wheel_fz_n),
+                ),
+                (
+                    "castor normal force",
+                    CASTOR_COLOR,
+                    false,
+                    pts(&ts.castor_fz_n),
+                ),
             ],
             band: None,
             hline: Some((format!("{FORCE_LINE_N:.0} N floor"), FORCE_LINE_N)),
@@ -499,7 +520,11 @@ where
                     SUPPORT_COLOR.mix(0.18).filled(),
                 )))
                 .map_err(err)?;
-            add(&mut legend, (*label).into(), Swatch::Fill(SUPPORT_COLOR, 0.3));
+            add(
+                &mut legend,
+                (*label).into(),
+                Swatch::Fill(SUPPORT_COLOR, 0.3),
+            );
         }
         if let Some((label, y)) = &panel.hline {
             let y = *y;

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use aerobot_analysis::{Experiment, results_table};
+use aerobot_analysis::{Experiment, criteria_markdown, results_table};
 
 use crate::report::{FIGURE_PNG, FIGURE_SVG, SUMMARY_FILE, TIMESERIES_FILE};
 
@@ -146,6 +146,7 @@ pub fn table(dir: &Path) -> Result<TableOutput, TableError> {
             svg = crate::comparison::COMPARISON_SVG,
         );
     }
+    md.push_str(&criteria_markdown());
     md.push_str("\n## Figures\n\n");
     for ((folder, _), e) in folders.iter().zip(&experiments) {
         let _ = writeln!(
