@@ -284,6 +284,7 @@ impl<const N: usize> StateFilter<N> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use super::*;
 
@@ -353,6 +354,7 @@ mod tests {
 /// The −3 dB frequencies measured from the filters' responses to sines (not from the formula
 /// they were designed with).
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod measured_response {
     use super::*;
 
