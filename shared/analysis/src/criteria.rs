@@ -1,6 +1,7 @@
 //! [`criteria_markdown`]: every success criterion and threshold of the analysis, with its
 //! value (read from the code: [`AnalysisSettings::default`] and the constants of the push
-//! metrics), what it judges, and the date and reason of each change, for `results/README.md`.
+//! metrics), what it judges, and the date and reason of each change, for `results/README.md`
+//! (a list, so that the results table stays the file's only table).
 
 use std::fmt::Write as _;
 
@@ -123,13 +124,12 @@ pub fn criteria_markdown() -> String {
         "\n## Success criteria and thresholds\n\nEvery criterion and threshold of \
          `shared/analysis`, with the value this table was computed with and each change \
          (dates and commits from `git log -S`). The one \
-         widening, the torso tilt of a tip, is stated here and in the top README.\n\n\
-         | criterion | value | judges | changes |\n|---|---|---|---|\n",
+         widening, the torso tilt of a tip, is stated here and in the top README.\n\n",
     );
     for c in rows {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} |",
+            "- **{}**: {}. Judges {}. Changes: {}.",
             c.name, c.value, c.judges, c.history
         );
     }
@@ -148,14 +148,16 @@ mod tests {
         assert!(md.contains(&format!("{:.1} rad", s.max_base_pitch_rad)));
         assert!(md.contains(&format!("{RECOVERY_S} s")));
         assert!(md.contains("widened to 1.4 rad"));
-        // One row per criterion, each with four cells.
-        let rows = md
-            .lines()
-            .filter(|l| l.starts_with("| ") && !l.starts_with("| criterion"));
-        assert!(rows.clone().count() >= 14);
+        // One item per criterion, each with its value, what it judges and its changes; no
+        // table rows (the results table is the file's only table).
+        let items: Vec<&str> = md.lines().filter(|l| l.starts_with("- **")).collect();
+        assert!(items.len() >= 14, "{md}");
         assert!(
-            rows.into_iter().all(|l| l.matches(" | ").count() == 3),
+            items
+                .iter()
+                .all(|l| l.contains(". Judges ") && l.contains(". Changes: ")),
             "{md}"
         );
+        assert!(!md.lines().any(|l| l.starts_with('|')), "{md}");
     }
 }

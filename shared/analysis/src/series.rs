@@ -60,8 +60,10 @@ impl TimeSeries {
         "right_shoulder",
     ];
 
-    /// CSV column names of [`Self::row`], with units.
-    pub const COLUMNS: [&'static str; 20] = [
+    /// CSV column names of [`Self::row`], with units. The planned COM and the torque ratios
+    /// are not CSV columns (yet): `timeseries.csv`'s header is a format other tools and tests
+    /// read.
+    pub const COLUMNS: [&'static str; 12] = [
         "t_s",
         "com_x_m",
         "com_z_m",
@@ -74,14 +76,6 @@ impl TimeSeries {
         "castor_fz_n",
         "push_fx_n",
         "push_active",
-        "planned_com_x_m",
-        "planned_com_z_m",
-        "torque_ratio_wheel",
-        "torque_ratio_stabiliser",
-        "torque_ratio_thigh",
-        "torque_ratio_torso",
-        "torque_ratio_left_shoulder",
-        "torque_ratio_right_shoulder",
     ];
 
     /// Number of rows.
@@ -95,8 +89,7 @@ impl TimeSeries {
     }
 
     /// Row `i` in [`Self::COLUMNS`] order; `None` past the end.
-    pub fn row(&self, i: usize) -> Option<[f64; 20]> {
-        let r = self.torque_ratio.get(i)?;
+    pub fn row(&self, i: usize) -> Option<[f64; 12]> {
         Some([
             *self.t_s.get(i)?,
             *self.com_x_m.get(i)?,
@@ -110,14 +103,6 @@ impl TimeSeries {
             *self.castor_fz_n.get(i)?,
             *self.push_fx_n.get(i)?,
             f64::from(*self.push_active.get(i)?),
-            *self.planned_com_x_m.get(i)?,
-            *self.planned_com_z_m.get(i)?,
-            r[0],
-            r[1],
-            r[2],
-            r[3],
-            r[4],
-            r[5],
         ])
     }
 

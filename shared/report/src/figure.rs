@@ -346,13 +346,13 @@ where
         },
         Panel {
             title: format!(
-                "ZMP − COM x{}",
+                "ZMP x − COM x{}",
                 clip_note(zmp_was_clipped, format!("; clipped at ±{clip_mm:.0} mm"))
             ),
-            y_label: "ZMP − COM (mm)",
+            y_label: "ZMP x − COM x (mm)",
             decimals: 0,
             y: range_of(zmp_com.iter().chain(&[0.0]), 0.08, 10.0),
-            lines: vec![("ZMP − COM x", ZMP_COLOR, false, pts(&zmp_com))],
+            lines: vec![("ZMP x − COM x", ZMP_COLOR, false, pts(&zmp_com))],
             band: None,
             hline: None,
         },
