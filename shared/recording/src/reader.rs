@@ -8,9 +8,10 @@ use aerobot_msgs::{
     SensorSample, StateEstimate,
 };
 
-use crate::codec::{FieldError, JsonField};
+use crate::codec::JsonField;
 use crate::messages::Topic;
-use crate::writer::MESSAGE_ENCODING;
+use crate::outlet::MESSAGE_ENCODING;
+use crate::proto::{ProtoDecode, ProtoError};
 
 /// Every sample of a recording, per topic, in the order they were recorded (the order the
 /// recorder received them; within a topic that is publication order).
@@ -104,8 +105,22 @@ pub enum ReadError {
         /// The MCAP reader's error.
         source: mcap::McapError,
     },
-    /// A known channel uses another message encoding than `json`.
-    #[error("{path}: channel {channel} has message encoding {encoding:?}; expected \"json\"")]
+    /// The file is a recording of the JSON layout (`aerobot-record` before the Foxglove SDK
+    /// recordings): it cannot be read by this build.
+    #[error(
+        "{path}: channel {channel} is in the old JSON recording layout (message encoding \"json\"); \
+         this build reads the {layout} layout (protobuf). Record the run again."
+    )]
+    OldLayout {
+        /// The file.
+        path: PathBuf,
+        /// The channel topic.
+        channel: String,
+        /// The layout this build reads ([`crate::LAYOUT`]).
+        layout: &'static str,
+    },
+    /// A known channel uses another message encoding than `protobuf`.
+    #[error("{path}: channel {channel} has message encoding {encoding:?}; expected \"protobuf\"")]
     Encoding {
         /// The file.
         path: PathBuf,
@@ -114,21 +129,9 @@ pub enum ReadError {
         /// Its message encoding.
         encoding: String,
     },
-    /// A message body is not JSON.
-    #[error("{path}: message {index} of {channel} is not valid JSON: {source}")]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// The channel topic.
-        channel: &'static str,
-        /// 0-based index of the message within its channel.
-        index: usize,
-        /// serde_json's error.
-        source: serde_json::Error,
-    },
-    /// A message body does not have the sample's fields.
+    /// A message body is not the topic's record.
     #[error("{path}: message {index} of {channel}: {source}")]
-    Field {
+    Decode {
         /// The file.
         path: PathBuf,
         /// The channel topic.
@@ -136,17 +139,17 @@ pub enum ReadError {
         /// 0-based index of the message within its channel.
         index: usize,
         /// Which field is wrong.
-        source: FieldError,
+        source: ProtoError,
     },
 }
 
-fn push<T: JsonField>(
+fn push<T: ProtoDecode>(
     out: &mut Vec<T>,
-    value: &serde_json::Value,
+    body: &[u8],
     path: &Path,
     topic: Topic,
 ) -> Result<(), ReadError> {
-    let sample = T::from_json(value).map_err(|source| ReadError::Field {
+    let sample = T::decode_proto(body).map_err(|source| ReadError::Decode {
         path: path.to_path_buf(),
         channel: topic.channel(),
         index: out.len(),
@@ -184,6 +187,13 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
                 .or_insert(0) += 1;
             continue;
         };
+        if message.channel.message_encoding == "json" {
+            return Err(ReadError::OldLayout {
+                path: path.to_path_buf(),
+                channel: message.channel.topic.clone(),
+                layout: crate::writer::LAYOUT,
+            });
+        }
         if message.channel.message_encoding != MESSAGE_ENCODING {
             return Err(ReadError::Encoding {
                 path: path.to_path_buf(),
@@ -191,24 +201,73 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
                 encoding: message.channel.message_encoding.clone(),
             });
         }
-        let value: serde_json::Value =
-            serde_json::from_slice(&message.data).map_err(|source| ReadError::Json {
-                path: path.to_path_buf(),
-                channel: topic.channel(),
-                index: rec.len(topic),
-                source,
-            })?;
+        let value: &[u8] = &message.data;
         match topic {
-            Topic::Sensor => push(&mut rec.sensor, &value, path, topic)?,
-            Topic::Estimate => push(&mut rec.estimate, &value, path, topic)?,
-            Topic::Command => push(&mut rec.command, &value, path, topic)?,
-            Topic::Disturbance => push(&mut rec.disturbance, &value, path, topic)?,
-            Topic::ControllerStatus => push(&mut rec.controller_status, &value, path, topic)?,
-            Topic::Heartbeat => push(&mut rec.heartbeat, &value, path, topic)?,
-            Topic::PlanRequest => push(&mut rec.plan_request, &value, path, topic)?,
-            Topic::Plan => push(&mut rec.plan, &value, path, topic)?,
-            Topic::Motion => push(&mut rec.motion, &value, path, topic)?,
+            Topic::Sensor => push(&mut rec.sensor, value, path, topic)?,
+            Topic::Estimate => push(&mut rec.estimate, value, path, topic)?,
+            Topic::Command => push(&mut rec.command, value, path, topic)?,
+            Topic::Disturbance => push(&mut rec.disturbance, value, path, topic)?,
+            Topic::ControllerStatus => push(&mut rec.controller_status, value, path, topic)?,
+            Topic::Heartbeat => push(&mut rec.heartbeat, value, path, topic)?,
+            Topic::PlanRequest => push(&mut rec.plan_request, value, path, topic)?,
+            Topic::Plan => push(&mut rec.plan, value, path, topic)?,
+            Topic::Motion => push(&mut rec.motion, value, path, topic)?,
         }
     }
     Ok(rec)
+}
+
+/// Every message of one channel (`/tf`, `/scene`, …) as `(log time, body)`, in file order.
+pub fn read_channel(path: &Path, channel: &str) -> Result<Vec<(u64, Vec<u8>)>, ReadError> {
+    let bytes = std::fs::read(path).map_err(|source| ReadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mcap_err = |source| ReadError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut out = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).map_err(mcap_err)? {
+        let message = message.map_err(mcap_err)?;
+        if message.channel.topic == channel {
+            out.push((message.log_time, message.data.into_owned()));
+        }
+    }
+    Ok(out)
+}
+
+/// What a recording says about its run: the metadata records (name → key → value) and the
+/// attachments (name → bytes).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RunRecord {
+    /// MCAP metadata records.
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// MCAP attachments.
+    pub attachments: BTreeMap<String, Vec<u8>>,
+}
+
+/// Reads the metadata records and attachments of a recording.
+pub fn read_run_record(path: &Path) -> Result<RunRecord, ReadError> {
+    let bytes = std::fs::read(path).map_err(|source| ReadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mcap_err = |source| ReadError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut run = RunRecord::default();
+    for record in mcap::read::LinearReader::new(&bytes).map_err(mcap_err)? {
+        match record.map_err(mcap_err)? {
+            mcap::records::Record::Metadata(m) => {
+                run.metadata.insert(m.name, m.metadata);
+            }
+            mcap::records::Record::Attachment { header, data, .. } => {
+                run.attachments.insert(header.name, data.into_owned());
+            }
+            _ => {}
+        }
+    }
+    Ok(run)
 }

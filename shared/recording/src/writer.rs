@@ -1,23 +1,27 @@
-//! [`RecordingWriter`]: samples → MCAP file (JSON messages, `jsonschema` schemas).
+//! [`RecordingWriter`]: samples → MCAP file, through the Foxglove SDK's MCAP sink.
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use mcap::records::MessageHeader;
+use foxglove::{Context, FoxgloveError, McapAttachment, McapCompression, McapWriteOptions};
 
-use crate::messages::{Sample, TOPIC_COUNT, Topic};
+use crate::messages::{Sample, TOPIC_COUNT};
+use crate::outlet::Outlet;
+use crate::visual::{VisualError, Visuals};
 
-/// MCAP message encoding of every channel.
-pub const MESSAGE_ENCODING: &str = "json";
-/// MCAP schema encoding of every schema.
-pub const SCHEMA_ENCODING: &str = "jsonschema";
-/// Channel metadata key holding the wire type name (`aerobot::SensorSample`).
-pub const META_TYPE_NAME: &str = "aerobot.type_name";
-/// Channel metadata key holding [`aerobot_msgs::layout_hash`] (16 hex digits) of the
-/// recorder's build: which wire layout the samples were read with.
-pub const META_LAYOUT_HASH: &str = "aerobot.layout_hash";
+/// Name of the MCAP attachment holding the URDF text.
+pub const URDF_ATTACHMENT: &str = "robot_description.urdf";
+/// MCAP metadata record naming the recording layout ([`LAYOUT_KEY`] = [`LAYOUT`]).
+pub const META_RECORDING: &str = "aerobot.recording";
+/// Key of [`META_RECORDING`] holding the layout.
+pub const LAYOUT_KEY: &str = "layout";
+/// The layout this crate writes: protobuf stack topics (schemas from the derive), `/tf`,
+/// `/scene`, `/robot_description`, `/log`.
+pub const LAYOUT: &str = "aerobot-protobuf-1";
 
 /// Failure of [`RecordingWriter`].
 #[derive(Debug, thiserror::Error)]
@@ -30,13 +34,13 @@ pub enum WriteError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// Writing MCAP records failed (disk full, I/O error, ...).
+    /// The MCAP sink failed (disk full, I/O error, ...).
     #[error("cannot write recording file {path}: {source}")]
     Mcap {
         /// The file.
         path: PathBuf,
-        /// The MCAP writer's error (its I/O cause is in the source chain).
-        source: mcap::McapError,
+        /// The SDK's error (its I/O cause is in the source chain).
+        source: FoxgloveError,
     },
     /// Flushing or syncing the finished file failed.
     #[error("cannot flush recording file {path}: {source}")]
@@ -46,22 +50,20 @@ pub enum WriteError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// A sample could not be serialised (never expected: the encoding is total).
-    #[error("cannot serialise a {topic} sample for {path}: {source}")]
-    Json {
+    /// The robot description is not a usable URDF.
+    #[error("recording file {path}: {source}")]
+    Urdf {
         /// The file.
         path: PathBuf,
-        /// The sample's topic.
-        topic: &'static str,
-        /// serde_json's error.
-        source: serde_json::Error,
+        /// What is wrong with it.
+        source: VisualError,
     },
 }
 
 /// What [`RecordingWriter::finish`] wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct WriteSummary {
-    /// Messages written per topic, indexed by [`Topic::index`].
+    /// Messages written per topic, indexed by [`crate::Topic::index`].
     pub messages: [u64; TOPIC_COUNT],
 }
 
@@ -72,18 +74,27 @@ impl WriteSummary {
     }
 }
 
-/// Writes samples to an MCAP file: one schema (JSON Schema) and one channel (`/aerobot/...`,
-/// JSON messages) per topic, all declared up front, zstd-compressed chunks with message
-/// indexes, so Foxglove can seek in the file. Log time = `header.sim_time_ns`, publish time =
-/// `header.wall_ns`, MCAP sequence = `header.seq` (low 32 bits).
+/// What a recording says about the run besides its samples.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RunDescription {
+    /// The URDF text: `/tf`, `/scene` and `/robot_description` are written only with it.
+    pub urdf: Option<String>,
+    /// MCAP metadata records, name → key → value (scenario, settings, versions, commit).
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+}
+
+/// Writes samples to an MCAP file through the Foxglove SDK: every stack topic as protobuf
+/// with the derived schema, `/tf` and `/scene` (with a [`RunDescription::urdf`]),
+/// `/robot_description` (also an attachment), metadata records; zstd-compressed chunks with
+/// message indexes. Log time = `header.sim_time_ns`.
 ///
-/// Call [`Self::finish`]: without it the file has no summary section (dropping the writer
-/// tries to finish it but cannot report a failure).
+/// Call [`Self::finish`]: dropping the writer closes the file but cannot report a failure.
 pub struct RecordingWriter {
-    mcap: mcap::Writer<BufWriter<File>>,
-    channels: [u16; TOPIC_COUNT],
+    ctx: Arc<Context>,
+    mcap: Option<foxglove::McapWriterHandle<BufWriter<File>>>,
+    outlet: Outlet,
+    visuals: Option<Visuals>,
     path: PathBuf,
-    buf: Vec<u8>,
     summary: WriteSummary,
 }
 
@@ -97,9 +108,15 @@ impl core::fmt::Debug for RecordingWriter {
 }
 
 impl RecordingWriter {
-    /// Creates (truncates) `path`, creating missing parent directories, and writes the MCAP
-    /// header, the schemas and the channels.
+    /// Creates (truncates) `path`, creating missing parent directories, with no robot
+    /// description (stack topics only).
     pub fn create(path: &Path) -> Result<Self, WriteError> {
+        Self::create_with(path, &RunDescription::default())
+    }
+
+    /// Creates (truncates) `path` and writes what `run` describes: the layout and every
+    /// metadata record, the URDF attachment and the first `/robot_description`.
+    pub fn create_with(path: &Path, run: &RunDescription) -> Result<Self, WriteError> {
         let create_err = |source| WriteError::Create {
             path: path.to_path_buf(),
             source,
@@ -107,45 +124,68 @@ impl RecordingWriter {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(create_err)?;
         }
+        let visuals = run
+            .urdf
+            .as_deref()
+            .map(Visuals::new)
+            .transpose()
+            .map_err(|source| WriteError::Urdf {
+                path: path.to_path_buf(),
+                source,
+            })?;
         let file = File::create(path).map_err(create_err)?;
         let mcap_err = |source| WriteError::Mcap {
             path: path.to_path_buf(),
             source,
         };
-        let options = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
+        let options = McapWriteOptions::new()
+            .compression(Some(McapCompression::Zstd))
             .profile("")
-            .library(concat!("aerobot-record ", env!("CARGO_PKG_VERSION")))
             // Compress in the writer thread itself: the machine's cores belong to the 1 kHz
             // processes.
             .compression_threads(0);
-        let mut mcap = options
+        let ctx = Context::new();
+        let mcap = ctx
+            .mcap_writer_with_options(options)
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(mcap_err)?;
-        let layout = format!("{:016x}", aerobot_msgs::layout_hash());
-        let mut channels = [0u16; TOPIC_COUNT];
-        for topic in Topic::ALL {
-            let schema =
-                serde_json::to_vec(&topic.json_schema()).map_err(|source| WriteError::Json {
-                    path: path.to_path_buf(),
-                    topic: topic.name(),
-                    source,
-                })?;
-            let schema_id = mcap
-                .add_schema(&topic.schema_name(), SCHEMA_ENCODING, &schema)
-                .map_err(mcap_err)?;
-            let mut meta = BTreeMap::new();
-            meta.insert(META_TYPE_NAME.to_owned(), topic.type_name().to_owned());
-            meta.insert(META_LAYOUT_HASH.to_owned(), layout.clone());
-            channels[topic.index()] = mcap
-                .add_channel(schema_id, topic.channel(), MESSAGE_ENCODING, &meta)
-                .map_err(mcap_err)?;
+        let mut layout = BTreeMap::new();
+        layout.insert(LAYOUT_KEY.to_owned(), LAYOUT.to_owned());
+        layout.insert(
+            "layout_hash".to_owned(),
+            format!("{:016x}", aerobot_msgs::layout_hash()),
+        );
+        layout.insert(
+            "layout_version".to_owned(),
+            aerobot_msgs::LAYOUT_VERSION.to_string(),
+        );
+        layout.insert(
+            "writer".to_owned(),
+            concat!("aerobot-recording ", env!("CARGO_PKG_VERSION")).to_owned(),
+        );
+        mcap.write_metadata(META_RECORDING, layout)
+            .map_err(mcap_err)?;
+        for (name, map) in &run.metadata {
+            mcap.write_metadata(name, map.clone()).map_err(mcap_err)?;
+        }
+        let outlet = Outlet::new(&ctx);
+        if let Some(urdf) = &run.urdf {
+            mcap.attach(&McapAttachment {
+                log_time: 0,
+                create_time: 0,
+                name: URDF_ATTACHMENT.to_owned(),
+                media_type: "application/xml".to_owned(),
+                data: Cow::Borrowed(urdf.as_bytes()),
+            })
+            .map_err(mcap_err)?;
+            outlet.log_robot_description(urdf, 0);
         }
         Ok(RecordingWriter {
-            mcap,
-            channels,
+            ctx,
+            mcap: Some(mcap),
+            outlet,
+            visuals,
             path: path.to_path_buf(),
-            buf: Vec::with_capacity(16 * 1024),
             summary: WriteSummary::default(),
         })
     }
@@ -155,56 +195,37 @@ impl RecordingWriter {
         &self.path
     }
 
-    /// Serialises `sample` to JSON and appends it to the file.
+    /// The channels (to log `/log` lines into the file).
+    pub fn outlet(&self) -> &Outlet {
+        &self.outlet
+    }
+
+    /// Encodes `sample` (and its `/tf`, `/scene`) into the file.
     pub fn write(&mut self, sample: &Sample) -> Result<(), WriteError> {
-        let topic = sample.topic();
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &sample.to_json()).map_err(|source| {
-            WriteError::Json {
-                path: self.path.clone(),
-                topic: topic.name(),
-                source,
-            }
-        })?;
-        let h = sample.header();
-        let header = MessageHeader {
-            channel_id: self.channels[topic.index()],
-            // MCAP sequences are 32 bits; the full seq is in the JSON body.
-            sequence: h.seq as u32,
-            log_time: h.sim_time_ns,
-            publish_time: h.wall_ns,
-        };
-        self.mcap
-            .write_to_known_channel(&header, &self.buf)
-            .map_err(|source| WriteError::Mcap {
-                path: self.path.clone(),
-                source,
-            })?;
-        self.summary.messages[topic.index()] += 1;
+        self.outlet.log_sample(sample, self.visuals.as_mut());
+        self.summary.messages[sample.topic().index()] += 1;
         Ok(())
     }
 
     /// Writes the summary section and footer, flushes and syncs the file.
     pub fn finish(mut self) -> Result<WriteSummary, WriteError> {
-        self.mcap.finish().map_err(|source| WriteError::Mcap {
-            path: self.path.clone(),
+        let path = self.path.clone();
+        let Some(mcap) = self.mcap.take() else {
+            return Ok(self.summary);
+        };
+        let writer = mcap.close().map_err(|source| WriteError::Mcap {
+            path: path.clone(),
             source,
         })?;
-        let RecordingWriter {
-            mcap,
-            path,
-            summary,
-            ..
-        } = self;
         let flush_err = |source| WriteError::Flush {
             path: path.clone(),
             source,
         };
-        let file = mcap
-            .into_inner()
+        let file = writer
             .into_inner()
             .map_err(|e| flush_err(e.into_error()))?;
         file.sync_all().map_err(flush_err)?;
-        Ok(summary)
+        drop(self.ctx);
+        Ok(self.summary)
     }
 }

@@ -1,0 +1,360 @@
+//! The robot in 3D: `/tf` (`foxglove.FrameTransforms`) from the model's forward kinematics and
+//! `/scene` (`foxglove.SceneUpdate`) with the COM, the ZMP, the support segment, the contact
+//! forces and the push.
+//!
+//! # Frames
+//!
+//! * The estimate: `world` → the root link (`shank`, the planar floating base `q[0..3]`) → one
+//!   transform per URDF joint, parent link → child link, as `robot_state_publisher` gives
+//!   them, so Foxglove's URDF layer (`/robot_description`) draws the robot.
+//! * The truth (the sensor sample's `q`): the same tree with every frame prefixed `truth/`,
+//!   under its own root `truth`, which hangs from `world` by the identity: pick `truth` as
+//!   the display frame to see it alone, or `world` to see both.
+//!
+//! Every transform comes from [`aerobot_model::forward_kinematics`]: a joint's transform is
+//! `oMf(parent)⁻¹ · oMf(child)` in the sagittal plane, plus the URDF origin's lateral offset
+//! (`y`, which the planar model projects away), so composing the chain from `world` gives back
+//! each link's `oMf` exactly (a test checks it to 1e-9).
+
+use std::collections::BTreeMap;
+
+use aerobot_model::{Data, LoadOptions, Model, UrdfError, forward_kinematics, model_from_str};
+use aerobot_msgs::{SensorSample, StateEstimate, idx};
+use foxglove::messages::{
+    ArrowPrimitive, Color, FrameTransform, FrameTransforms, LinePrimitive, Point3, Pose,
+    Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+    line_primitive::Type as LineType,
+};
+
+/// Frame of the world (the estimate's root).
+pub const WORLD_FRAME: &str = "world";
+/// Root of the true pose's tree (its frames are `truth/<link>`).
+pub const TRUTH_FRAME: &str = "truth";
+/// Length of a force arrow per newton, m/N (300 N → 0.3 m).
+pub const ARROW_M_PER_N: f64 = 0.001;
+
+/// Failure of [`Visuals::new`].
+#[derive(Debug, thiserror::Error)]
+pub enum VisualError {
+    /// The URDF text is not a model the stack can use.
+    #[error("robot description: {0}")]
+    Model(#[from] UrdfError),
+    /// The URDF text could not be parsed for its joint tree.
+    #[error("robot description: {0}")]
+    Parse(String),
+    /// A URDF link has no frame in the model.
+    #[error("robot description: link {0:?} has no model frame")]
+    Link(String),
+}
+
+struct JointTf {
+    parent: usize,
+    child: usize,
+    /// Lateral offset of the joint origin (URDF `y`), m.
+    y: f64,
+}
+
+/// Builds the `/tf` and `/scene` messages of every sample; sized once from the URDF (the
+/// messages' frame names and entity ids are allocated in [`Visuals::new`] and reused).
+pub struct Visuals {
+    model: Model,
+    data: Data,
+    root: usize,
+    joints: Vec<JointTf>,
+    wheel: Option<usize>,
+    castor: Option<usize>,
+    tf: FrameTransforms,
+    scene: SceneUpdate,
+    /// The latest applied push (from the sensor sample): force and point, or none.
+    push: Option<([f64; 2], [f64; 2])>,
+}
+
+impl core::fmt::Debug for Visuals {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Visuals")
+            .field("model", &self.model.name)
+            .field("transforms", &self.tf.transforms.len())
+            .finish_non_exhaustive()
+    }
+}
+
+fn quat_y(angle: f64) -> Quaternion {
+    let (s, c) = (0.5 * angle).sin_cos();
+    Quaternion {
+        x: 0.0,
+        y: s,
+        z: 0.0,
+        w: c,
+    }
+}
+
+fn stamp(ns: u64) -> Timestamp {
+    // Sim time from 0: fits u32 seconds for 136 years.
+    Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
+}
+
+fn color(r: f64, g: f64, b: f64) -> Option<Color> {
+    Some(Color { r, g, b, a: 1.0 })
+}
+
+fn pose(x: f64, z: f64, angle: f64) -> Option<Pose> {
+    Some(Pose {
+        position: Some(Vector3 { x, y: 0.0, z }),
+        orientation: Some(quat_y(angle)),
+    })
+}
+
+fn sphere(d: f64, c: Option<Color>) -> SpherePrimitive {
+    SpherePrimitive {
+        pose: pose(0.0, 0.0, 0.0),
+        size: Some(Vector3 { x: d, y: d, z: d }),
+        color: c,
+    }
+}
+
+fn arrow(c: Option<Color>) -> ArrowPrimitive {
+    ArrowPrimitive {
+        pose: pose(0.0, 0.0, 0.0),
+        shaft_length: 0.0,
+        shaft_diameter: 0.015,
+        head_length: 0.04,
+        head_diameter: 0.035,
+        color: c,
+    }
+}
+
+fn entity(id: &str) -> SceneEntity {
+    SceneEntity {
+        frame_id: WORLD_FRAME.to_owned(),
+        id: id.to_owned(),
+        frame_locked: false,
+        ..Default::default()
+    }
+}
+
+/// Points `a` (an arrow along its pose's +x) from `(x, z)` along `(fx, fz)`; hides it (zero
+/// length) for a force below 1 N.
+fn aim(a: &mut ArrowPrimitive, x: f64, z: f64, fx: f64, fz: f64) {
+    let n = fx.hypot(fz);
+    a.shaft_length = if n.is_finite() && n >= 1.0 {
+        (n * ARROW_M_PER_N - a.head_length).max(0.0)
+    } else {
+        0.0
+    };
+    // R_y(α) maps +x to (cos α, 0, −sin α).
+    a.pose = pose(x, z, (-fz).atan2(fx));
+}
+
+const SCENE_COM: usize = 0;
+const SCENE_ZMP: usize = 1;
+const SCENE_SUPPORT: usize = 2;
+const SCENE_CONTACTS: usize = 3;
+const SCENE_PUSH: usize = 4;
+
+impl Visuals {
+    /// Loads `urdf` (the robot description) into the model and sizes the messages.
+    pub fn new(urdf: &str) -> Result<Self, VisualError> {
+        let model = model_from_str(urdf, "robot_description", &LoadOptions::default())?;
+        let robot =
+            urdf_rs::read_from_string(urdf).map_err(|e| VisualError::Parse(e.to_string()))?;
+        let frame = |name: &str| {
+            model
+                .frame_id(name)
+                .ok_or_else(|| VisualError::Link(name.to_owned()))
+        };
+        let children: Vec<&str> = robot.joints.iter().map(|j| j.child.link.as_str()).collect();
+        let root_name = robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .find(|l| !children.contains(l))
+            .ok_or_else(|| VisualError::Parse("no root link".to_owned()))?;
+        let root = frame(root_name)?;
+        let mut joints = Vec::with_capacity(robot.joints.len());
+        let mut names = vec![(WORLD_FRAME.to_owned(), root_name.to_owned())];
+        for j in &robot.joints {
+            joints.push(JointTf {
+                parent: frame(&j.parent.link)?,
+                child: frame(&j.child.link)?,
+                y: j.origin.xyz[1],
+            });
+            names.push((j.parent.link.clone(), j.child.link.clone()));
+        }
+        let mut transforms = Vec::with_capacity(2 * names.len() + 1);
+        let blank = |parent: String, child: String| FrameTransform {
+            timestamp: Some(stamp(0)),
+            parent_frame_id: parent,
+            child_frame_id: child,
+            translation: Some(Vector3::default()),
+            rotation: Some(quat_y(0.0)),
+        };
+        for (p, c) in &names {
+            transforms.push(blank(p.clone(), c.clone()));
+        }
+        transforms.push(blank(WORLD_FRAME.to_owned(), TRUTH_FRAME.to_owned()));
+        for (i, (p, c)) in names.iter().enumerate() {
+            let parent = if i == 0 {
+                TRUTH_FRAME.to_owned()
+            } else {
+                format!("{TRUTH_FRAME}/{p}")
+            };
+            transforms.push(blank(parent, format!("{TRUTH_FRAME}/{c}")));
+        }
+        let mut com = entity("com");
+        com.spheres.push(sphere(0.06, color(0.1, 0.35, 0.95)));
+        let mut zmp = entity("zmp");
+        zmp.spheres.push(sphere(0.04, color(0.9, 0.1, 0.1)));
+        let mut support = entity("support");
+        support.lines.push(LinePrimitive {
+            r#type: LineType::LineStrip as i32,
+            pose: pose(0.0, 0.0, 0.0),
+            thickness: 0.012,
+            scale_invariant: false,
+            points: vec![Point3::default(), Point3::default()],
+            color: color(0.1, 0.75, 0.2),
+            colors: Vec::new(),
+            indices: Vec::new(),
+        });
+        let mut contacts = entity("contact_forces");
+        contacts.arrows.push(arrow(color(0.95, 0.6, 0.1)));
+        contacts.arrows.push(arrow(color(0.95, 0.6, 0.1)));
+        let mut push = entity("push");
+        push.arrows.push(arrow(color(0.85, 0.1, 0.75)));
+        let data = Data::new(&model);
+        Ok(Visuals {
+            wheel: model.frame_id("drive_wheel"),
+            castor: model.frame_id("castor"),
+            model,
+            data,
+            root,
+            joints,
+            tf: FrameTransforms { transforms },
+            scene: SceneUpdate {
+                deletions: Vec::new(),
+                entities: vec![com, zmp, support, contacts, push],
+            },
+            push: None,
+        })
+    }
+
+    /// The model the transforms come from.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Number of transforms of one tree (the root's plus one per URDF joint).
+    pub fn tree_len(&self) -> usize {
+        self.joints.len() + 1
+    }
+
+    /// Fills the transforms of one tree (`offset` into the message) for `q` at `t_ns`.
+    fn fill_tree(&mut self, offset: usize, q: &[f64], t_ns: u64) {
+        if q.len() != self.model.nq() || q.iter().any(|v| !v.is_finite()) {
+            return;
+        }
+        forward_kinematics(&self.model, &mut self.data, q);
+        let ts = Some(stamp(t_ns));
+        let o_m_f = &self.data.o_m_f;
+        let root = &o_m_f[self.root];
+        let t = &mut self.tf.transforms[offset];
+        t.timestamp = ts;
+        t.translation = Some(Vector3 {
+            x: root.translation.x,
+            y: 0.0,
+            z: root.translation.y,
+        });
+        t.rotation = Some(quat_y(root.angle));
+        for (k, j) in self.joints.iter().enumerate() {
+            let (p, c) = (&o_m_f[j.parent], &o_m_f[j.child]);
+            // oMp⁻¹ · oMc: rotate the world offset back by the parent's angle.
+            let w = c.translation - p.translation;
+            let d = nalgebra::Vector2::new(p.cos * w.x - p.sin * w.y, p.sin * w.x + p.cos * w.y);
+            let t = &mut self.tf.transforms[offset + 1 + k];
+            t.timestamp = ts;
+            t.translation = Some(Vector3 {
+                x: d.x,
+                y: j.y,
+                z: d.y,
+            });
+            t.rotation = Some(quat_y(c.angle - p.angle));
+        }
+    }
+
+    /// The estimate's tree for `e.q` (the first [`Self::tree_len`] transforms are updated;
+    /// the message holds both trees, the truth's as of the last [`Self::truth`]).
+    pub fn estimate(&mut self, e: &StateEstimate) -> &FrameTransforms {
+        self.fill_tree(0, &e.q, e.header.sim_time_ns);
+        &self.tf
+    }
+
+    /// The truth's tree for the sensor sample's `q` (and the latest push for the scene).
+    pub fn truth(&mut self, s: &SensorSample) -> &FrameTransforms {
+        let n = self.tree_len();
+        let t = &mut self.tf.transforms[n];
+        t.timestamp = Some(stamp(s.header.sim_time_ns));
+        self.fill_tree(n + 1, &s.q, s.header.sim_time_ns);
+        self.push = (s.disturbance.active != 0).then_some((s.disturbance.force, s.disturbance.point));
+        &self.tf
+    }
+
+    /// The scene for the estimate `e` (contact points from its forward kinematics, which
+    /// [`Self::estimate`] computed last) and the latest push.
+    pub fn scene(&mut self, e: &StateEstimate) -> &SceneUpdate {
+        if e.q.iter().all(|v| v.is_finite()) {
+            forward_kinematics(&self.model, &mut self.data, &e.q);
+        }
+        let ts = Some(stamp(e.header.sim_time_ns));
+        for ent in &mut self.scene.entities {
+            ent.timestamp = ts;
+        }
+        let ents = &mut self.scene.entities;
+        ents[SCENE_COM].spheres[0].pose = pose(e.com[0], e.com[1], 0.0);
+        ents[SCENE_ZMP].spheres[0].pose = pose(e.zmp_x, 0.0, 0.0);
+        let line = &mut ents[SCENE_SUPPORT].lines[0];
+        line.points[0].x = e.support[0];
+        line.points[1].x = e.support[1];
+        let x_of = |f: Option<usize>| f.map_or(f64::NAN, |f| self.data.o_m_f[f].translation.x);
+        let (wx, cx) = (x_of(self.wheel), x_of(self.castor));
+        let arrows = &mut ents[SCENE_CONTACTS].arrows;
+        let cf = e.contact_force;
+        aim(&mut arrows[0], wx, 0.0, cf[idx::WHEEL_FX], cf[idx::WHEEL_FZ]);
+        aim(&mut arrows[1], cx, 0.0, 0.0, cf[idx::CASTOR_FZ]);
+        let push = &mut ents[SCENE_PUSH].arrows[0];
+        match self.push {
+            Some((f, p)) => aim(push, p[0], p[1], f[0], f[1]),
+            None => aim(push, 0.0, 0.0, 0.0, 0.0),
+        }
+        &self.scene
+    }
+}
+
+/// Link → world pose `(x, z, pitch)` of every frame named in `transforms`, composed from
+/// `root` down (the check of the `/tf` trees against the forward kinematics). Frames whose
+/// chain does not reach `root` are left out.
+pub fn compose_to_root(transforms: &[FrameTransform], root: &str) -> BTreeMap<String, [f64; 4]> {
+    // [x, y, z, angle about y]
+    let mut out: BTreeMap<String, [f64; 4]> = BTreeMap::new();
+    out.insert(root.to_owned(), [0.0; 4]);
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for t in transforms {
+            if out.contains_key(&t.child_frame_id) {
+                continue;
+            }
+            let Some(p) = out.get(&t.parent_frame_id).copied() else {
+                continue;
+            };
+            let tr = t.translation.unwrap_or_default();
+            let r = t.rotation.unwrap_or_default();
+            let angle = 2.0 * r.y.atan2(r.w);
+            let (s, c) = p[3].sin_cos();
+            // R_y(θ) (x, z) = (c x + s z, −s x + c z).
+            let x = p[0] + c * tr.x + s * tr.z;
+            let z = p[2] - s * tr.x + c * tr.z;
+            out.insert(t.child_frame_id.clone(), [x, p[1] + tr.y, z, p[3] + angle]);
+            changed = true;
+        }
+    }
+    out
+}
