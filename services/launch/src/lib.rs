@@ -41,6 +41,7 @@
 //! - [`run`]: one scenario end to end, for `aerobot-launch run` and any caller that runs
 //!   several.
 
+mod describe;
 mod events;
 pub mod paths;
 pub mod process;
@@ -88,6 +89,10 @@ pub struct LaunchOptions {
     pub realtime: bool,
     /// Give up if the run takes longer than this (wall s); default from the scenario.
     pub timeout: Option<f64>,
+    /// Serve the run live to Foxglove on this address (`aerobot-record run --live`).
+    pub live: Option<String>,
+    /// Rate of the live view's 1 kHz topics, Hz (default: the recorder's, 50 Hz).
+    pub live_rate_hz: Option<f64>,
 }
 
 /// Why a run failed.

@@ -1,4 +1,5 @@
-//! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime]`: one scenario, end to end.
+//! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime] [--live [ADDR]] [--live-rate-hz HZ]`:
+//! one scenario, end to end (`--live`: watch it in Foxglove).
 //! `aerobot-launch check SCENARIO.toml`: validate only.
 use aerobot_launch::scenario::Scenario;
 use aerobot_launch::{LaunchOptions, install_signal_handlers, run};
@@ -38,6 +39,14 @@ enum Cmd {
         /// Wall-time limit of the run (s).
         #[arg(long)]
         timeout: Option<f64>,
+        /// Serve the run live: open Foxglove's "Open connection" on ws://ADDR (default
+        /// 127.0.0.1:8765), in realtime and in lockstep.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        live: Option<std::net::SocketAddr>,
+        /// Rate of the live view's 1 kHz topics, /tf and /scene, Hz (default 50; the
+        /// recording has every sample).
+        #[arg(long, value_name = "HZ", requires = "live")]
+        live_rate_hz: Option<f64>,
     },
     /// Validate a scenario without starting anything.
     Check {
@@ -74,6 +83,8 @@ fn main() -> ExitCode {
             urdf,
             realtime,
             timeout,
+            live,
+            live_rate_hz,
         } => {
             install_signal_handlers();
             let bin_dir = bin_dir
@@ -90,6 +101,8 @@ fn main() -> ExitCode {
                 urdf,
                 realtime,
                 timeout,
+                live: live.map(|a| a.to_string()),
+                live_rate_hz,
             };
             match run(&opts) {
                 Ok(report) => {

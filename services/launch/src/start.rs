@@ -118,14 +118,19 @@ pub(crate) fn prepare(run: &Run<'_>) -> Result<Events, LaunchError> {
     let start = Instant::now();
     let events = Events::create(&paths.events, start)?;
     let _ = std::fs::remove_file(&paths.physics_summary);
+    crate::describe::write_run_description(run)?;
     Ok(events)
 }
 
 /// The first start's [`Spec`] of `process`: its command line and real-time settings.
 pub(crate) fn spec(run: &Run<'_>, process: Process) -> Spec {
+    let mut args = process.args(run.scenario, &run.paths, &run.urdf);
+    if process == Process::Record {
+        args.extend(crate::describe::record_extra_args(run));
+    }
     Spec {
         process,
-        args: process.args(run.scenario, &run.paths, &run.urdf),
+        args,
         rt: run
             .scenario
             .rt
@@ -375,6 +380,8 @@ mod tests {
             urdf: PathBuf::from("u.urdf"),
             realtime: false,
             timeout: None,
+            live: None,
+            live_rate_hz: None,
         };
         let run = Run {
             scenario: &scenario,

@@ -424,9 +424,13 @@ impl Supervisor<'_, '_> {
         );
         p.restarts += 1;
         self.restarts += 1;
+        let mut args = process.restart_args(run.scenario, &run.paths, &run.urdf, p.restarts);
+        if process == Process::Record {
+            args.extend(crate::describe::record_extra_args(run));
+        }
         let spec = Spec {
             process,
-            args: process.restart_args(run.scenario, &run.paths, &run.urdf, p.restarts),
+            args,
             rt: p.spec.rt.clone(),
         };
         let ready_file = run.paths.ready_file(process);

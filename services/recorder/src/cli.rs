@@ -1,7 +1,9 @@
 //! Command line of `aerobot-record` (parsed by `main.rs`, run here).
 
+use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::PathBuf;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use aerobot_transport::{OpenError, Transport, TransportConfig};
@@ -10,6 +12,8 @@ use clap::{Parser, Subcommand};
 use aerobot_recording::{ExportError, export_csv};
 use aerobot_report::{ReportError, ReportOptions, TableError, report, table};
 
+use crate::live::LiveOptions;
+use crate::log_layer::LogLines;
 use crate::{RecordError, RecordOptions, run};
 
 /// iceoryx2 node name of the recorder.
@@ -31,9 +35,26 @@ pub enum Command {
     /// Record every topic into an MCAP file until SIGINT/SIGTERM or --duration-s; prints a
     /// one-line JSON summary and writes it to FILE.summary.json.
     Run {
-        /// Output MCAP file.
-        #[arg(long, value_name = "FILE.mcap")]
-        out: PathBuf,
+        /// Output MCAP file (required unless --live is given).
+        #[arg(long, value_name = "FILE.mcap", required_unless_present = "live")]
+        out: Option<PathBuf>,
+        /// Also serve the run live to Foxglove ("Open connection", ws://ADDR), default
+        /// 127.0.0.1:8765.
+        #[arg(long, value_name = "ADDR", num_args = 0..=1,
+              default_missing_value = crate::live::DEFAULT_LIVE_ADDR)]
+        live: Option<SocketAddr>,
+        /// Rate of the 1 kHz topics, /tf and /scene in the live view, Hz of sim time (the
+        /// file has every sample).
+        #[arg(long, value_name = "HZ", default_value_t = crate::live::DEFAULT_LIVE_RATE_HZ)]
+        live_rate_hz: f64,
+        /// The robot's URDF for /tf, /scene and /robot_description (default: launch/aerobot.urdf
+        /// if it exists; without one only the stack's topics are recorded).
+        #[arg(long, value_name = "PATH")]
+        urdf: Option<PathBuf>,
+        /// A JSON object of objects of strings: one MCAP metadata record per entry (the
+        /// launcher's scenario, settings, versions, commit).
+        #[arg(long, value_name = "FILE.json")]
+        metadata: Option<PathBuf>,
         /// Stop after this many seconds of wall time (> 0).
         #[arg(long, value_name = "S", value_parser = parse_duration_s)]
         duration_s: Option<Duration>,
@@ -105,25 +126,121 @@ pub enum CliError {
     /// The table failed.
     #[error(transparent)]
     Table(#[from] TableError),
+    /// The URDF or the metadata file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Input {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The metadata file is not a JSON object of objects of strings.
+    #[error("{path}: {what}")]
+    Metadata {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
     /// Printing the summary failed.
     #[error("cannot write to stdout: {0}")]
     Stdout(std::io::Error),
 }
 
+/// The URDF text: `path`, else [`aerobot_runtime::DEFAULT_URDF`] if it exists, else none.
+fn read_urdf(path: Option<&Path>) -> Result<Option<String>, CliError> {
+    let (path, required) = match path {
+        Some(p) => (p.to_path_buf(), true),
+        None => (PathBuf::from(aerobot_runtime::DEFAULT_URDF), false),
+    };
+    match std::fs::read_to_string(&path) {
+        Ok(t) => Ok(Some(t)),
+        Err(e) if !required && e.kind() == std::io::ErrorKind::NotFound => {
+            tracing::warn!(
+                path = %path.display(),
+                "no URDF: recording without /tf, /scene and /robot_description (pass --urdf)"
+            );
+            Ok(None)
+        }
+        Err(source) => Err(CliError::Input { path, source }),
+    }
+}
+
+/// Reads `--metadata`: `{"name": {"key": "value", ...}, ...}`.
+pub fn read_metadata(path: &Path) -> Result<BTreeMap<String, BTreeMap<String, String>>, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Input {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |what: String| CliError::Metadata {
+        path: path.to_path_buf(),
+        what,
+    };
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let obj = value
+        .as_object()
+        .ok_or_else(|| bad("expected a JSON object of records".to_owned()))?;
+    let mut out = BTreeMap::new();
+    for (name, rec) in obj {
+        let rec = rec
+            .as_object()
+            .ok_or_else(|| bad(format!("record {name:?}: expected an object of strings")))?;
+        let mut map = BTreeMap::new();
+        for (k, v) in rec {
+            let v = v
+                .as_str()
+                .ok_or_else(|| bad(format!("record {name:?}, key {k:?}: expected a string")))?;
+            map.insert(k.clone(), v.to_owned());
+        }
+        out.insert(name.clone(), map);
+    }
+    Ok(out)
+}
+
 /// Runs `cli`, printing its one-line JSON result to `out`.
 pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<(), CliError> {
+    execute_with_log(cli, out, None)
+}
+
+/// [`execute`] with the `/log` lines of the process's tracing layer (`run` records them).
+pub fn execute_with_log(
+    cli: &Cli,
+    out: &mut dyn Write,
+    log_lines: Option<LogLines>,
+) -> Result<(), CliError> {
     match &cli.command {
         Command::Run {
             out: file,
+            live,
+            live_rate_hz,
+            urdf,
+            metadata,
             duration_s,
             ready_file,
         } => {
             let transport = Transport::open(&TransportConfig::new(NODE_NAME))?;
-            let mut opts = RecordOptions::new(file.clone());
+            let mut opts = RecordOptions::new(file.clone().unwrap_or_default());
+            opts.live_only = file.is_none();
             opts.duration = *duration_s;
             opts.ready_file = ready_file.clone();
+            opts.live = live.map(|addr| LiveOptions {
+                addr,
+                rate_hz: *live_rate_hz,
+            });
+            opts.description.urdf = read_urdf(urdf.as_deref())?;
+            if let Some(m) = metadata {
+                opts.description.metadata = read_metadata(m)?;
+            }
+            opts.log_lines = log_lines;
             let summary = run(&transport, &opts)?;
-            writeln!(out, "{}", summary.to_json()).map_err(CliError::Stdout)?;
+            if opts.live_only {
+                let mut j = summary.to_json();
+                j["file"] = serde_json::Value::Null;
+                writeln!(out, "{j}").map_err(CliError::Stdout)?;
+            } else {
+                writeln!(out, "{}", summary.to_json()).map_err(CliError::Stdout)?;
+            }
         }
         Command::Export { mcap, csv } => {
             let files = export_csv(mcap, csv)?;

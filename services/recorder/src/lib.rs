@@ -5,6 +5,8 @@
 //!   queue, a writer thread ([`aerobot_recording::RecordingWriter`]) does the JSON and MCAP
 //!   work; [`aerobot_recording::GapCounter`] counts received samples, sequence gaps and drops
 //!   per topic.
+//! * [`live`]: the live view, a Foxglove WebSocket server fed at a decimated rate by the same
+//!   writer thread; [`log_layer`]: the process's tracing output on `/log`.
 //! * [`cli`]: `run`, and the offline subcommands over the library crates: `export --csv`
 //!   ([`aerobot_recording::export_csv`]), `report` and `table` ([`aerobot_report`]).
 //!
@@ -12,6 +14,8 @@
 //! it, not through this crate); reports, figures and tables in `aerobot_report`.
 
 pub mod cli;
+pub mod live;
+pub mod log_layer;
 mod recorder;
 
 pub use recorder::{

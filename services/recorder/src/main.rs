@@ -1,7 +1,8 @@
 //! `aerobot-record`: records every Aerobot topic to an MCAP file, exports recordings to CSV,
 //! writes experiment reports and the results table.
 //!
-//! - `aerobot-record run --out FILE.mcap [--duration-s S] [--ready-file PATH]`
+//! - `aerobot-record run [--out FILE.mcap] [--live [ADDR]] [--live-rate-hz HZ] [--urdf PATH]
+//!   [--metadata FILE.json] [--duration-s S] [--ready-file PATH]`
 //! - `aerobot-record export FILE.mcap --csv DIR`
 //! - `aerobot-record report REC.mcap --out DIR [--name NAME] [--urdf PATH]`
 //! - `aerobot-record table DIR`
@@ -11,14 +12,22 @@
 
 use std::process::ExitCode;
 
-use aerobot_recorder::cli::{Cli, execute};
+use aerobot_recorder::cli::{Cli, Command, execute_with_log};
+use aerobot_recorder::log_layer::init_tracing_with_log;
 use clap::Parser;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    aerobot_runtime::init_tracing();
+    // `run` puts its own tracing output on /log; the offline commands only print it.
+    let log_lines = match cli.command {
+        Command::Run { .. } => init_tracing_with_log("recorder"),
+        _ => {
+            aerobot_runtime::init_tracing();
+            None
+        }
+    };
     let _rt = aerobot_runtime::apply_rt_from_env("record");
-    match execute(&cli, &mut std::io::stdout().lock()) {
+    match execute_with_log(&cli, &mut std::io::stdout().lock(), log_lines) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("aerobot-record: error: {e}");

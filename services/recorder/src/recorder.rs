@@ -17,9 +17,12 @@ use aerobot_transport::{
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
 use aerobot_recording::{
-    GapCounter, RecordingWriter, Sample, TOPIC_COUNT, Topic, TopicMessage, TopicStats, WriteError,
-    WriteSummary,
+    GapCounter, RecordingWriter, RunDescription, Sample, TOPIC_COUNT, Topic, TopicMessage,
+    TopicStats, WriteError, WriteSummary,
 };
+
+use crate::live::{Live, LiveError, LiveOptions};
+use crate::log_layer::LogLines;
 
 /// Default capacity of the queue between the receiving loop and the writer thread, samples
 /// (≈ 12 MB, 8 s of the four 1 kHz topics).
@@ -87,6 +90,15 @@ pub struct RecordOptions {
     pub channel_capacity: usize,
     /// An additional stop request (tests, embedding): the loop ends once it is `true`.
     pub stop: Option<Arc<AtomicBool>>,
+    /// The run's robot description and metadata records, written into the file (and the
+    /// URDF to the live view).
+    pub description: RunDescription,
+    /// Serve the run live too (Foxglove WebSocket).
+    pub live: Option<LiveOptions>,
+    /// `/log` lines from the tracing layer ([`crate::log_layer`]), if installed.
+    pub log_lines: Option<LogLines>,
+    /// Write no file, only serve live (`out` is then unused).
+    pub live_only: bool,
 }
 
 impl RecordOptions {
@@ -98,6 +110,10 @@ impl RecordOptions {
             ready_file: None,
             channel_capacity: CHANNEL_CAPACITY,
             stop: None,
+            description: RunDescription::default(),
+            live: None,
+            log_lines: None,
+            live_only: false,
         }
     }
 }
@@ -202,6 +218,9 @@ pub enum RecordError {
     /// The writer thread could not be started.
     #[error("cannot start the MCAP writer thread: {0}")]
     Spawn(std::io::Error),
+    /// The live view could not be started.
+    #[error(transparent)]
+    Live(#[from] LiveError),
     /// The writer thread panicked (a bug).
     #[error("the MCAP writer thread for {path} panicked")]
     WriterPanicked {
@@ -344,14 +363,66 @@ impl Sink {
     }
 }
 
-fn writer_loop(
-    mut writer: RecordingWriter,
-    rx: Receiver<Sample>,
-) -> Result<WriteSummary, WriteError> {
-    while let Ok(sample) = rx.recv() {
-        writer.write(&sample)?;
+/// The writer thread's outputs: the file (full rate) and the live view (decimated).
+struct Outputs {
+    file: Option<RecordingWriter>,
+    live: Option<Live>,
+    log_lines: Option<LogLines>,
+    last_sim_ns: u64,
+    written: WriteSummary,
+}
+
+impl Outputs {
+    fn write(&mut self, sample: &Sample) -> Result<(), WriteError> {
+        self.last_sim_ns = self.last_sim_ns.max(sample.header().sim_time_ns);
+        if let Some(f) = self.file.as_mut() {
+            f.write(sample)?;
+        } else {
+            self.written.messages[sample.topic().index()] += 1;
+        }
+        if let Some(l) = self.live.as_mut() {
+            l.offer(sample);
+        }
+        Ok(())
     }
-    writer.finish()
+
+    /// Moves the queued `/log` lines to the outputs.
+    fn logs(&mut self) {
+        let Some(lines) = &self.log_lines else {
+            return;
+        };
+        while let Some(line) = lines.try_next() {
+            if let Some(f) = &self.file {
+                f.outlet().log_line(&line, self.last_sim_ns);
+            }
+            if let Some(l) = &self.live {
+                l.outlet().log_line(&line, self.last_sim_ns);
+            }
+        }
+    }
+
+    fn finish(mut self) -> Result<WriteSummary, WriteError> {
+        self.logs();
+        if let Some(mut l) = self.live.take() {
+            l.stop();
+        }
+        match self.file.take() {
+            Some(f) => f.finish(),
+            None => Ok(self.written),
+        }
+    }
+}
+
+fn writer_loop(mut out: Outputs, rx: Receiver<Sample>) -> Result<WriteSummary, WriteError> {
+    let mut n = 0u32;
+    while let Ok(sample) = rx.recv() {
+        out.write(&sample)?;
+        n = n.wrapping_add(1);
+        if n % 64 == 0 {
+            out.logs();
+        }
+    }
+    out.finish()
 }
 
 fn join_writer(
@@ -393,7 +464,7 @@ impl HeartbeatTx {
 /// [`RecordSummary::to_json`] to [`summary_path`] and returns the summary.
 ///
 /// The receiving loop never touches the disk: it copies each sample into a bounded queue read
-/// by a writer thread (JSON + MCAP + zstd); a full queue drops the sample and counts it. It
+/// by a writer thread (protobuf + MCAP + zstd through the Foxglove SDK, and the live view); a full queue drops the sample and counts it. It
 /// also publishes the recorder's [`Heartbeat`] every [`HEARTBEAT_PERIOD`].
 ///
 /// Errors: the output file cannot be created or written ([`RecordError::Write`], naming the
@@ -414,11 +485,27 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
             }
         }
     }
-    let writer = RecordingWriter::create(&opts.out)?;
+    let file = if opts.live_only {
+        None
+    } else {
+        Some(RecordingWriter::create_with(&opts.out, &opts.description)?)
+    };
+    let live = opts
+        .live
+        .as_ref()
+        .map(|l| Live::start(l, opts.description.urdf.as_deref()))
+        .transpose()?;
+    let outputs = Outputs {
+        file,
+        live,
+        log_lines: opts.log_lines.clone(),
+        last_sim_ns: 0,
+        written: WriteSummary::default(),
+    };
     let (tx, rx) = crossbeam_channel::bounded(opts.channel_capacity);
     let handle = std::thread::Builder::new()
         .name("mcap-writer".to_owned())
-        .spawn(move || writer_loop(writer, rx))
+        .spawn(move || writer_loop(outputs, rx))
         .map_err(RecordError::Spawn)?;
 
     let mut sink = Sink {
@@ -442,12 +529,14 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
         written,
         queues,
     };
-    let mut text = summary.to_json().to_string();
-    text.push('\n');
-    std::fs::write(&summary.summary_file, text).map_err(|source| RecordError::Summary {
-        path: summary.summary_file.clone(),
-        source,
-    })?;
+    if !opts.live_only {
+        let mut text = summary.to_json().to_string();
+        text.push('\n');
+        std::fs::write(&summary.summary_file, text).map_err(|source| RecordError::Summary {
+            path: summary.summary_file.clone(),
+            source,
+        })?;
+    }
     Ok(summary)
 }
 
