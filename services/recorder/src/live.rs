@@ -151,7 +151,7 @@ impl Live {
             }
             self.next_ns[i] = t - t % self.period_ns + self.period_ns;
         }
-        self.outlet.log_sample(sample, self.visuals.as_mut());
+        self.outlet.log_sample(sample, self.visuals.as_mut(), true);
     }
 
     /// The channels (for `/log`).

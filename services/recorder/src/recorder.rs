@@ -12,7 +12,6 @@ use aerobot_msgs::{
 };
 use aerobot_transport::{
     PubSubQos, Publisher, PublisherError, ReceiveError, Subscriber, SubscriberError, Transport,
-    WaitError, WaitStrategy,
 };
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
@@ -193,9 +192,6 @@ pub enum RecordError {
     /// Receiving from a topic failed.
     #[error(transparent)]
     Receive(#[from] ReceiveError),
-    /// Waiting on the sensor topic failed.
-    #[error(transparent)]
-    Wait(WaitError),
     /// The ready file could not be created (or a stale one removed).
     #[error("cannot create ready file {path}: {source}")]
     ReadyFile {
@@ -602,13 +598,11 @@ fn record_loop(
             }
             continue;
         }
-        // Nothing queued: sleep until the next physics tick (or `idle_wait`).
-        match subs.sensor.wait_for(idle_wait, WaitStrategy::Block) {
-            Ok(Some(s)) => sink.accept(s, Sample::Sensor),
-            Ok(None) => {}
-            Err(WaitError::Interrupted) => break,
-            Err(WaitError::Receive(e)) => return Err(e.into()),
-            Err(e) => return Err(RecordError::Wait(e)),
+        // Nothing queued: sleep `idle_wait`, then drain every topic. The queues hold seconds
+        // of samples; waking on every physics tick (as this loop used to, on the sensor
+        // topic's listener) cost more CPU in context switches than the recording itself.
+        if transport.wait(idle_wait).is_err() {
+            break;
         }
     }
     // Whatever arrived before the stop is still written.

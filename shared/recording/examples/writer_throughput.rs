@@ -1,13 +1,14 @@
-//! Writer-thread throughput: how many samples per second `RecordingWriter` turns into JSON +
-//! zstd MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command, controller
-//! status), and the resulting file size per simulated second.
+//! Writer-thread throughput: how many samples per second `RecordingWriter` turns into protobuf
+//! + zstd MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command, controller
+//! status) plus, with a URDF, `/tf` and `/scene`; the CPU time per 1 kHz tick and the file
+//! size per simulated second.
 //!
-//! `cargo run --release -p aerobot-recording --example writer_throughput -- [TICKS]`
+//! `cargo run --release -p aerobot-recording --example writer_throughput -- [TICKS] [URDF]`
 
 use std::time::Instant;
 
 use aerobot_msgs::{ActuatorCommand, ControllerStatus, SensorSample, StateEstimate};
-use aerobot_recording::{RecordingWriter, Sample, read_recording};
+use aerobot_recording::{RecordingWriter, RunDescription, Sample, read_recording};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ticks: u64 = match std::env::args().nth(1) {
@@ -18,7 +19,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "aerobot-writer-throughput-{}.mcap",
         std::process::id()
     ));
-    let mut w = RecordingWriter::create(&path)?;
+    let run = RunDescription {
+        urdf: std::env::args()
+            .nth(2)
+            .map(std::fs::read_to_string)
+            .transpose()?,
+        ..Default::default()
+    };
+    let mut w = RecordingWriter::create_with(&path, &run)?;
     let start = Instant::now();
     for seq in 1..=ticks {
         let t = seq as f64 * 1e-3;
@@ -32,8 +40,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             header,
             ..Default::default()
         };
+        let sitting = [0.0, 0.1, 0.52, 0.0, -0.82, -2.09, 1.5708, 0.0, 0.0];
         for (i, q) in s.q.iter_mut().enumerate() {
-            *q = (t * (i as f64 + 1.0)).sin();
+            *q = sitting[i] + 0.1 * (t * (i as f64 + 1.0)).sin();
         }
         s.v = s.q.map(|x| x * 0.5);
         s.contact_force = [299.5 + t.sin(), 1.0, 159.6];
@@ -71,9 +80,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let read_s = read_start.elapsed().as_secs_f64();
     println!(
         "{{\"samples\": {n}, \"write_s\": {elapsed:.3}, \"samples_per_s\": {:.0}, \
-         \"realtime_factor\": {:.1}, \"file_bytes\": {bytes}, \"bytes_per_sim_s\": {:.0}, \
-         \"read_s\": {read_s:.3}, \"read_samples\": {}}}",
+         \"us_per_tick\": {:.2}, \"realtime_factor\": {:.1}, \"file_bytes\": {bytes}, \
+         \"bytes_per_sim_s\": {:.0}, \"read_s\": {read_s:.3}, \"read_samples\": {}}}",
         n as f64 / elapsed,
+        elapsed / ticks as f64 * 1e6,
         ticks as f64 * 1e-3 / elapsed,
         bytes as f64 / (ticks as f64 * 1e-3),
         rec.total(),

@@ -16,7 +16,7 @@
 //!   for bit. Channel metadata `aerobot.type_name` and `aerobot.layout_hash`.
 //! * `/tf` (`foxglove.FrameTransforms`, one per estimate: the estimate's link tree under
 //!   `world` and the true pose's under `truth`), `/scene` (`foxglove.SceneUpdate`: COM, ZMP,
-//!   support segment, contact forces, push), `/robot_description` (`std_msgs/String` JSON,
+//!   support segment, contact forces, push; at 100 Hz, [`SCENE_PERIOD_NS`]), `/robot_description` (`std_msgs/String` JSON,
 //!   also the attachment [`URDF_ATTACHMENT`]) when the writer is given the URDF
 //!   ([`visual`]); `/log` (`foxglove.Log`).
 //! * Metadata records: [`META_RECORDING`] (layout, layout hash, writer version) and whatever
@@ -53,6 +53,6 @@ pub use reader::{
 pub use visual::{VisualError, Visuals};
 pub use seq::{GapCounter, HEARTBEAT_STREAMS, SeqEvent, SeqTracker, TopicStats};
 pub use writer::{
-    LAYOUT, LAYOUT_KEY, META_RECORDING, RecordingWriter, RunDescription, URDF_ATTACHMENT,
+    LAYOUT, LAYOUT_KEY, META_RECORDING, RecordingWriter, SCENE_PERIOD_NS, ZSTD_LEVEL, RunDescription, URDF_ATTACHMENT,
     WriteError, WriteSummary,
 };

@@ -96,8 +96,8 @@ impl Outlet {
     }
 
     /// Logs `sample` on its topic at its sim time; with `visuals`, a sensor sample updates the
-    /// true pose and an estimate also logs `/tf` (both trees) and `/scene`.
-    pub fn log_sample(&self, sample: &Sample, visuals: Option<&mut Visuals>) {
+    /// true pose and an estimate also logs `/tf` (both trees) and, if `scene` is due, `/scene`.
+    pub fn log_sample(&self, sample: &Sample, visuals: Option<&mut Visuals>, scene: bool) {
         let t = at(sample.header().sim_time_ns);
         match sample {
             Sample::Sensor(s) => {
@@ -110,7 +110,9 @@ impl Outlet {
                 self.estimate.log_with_meta(&e.into(), t);
                 if let Some(v) = visuals {
                     self.tf.log_with_meta(v.estimate(e), t);
-                    self.scene.log_with_meta(v.scene(e), t);
+                    if scene {
+                        self.scene.log_with_meta(v.scene(e), t);
+                    }
                 }
             }
             Sample::Command(s) => self.command.log_with_meta(&s.into(), t),

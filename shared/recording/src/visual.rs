@@ -67,6 +67,8 @@ pub struct Visuals {
     scene: SceneUpdate,
     /// The latest applied push (from the sensor sample): force and point, or none.
     push: Option<([f64; 2], [f64; 2])>,
+    /// The latest sensor sample's `q` and sim time, not yet in the truth's tree.
+    truth_q: Option<([f64; aerobot_msgs::NQ], u64)>,
 }
 
 impl core::fmt::Debug for Visuals {
@@ -234,6 +236,7 @@ impl Visuals {
                 entities: vec![com, zmp, support, contacts, push],
             },
             push: None,
+            truth_q: None,
         })
     }
 
@@ -280,29 +283,29 @@ impl Visuals {
         }
     }
 
-    /// The estimate's tree for `e.q` (the first [`Self::tree_len`] transforms are updated;
-    /// the message holds both trees, the truth's as of the last [`Self::truth`]).
+    /// Both trees: the estimate's for `e.q` (the first [`Self::tree_len`] transforms), the
+    /// truth's (the rest) for the last [`Self::truth`].
     pub fn estimate(&mut self, e: &StateEstimate) -> &FrameTransforms {
+        if let Some((q, t)) = self.truth_q.take() {
+            let n = self.tree_len();
+            self.tf.transforms[n].timestamp = Some(stamp(t));
+            self.fill_tree(n + 1, &q, t);
+        }
+        // Last, so `data` holds the estimate's kinematics for [`Self::scene`].
         self.fill_tree(0, &e.q, e.header.sim_time_ns);
         &self.tf
     }
 
-    /// The truth's tree for the sensor sample's `q` (and the latest push for the scene).
-    pub fn truth(&mut self, s: &SensorSample) -> &FrameTransforms {
-        let n = self.tree_len();
-        let t = &mut self.tf.transforms[n];
-        t.timestamp = Some(stamp(s.header.sim_time_ns));
-        self.fill_tree(n + 1, &s.q, s.header.sim_time_ns);
+    /// Takes the sensor sample's true pose (its tree is computed by the next
+    /// [`Self::estimate`]) and the push it applies.
+    pub fn truth(&mut self, s: &SensorSample) {
+        self.truth_q = Some((s.q, s.header.sim_time_ns));
         self.push = (s.disturbance.active != 0).then_some((s.disturbance.force, s.disturbance.point));
-        &self.tf
     }
 
-    /// The scene for the estimate `e` (contact points from its forward kinematics, which
-    /// [`Self::estimate`] computed last) and the latest push.
+    /// The scene for the estimate `e` and the latest push; the contact points come from the
+    /// forward kinematics of the last [`Self::estimate`] (call it first with the same `e`).
     pub fn scene(&mut self, e: &StateEstimate) -> &SceneUpdate {
-        if e.q.iter().all(|v| v.is_finite()) {
-            forward_kinematics(&self.model, &mut self.data, &e.q);
-        }
         let ts = Some(stamp(e.header.sim_time_ns));
         for ent in &mut self.scene.entities {
             ent.timestamp = ts;

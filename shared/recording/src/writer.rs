@@ -23,6 +23,13 @@ pub const LAYOUT_KEY: &str = "layout";
 /// `/scene`, `/robot_description`, `/log`.
 pub const LAYOUT: &str = "aerobot-protobuf-1";
 
+/// Period of `/scene` in the file, ns of sim time (100 Hz: the markers cost a fifth of the
+/// writer's CPU at 1 kHz; `/tf` and the stack topics have every sample).
+pub const SCENE_PERIOD_NS: u64 = 10_000_000;
+
+/// zstd level of the chunks.
+pub const ZSTD_LEVEL: u32 = 1;
+
 /// Failure of [`RecordingWriter`].
 #[derive(Debug, thiserror::Error)]
 pub enum WriteError {
@@ -96,6 +103,7 @@ pub struct RecordingWriter {
     visuals: Option<Visuals>,
     path: PathBuf,
     summary: WriteSummary,
+    next_scene_ns: u64,
 }
 
 impl core::fmt::Debug for RecordingWriter {
@@ -140,6 +148,9 @@ impl RecordingWriter {
         };
         let options = McapWriteOptions::new()
             .compression(Some(McapCompression::Zstd))
+            // zstd level 1 (`fast`): measured with the `writer_throughput` example, 20 % less
+            // writer CPU than the default level 3 for 8 % more bytes.
+            .compression_level(ZSTD_LEVEL)
             .profile("")
             // Compress in the writer thread itself: the machine's cores belong to the 1 kHz
             // processes.
@@ -187,6 +198,7 @@ impl RecordingWriter {
             visuals,
             path: path.to_path_buf(),
             summary: WriteSummary::default(),
+            next_scene_ns: 0,
         })
     }
 
@@ -200,9 +212,18 @@ impl RecordingWriter {
         &self.outlet
     }
 
-    /// Encodes `sample` (and its `/tf`, `/scene`) into the file.
+    /// Encodes `sample` (and, for an estimate, `/tf` and every [`SCENE_PERIOD_NS`] `/scene`)
+    /// into the file.
     pub fn write(&mut self, sample: &Sample) -> Result<(), WriteError> {
-        self.outlet.log_sample(sample, self.visuals.as_mut());
+        let mut scene = false;
+        if let Sample::Estimate(e) = sample {
+            let t = e.header.sim_time_ns;
+            if t >= self.next_scene_ns || t + SCENE_PERIOD_NS < self.next_scene_ns {
+                scene = true;
+                self.next_scene_ns = t - t % SCENE_PERIOD_NS + SCENE_PERIOD_NS;
+            }
+        }
+        self.outlet.log_sample(sample, self.visuals.as_mut(), scene);
         self.summary.messages[sample.topic().index()] += 1;
         Ok(())
     }
