@@ -78,3 +78,149 @@ fn hold_with_a_push_records_every_tick_and_returns_to_the_pose() {
     );
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// Every topic with one long-lived publisher (per process for heartbeats) has contiguous seqs.
+fn assert_contiguous(name: &str, seqs: impl Iterator<Item = u64>) {
+    let seqs: Vec<u64> = seqs.collect();
+    for w in seqs.windows(2) {
+        assert_eq!(w[1], w[0] + 1, "{name}: seq {} follows {}", w[1], w[0]);
+    }
+}
+
+#[test]
+fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinematics() {
+    use aerobot_recording::{
+        ROBOT_DESCRIPTION_TOPIC, SCENE_TOPIC, TF_TOPIC, TRUTH_FRAME, WORLD_FRAME, compose_to_root,
+        decode_frame_transforms, decode_scene_update, read_channel, read_run_record,
+    };
+    let out = std::env::temp_dir().join(format!("aerobot-tf-test-{}", std::process::id()));
+    let status = launch_run("launch/scenarios/to.toml", &out)
+        .status()
+        .expect("launcher runs");
+    assert!(status.success(), "launcher failed: {status}");
+    let path = out.join("to/recording.mcap");
+    let rec = read_recording(&path).expect("recording");
+
+    // Zero dropped samples: every topic's seq is contiguous.
+    assert!(rec.sensor.len() > 6000);
+    assert_contiguous("sensor", rec.sensor.iter().map(|s| s.header.seq));
+    assert_contiguous("estimate", rec.estimate.iter().map(|s| s.header.seq));
+    assert_contiguous("command", rec.command.iter().map(|s| s.header.seq));
+    assert_contiguous(
+        "controller_status",
+        rec.controller_status.iter().map(|s| s.header.seq),
+    );
+    assert_contiguous(
+        "plan_request",
+        rec.plan_request.iter().map(|s| s.header.seq),
+    );
+    assert_contiguous("plan", rec.plan.iter().map(|s| s.header.seq));
+    for p in 0..6 {
+        assert_contiguous(
+            &format!("heartbeat of process {p}"),
+            rec.heartbeat
+                .iter()
+                .filter(|h| h.process == p)
+                .map(|h| h.header.seq),
+        );
+    }
+    assert!(!rec.plan.is_empty(), "the TO run has plans");
+
+    // /tf: one message per estimate, both trees; composed from `world` they are the model's
+    // forward kinematics of the recorded q (estimate) and of the sensor's q (truth).
+    let urdf = std::fs::read_to_string(aerobot_tests::repo_root().join("launch/aerobot.urdf"))
+        .expect("urdf");
+    let model = aerobot_model::model_from_str(&urdf, "urdf", &Default::default()).expect("model");
+    let mut data = aerobot_model::Data::new(&model);
+    let tf = read_channel(&path, TF_TOPIC).expect("/tf");
+    assert_eq!(tf.len(), rec.estimate.len(), "one /tf per estimate");
+    let sensor_by_time: std::collections::HashMap<u64, &aerobot_msgs::SensorSample> = rec
+        .sensor
+        .iter()
+        .map(|s| (s.header.sim_time_ns, s))
+        .collect();
+    let mut worst = 0.0f64;
+    let mut truth_checked = 0;
+    for (i, (log_time, body)) in tf.iter().enumerate().step_by(7) {
+        let e = &rec.estimate[i];
+        assert_eq!(*log_time, e.header.sim_time_ns);
+        let msg = decode_frame_transforms(body).expect("FrameTransforms");
+        let poses = compose_to_root(&msg.transforms, WORLD_FRAME);
+        let mut check = |q: &[f64], prefix: &str| {
+            aerobot_model::forward_kinematics(&model, &mut data, q);
+            for (k, f) in model.frames.iter().enumerate() {
+                let p = poses
+                    .get(&format!("{prefix}{}", f.name))
+                    .unwrap_or_else(|| panic!("frame {prefix}{} not in /tf", f.name));
+                let m = &data.o_m_f[k];
+                let d = (p[0] - m.translation.x)
+                    .abs()
+                    .max((p[2] - m.translation.y).abs())
+                    .max((p[3] - m.angle).abs());
+                worst = worst.max(d);
+            }
+        };
+        check(&e.q, "");
+        // The truth tree is the latest sensor sample the recorder had, stamped with its time.
+        let truth = msg
+            .transforms
+            .iter()
+            .find(|t| t.parent_frame_id == TRUTH_FRAME)
+            .expect("truth root");
+        let stamp = truth.timestamp.expect("stamp");
+        let t = u64::from(stamp.sec()) * 1_000_000_000 + u64::from(stamp.nsec());
+        if let Some(s) = sensor_by_time.get(&t) {
+            check(&s.q, &format!("{TRUTH_FRAME}/"));
+            truth_checked += 1;
+        }
+    }
+    assert!(
+        worst < 1e-9,
+        "/tf differs from the forward kinematics by {worst}"
+    );
+    assert!(
+        truth_checked > 800,
+        "truth tree checked {truth_checked} times"
+    );
+
+    // /scene at 100 Hz with the COM and ZMP where the estimate has them.
+    let scene = read_channel(&path, SCENE_TOPIC).expect("/scene");
+    assert!((640..=660).contains(&scene.len()), "{} scenes", scene.len());
+    let (t, body) = &scene[300];
+    let s = decode_scene_update(body).expect("SceneUpdate");
+    let e = rec
+        .estimate
+        .iter()
+        .find(|e| e.header.sim_time_ns == *t)
+        .expect("estimate of the scene");
+    let com = s.entities.iter().find(|x| x.id == "com").expect("com");
+    let pos = com.spheres[0].pose.unwrap().position.unwrap();
+    assert_eq!((pos.x, pos.z), (e.com[0], e.com[1]));
+    let ids: Vec<&str> = s.entities.iter().map(|x| x.id.as_str()).collect();
+    assert_eq!(ids, ["com", "zmp", "support", "contact_forces", "push"]);
+
+    // Self-describing: the URDF (topic and attachment), the scenario, settings, versions, git.
+    let desc = read_channel(&path, ROBOT_DESCRIPTION_TOPIC).expect("/robot_description");
+    let first: serde_json::Value = serde_json::from_slice(&desc[0].1).expect("json");
+    assert_eq!(first["data"].as_str(), Some(urdf.as_str()));
+    let run = read_run_record(&path).expect("metadata");
+    assert_eq!(
+        run.attachments
+            .get("robot_description.urdf")
+            .map(Vec::as_slice),
+        Some(urdf.as_bytes())
+    );
+    let scenario =
+        std::fs::read_to_string(aerobot_tests::repo_root().join("launch/scenarios/to.toml"))
+            .expect("scenario");
+    assert_eq!(run.metadata["scenario"]["text"], scenario);
+    assert_eq!(
+        run.metadata["aerobot.recording"]["layout"],
+        aerobot_recording::LAYOUT
+    );
+    assert!(run.metadata["processes"]["controller"].starts_with("aerobot-controller "));
+    assert!(run.metadata["git"].contains_key("commit"));
+    assert!(run.metadata["versions"].contains_key("layout_hash"));
+    assert!(out.join("to/run.json").exists() && out.join("to/scenario.toml").exists());
+    std::fs::remove_dir_all(&out).ok();
+}

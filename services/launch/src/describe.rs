@@ -35,7 +35,10 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LaunchError + '_ {
 /// `processes` (each process's command line: its effective settings as the launcher gives
 /// them, the rest being the binaries' documented defaults), `versions` (the launcher's
 /// version, the wire layout), `git` (commit, `describe --dirty`).
-pub(crate) fn run_metadata(run: &Run<'_>, scenario_text: &str) -> BTreeMap<String, BTreeMap<String, String>> {
+pub(crate) fn run_metadata(
+    run: &Run<'_>,
+    scenario_text: &str,
+) -> BTreeMap<String, BTreeMap<String, String>> {
     let mut m: BTreeMap<String, BTreeMap<String, String>> = BTreeMap::new();
     let rec = |pairs: &[(&str, String)]| {
         pairs

@@ -44,15 +44,16 @@ mod writer;
 pub use export::{CsvFile, ExportError, export_csv, write_topic_csv};
 pub use messages::{Sample, TOPIC_COUNT, Topic, TopicMessage, joint_coeffs};
 pub use outlet::{
-    LOG_TOPIC, MESSAGE_ENCODING, META_LAYOUT_HASH, META_TYPE_NAME, Outlet,
-    ROBOT_DESCRIPTION_TOPIC, SCENE_TOPIC, TF_TOPIC,
+    LOG_TOPIC, MESSAGE_ENCODING, META_LAYOUT_HASH, META_TYPE_NAME, Outlet, ROBOT_DESCRIPTION_TOPIC,
+    SCENE_TOPIC, TF_TOPIC,
 };
-pub use reader::{
-    ReadError, Recording, RunRecord, read_channel, read_recording, read_run_record,
-};
-pub use visual::{VisualError, Visuals};
+pub use reader::{ReadError, Recording, RunRecord, read_channel, read_recording, read_run_record};
 pub use seq::{GapCounter, HEARTBEAT_STREAMS, SeqEvent, SeqTracker, TopicStats};
+pub use visual::{
+    ProtoDecodeError, TRUTH_FRAME, VisualError, Visuals, WORLD_FRAME, compose_to_root,
+    decode_frame_transforms, decode_scene_update,
+};
 pub use writer::{
-    LAYOUT, LAYOUT_KEY, META_RECORDING, RecordingWriter, SCENE_PERIOD_NS, ZSTD_LEVEL, RunDescription, URDF_ATTACHMENT,
-    WriteError, WriteSummary,
+    LAYOUT, LAYOUT_KEY, META_RECORDING, RecordingWriter, RunDescription, SCENE_PERIOD_NS,
+    URDF_ATTACHMENT, WriteError, WriteSummary, ZSTD_LEVEL,
 };

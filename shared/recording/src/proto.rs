@@ -131,8 +131,12 @@ pub trait ProtoField<Src>: ProtobufField + Sized {
     /// The record value of the wire field.
     fn from_src(src: &Src) -> Self;
     /// Stores one occurrence of the field into the wire sample's field.
-    fn put(dst: &mut Src, count: usize, wire: Wire<'_>, field: &'static str)
-    -> Result<(), ProtoError>;
+    fn put(
+        dst: &mut Src,
+        count: usize,
+        wire: Wire<'_>,
+        field: &'static str,
+    ) -> Result<(), ProtoError>;
 }
 
 fn mismatch(field: &'static str, expected: &'static str, wire: Wire<'_>) -> ProtoError {
@@ -206,13 +210,13 @@ impl<const N: usize> ProtoField<[f64; N]> for [f64; N] {
 }
 
 /// A fixed-size, NUL-padded UTF-8 name (`Disturbance::link`, `Plan::message`), written as a
-/// protobuf `string` without its padding.
+/// protobuf `string` without its trailing NULs (so any bytes before them round-trip).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Text<const N: usize>(pub [u8; N]);
 
 impl<const N: usize> Text<N> {
     fn bytes(&self) -> &[u8] {
-        let end = self.0.iter().position(|&b| b == 0).unwrap_or(N);
+        let end = self.0.iter().rposition(|&b| b != 0).map_or(0, |i| i + 1);
         &self.0[..end]
     }
 }

@@ -300,7 +300,8 @@ impl Visuals {
     /// [`Self::estimate`]) and the push it applies.
     pub fn truth(&mut self, s: &SensorSample) {
         self.truth_q = Some((s.q, s.header.sim_time_ns));
-        self.push = (s.disturbance.active != 0).then_some((s.disturbance.force, s.disturbance.point));
+        self.push =
+            (s.disturbance.active != 0).then_some((s.disturbance.force, s.disturbance.point));
     }
 
     /// The scene for the estimate `e` and the latest push; the contact points come from the
@@ -320,7 +321,13 @@ impl Visuals {
         let (wx, cx) = (x_of(self.wheel), x_of(self.castor));
         let arrows = &mut ents[SCENE_CONTACTS].arrows;
         let cf = e.contact_force;
-        aim(&mut arrows[0], wx, 0.0, cf[idx::WHEEL_FX], cf[idx::WHEEL_FZ]);
+        aim(
+            &mut arrows[0],
+            wx,
+            0.0,
+            cf[idx::WHEEL_FX],
+            cf[idx::WHEEL_FZ],
+        );
         aim(&mut arrows[1], cx, 0.0, 0.0, cf[idx::CASTOR_FZ]);
         let push = &mut ents[SCENE_PUSH].arrows[0];
         match self.push {
@@ -361,3 +368,18 @@ pub fn compose_to_root(transforms: &[FrameTransform], root: &str) -> BTreeMap<St
     }
     out
 }
+
+/// Decodes a `/tf` message body.
+pub fn decode_frame_transforms(body: &[u8]) -> Result<FrameTransforms, ProtoDecodeError> {
+    <FrameTransforms as foxglove::Decode>::decode(body).map_err(|e| ProtoDecodeError(e.to_string()))
+}
+
+/// Decodes a `/scene` message body.
+pub fn decode_scene_update(body: &[u8]) -> Result<SceneUpdate, ProtoDecodeError> {
+    <SceneUpdate as foxglove::Decode>::decode(body).map_err(|e| ProtoDecodeError(e.to_string()))
+}
+
+/// A `/tf` or `/scene` body that is not its message.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("cannot decode the well-known message: {0}")]
+pub struct ProtoDecodeError(pub String);

@@ -242,9 +242,7 @@ impl RecordingWriter {
             path: path.clone(),
             source,
         };
-        let file = writer
-            .into_inner()
-            .map_err(|e| flush_err(e.into_error()))?;
+        let file = writer.into_inner().map_err(|e| flush_err(e.into_error()))?;
         file.sync_all().map_err(flush_err)?;
         drop(self.ctx);
         Ok(self.summary)

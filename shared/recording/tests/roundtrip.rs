@@ -6,6 +6,7 @@ mod common;
 use std::path::Path;
 
 use aerobot_msgs::*;
+use aerobot_recording::proto::ProtoDecode;
 use aerobot_recording::*;
 use common::{Rng, temp_dir};
 
@@ -114,11 +115,10 @@ fn the_file_has_foxglove_channels_and_sim_time_log_times() {
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let ch = &m.channel;
-        assert_eq!(ch.message_encoding, "json");
+        assert_eq!(ch.message_encoding, "protobuf");
         let schema = ch.schema.as_ref().unwrap();
-        assert_eq!(schema.encoding, "jsonschema");
-        let s: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
-        assert_eq!(s["type"], "object");
+        assert_eq!(schema.encoding, "protobuf");
+        assert!(!schema.data.is_empty());
         assert_eq!(
             ch.metadata.get(META_LAYOUT_HASH).unwrap(),
             &format!("{:016x}", layout_hash())
@@ -127,13 +127,9 @@ fn the_file_has_foxglove_channels_and_sim_time_log_times() {
         if ch.topic == "/aerobot/sensor" {
             let h = expected.sensor[sensor_i].header;
             assert_eq!(m.log_time, h.sim_time_ns);
-            assert_eq!(m.publish_time, h.wall_ns);
-            assert_eq!(u64::from(m.sequence), h.seq);
-            assert_eq!(schema.name, "aerobot.SensorSample");
-            let body: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-            assert_eq!(body["header"]["seq"], h.seq);
-            assert!(body["q"].is_array());
-            assert!(body.get("_pad0").is_none());
+            assert_eq!(schema.name, "sensorsample.SensorSample");
+            let body = aerobot_msgs::SensorSample::decode_proto(&m.data).unwrap();
+            assert_eq!(body, expected.sensor[sensor_i]);
             sensor_i += 1;
         }
     }
@@ -202,7 +198,36 @@ fn reading_bad_files_names_the_file() {
         .to_string();
     assert!(err.contains("garbage.mcap"), "{err}");
 
-    // A channel with a body that does not have the sample's fields.
+    // A recording of the former JSON layout: refused, naming the layout.
+    let old = dir.join("old.mcap");
+    let header = |channel_id| mcap::records::MessageHeader {
+        channel_id,
+        sequence: 0,
+        log_time: 0,
+        publish_time: 0,
+    };
+    {
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(
+            std::fs::File::create(&old).unwrap(),
+        ))
+        .unwrap();
+        let ch = w
+            .add_channel(0, "/aerobot/command", "json", &Default::default())
+            .unwrap();
+        w.write_to_known_channel(&header(ch), br#"{"header": {"seq": 1}}"#)
+            .unwrap();
+        w.finish().unwrap();
+    }
+    let err = read_recording(&old).unwrap_err().to_string();
+    assert!(
+        err.starts_with(&format!(
+            "{}: channel /aerobot/command is in the old JSON recording layout",
+            old.display()
+        )) && err.contains(aerobot_recording::LAYOUT),
+        "{err}"
+    );
+
+    // A protobuf body that is not the topic's record.
     let foreign = dir.join("foreign.mcap");
     {
         let mut w = mcap::Writer::new(std::io::BufWriter::new(
@@ -210,19 +235,14 @@ fn reading_bad_files_names_the_file() {
         ))
         .unwrap();
         let ch = w
-            .add_channel(0, "/aerobot/command", "json", &Default::default())
+            .add_channel(0, "/aerobot/command", "protobuf", &Default::default())
             .unwrap();
         let other = w
             .add_channel(0, "/other/topic", "json", &Default::default())
             .unwrap();
-        let header = |channel_id| mcap::records::MessageHeader {
-            channel_id,
-            sequence: 0,
-            log_time: 0,
-            publish_time: 0,
-        };
         w.write_to_known_channel(&header(other), b"{}").unwrap();
-        w.write_to_known_channel(&header(ch), br#"{"header": {"seq": 1}}"#)
+        // Field 5 (tau, double) as a varint.
+        w.write_to_known_channel(&header(ch), &[0x08, 0x01, 0x28, 0x07])
             .unwrap();
         w.finish().unwrap();
     }
@@ -230,8 +250,7 @@ fn reading_bad_files_names_the_file() {
     assert_eq!(
         err,
         format!(
-            "{}: message 0 of /aerobot/command: field `header.sim_time_ns`: expected the field \
-             to be present, found no such key",
+            "{}: message 0 of /aerobot/command: field tau: expected double, found a varint value",
             foreign.display()
         )
     );
