@@ -194,7 +194,10 @@ fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinem
         .find(|e| e.header.sim_time_ns == *t)
         .expect("estimate of the scene");
     let com = s.entities.iter().find(|x| x.id == "com").expect("com");
-    let pos = com.spheres[0].pose.unwrap().position.unwrap();
+    let pos = com.spheres[0]
+        .pose
+        .and_then(|p| p.position)
+        .expect("com position");
     assert_eq!((pos.x, pos.z), (e.com[0], e.com[1]));
     let ids: Vec<&str> = s.entities.iter().map(|x| x.id.as_str()).collect();
     assert_eq!(ids, ["com", "zmp", "support", "contact_forces", "push"]);

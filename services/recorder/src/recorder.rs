@@ -414,7 +414,7 @@ fn writer_loop(mut out: Outputs, rx: Receiver<Sample>) -> Result<WriteSummary, W
     while let Ok(sample) = rx.recv() {
         out.write(&sample)?;
         n = n.wrapping_add(1);
-        if n % 64 == 0 {
+        if n.is_multiple_of(64) {
             out.logs();
         }
     }

@@ -1,7 +1,7 @@
-//! Writer-thread throughput: how many samples per second `RecordingWriter` turns into protobuf
-//! + zstd MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command, controller
-//! status) plus, with a URDF, `/tf` and `/scene`; the CPU time per 1 kHz tick and the file
-//! size per simulated second.
+//! Writer-thread throughput: how many samples per second `RecordingWriter` turns into
+//! protobuf and zstd MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command,
+//! controller status) plus, with a URDF, `/tf` and `/scene`; the wall time per 1 kHz tick and
+//! the file size per simulated second.
 //!
 //! `cargo run --release -p aerobot-recording --example writer_throughput -- [TICKS] [URDF]`
 
@@ -40,7 +40,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             header,
             ..Default::default()
         };
-        let sitting = [0.0, 0.1, 0.52, 0.0, -0.82, -2.09, 1.5708, 0.0, 0.0];
+        let sitting = [
+            0.0,
+            0.1,
+            0.52,
+            0.0,
+            -0.82,
+            -2.09,
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+            0.0,
+        ];
         for (i, q) in s.q.iter_mut().enumerate() {
             *q = sitting[i] + 0.1 * (t * (i as f64 + 1.0)).sin();
         }

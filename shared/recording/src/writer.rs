@@ -62,8 +62,8 @@ pub enum WriteError {
     Urdf {
         /// The file.
         path: PathBuf,
-        /// What is wrong with it.
-        source: VisualError,
+        /// What is wrong with it (boxed: a URDF error is large).
+        source: Box<VisualError>,
     },
 }
 
@@ -139,7 +139,7 @@ impl RecordingWriter {
             .transpose()
             .map_err(|source| WriteError::Urdf {
                 path: path.to_path_buf(),
-                source,
+                source: Box::new(source),
             })?;
         let file = File::create(path).map_err(create_err)?;
         let mcap_err = |source| WriteError::Mcap {
