@@ -2,7 +2,7 @@
 //!
 //! * [`run`]: subscribes to every Aerobot topic and records it into an MCAP file
 //!   ([`RecordOptions`], [`RecordSummary`]); the receiving loop copies samples into a bounded
-//!   queue, a writer thread ([`aerobot_recording::RecordingWriter`]) does the JSON and MCAP
+//!   queue, a writer thread ([`aerobot_recording::RecordingWriter`]) does the protobuf and MCAP
 //!   work; [`aerobot_recording::GapCounter`] counts received samples, sequence gaps and drops
 //!   per topic.
 //! * [`live`]: the live view, a Foxglove WebSocket server fed at a decimated rate by the same
