@@ -202,6 +202,20 @@ fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinem
     let ids: Vec<&str> = s.entities.iter().map(|x| x.id.as_str()).collect();
     assert_eq!(ids, ["com", "zmp", "support", "contact_forces", "push"]);
 
+    // /log: the recorder's own lines and the other processes' (from their log files).
+    let logs: Vec<_> = read_channel(&path, aerobot_recording::LOG_TOPIC)
+        .expect("/log")
+        .iter()
+        .map(|(_, b)| aerobot_recording::decode_log(b).expect("Log"))
+        .collect();
+    for process in ["recorder", "controller", "physics"] {
+        assert!(
+            logs.iter().any(|l| l.name == process),
+            "no /log line of {process}: {:?}",
+            logs.iter().map(|l| &l.name).collect::<Vec<_>>()
+        );
+    }
+
     // Self-describing: the URDF (topic and attachment), the scenario, settings, versions, git.
     let desc = read_channel(&path, ROBOT_DESCRIPTION_TOPIC).expect("/robot_description");
     let first: serde_json::Value = serde_json::from_slice(&desc[0].1).expect("json");

@@ -125,13 +125,16 @@ pub(crate) fn write_run_description(run: &Run<'_>) -> Result<(), LaunchError> {
 }
 
 /// The recorder's arguments beyond [`crate::process::record_args`]: the URDF (for `/tf`,
-/// `/scene`, `/robot_description`), `run.json`, and the live view if asked for.
+/// `/scene`, `/robot_description`), `run.json`, the process logs for `/log`, and the live
+/// view if asked for.
 pub(crate) fn record_extra_args(run: &Run<'_>) -> Vec<String> {
     let mut a = vec![
         "--urdf".to_owned(),
         run.urdf.clone(),
         "--metadata".to_owned(),
         run.paths.dir.join(RUN_JSON).display().to_string(),
+        "--log-dir".to_owned(),
+        run.paths.logs.display().to_string(),
     ];
     if let Some(addr) = &run.opts.live {
         a.push("--live".to_owned());

@@ -55,6 +55,10 @@ pub enum Command {
         /// launcher's scenario, settings, versions, commit).
         #[arg(long, value_name = "FILE.json")]
         metadata: Option<PathBuf>,
+        /// Put the other processes' `*.log` files of this folder on /log (the launcher's
+        /// `<run>/logs/`).
+        #[arg(long, value_name = "DIR")]
+        log_dir: Option<PathBuf>,
         /// Stop after this many seconds of wall time (> 0).
         #[arg(long, value_name = "S", value_parser = parse_duration_s)]
         duration_s: Option<Duration>,
@@ -216,6 +220,7 @@ pub fn execute_with_log(
             live_rate_hz,
             urdf,
             metadata,
+            log_dir,
             duration_s,
             ready_file,
         } => {
@@ -233,6 +238,7 @@ pub fn execute_with_log(
                 opts.description.metadata = read_metadata(m)?;
             }
             opts.log_lines = log_lines;
+            opts.log_dir = log_dir.clone();
             let summary = run(&transport, &opts)?;
             if opts.live_only {
                 let mut j = summary.to_json();

@@ -119,3 +119,149 @@ pub fn init_tracing_with_log(name: &str) -> Option<LogLines> {
         .ok()
         .map(|()| lines)
 }
+
+/// `/log` lines of the other processes: follows every `*.log` file of a folder (the
+/// launcher's `<run>/logs/`, one per process, the file stem naming it) and turns each new
+/// line into a [`Log`] (level from the line's ` ERROR `/` WARN `/` INFO `/` DEBUG ` field, ANSI
+/// colours removed). Files are read from where they were at the last poll; the recorder's own
+/// file is skipped (its lines come through [`LogLayer`]).
+#[derive(Debug)]
+pub struct LogTail {
+    dir: std::path::PathBuf,
+    skip: String,
+    files: std::collections::BTreeMap<std::path::PathBuf, (u64, String)>,
+}
+
+fn strip_ansi(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut chars = s.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            // CSI: ESC '[' ... final byte in '@'..='~'.
+            for d in chars.by_ref() {
+                if ('@'..='~').contains(&d) && d != '[' {
+                    break;
+                }
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn line_level(line: &str) -> Level {
+    for (tag, level) in [
+        (" ERROR ", Level::Error),
+        (" WARN ", Level::Warning),
+        (" INFO ", Level::Info),
+        (" DEBUG ", Level::Debug),
+        (" TRACE ", Level::Debug),
+    ] {
+        if line.contains(tag) {
+            return level;
+        }
+    }
+    Level::Info
+}
+
+impl LogTail {
+    /// Follows `dir`'s `*.log` files except `skip.log`.
+    pub fn new(dir: impl Into<std::path::PathBuf>, skip: &str) -> Self {
+        LogTail {
+            dir: dir.into(),
+            skip: format!("{skip}.log"),
+            files: std::collections::BTreeMap::new(),
+        }
+    }
+
+    /// Calls `f` with every complete line written since the last poll.
+    pub fn poll(&mut self, mut f: impl FnMut(Log)) {
+        use std::io::{Read, Seek, SeekFrom};
+        let Ok(entries) = std::fs::read_dir(&self.dir) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if !name.ends_with(".log") || name == self.skip {
+                continue;
+            }
+            let (offset, partial) = self
+                .files
+                .entry(path.clone())
+                .or_insert_with(|| (0, String::new()));
+            let Ok(mut file) = std::fs::File::open(&path) else {
+                continue;
+            };
+            let len = file.metadata().map_or(0, |m| m.len());
+            if len < *offset {
+                // Truncated (a restart): start over.
+                *offset = 0;
+                partial.clear();
+            }
+            if len == *offset || file.seek(SeekFrom::Start(*offset)).is_err() {
+                continue;
+            }
+            let mut buf = Vec::new();
+            if file.read_to_end(&mut buf).is_err() {
+                continue;
+            }
+            *offset += buf.len() as u64;
+            partial.push_str(&String::from_utf8_lossy(&buf));
+            let process = name.trim_end_matches(".log").to_owned();
+            while let Some(end) = partial.find('\n') {
+                let line = strip_ansi(partial[..end].trim_end());
+                partial.drain(..=end);
+                if line.is_empty() {
+                    continue;
+                }
+                f(Log {
+                    timestamp: Some(foxglove::messages::Timestamp::now()),
+                    level: line_level(&line) as i32,
+                    message: line,
+                    name: process.clone(),
+                    file: path.display().to_string(),
+                    line: 0,
+                });
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tail_turns_new_lines_of_other_processes_into_log_lines() {
+        let dir = std::env::temp_dir().join(format!("aerobot-logtail-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("physics.log"),
+            "\u{1b}[2m2026\u{1b}[0m \u{1b}[31mERROR\u{1b}[0m lost\npart",
+        )
+        .unwrap();
+        std::fs::write(dir.join("record.log"), "mine\n").unwrap();
+        let mut tail = LogTail::new(&dir, "record");
+        let mut got = Vec::new();
+        tail.poll(|l| got.push(l));
+        assert_eq!(got.len(), 1);
+        assert_eq!(got[0].message, "2026 ERROR lost");
+        assert_eq!(got[0].name, "physics");
+        assert_eq!(got[0].level, Level::Error as i32);
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(dir.join("physics.log"))
+            .unwrap();
+        f.write_all(b"ial  INFO  ok\n").unwrap();
+        got.clear();
+        tail.poll(|l| got.push(l));
+        assert_eq!(got.len(), 1);
+        assert_eq!(got[0].message, "partial  INFO  ok");
+        assert_eq!(got[0].level, Level::Info as i32);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -21,7 +21,7 @@ use aerobot_recording::{
 };
 
 use crate::live::{Live, LiveError, LiveOptions};
-use crate::log_layer::LogLines;
+use crate::log_layer::{LogLines, LogTail};
 
 /// Default capacity of the queue between the receiving loop and the writer thread, samples
 /// (≈ 12 MB, 8 s of the four 1 kHz topics).
@@ -98,6 +98,9 @@ pub struct RecordOptions {
     pub log_lines: Option<LogLines>,
     /// Write no file, only serve live (`out` is then unused).
     pub live_only: bool,
+    /// Put the other processes' log files of this folder on `/log` (the launcher's
+    /// `<run>/logs/`; [`LogTail`]).
+    pub log_dir: Option<PathBuf>,
 }
 
 impl RecordOptions {
@@ -113,6 +116,7 @@ impl RecordOptions {
             live: None,
             log_lines: None,
             live_only: false,
+            log_dir: None,
         }
     }
 }
@@ -364,6 +368,7 @@ struct Outputs {
     file: Option<RecordingWriter>,
     live: Option<Live>,
     log_lines: Option<LogLines>,
+    log_tail: Option<LogTail>,
     last_sim_ns: u64,
     written: WriteSummary,
 }
@@ -382,18 +387,25 @@ impl Outputs {
         Ok(())
     }
 
-    /// Moves the queued `/log` lines to the outputs.
+    /// Moves the queued `/log` lines (this process's and the followed log files') to the
+    /// outputs.
     fn logs(&mut self) {
-        let Some(lines) = &self.log_lines else {
-            return;
+        let (file, live, t) = (&self.file, &self.live, self.last_sim_ns);
+        let mut emit = |line: foxglove::messages::Log| {
+            if let Some(f) = file {
+                f.outlet().log_line(&line, t);
+            }
+            if let Some(l) = live {
+                l.outlet().log_line(&line, t);
+            }
         };
-        while let Some(line) = lines.try_next() {
-            if let Some(f) = &self.file {
-                f.outlet().log_line(&line, self.last_sim_ns);
+        if let Some(lines) = &self.log_lines {
+            while let Some(line) = lines.try_next() {
+                emit(line);
             }
-            if let Some(l) = &self.live {
-                l.outlet().log_line(&line, self.last_sim_ns);
-            }
+        }
+        if let Some(tail) = self.log_tail.as_mut() {
+            tail.poll(&mut emit);
         }
     }
 
@@ -414,7 +426,7 @@ fn writer_loop(mut out: Outputs, rx: Receiver<Sample>) -> Result<WriteSummary, W
     while let Ok(sample) = rx.recv() {
         out.write(&sample)?;
         n = n.wrapping_add(1);
-        if n.is_multiple_of(64) {
+        if n.is_multiple_of(256) {
             out.logs();
         }
     }
@@ -495,6 +507,7 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
         file,
         live,
         log_lines: opts.log_lines.clone(),
+        log_tail: opts.log_dir.as_ref().map(|d| LogTail::new(d, "record")),
         last_sim_ns: 0,
         written: WriteSummary::default(),
     };

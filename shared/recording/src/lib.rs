@@ -45,7 +45,7 @@ pub use export::{CsvFile, ExportError, export_csv, write_topic_csv};
 pub use messages::{Sample, TOPIC_COUNT, Topic, TopicMessage, joint_coeffs};
 pub use outlet::{
     LOG_TOPIC, MESSAGE_ENCODING, META_LAYOUT_HASH, META_TYPE_NAME, Outlet, ROBOT_DESCRIPTION_TOPIC,
-    SCENE_TOPIC, TF_TOPIC,
+    SCENE_TOPIC, TF_TOPIC, decode_log,
 };
 pub use reader::{ReadError, Recording, RunRecord, read_channel, read_recording, read_run_record};
 pub use seq::{GapCounter, HEARTBEAT_STREAMS, SeqEvent, SeqTracker, TopicStats};

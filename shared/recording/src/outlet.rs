@@ -147,3 +147,9 @@ impl Outlet {
 pub fn timestamp(ns: u64) -> Timestamp {
     Timestamp::new((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
 }
+
+/// Decodes a `/log` message body.
+pub fn decode_log(body: &[u8]) -> Result<Log, crate::visual::ProtoDecodeError> {
+    <Log as foxglove::Decode>::decode(body)
+        .map_err(|e| crate::visual::ProtoDecodeError(e.to_string()))
+}
