@@ -41,6 +41,7 @@
 //! - [`run`]: one scenario end to end, for `aerobot-launch run` and any caller that runs
 //!   several.
 
+mod describe;
 mod events;
 pub mod paths;
 pub mod process;
@@ -92,6 +93,10 @@ pub struct LaunchOptions {
     /// Apply the default real-time placement to a realtime run without `[rt.*]` tables
     /// ([`rt::DEFAULT`]; `aerobot-launch run --no-rt` turns it off).
     pub rt_defaults: bool,
+    /// Serve the run live to Foxglove on this address (`aerobot-record run --live`).
+    pub live: Option<String>,
+    /// Rate of the live view's 1 kHz topics, Hz (default: the recorder's, 50 Hz).
+    pub live_rate_hz: Option<f64>,
 }
 
 /// Why a run failed.

@@ -118,16 +118,17 @@ pub(crate) fn prepare(run: &Run<'_>) -> Result<Events, LaunchError> {
     let start = Instant::now();
     let events = Events::create(&paths.events, start)?;
     let _ = std::fs::remove_file(&paths.physics_summary);
+    crate::describe::write_run_description(run)?;
     Ok(events)
 }
 
 /// The first start's [`Spec`] of `process`: its command line and real-time settings.
 pub(crate) fn spec(run: &Run<'_>, process: Process) -> Spec {
-    with_rt(
-        run,
-        process,
-        process.args(run.scenario, &run.paths, &run.urdf),
-    )
+    let mut args = process.args(run.scenario, &run.paths, &run.urdf);
+    if process == Process::Record {
+        args.extend(crate::describe::record_extra_args(run));
+    }
+    with_rt(run, process, args)
 }
 
 /// A [`Spec`] of `process` with command line `args` plus the run's real-time settings for it
@@ -430,6 +431,8 @@ mod tests {
             realtime: false,
             timeout: None,
             rt_defaults: true,
+            live: None,
+            live_rate_hz: None,
         };
         let run = Run {
             scenario: &scenario,
@@ -469,6 +472,8 @@ mod tests {
             realtime: true,
             timeout: None,
             rt_defaults: true,
+            live: None,
+            live_rate_hz: None,
         };
         let run = Run {
             scenario: &scenario,

@@ -424,11 +424,11 @@ impl Supervisor<'_, '_> {
         );
         p.restarts += 1;
         self.restarts += 1;
-        let spec = with_rt(
-            run,
-            process,
-            process.restart_args(run.scenario, &run.paths, &run.urdf, p.restarts),
-        );
+        let mut args = process.restart_args(run.scenario, &run.paths, &run.urdf, p.restarts);
+        if process == Process::Record {
+            args.extend(crate::describe::record_extra_args(run));
+        }
+        let spec = with_rt(run, process, args);
         let ready_file = run.paths.ready_file(process);
         let _ = std::fs::remove_file(&ready_file);
         let (child, log) = spawn(run, &spec, true)?;
