@@ -26,9 +26,9 @@ use crate::log_layer::{LogLines, LogTail};
 /// Default capacity of the queue between the receiving loop and the writer thread, samples
 /// (≈ 12 MB, 8 s of the four 1 kHz topics).
 pub const CHANNEL_CAPACITY: usize = 32_768;
-/// Longest sleep of the receiving loop when nothing is queued: it blocks on the sensor
-/// topic's listener (woken by every physics tick) for at most this long, then drains every
-/// topic. 5 ms fill at most 5 samples of a 1 kHz topic into queues of ≥ [`DEEP_QUEUE`].
+/// Sleep of the receiving loop when nothing is queued, then it drains every topic (its
+/// subscribers are polled: nobody wakes it). 5 ms fill at most 5 samples of a 1 kHz topic
+/// into queues of ≥ [`DEEP_QUEUE`].
 pub const IDLE_WAIT: Duration = Duration::from_millis(5);
 /// [`IDLE_WAIT`] when some topic only has a queue shallower than [`DEEP_QUEUE`] (it existed
 /// before the recorder with a small limit, e.g. 4): drain every millisecond.
@@ -237,14 +237,16 @@ fn open_subscriber<T: TopicMessage>(
     let topic = T::TOPIC;
     let wanted = recorder_buffer(topic);
     let first = recorder_qos(wanted);
-    let mut error = match transport.subscriber::<T>(topic.name(), &first) {
+    // Polled: no listener, so no publisher of the loop notifies (wakes, or sends a datagram
+    // to) the recorder; its loop drains every queue every `IDLE_WAIT` instead.
+    let mut error = match transport.polled_subscriber::<T>(topic.name(), &first) {
         Ok(s) => return Ok((s, first)),
         Err(e @ SubscriberError::Service { .. }) => e,
         Err(e) => return Err(e),
     };
     for buffer in FALLBACK_BUFFERS.into_iter().filter(|&b| b < wanted) {
         let qos = recorder_qos(buffer);
-        match transport.subscriber::<T>(topic.name(), &qos) {
+        match transport.polled_subscriber::<T>(topic.name(), &qos) {
             Ok(s) => {
                 tracing::warn!(
                     topic = topic.name(),
