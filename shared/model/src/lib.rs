@@ -22,6 +22,7 @@ pub mod closed_chain;
 pub mod data;
 pub mod linalg;
 pub mod model;
+pub mod scalar;
 pub mod spatial;
 pub mod urdf;
 
@@ -34,17 +35,18 @@ pub use algorithms::contact::{
 };
 pub use algorithms::dynamics::{
     aba, crba, crba_from_kinematics, generalized_gravity, nonlinear_effects,
-    nonlinear_effects_from_kinematics, rnea,
+    nonlinear_effects_from_kinematics, rnea, rnea_from_kinematics,
 };
 pub use algorithms::kinematics::{
-    forward_kinematics, forward_kinematics_with_acceleration, forward_kinematics_with_velocity,
-    frame_classical_acceleration_drift, frame_jacobian, point_classical_acceleration,
-    point_jacobian, point_velocity,
+    acceleration_pass, forward_kinematics, forward_kinematics_with_acceleration,
+    forward_kinematics_with_velocity, frame_classical_acceleration_drift, frame_jacobian,
+    point_classical_acceleration, point_jacobian, point_velocity, velocity_pass,
 };
 pub use algorithms::statics::{StaticEquilibrium, StaticsError, static_equilibrium};
 pub use closed_chain::{ClosedChain, ClosureError};
 pub use data::{CONTACT_ROWS, Data};
 pub use model::{Body, BodyInertia, Frame, Joint, JointKind, JointLimits, Model, RootJoint};
+pub use scalar::{Dual, Real};
 pub use urdf::{LoadOptions, UrdfError, model_from_str};
 
 /// Every term a 1 kHz controller needs at one state, from one kinematics pass: `M` (`data.m`),

@@ -12,34 +12,66 @@
 //! The dynamics algorithms of this crate express every spatial quantity in the world frame at the
 //! world origin (Featherstone's "absolute coordinates"), so no frame transforms are needed in the
 //! recursions; the body-to-world placement [`Se2`] is only used to place joints and points.
+//!
+//! Every type is generic over the scalar ([`Real`]: `f64`, the default, or a dual number).
 
+use crate::scalar::Real;
 use nalgebra::{Matrix3, Vector2};
 
 /// `ŷ × r` for an in-plane vector `r = (x, z)`: `(z, −x)`.
 #[inline]
-pub fn y_cross(r: Vector2<f64>) -> Vector2<f64> {
+pub fn y_cross<T: Real>(r: Vector2<T>) -> Vector2<T> {
     Vector2::new(r.y, -r.x)
+}
+
+/// The in-plane dot product.
+#[inline]
+pub(crate) fn dot2<T: Real>(a: Vector2<T>, b: Vector2<T>) -> T {
+    a.x * b.x + a.y * b.y
+}
+
+/// A vector of constants.
+#[inline]
+pub(crate) fn cast2<T: Real>(v: Vector2<f64>) -> Vector2<T> {
+    Vector2::new(T::from_f64(v.x), T::from_f64(v.y))
+}
+
+/// `v · s` for a constant `s`.
+#[inline]
+pub(crate) fn scale2<T: Real>(v: Vector2<T>, s: f64) -> Vector2<T> {
+    Vector2::new(v.x.scale(s), v.y.scale(s))
 }
 
 /// A spatial motion vector (twist or spatial acceleration): `(ω, vₓ, v_z)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Motion {
+pub struct Motion<T: Real = f64> {
     /// Angular component about +y (rad/s or rad/s²).
-    pub w: f64,
+    pub w: T,
     /// Linear component of the point at the frame origin (m/s or m/s²).
-    pub v: Vector2<f64>,
+    pub v: Vector2<T>,
 }
 
-impl Motion {
+impl Motion<f64> {
     /// The zero motion.
     pub const ZERO: Motion = Motion {
         w: 0.0,
         v: Vector2::new(0.0, 0.0),
     };
+}
+
+impl<T: Real> Motion<T> {
+    /// The zero motion (any scalar).
+    #[inline]
+    pub fn zero() -> Self {
+        Motion {
+            w: T::zero(),
+            v: Vector2::new(T::zero(), T::zero()),
+        }
+    }
 
     /// Builds a motion from its angular and linear (x, z) parts.
     #[inline]
-    pub fn new(w: f64, vx: f64, vz: f64) -> Self {
+    pub fn new(w: T, vx: T, vz: T) -> Self {
         Motion {
             w,
             v: Vector2::new(vx, vz),
@@ -48,15 +80,15 @@ impl Motion {
 
     /// Linear velocity of the body point at world position `p`: `v + ω ŷ × p`.
     #[inline]
-    pub fn linear_at(&self, p: Vector2<f64>) -> Vector2<f64> {
-        self.v + self.w * y_cross(p)
+    pub fn linear_at(&self, p: Vector2<T>) -> Vector2<T> {
+        self.v + y_cross(p) * self.w
     }
 
     /// Spatial cross product for motions, `self × m` (Featherstone's `crm(self) m`).
     #[inline]
-    pub fn cross_motion(&self, m: &Motion) -> Motion {
+    pub fn cross_motion(&self, m: &Motion<T>) -> Motion<T> {
         Motion::new(
-            0.0,
+            T::zero(),
             self.w * m.v.y - m.w * self.v.y,
             -self.w * m.v.x + m.w * self.v.x,
         )
@@ -64,7 +96,7 @@ impl Motion {
 
     /// Spatial cross product for forces, `self ×* f` (Featherstone's `crf(self) f`).
     #[inline]
-    pub fn cross_force(&self, f: &Force) -> Force {
+    pub fn cross_force(&self, f: &Force<T>) -> Force<T> {
         Force::new(
             self.v.y * f.f.x - self.v.x * f.f.y,
             self.w * f.f.y,
@@ -74,13 +106,13 @@ impl Motion {
 
     /// The power pairing `self · f = ω n + v · f`.
     #[inline]
-    pub fn dot(&self, f: &Force) -> f64 {
-        self.w * f.n + self.v.dot(&f.f)
+    pub fn dot(&self, f: &Force<T>) -> T {
+        self.w * f.n + dot2(self.v, f.f)
     }
 
     /// `self · scale`.
     #[inline]
-    pub fn scale(&self, s: f64) -> Motion {
+    pub fn scale(&self, s: T) -> Motion<T> {
         Motion {
             w: self.w * s,
             v: self.v * s,
@@ -88,10 +120,10 @@ impl Motion {
     }
 }
 
-impl core::ops::Add for Motion {
-    type Output = Motion;
+impl<T: Real> core::ops::Add for Motion<T> {
+    type Output = Motion<T>;
     #[inline]
-    fn add(self, o: Motion) -> Motion {
+    fn add(self, o: Motion<T>) -> Motion<T> {
         Motion {
             w: self.w + o.w,
             v: self.v + o.v,
@@ -99,9 +131,9 @@ impl core::ops::Add for Motion {
     }
 }
 
-impl core::ops::AddAssign for Motion {
+impl<T: Real> core::ops::AddAssign for Motion<T> {
     #[inline]
-    fn add_assign(&mut self, o: Motion) {
+    fn add_assign(&mut self, o: Motion<T>) {
         self.w += o.w;
         self.v += o.v;
     }
@@ -109,23 +141,34 @@ impl core::ops::AddAssign for Motion {
 
 /// A spatial force (wrench) at the frame origin: `(n, fₓ, f_z)`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Force {
+pub struct Force<T: Real = f64> {
     /// Moment about +y at the frame origin (N m).
-    pub n: f64,
+    pub n: T,
     /// Force (N).
-    pub f: Vector2<f64>,
+    pub f: Vector2<T>,
 }
 
-impl Force {
+impl Force<f64> {
     /// The zero force.
     pub const ZERO: Force = Force {
         n: 0.0,
         f: Vector2::new(0.0, 0.0),
     };
+}
+
+impl<T: Real> Force<T> {
+    /// The zero force (any scalar).
+    #[inline]
+    pub fn zero() -> Self {
+        Force {
+            n: T::zero(),
+            f: Vector2::new(T::zero(), T::zero()),
+        }
+    }
 
     /// Builds a force from its moment and linear (x, z) parts.
     #[inline]
-    pub fn new(n: f64, fx: f64, fz: f64) -> Self {
+    pub fn new(n: T, fx: T, fz: T) -> Self {
         Force {
             n,
             f: Vector2::new(fx, fz),
@@ -135,7 +178,7 @@ impl Force {
     /// The spatial force at the origin of a pure force `f` applied at world point `p`:
     /// moment `(p × f)_y = p_z f_x − p_x f_z`.
     #[inline]
-    pub fn at_point(f: Vector2<f64>, p: Vector2<f64>) -> Self {
+    pub fn at_point(f: Vector2<T>, p: Vector2<T>) -> Self {
         Force {
             n: p.y * f.x - p.x * f.y,
             f,
@@ -143,10 +186,10 @@ impl Force {
     }
 }
 
-impl core::ops::Add for Force {
-    type Output = Force;
+impl<T: Real> core::ops::Add for Force<T> {
+    type Output = Force<T>;
     #[inline]
-    fn add(self, o: Force) -> Force {
+    fn add(self, o: Force<T>) -> Force<T> {
         Force {
             n: self.n + o.n,
             f: self.f + o.f,
@@ -154,17 +197,17 @@ impl core::ops::Add for Force {
     }
 }
 
-impl core::ops::AddAssign for Force {
+impl<T: Real> core::ops::AddAssign for Force<T> {
     #[inline]
-    fn add_assign(&mut self, o: Force) {
+    fn add_assign(&mut self, o: Force<T>) {
         self.n += o.n;
         self.f += o.f;
     }
 }
 
-impl core::ops::SubAssign for Force {
+impl<T: Real> core::ops::SubAssign for Force<T> {
     #[inline]
-    fn sub_assign(&mut self, o: Force) {
+    fn sub_assign(&mut self, o: Force<T>) {
         self.n -= o.n;
         self.f -= o.f;
     }
@@ -177,15 +220,15 @@ impl core::ops::SubAssign for Force {
 /// world origin:
 /// `[[I_c + m|c|², m c_z, −m c_x], [m c_z, m, 0], [−m c_x, 0, m]]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inertia(pub Matrix3<f64>);
+pub struct Inertia<T: Real = f64>(pub Matrix3<T>);
 
-impl Default for Inertia {
+impl<T: Real> Default for Inertia<T> {
     fn default() -> Self {
         Inertia(Matrix3::zeros())
     }
 }
 
-impl Inertia {
+impl<T: Real> Inertia<T> {
     /// The zero inertia (a massless body).
     pub fn zero() -> Self {
         Self::default()
@@ -193,43 +236,47 @@ impl Inertia {
 
     /// Inertia of a body with mass `m` (kg), COM `c` (m, in the expressing frame) and
     /// rotational inertia `i_c` about its COM (kg m²).
-    pub fn from_mass_com(m: f64, c: Vector2<f64>, i_c: f64) -> Self {
+    pub fn from_mass_com(m: f64, c: Vector2<T>, i_c: f64) -> Self {
+        let (mx, mz) = (c.x.scale(m), c.y.scale(m));
+        let z = T::zero();
+        let mass = T::from_f64(m);
         Inertia(Matrix3::new(
-            i_c + m * c.norm_squared(),
-            m * c.y,
-            -m * c.x,
-            m * c.y,
-            m,
-            0.0,
-            -m * c.x,
-            0.0,
-            m,
+            T::from_f64(i_c) + (c.x * c.x + c.y * c.y).scale(m),
+            mz,
+            -mx,
+            mz,
+            mass,
+            z,
+            -mx,
+            z,
+            mass,
         ))
     }
 
     /// `I m`: the momentum (or the inertial force) of motion `m`.
     #[inline]
-    pub fn mul_motion(&self, m: &Motion) -> Force {
-        let r = self.0 * nalgebra::Vector3::new(m.w, m.v.x, m.v.y);
-        Force::new(r.x, r.y, r.z)
+    pub fn mul_motion(&self, m: &Motion<T>) -> Force<T> {
+        let a = &self.0;
+        let row = |r: usize| a[(r, 0)] * m.w + a[(r, 1)] * m.v.x + a[(r, 2)] * m.v.y;
+        Force::new(row(0), row(1), row(2))
     }
 
     /// Mass (kg).
     #[inline]
-    pub fn mass(&self) -> f64 {
+    pub fn mass(&self) -> T {
         self.0[(1, 1)]
     }
 
     /// First mass moment `m c` (kg m).
     #[inline]
-    pub fn mass_moment(&self) -> Vector2<f64> {
+    pub fn mass_moment(&self) -> Vector2<T> {
         Vector2::new(-self.0[(2, 0)], self.0[(1, 0)])
     }
 }
 
-impl core::ops::AddAssign for Inertia {
+impl<T: Real> core::ops::AddAssign for Inertia<T> {
     #[inline]
-    fn add_assign(&mut self, o: Inertia) {
+    fn add_assign(&mut self, o: Inertia<T>) {
         self.0 += o.0;
     }
 }
@@ -240,15 +287,15 @@ impl core::ops::AddAssign for Inertia {
 /// translation`, with `R(θ) (x, z) = (x cos θ + z sin θ, −x sin θ + z cos θ)` (so the child's
 /// +z axis points along `(sin θ, cos θ)`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Se2 {
+pub struct Se2<T: Real = f64> {
     /// Rotation angle about +y (rad).
-    pub angle: f64,
+    pub angle: T,
     /// Cosine of `angle` (cached).
-    pub cos: f64,
+    pub cos: T,
     /// Sine of `angle` (cached).
-    pub sin: f64,
+    pub sin: T,
     /// Translation (m).
-    pub translation: Vector2<f64>,
+    pub translation: Vector2<T>,
 }
 
 impl Default for Se2 {
@@ -257,7 +304,7 @@ impl Default for Se2 {
     }
 }
 
-impl Se2 {
+impl Se2<f64> {
     /// The identity placement.
     pub const IDENTITY: Se2 = Se2 {
         angle: 0.0,
@@ -265,9 +312,33 @@ impl Se2 {
         sin: 0.0,
         translation: Vector2::new(0.0, 0.0),
     };
+}
+
+impl<T: Real> Se2<T> {
+    /// The identity placement (any scalar).
+    #[inline]
+    pub fn identity() -> Self {
+        Se2 {
+            angle: T::zero(),
+            cos: T::one(),
+            sin: T::zero(),
+            translation: Vector2::new(T::zero(), T::zero()),
+        }
+    }
+
+    /// A constant placement of this scalar from an `f64` one.
+    #[inline]
+    pub fn cast_from(p: &Se2<f64>) -> Self {
+        Se2 {
+            angle: T::from_f64(p.angle),
+            cos: T::from_f64(p.cos),
+            sin: T::from_f64(p.sin),
+            translation: cast2(p.translation),
+        }
+    }
 
     /// A placement from its angle (rad) and translation (m).
-    pub fn new(angle: f64, translation: Vector2<f64>) -> Self {
+    pub fn new(angle: T, translation: Vector2<T>) -> Self {
         let (sin, cos) = angle.sin_cos();
         Se2 {
             angle,
@@ -279,22 +350,37 @@ impl Se2 {
 
     /// Rotates an in-plane vector from the child to the parent orientation.
     #[inline]
-    pub fn rotate(&self, r: Vector2<f64>) -> Vector2<f64> {
+    pub fn rotate(&self, r: Vector2<T>) -> Vector2<T> {
         Vector2::new(
             self.cos * r.x + self.sin * r.y,
             -self.sin * r.x + self.cos * r.y,
         )
     }
 
+    /// Rotates a constant in-plane vector.
+    #[inline]
+    pub fn rotate_f64(&self, r: Vector2<f64>) -> Vector2<T> {
+        Vector2::new(
+            self.cos.scale(r.x) + self.sin.scale(r.y),
+            -self.sin.scale(r.x) + self.cos.scale(r.y),
+        )
+    }
+
     /// Maps a point from the child to the parent frame.
     #[inline]
-    pub fn act(&self, p: Vector2<f64>) -> Vector2<f64> {
+    pub fn act(&self, p: Vector2<T>) -> Vector2<T> {
         self.rotate(p) + self.translation
+    }
+
+    /// Maps a constant point from the child to the parent frame.
+    #[inline]
+    pub fn act_f64(&self, p: Vector2<f64>) -> Vector2<T> {
+        self.rotate_f64(p) + self.translation
     }
 
     /// Composition `self * other` (apply `other` first, then `self`).
     #[inline]
-    pub fn compose(&self, other: &Se2) -> Se2 {
+    pub fn compose(&self, other: &Se2<T>) -> Se2<T> {
         Se2::new(self.angle + other.angle, self.act(other.translation))
     }
 }

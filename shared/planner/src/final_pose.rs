@@ -120,7 +120,7 @@ pub struct FinalPose {
 }
 
 struct PoseProblem<'a> {
-    ev: SampleEvaluator,
+    ev: SampleEvaluator<NJ>,
     settings: &'a FinalPoseSettings,
     target: PoseTarget,
     start: [f64; NJ],
@@ -129,6 +129,17 @@ struct PoseProblem<'a> {
     out: Vec<f64>,
     jac: DMatrix<f64>,
 }
+
+/// The derivative directions of a static pose: the five joint angles (`dy/du`).
+const POSE_SEED: [[f64; NJ]; NY] = {
+    let mut s = [[0.0; NJ]; NY];
+    let mut k = 0;
+    while k < NJ {
+        s[k][k] = 1.0;
+        k += 1;
+    }
+    s
+};
 
 /// Hip height used as the unreachable "ceiling" of [`PoseTarget::Tallest`] (m): the objective
 /// `(z_hip − ceiling)²` pulls the hip up.
@@ -145,7 +156,8 @@ impl PoseProblem<'_> {
         let mut y = [0.0; NY];
         y[..NJ].copy_from_slice(u.as_slice());
         let r = if with_jac {
-            self.ev.eval_with_jacobian(&y, &mut self.out, &mut self.jac)
+            self.ev
+                .eval_with_derivatives(&y, &POSE_SEED, &mut self.out, &mut self.jac)
         } else {
             self.ev.eval(&y, &mut self.out)
         };
@@ -382,7 +394,7 @@ pub fn optimise_final_pose(
         bounds,
         cache: None,
         out: vec![0.0; n_outputs(model)],
-        jac: DMatrix::zeros(n_outputs(model), NY),
+        jac: DMatrix::zeros(n_outputs(model), NJ),
     };
     let mut solver = SqpSolver::new(settings.sqp)?;
     let solution = solver.solve(&mut problem, &DVector::from_column_slice(&start))?;

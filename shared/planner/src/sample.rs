@@ -5,16 +5,39 @@
 //! contact chain ([`ClosedChain`]). [`SampleEvaluator::eval`] turns the joints' position,
 //! velocity and acceleration `y = (q_j, q̇_j, q̈_j)` (15 numbers) into a flat vector of outputs
 //! (torso angle, link COM accelerations, COM and ZMP x, support segment, contact-consistent
-//! torques and contact forces, hip height), and [`SampleEvaluator::eval_with_jacobian`] adds
-//! their derivatives with respect to `y` by central differences. The derivatives with respect
-//! to the spline coefficients follow exactly by the chain rule, since `y` is linear in them.
+//! torques and contact forces, hip height).
+//!
+//! # Exact derivatives
+//!
+//! [`SampleEvaluator::eval_with_derivatives`] adds the outputs' derivatives along `N` given
+//! directions of `y` (the TO seeds the 10 null-space coordinates, the final pose the 5 joint
+//! angles), exactly, by forward-mode automatic differentiation: the model's kinematics, RNEA,
+//! COM, ZMP and contact algorithms are generic over the scalar ([`aerobot_model::Real`]) and
+//! run once on dual numbers ([`Dual`]`<N>`). The closed chain is not differentiated through
+//! its Newton iterations: the base is solved in `f64` as in [`SampleEvaluator::eval`], and its
+//! derivative follows from the implicit-function theorem, `dq_b = −J_b⁻¹ J_j dq_j` (the
+//! constraint's Jacobian is `J_c`); the base velocity and acceleration are then solved in dual
+//! numbers, so their derivatives include those of `J_c(q)` and `J̇_c q̇`.
+//!
+//! Why forward-mode AD rather than Pinocchio-style analytic derivatives: the outputs are a
+//! long chain (closure, RNEA, the contact split, link COMs, a ZMP quotient) of which each
+//! would need its own derivative recursion and test; with `N ≤ 15` directions one dual pass
+//! is already cheap. Measured with `cargo bench -p aerobot-planner --bench trajectory --
+//! aerobot_sample` (one sample, mid stand-up): the `f64` value 4.7 µs, the 15 central
+//! differences it replaces 113 µs, the dual pass with 10 directions — see the README's
+//! planner table. [`SampleEvaluator::eval_with_jacobian_fd`] (central differences) is kept
+//! only as the tests' oracle.
+//!
+//! The derivatives with respect to the spline coefficients follow exactly by the chain rule,
+//! since `y` is linear in them.
 
 use aerobot_model::aerobot::{
     BASE_PITCH, HIP_FRAME, LEFT_SHOULDER, NQ, RIGHT_SHOULDER, STABILISER, THIGH, TORSO, WHEEL,
 };
 use aerobot_model::{
-    ClosedChain, ClosureError, ContactModel, Data, Model, center_of_mass, contact_jacobian,
-    contact_points, rnea, zmp,
+    ClosedChain, ClosureError, ContactModel, Data, Dual, Model, Real, acceleration_pass,
+    center_of_mass_from_kinematics, contact_jacobian, contact_points, forward_kinematics,
+    forward_kinematics_with_acceleration, rnea_from_kinematics, velocity_pass, zmp,
 };
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -51,12 +74,14 @@ pub fn n_outputs(model: &Model) -> usize {
     OUT_LINK_ACC + 2 * model.frames.len()
 }
 
-/// Evaluates a sample; owns its workspaces (no allocation per call).
+/// Evaluates a sample and its derivatives along `N` directions of `y`; owns its workspaces
+/// (no allocation per call).
 #[derive(Debug, Clone)]
-pub struct SampleEvaluator {
+pub struct SampleEvaluator<const N: usize = NY> {
     model: Model,
     contacts: ContactModel,
     data: Data,
+    dual: Data<Dual<N>>,
     chain: ClosedChain,
     wheel: f64,
     base_guess: [f64; 3],
@@ -70,7 +95,7 @@ pub struct SampleEvaluator {
     pub fd_step: f64,
 }
 
-impl SampleEvaluator {
+impl<const N: usize> SampleEvaluator<N> {
     /// An evaluator anchored at `q0`: the wheel is held at `q0[WHEEL]`, the rolling reference
     /// and the first base guess are `q0`'s.
     pub fn new(model: &Model, contacts: &ContactModel, q0: &[f64; NQ]) -> Self {
@@ -82,6 +107,7 @@ impl SampleEvaluator {
             model: model.clone(),
             contacts: contacts.clone(),
             data: Data::new(model),
+            dual: Data::for_scalar(model),
             chain,
             wheel: q0[WHEEL],
             base_guess: [q0[0], q0[1], q0[2]],
@@ -110,9 +136,8 @@ impl SampleEvaluator {
         (&self.q, &self.v, &self.a)
     }
 
-    /// Closes the chain for `y` and writes the outputs (length [`n_outputs`]).
-    pub fn eval(&mut self, y: &[f64; NY], out: &mut [f64]) -> Result<(), ClosureError> {
-        let (model, contacts) = (&self.model, &self.contacts);
+    /// Sets `(q, v, a)` from `y` and closes the chain (base from the contacts), in `f64`.
+    fn close(&mut self, y: &[f64; NY]) -> Result<(), ClosureError> {
         self.q[..3].copy_from_slice(&self.base_guess);
         self.q[WHEEL] = self.wheel;
         self.v = [0.0; NQ];
@@ -122,65 +147,132 @@ impl SampleEvaluator {
             self.v[j] = y[NJ + k];
             self.a[j] = y[2 * NJ + k];
         }
-        self.chain
-            .complete(model, contacts, &mut self.q, &mut self.v, &mut self.a)?;
+        self.chain.complete(
+            &self.model,
+            &self.contacts,
+            &mut self.q,
+            &mut self.v,
+            &mut self.a,
+        )?;
         self.base_guess.copy_from_slice(&self.q[..3]);
-
-        // Contact-consistent inverse dynamics: S^T τ + J_c^T λ = M a + h, split into the
-        // unactuated base rows (which give λ) and the actuated rows (which give τ).
-        let b = rnea(model, &mut self.data, &self.q, &self.v, &self.a).clone_owned_fixed();
-        contact_jacobian(model, contacts, &mut self.data);
-        let jb_t = Matrix3::from_fn(|r, c| self.data.jc[(c, r)]);
-        let lambda = jb_t
-            .lu()
-            .solve(&Vector3::new(b[0], b[1], b[2]))
-            .ok_or(ClosureError::Singular)?;
-        for (k, &j) in model.actuated.iter().enumerate() {
-            let mut t = b[j];
-            for r in 0..3 {
-                t -= self.data.jc[(r, j)] * lambda[r];
-            }
-            out[OUT_TAU + k] = t;
-        }
-        out[OUT_LAMBDA..OUT_LAMBDA + 3].copy_from_slice(lambda.as_slice());
-
-        let com = center_of_mass(model, &mut self.data, &self.q, &self.v, &self.a);
-        out[OUT_COM_X] = com.x;
-        out[OUT_COM_Z] = com.y;
-        out[OUT_ZMP] = zmp(model, &self.data).unwrap_or(f64::NAN);
-        let support = contact_points(contacts, &self.data).support_segment();
-        out[OUT_SUPPORT_MIN] = support[0];
-        out[OUT_SUPPORT_MAX] = support[1];
-        out[OUT_TORSO] = self.q[BASE_PITCH] + self.q[THIGH] + self.q[TORSO];
-        out[OUT_HIP_Z] = self.data.o_m_f[self.hip_frame].translation.y;
-        for k in 0..model.frames.len() {
-            let acc = self.data.link_com[k][2];
-            out[OUT_LINK_ACC + 2 * k] = acc.x;
-            out[OUT_LINK_ACC + 2 * k + 1] = acc.y;
-        }
         Ok(())
     }
 
-    /// [`Self::eval`] plus `jac = d out / d y` (`n_outputs × 15`) by central differences.
-    pub fn eval_with_jacobian(
+    /// Closes the chain for `y` and writes the outputs (length [`n_outputs`]).
+    pub fn eval(&mut self, y: &[f64; NY], out: &mut [f64]) -> Result<(), ClosureError> {
+        self.close(y)?;
+        let (model, contacts) = (&self.model, &self.contacts);
+        forward_kinematics_with_acceleration(model, &mut self.data, &self.q, &self.v, &self.a);
+        let mut put = |i: usize, x: f64| out[i] = x;
+        outputs(
+            model,
+            contacts,
+            &mut self.data,
+            &self.q,
+            self.hip_frame,
+            &mut put,
+        )
+    }
+
+    /// [`Self::eval`] plus `jac = d out / d y · dy` (`n_outputs × N`): the outputs'
+    /// derivatives along the `N` directions `dy` (column `d` of the seed is `dy[·][d]`),
+    /// exact, by forward-mode automatic differentiation (see the module docs).
+    pub fn eval_with_derivatives(
         &mut self,
         y: &[f64; NY],
+        dy: &[[f64; N]; NY],
         out: &mut [f64],
         jac: &mut DMatrix<f64>,
     ) -> Result<(), ClosureError> {
-        let mut yy = *y;
+        self.close(y)?;
+        let (model, contacts) = (&self.model, &self.contacts);
+        // The base's derivative from the implicit-function theorem on c(q) = 0, whose
+        // Jacobian is J_c: dq_b = −J_b⁻¹ Σ_j J_c[:, j] dq_j.
+        forward_kinematics(model, &mut self.data, &self.q);
+        contact_jacobian(model, contacts, &mut self.data);
+        let jc = &self.data.jc;
+        let jb = Matrix3::from_fn(|r, c| jc[(r, c)]).lu();
+        let mut q = [Dual::<N>::constant(0.0); NQ];
+        let mut v = q;
+        let mut a = q;
+        for i in 0..NQ {
+            q[i].re = self.q[i];
+            v[i].re = self.v[i];
+            a[i].re = self.a[i];
+        }
+        for (k, &j) in TO_JOINTS.iter().enumerate() {
+            q[j].eps = dy[k];
+            v[j].eps = dy[NJ + k];
+            a[j].eps = dy[2 * NJ + k];
+        }
+        for d in 0..N {
+            let mut rhs = Vector3::zeros();
+            for r in 0..3 {
+                for (k, &j) in TO_JOINTS.iter().enumerate() {
+                    rhs[r] -= jc[(r, j)] * dy[k][d];
+                }
+            }
+            let dqb = jb.solve(&rhs).ok_or(ClosureError::Singular)?;
+            for b in 0..3 {
+                q[b].eps[d] = dqb[b];
+            }
+        }
+        // Base velocity and acceleration, J_c v = 0 and J_c a + J̇_c v = 0, in dual numbers.
+        let dd = &mut self.dual;
+        forward_kinematics(model, dd, &q);
+        contact_jacobian(model, contacts, dd);
+        let base = |dd: &Data<Dual<N>>, x: &[Dual<N>; NQ], drift: bool| {
+            let mut rhs = if drift {
+                -dd.jc_dot_v
+            } else {
+                Vector3::from_element(Dual::constant(0.0))
+            };
+            for r in 0..3 {
+                for i in 3..NQ {
+                    rhs[r] -= dd.jc[(r, i)] * x[i];
+                }
+            }
+            Dual::solve3(&Matrix3::from_fn(|r, c| dd.jc[(r, c)]), &rhs)
+        };
+        let vb = base(dd, &v, false).ok_or(ClosureError::Singular)?;
+        v[..3].copy_from_slice(vb.as_slice());
+        velocity_pass(model, dd, &v);
+        contact_jacobian(model, contacts, dd);
+        let ab = base(dd, &a, true).ok_or(ClosureError::Singular)?;
+        a[..3].copy_from_slice(ab.as_slice());
+        acceleration_pass(model, dd, &v, &a);
+        let mut put = |i: usize, x: Dual<N>| {
+            out[i] = x.re;
+            for (d, e) in x.eps.iter().enumerate() {
+                jac[(i, d)] = *e;
+            }
+        };
+        outputs(model, contacts, dd, &q, self.hip_frame, &mut put)
+    }
+
+    /// [`Self::eval`] plus `jac = d out / d y · dy` by central differences of step
+    /// [`Self::fd_step`]: the test oracle of [`Self::eval_with_derivatives`].
+    pub fn eval_with_jacobian_fd(
+        &mut self,
+        y: &[f64; NY],
+        dy: &[[f64; N]; NY],
+        out: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<(), ClosureError> {
         let mut plus = std::mem::take(&mut self.plus);
         let mut minus = std::mem::take(&mut self.minus);
         let result = (|| {
-            for i in 0..NY {
-                let h = self.fd_step;
-                yy[i] = y[i] + h;
-                self.eval(&yy, &mut plus)?;
-                yy[i] = y[i] - h;
-                self.eval(&yy, &mut minus)?;
-                yy[i] = y[i];
+            let h = self.fd_step;
+            for d in 0..N {
+                let (mut yp, mut ym) = (*y, *y);
+                for i in 0..NY {
+                    yp[i] += h * dy[i][d];
+                    ym[i] -= h * dy[i][d];
+                }
+                self.eval(&yp, &mut plus)?;
+                self.eval(&ym, &mut minus)?;
                 for r in 0..out.len() {
-                    jac[(r, i)] = (plus[r] - minus[r]) / (2.0 * h);
+                    jac[(r, d)] = (plus[r] - minus[r]) / (2.0 * h);
                 }
             }
             self.eval(y, out)
@@ -191,14 +283,115 @@ impl SampleEvaluator {
     }
 }
 
-/// `rnea` returns a borrowed `DVector`; copy it into a stack array.
-trait CloneFixed {
-    fn clone_owned_fixed(&self) -> [f64; NQ];
+impl SampleEvaluator<NY> {
+    /// [`SampleEvaluator::eval_with_derivatives`] along every coordinate of `y`:
+    /// `jac = d out / d y` (`n_outputs × 15`), exact.
+    pub fn eval_with_jacobian(
+        &mut self,
+        y: &[f64; NY],
+        out: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<(), ClosureError> {
+        self.eval_with_derivatives(y, &IDENTITY_SEED, out, jac)
+    }
 }
 
-impl CloneFixed for nalgebra::DVector<f64> {
-    fn clone_owned_fixed(&self) -> [f64; NQ] {
-        let mut out = [0.0; NQ];
+/// The seed of the derivatives along every coordinate of `y`.
+pub const IDENTITY_SEED: [[f64; NY]; NY] = {
+    let mut s = [[0.0; NY]; NY];
+    let mut i = 0;
+    while i < NY {
+        s[i][i] = 1.0;
+        i += 1;
+    }
+    s
+};
+
+/// A 3 × 3 linear solve in the scalar of the outputs.
+trait Solve3: Real {
+    fn solve3(a: &Matrix3<Self>, b: &Vector3<Self>) -> Option<Vector3<Self>>;
+}
+
+impl Solve3 for f64 {
+    fn solve3(a: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+        a.lu().solve(b)
+    }
+}
+
+impl<const N: usize> Solve3 for Dual<N> {
+    /// `A x = b` with `A = A₀ + Σ Aₖ εₖ`: `x₀ = A₀⁻¹ b₀`, `xₖ = A₀⁻¹ (bₖ − Aₖ x₀)`.
+    fn solve3(a: &Matrix3<Self>, b: &Vector3<Self>) -> Option<Vector3<Self>> {
+        let lu = a.map(|x| x.re).lu();
+        let x0 = lu.solve(&b.map(|x| x.re))?;
+        let mut x = x0.map(Dual::constant);
+        for d in 0..N {
+            let mut rhs = Vector3::zeros();
+            for r in 0..3 {
+                rhs[r] = b[r].eps[d];
+                for c in 0..3 {
+                    rhs[r] -= a[(r, c)].eps[d] * x0[c];
+                }
+            }
+            let xd = lu.solve(&rhs)?;
+            for r in 0..3 {
+                x[r].eps[d] = xd[r];
+            }
+        }
+        Some(x)
+    }
+}
+
+/// Every output from the kinematics (placements, velocities, accelerations) in `data`:
+/// contact-consistent inverse dynamics `S^T τ + J_c^T λ = M a + h`, split into the unactuated
+/// base rows (which give λ) and the actuated rows (which give τ); COM, ZMP, support segment,
+/// torso angle, hip height, link COM accelerations.
+fn outputs<T: Solve3>(
+    model: &Model,
+    contacts: &ContactModel,
+    data: &mut Data<T>,
+    q: &[T; NQ],
+    hip_frame: usize,
+    put: &mut impl FnMut(usize, T),
+) -> Result<(), ClosureError> {
+    let b = rnea_from_kinematics(model, data).clone_owned_fixed();
+    contact_jacobian(model, contacts, data);
+    let jb_t = Matrix3::from_fn(|r, c| data.jc[(c, r)]);
+    let lambda = T::solve3(&jb_t, &Vector3::new(b[0], b[1], b[2])).ok_or(ClosureError::Singular)?;
+    for (k, &j) in model.actuated.iter().enumerate() {
+        let mut t = b[j];
+        for r in 0..3 {
+            t -= data.jc[(r, j)] * lambda[r];
+        }
+        put(OUT_TAU + k, t);
+    }
+    for r in 0..3 {
+        put(OUT_LAMBDA + r, lambda[r]);
+    }
+    let com = center_of_mass_from_kinematics(model, data, false);
+    put(OUT_COM_X, com.x);
+    put(OUT_COM_Z, com.y);
+    put(OUT_ZMP, zmp(model, data).unwrap_or(T::from_f64(f64::NAN)));
+    let support = contact_points(contacts, data).support_segment();
+    put(OUT_SUPPORT_MIN, support[0]);
+    put(OUT_SUPPORT_MAX, support[1]);
+    put(OUT_TORSO, q[BASE_PITCH] + q[THIGH] + q[TORSO]);
+    put(OUT_HIP_Z, data.o_m_f[hip_frame].translation.y);
+    for k in 0..model.frames.len() {
+        let acc = data.link_com[k][2];
+        put(OUT_LINK_ACC + 2 * k, acc.x);
+        put(OUT_LINK_ACC + 2 * k + 1, acc.y);
+    }
+    Ok(())
+}
+
+/// `rnea` returns a borrowed `DVector`; copy it into a stack array.
+trait CloneFixed<T> {
+    fn clone_owned_fixed(&self) -> [T; NQ];
+}
+
+impl<T: Real> CloneFixed<T> for nalgebra::DVector<T> {
+    fn clone_owned_fixed(&self) -> [T; NQ] {
+        let mut out = [T::zero(); NQ];
         out.copy_from_slice(self.as_slice());
         out
     }

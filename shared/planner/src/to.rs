@@ -350,7 +350,7 @@ pub fn check_plan(
     settings: &ToSettings,
     dt: f64,
 ) -> Result<PlanCheck, PlanEvalError> {
-    let mut ev = SampleEvaluator::new(model, contacts, &plan.q0);
+    let mut ev = SampleEvaluator::<0>::new(model, contacts, &plan.q0);
     let mut out = vec![0.0; n_outputs(model)];
     let steps = (plan.duration / dt).ceil() as usize;
     let mut c = PlanCheck {
@@ -516,7 +516,7 @@ const ROWS_PER_TIME: usize = 38;
 
 /// The TO as an [`NlpProblem`] over the null-space coordinates `z`.
 struct ToProblem<'a> {
-    ev: SampleEvaluator,
+    ev: SampleEvaluator<NZ>,
     settings: &'a ToSettings,
     particular: [[f64; N_COEFF]; NJ],
     /// Per time: t, is it a waypoint, is it an inequality time, `dΩ⁽ᵈ⁾·N` (3 × 2), `Ω⁽ᵈ⁾` rows.
@@ -529,7 +529,6 @@ struct ToProblem<'a> {
     cache_jac: bool,
     outs: Vec<Vec<f64>>,
     jacs: Vec<DMatrix<f64>>,
-    y_jac: DMatrix<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -539,6 +538,8 @@ struct TimePoint {
     rows: [[f64; N_COEFF]; 3],
     /// `g[d][k] = Ω⁽ᵈ⁾(t) · N_k`.
     g: [[f64; NZ_PER_JOINT]; 3],
+    /// `dy/dz` (the seed of the sample's derivatives): `seed[d·NJ + j][2j + k] = g[d][k]`.
+    seed: [[f64; NZ]; NY],
 }
 
 impl<'a> ToProblem<'a> {
@@ -577,11 +578,20 @@ impl<'a> ToProblem<'a> {
                     g[d][k] = dot(&rows[d], &NULL_BASIS[k]);
                 }
             }
+            let mut seed = [[0.0; NZ]; NY];
+            for j in 0..NJ {
+                for d in 0..3 {
+                    for k in 0..NZ_PER_JOINT {
+                        seed[d * NJ + j][NZ_PER_JOINT * j + k] = g[d][k];
+                    }
+                }
+            }
             times.push(TimePoint {
                 waypoint: i % per == 0,
                 inequality: i != 0 && i != n_times - 1,
                 rows,
                 g,
+                seed,
             });
         }
         let nf = model.frames.len();
@@ -612,7 +622,6 @@ impl<'a> ToProblem<'a> {
             limits,
             cache_z: None,
             cache_jac: false,
-            y_jac: DMatrix::zeros(n_out, NY),
         })
     }
 
@@ -653,22 +662,8 @@ impl<'a> ToProblem<'a> {
             let out = &mut self.outs[i];
             if with_jac {
                 self.ev
-                    .eval_with_jacobian(&y, out, &mut self.y_jac)
+                    .eval_with_derivatives(&y, &self.times[i].seed, out, &mut self.jacs[i])
                     .map_err(|e| EvalError::source("sample", e))?;
-                let jac = &mut self.jacs[i];
-                jac.fill(0.0);
-                let g = &self.times[i].g;
-                for j in 0..NJ {
-                    for k in 0..NZ_PER_JOINT {
-                        let col = NZ_PER_JOINT * j + k;
-                        for d in 0..3 {
-                            let w = g[d][k];
-                            for r in 0..jac.nrows() {
-                                jac[(r, col)] += self.y_jac[(r, d * NJ + j)] * w;
-                            }
-                        }
-                    }
-                }
             } else {
                 self.ev
                     .eval(&y, out)

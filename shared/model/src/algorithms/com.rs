@@ -6,19 +6,20 @@ use super::kinematics::{
 };
 use crate::data::Data;
 use crate::model::Model;
-use crate::spatial::y_cross;
+use crate::scalar::Real;
+use crate::spatial::{scale2, y_cross};
 use nalgebra::{DMatrix, Vector2};
 
 /// COM position, velocity and acceleration of the whole robot (`data.com`) and of every link
 /// (`data.link_com`), for `q`, `v`, `a` (accelerations are classical, gravity not included).
 /// Returns the COM position.
-pub fn center_of_mass(
+pub fn center_of_mass<T: Real>(
     model: &Model,
-    data: &mut Data,
-    q: &[f64],
-    v: &[f64],
-    a: &[f64],
-) -> Vector2<f64> {
+    data: &mut Data<T>,
+    q: &[T],
+    v: &[T],
+    a: &[T],
+) -> Vector2<T> {
     forward_kinematics_with_acceleration(model, data, q, v, a);
     center_of_mass_from_kinematics(model, data, false)
 }
@@ -26,31 +27,33 @@ pub fn center_of_mass(
 /// [`center_of_mass`] from the kinematics already in `data`; with `drift_only` the
 /// accelerations are the `J̇ q̇` terms (needs only
 /// [`crate::forward_kinematics_with_velocity`]).
-pub fn center_of_mass_from_kinematics(
+pub fn center_of_mass_from_kinematics<T: Real>(
     model: &Model,
-    data: &mut Data,
+    data: &mut Data<T>,
     drift_only: bool,
-) -> Vector2<f64> {
-    let mut sum = [Vector2::zeros(); 3];
+) -> Vector2<T> {
+    let zero = Vector2::new(T::zero(), T::zero());
+    let mut sum = [zero; 3];
     let mut mass = 0.0;
     for (k, frame) in model.frames.iter().enumerate() {
-        let p = data.o_m_f[k].act(frame.inertia.com);
+        let p = data.o_m_f[k].act_f64(frame.inertia.com);
         let (vel, acc) = match frame.body {
             Some(b) => (
                 data.v[b].linear_at(p),
                 point_classical_acceleration(data, Some(b), p, drift_only).1,
             ),
-            None => (Vector2::zeros(), Vector2::zeros()),
+            None => (zero, zero),
         };
         data.link_com[k] = [p, vel, acc];
         let m = frame.inertia.mass;
         mass += m;
-        sum[0] += m * p;
-        sum[1] += m * vel;
-        sum[2] += m * acc;
+        sum[0] += scale2(p, m);
+        sum[1] += scale2(vel, m);
+        sum[2] += scale2(acc, m);
     }
     for (c, s) in data.com.iter_mut().zip(sum) {
-        *c = s / mass;
+        let m = T::from_f64(mass);
+        *c = Vector2::new(s.x / m, s.y / m);
     }
     data.com[0]
 }
@@ -111,14 +114,14 @@ pub fn jacobian_center_of_mass_from_kinematics<'d>(
 /// `x_zmp = Σ mᵢ (xᵢ (z̈ᵢ + g) − zᵢ ẍᵢ) / Σ mᵢ (z̈ᵢ + g)` over the links' COMs.
 /// Uses the per-link COM kinematics of the last [`center_of_mass`] call. `None` when the robot
 /// is in free fall (the denominator is not positive).
-pub fn zmp(model: &Model, data: &Data) -> Option<f64> {
-    let g = model.gravity;
-    let (mut num, mut den) = (0.0, 0.0);
+pub fn zmp<T: Real>(model: &Model, data: &Data<T>) -> Option<T> {
+    let g = T::from_f64(model.gravity);
+    let (mut num, mut den) = (T::zero(), T::zero());
     for (k, frame) in model.frames.iter().enumerate() {
         let m = frame.inertia.mass;
         let [p, _, acc] = data.link_com[k];
-        num += m * (p.x * (acc.y + g) - p.y * acc.x);
-        den += m * (acc.y + g);
+        num += (p.x * (acc.y + g) - p.y * acc.x).scale(m);
+        den += (acc.y + g).scale(m);
     }
-    (den > 1e-9 * model.total_mass() * g).then(|| num / den)
+    (den.re() > 1e-9 * model.total_mass() * model.gravity).then(|| num / den)
 }

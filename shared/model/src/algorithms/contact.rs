@@ -4,6 +4,7 @@
 use super::kinematics::point_classical_acceleration;
 use crate::data::Data;
 use crate::model::Model;
+use crate::scalar::Real;
 use nalgebra::{Vector2, Vector3};
 
 /// Row of the wheel normal constraint (axle height stays at the wheel radius).
@@ -98,38 +99,38 @@ impl ContactModel {
 
 /// Contact geometry of the current configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ContactPoints {
+pub struct ContactPoints<T: Real = f64> {
     /// Drive-wheel centre (axle) in the world (m).
-    pub wheel_centre: Vector2<f64>,
+    pub wheel_centre: Vector2<T>,
     /// Castor centre in the world (m).
-    pub castor_centre: Vector2<f64>,
+    pub castor_centre: Vector2<T>,
     /// Absolute wheel angle in the world (rad): rolling without slip keeps
     /// `wheel_centre.x − r·wheel_angle` constant.
-    pub wheel_angle: f64,
+    pub wheel_angle: T,
     /// Wheel-centre height above its rolling height, `z − r` (m); negative = penetration.
-    pub wheel_gap: f64,
+    pub wheel_gap: T,
     /// Castor-centre height above its rolling height, `z − r` (m).
-    pub castor_gap: f64,
+    pub castor_gap: T,
 }
 
-impl ContactPoints {
+impl<T: Real> ContactPoints<T> {
     /// The support segment on the ground, `[x_min, x_max]` between the two contact points.
-    pub fn support_segment(&self) -> [f64; 2] {
+    pub fn support_segment(&self) -> [T; 2] {
         let (a, b) = (self.castor_centre.x, self.wheel_centre.x);
-        [a.min(b), a.max(b)]
+        if a.re() <= b.re() { [a, b] } else { [b, a] }
     }
 }
 
 /// Contact points from the placements in `data` (after any forward-kinematics call).
-pub fn contact_points(contacts: &ContactModel, data: &Data) -> ContactPoints {
+pub fn contact_points<T: Real>(contacts: &ContactModel, data: &Data<T>) -> ContactPoints<T> {
     let w = data.o_m_f[contacts.wheel_frame];
     let c = data.o_m_f[contacts.castor_frame];
     ContactPoints {
         wheel_centre: w.translation,
         castor_centre: c.translation,
         wheel_angle: w.angle,
-        wheel_gap: w.translation.y - contacts.wheel_radius,
-        castor_gap: c.translation.y - contacts.castor_radius,
+        wheel_gap: w.translation.y - T::from_f64(contacts.wheel_radius),
+        castor_gap: c.translation.y - T::from_f64(contacts.castor_radius),
     }
 }
 
@@ -141,17 +142,17 @@ pub fn contact_points(contacts: &ContactModel, data: &Data) -> ContactPoints {
 /// Rows: (1) the axle's vertical velocity; (2) the horizontal velocity of the wheel's material
 /// contact point, `ẋ_axle − r ω_wheel`; (3) the castor centre's vertical velocity. `J̇_c q̇`
 /// differentiates those same rows, so the normal rows carry no centripetal `r ω²` term.
-pub fn contact_jacobian(model: &Model, contacts: &ContactModel, data: &mut Data) {
+pub fn contact_jacobian<T: Real>(model: &Model, contacts: &ContactModel, data: &mut Data<T>) {
     let wheel = data.o_m_f[contacts.wheel_frame].translation;
     let castor = data.o_m_f[contacts.castor_frame].translation;
     let r = contacts.wheel_radius;
-    data.jc.fill(0.0);
+    data.jc.fill(T::zero());
     let mut j = Some(contacts.wheel_body);
     while let Some(i) = j {
         let s = data.s[i];
         let lin = s.linear_at(wheel);
         data.jc[(ROW_WHEEL_NORMAL, i)] = lin.y;
-        data.jc[(ROW_WHEEL_ROLLING, i)] = lin.x - r * s.w;
+        data.jc[(ROW_WHEEL_ROLLING, i)] = lin.x - s.w.scale(r);
         j = model.joints[i].parent;
     }
     let mut j = Some(contacts.castor_body);
@@ -162,5 +163,5 @@ pub fn contact_jacobian(model: &Model, contacts: &ContactModel, data: &mut Data)
     let (alpha_w, acc_w) =
         point_classical_acceleration(data, Some(contacts.wheel_body), wheel, true);
     let (_, acc_c) = point_classical_acceleration(data, Some(contacts.castor_body), castor, true);
-    data.jc_dot_v = Vector3::new(acc_w.y, acc_w.x - r * alpha_w, acc_c.y);
+    data.jc_dot_v = Vector3::new(acc_w.y, acc_w.x - alpha_w.scale(r), acc_c.y);
 }

@@ -5,6 +5,7 @@ use super::kinematics::{
 };
 use crate::data::Data;
 use crate::model::Model;
+use crate::scalar::Real;
 use crate::spatial::{Force, Inertia, Motion};
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -17,13 +18,19 @@ enum Accel {
 }
 
 /// Backward pass of the RNEA: `τ_i = S_i · f_i`, forces accumulated toward the root.
-fn rnea_backward(model: &Model, data: &mut Data, accel: Accel, with_velocity: bool, out: Out) {
-    let gravity = Motion::new(0.0, 0.0, model.gravity);
+fn rnea_backward<T: Real>(
+    model: &Model,
+    data: &mut Data<T>,
+    accel: Accel,
+    with_velocity: bool,
+    out: Out,
+) {
+    let gravity = Motion::new(T::zero(), T::zero(), T::from_f64(model.gravity));
     for i in 0..model.joints.len() {
         let a = match accel {
             Accel::Full => data.a[i],
             Accel::Drift => data.a_drift[i],
-            Accel::Zero => Motion::ZERO,
+            Accel::Zero => Motion::zero(),
         } + gravity;
         let inertia = &data.o_inertia[i];
         let mut f = inertia.mul_motion(&a);
@@ -55,14 +62,21 @@ enum Out {
 }
 
 /// Recursive Newton–Euler inverse dynamics: `τ = M(q) a + h(q, v)` (nv), into `data.tau`.
-pub fn rnea<'d>(
+pub fn rnea<'d, T: Real>(
     model: &Model,
-    data: &'d mut Data,
-    q: &[f64],
-    v: &[f64],
-    a: &[f64],
-) -> &'d DVector<f64> {
+    data: &'d mut Data<T>,
+    q: &[T],
+    v: &[T],
+    a: &[T],
+) -> &'d DVector<T> {
     forward_kinematics_with_acceleration(model, data, q, v, a);
+    rnea_backward(model, data, Accel::Full, true, Out::Tau);
+    &data.tau
+}
+
+/// [`rnea`] for the kinematics already in `data` (from
+/// [`forward_kinematics_with_acceleration`] at the same `q`, `v`, `a`), into `data.tau`.
+pub fn rnea_from_kinematics<'d, T: Real>(model: &Model, data: &'d mut Data<T>) -> &'d DVector<T> {
     rnea_backward(model, data, Accel::Full, true, Out::Tau);
     &data.tau
 }

@@ -2,10 +2,11 @@
 
 use crate::data::Data;
 use crate::model::{JointKind, Model};
-use crate::spatial::{Inertia, Motion, Se2, y_cross};
+use crate::scalar::Real;
+use crate::spatial::{Inertia, Motion, Se2, cast2, y_cross};
 use nalgebra::{DMatrix, Vector2};
 
-fn check_len(model: &Model, what: &str, x: &[f64]) {
+fn check_len<T>(model: &Model, what: &str, x: &[T]) {
     assert_eq!(
         x.len(),
         model.nv(),
@@ -20,33 +21,35 @@ fn check_len(model: &Model, what: &str, x: &[f64]) {
 ///
 /// # Panics
 /// If `q.len() != model.nq()`.
-pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+pub fn forward_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
     check_len(model, "q", q);
+    let (zero, one) = (T::zero(), T::one());
     for (i, joint) in model.joints.iter().enumerate() {
-        let parent = joint.parent.map_or(Se2::IDENTITY, |p| data.o_m_i[p]);
-        let frame = parent.compose(&joint.placement);
+        let parent = joint.parent.map_or(Se2::identity(), |p| data.o_m_i[p]);
+        let frame = parent.compose(&Se2::cast_from(&joint.placement));
         let (pose, s) = match joint.kind {
             JointKind::PrismaticX => {
-                let dir = frame.rotate(Vector2::new(1.0, 0.0));
+                let dir = frame.rotate(Vector2::new(one, zero));
                 (
-                    frame.compose(&Se2::new(0.0, Vector2::new(q[i], 0.0))),
-                    Motion { w: 0.0, v: dir },
+                    frame.compose(&Se2::new(zero, Vector2::new(q[i], zero))),
+                    Motion { w: zero, v: dir },
                 )
             }
             JointKind::PrismaticZ => {
-                let dir = frame.rotate(Vector2::new(0.0, 1.0));
+                let dir = frame.rotate(Vector2::new(zero, one));
                 (
-                    frame.compose(&Se2::new(0.0, Vector2::new(0.0, q[i]))),
-                    Motion { w: 0.0, v: dir },
+                    frame.compose(&Se2::new(zero, Vector2::new(zero, q[i]))),
+                    Motion { w: zero, v: dir },
                 )
             }
             JointKind::Revolute { axis_sign } => {
                 let p = frame.translation;
+                let sign = T::from_f64(axis_sign);
                 (
-                    frame.compose(&Se2::new(axis_sign * q[i], Vector2::zeros())),
+                    frame.compose(&Se2::new(sign * q[i], Vector2::new(zero, zero))),
                     Motion {
-                        w: axis_sign,
-                        v: y_cross(-p) * axis_sign,
+                        w: sign,
+                        v: y_cross(-p) * sign,
                     },
                 )
             }
@@ -54,21 +57,32 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         data.o_m_i[i] = pose;
         data.s[i] = s;
         let b = &model.bodies[i].inertia;
-        data.o_inertia[i] = Inertia::from_mass_com(b.mass, pose.act(b.com), b.i_com);
+        data.o_inertia[i] = Inertia::from_mass_com(b.mass, pose.act(cast2(b.com)), b.i_com);
     }
     for (k, frame) in model.frames.iter().enumerate() {
-        let body = frame.body.map_or(Se2::IDENTITY, |b| data.o_m_i[b]);
-        data.o_m_f[k] = body.compose(&frame.placement);
+        let body = frame.body.map_or(Se2::identity(), |b| data.o_m_i[b]);
+        data.o_m_f[k] = body.compose(&Se2::cast_from(&frame.placement));
     }
 }
 
 /// [`forward_kinematics`] plus body spatial velocities `v` and the velocity-product
 /// accelerations `a_drift` (the spatial `J̇ q̇`), for `q`, `v` (length nv).
-pub fn forward_kinematics_with_velocity(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+pub fn forward_kinematics_with_velocity<T: Real>(
+    model: &Model,
+    data: &mut Data<T>,
+    q: &[T],
+    v: &[T],
+) {
     forward_kinematics(model, data, q);
+    velocity_pass(model, data, v);
+}
+
+/// The velocity pass of [`forward_kinematics_with_velocity`] for the placements already in
+/// `data` (from [`forward_kinematics`] at the same `q`): fills `v` and `a_drift`.
+pub fn velocity_pass<T: Real>(model: &Model, data: &mut Data<T>, v: &[T]) {
     check_len(model, "v", v);
     for (i, joint) in model.joints.iter().enumerate() {
-        let (vp, ap) = joint.parent.map_or((Motion::ZERO, Motion::ZERO), |p| {
+        let (vp, ap) = joint.parent.map_or((Motion::zero(), Motion::zero()), |p| {
             (data.v[p], data.a_drift[p])
         });
         let vi = vp + data.s[i].scale(v[i]);
@@ -79,17 +93,24 @@ pub fn forward_kinematics_with_velocity(model: &Model, data: &mut Data, q: &[f64
 
 /// [`forward_kinematics_with_velocity`] plus body spatial accelerations `a` (without gravity)
 /// for joint accelerations `a` (length nv).
-pub fn forward_kinematics_with_acceleration(
+pub fn forward_kinematics_with_acceleration<T: Real>(
     model: &Model,
-    data: &mut Data,
-    q: &[f64],
-    v: &[f64],
-    a: &[f64],
+    data: &mut Data<T>,
+    q: &[T],
+    v: &[T],
+    a: &[T],
 ) {
     forward_kinematics_with_velocity(model, data, q, v);
+    acceleration_pass(model, data, v, a);
+}
+
+/// The acceleration pass of [`forward_kinematics_with_acceleration`] for the placements and
+/// velocities already in `data` (from [`forward_kinematics_with_velocity`] at the same `q`,
+/// `v`): fills `a`.
+pub fn acceleration_pass<T: Real>(model: &Model, data: &mut Data<T>, v: &[T], a: &[T]) {
     check_len(model, "a", a);
     for (i, joint) in model.joints.iter().enumerate() {
-        let ap = joint.parent.map_or(Motion::ZERO, |p| data.a[p]);
+        let ap = joint.parent.map_or(Motion::zero(), |p| data.a[p]);
         // a_i = a_parent + S_i q̈_i + (v_i × S_i) q̇_i
         data.a[i] = ap + data.s[i].scale(a[i]) + data.v[i].cross_motion(&data.s[i]).scale(v[i]);
     }
@@ -105,14 +126,14 @@ pub fn point_velocity(data: &Data, body: Option<usize>, p: Vector2<f64>) -> Vect
 /// `a + α × p + ω × v_p`. With `drift_only` it is `J̇ q̇` (needs
 /// [`forward_kinematics_with_velocity`]); otherwise `J q̈ + J̇ q̇` (needs
 /// [`forward_kinematics_with_acceleration`]). Returns `(α, p̈)`.
-pub fn point_classical_acceleration(
-    data: &Data,
+pub fn point_classical_acceleration<T: Real>(
+    data: &Data<T>,
     body: Option<usize>,
-    p: Vector2<f64>,
+    p: Vector2<T>,
     drift_only: bool,
-) -> (f64, Vector2<f64>) {
+) -> (T, Vector2<T>) {
     let Some(b) = body else {
-        return (0.0, Vector2::zeros());
+        return (T::zero(), Vector2::new(T::zero(), T::zero()));
     };
     let acc = if drift_only {
         data.a_drift[b]
@@ -120,7 +141,7 @@ pub fn point_classical_acceleration(
         data.a[b]
     };
     let vel = data.v[b];
-    (acc.w, acc.linear_at(p) + vel.w * y_cross(vel.linear_at(p)))
+    (acc.w, acc.linear_at(p) + y_cross(vel.linear_at(p)) * vel.w)
 }
 
 /// Jacobian of the point of `body` at world position `p` (3 × nv, rows: angular velocity,
