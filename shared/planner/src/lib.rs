@@ -13,6 +13,7 @@
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod active_set;
 pub mod com_profile;
 pub mod final_pose;
 pub mod poly;

@@ -9,6 +9,7 @@
 //! only with presolve off and without dropped zeros; both are set here). Note that the
 //! equilibration clarabel computed for the first data set is then re-applied to later data.
 
+use crate::active_set::{ActiveSetOutcome, ActiveSetQp};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
@@ -62,6 +63,12 @@ pub(crate) struct DenseQp {
     solver: Option<DefaultSolver<f64>>,
     /// Number of times a clarabel solver was constructed.
     pub builds: usize,
+    /// The dense active-set solver tried first (QPs whose Hessian covers every variable).
+    active_set: Option<ActiveSetQp>,
+    /// Whether the last solution came from the active-set solver (exact: nothing to polish).
+    last_exact: bool,
+    /// Solves answered by the active-set solver.
+    pub active_set_solves: usize,
 }
 
 impl core::fmt::Debug for DenseQp {
@@ -136,7 +143,19 @@ impl DenseQp {
             reuse,
             solver: None,
             builds: 0,
+            active_set: None,
+            last_exact: false,
+            active_set_solves: 0,
         }
+    }
+
+    /// Tries the dense active-set solver ([`crate::active_set`]) before clarabel on every
+    /// solve. Needs `n_hess == n_var` (a positive definite Hessian on every variable).
+    pub(crate) fn with_active_set(mut self) -> Self {
+        if self.n_hess == self.n_var {
+            self.active_set = Some(ActiveSetQp::new(self.n_var, self.m));
+        }
+        self
     }
 
     /// Drops the persistent solver so that the next solve rebuilds it (fresh equilibration).
@@ -162,6 +181,22 @@ impl DenseQp {
 
     /// Solves the QP with the current `p, q, a, b`.
     pub(crate) fn solve(&mut self) -> Result<QpOutcome, QpSetupError> {
+        self.last_exact = false;
+        if let Some(qp) = self.active_set.as_mut()
+            && qp.solve(
+                &self.p,
+                &self.q,
+                &self.a,
+                &self.b,
+                self.n_eq,
+                &mut self.x,
+                &mut self.z,
+            ) == ActiveSetOutcome::Solved
+        {
+            self.last_exact = true;
+            self.active_set_solves += 1;
+            return Ok(QpOutcome::Solved);
+        }
         self.gather();
         let mut solver = match self.solver.take() {
             Some(mut solver) if self.reuse => {
@@ -211,6 +246,9 @@ impl DenseQp {
     /// function free of QP noise near convergence.
     pub(crate) fn polish(&mut self, tol: f64) -> bool {
         const DELTA: f64 = 1e-11;
+        if self.last_exact {
+            return false;
+        }
         let n = self.n_var;
         let mut active_index = vec![usize::MAX; self.m];
         let mut n_act = 0;
@@ -370,5 +408,87 @@ mod tests {
         fill(&mut bad);
         bad.a[(2, 1)] = 1.0;
         assert_eq!(bad.solve().unwrap(), QpOutcome::Infeasible);
+    }
+
+    /// The active-set solver against clarabel on random strictly convex QPs of the TO's
+    /// shape (few variables, many rows, some equalities, many active inequalities).
+    #[test]
+    fn active_set_matches_clarabel_on_random_qps() {
+        use crate::active_set::{ActiveSetOutcome, ActiveSetQp};
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut solved = 0;
+        for trial in 0..60 {
+            let n = 2 + trial % 9;
+            let n_eq = trial % 3;
+            let n_in = 5 + 37 * (trial % 5);
+            let mut ip = DenseQp::new(
+                n,
+                n,
+                n_eq,
+                n_in,
+                |_, _| true,
+                clarabel_settings(1e-10, 200),
+                false,
+            );
+            let g = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+            ip.p = &g * g.transpose() + DMatrix::identity(n, n) * 0.1;
+            for v in &mut ip.q {
+                *v = rng.random_range(-3.0..3.0);
+            }
+            ip.a = DMatrix::from_fn(n_eq + n_in, n, |_, _| rng.random_range(-1.0..1.0));
+            // Feasible by construction: b = A x_f (+ slack on the inequality rows).
+            let xf: Vec<f64> = (0..n).map(|_| rng.random_range(-0.5..0.5)).collect();
+            for r in 0..n_eq + n_in {
+                let ax: f64 = (0..n).map(|c| ip.a[(r, c)] * xf[c]).sum();
+                ip.b[r] = ax
+                    + if r < n_eq {
+                        0.0
+                    } else {
+                        rng.random_range(0.0..0.3)
+                    };
+            }
+            assert_eq!(ip.solve().unwrap(), QpOutcome::Solved, "trial {trial}");
+            let mut asq = ActiveSetQp::new(n, n_eq + n_in);
+            let (mut x, mut z) = (vec![0.0; n], vec![0.0; n_eq + n_in]);
+            let out = asq.solve(&ip.p, &ip.q, &ip.a, &ip.b, n_eq, &mut x, &mut z);
+            assert_eq!(out, ActiveSetOutcome::Solved, "trial {trial}");
+            for c in 0..n {
+                assert!(
+                    (x[c] - ip.x[c]).abs() < 1e-6,
+                    "trial {trial}: x[{c}] {} vs clarabel {}",
+                    x[c],
+                    ip.x[c]
+                );
+            }
+            for r in 0..n_eq + n_in {
+                assert!(
+                    (z[r] - ip.z[r]).abs() < 1e-5 * (1.0 + ip.z[r].abs()),
+                    "trial {trial}: z[{r}] {} vs clarabel {}",
+                    z[r],
+                    ip.z[r]
+                );
+            }
+            solved += 1;
+        }
+        assert_eq!(solved, 60);
+        // Infeasible: x0 + x1 = 1 with x0 <= 0.3 and x1 <= 0.
+        let mut bad = DenseQp::new(2, 2, 1, 2, |_, _| true, clarabel_settings(1e-8, 100), false);
+        fill(&mut bad);
+        bad.a[(2, 1)] = 1.0;
+        let mut asq = ActiveSetQp::new(2, 3);
+        let (mut x, mut z) = (vec![0.0; 2], vec![0.0; 3]);
+        assert_eq!(
+            asq.solve(&bad.p, &bad.q, &bad.a, &bad.b, 1, &mut x, &mut z),
+            ActiveSetOutcome::Infeasible
+        );
+        // Through DenseQp: the active-set answer of the small QP above, exact.
+        let mut qp = DenseQp::new(2, 2, 1, 1, |_, _| true, clarabel_settings(1e-10, 100), true)
+            .with_active_set();
+        fill(&mut qp);
+        assert_eq!(qp.solve().unwrap(), QpOutcome::Solved);
+        assert_eq!(qp.active_set_solves, 1);
+        assert!((qp.x[0] - 0.3).abs() < 1e-14 && (qp.x[1] - 0.7).abs() < 1e-14);
+        assert!((qp.z[0] + 0.4).abs() < 1e-12 && (qp.z[1] - 0.5).abs() < 1e-12);
     }
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use aerobot_planner::sqp::{NlpProblem, SqpSettings, SqpSolver, SqpStatus};
+use aerobot_planner::sqp::{NlpProblem, QpSolverKind, SqpSettings, SqpSolver, SqpStatus};
 use common::random_nlp::RandomNlp;
 use nalgebra::{DMatrix, DVector};
 
@@ -101,11 +101,15 @@ fn to_sized_random_problem_converges_to_a_kkt_point() {
 fn persistent_and_rebuilt_qp_solvers_agree() {
     // A smaller instance (debug builds run clarabel unoptimised).
     let mut problem = RandomNlp::new(7, 12, 20, 3, 60);
-    let mut reuse = SqpSolver::new(SqpSettings::default()).unwrap();
+    let clarabel = SqpSettings {
+        qp_solver: QpSolverKind::Clarabel,
+        ..SqpSettings::default()
+    };
+    let mut reuse = SqpSolver::new(clarabel).unwrap();
     let out = solve_and_verify(&mut problem, &mut reuse);
     let mut rebuild = SqpSolver::new(SqpSettings {
         reuse_qp_solver: false,
-        ..SqpSettings::default()
+        ..clarabel
     })
     .unwrap();
     let out2 = solve_and_verify(&mut problem, &mut rebuild);
@@ -114,4 +118,10 @@ fn persistent_and_rebuilt_qp_solvers_agree() {
     // A second solve on the same workspace reproduces the first.
     let out3 = reuse.solve(&mut problem, &DVector::zeros(12)).unwrap();
     assert!((&out3.x - &out.x).amax() < 1e-12);
+    // The dense active-set QP solver (the default) reaches the same KKT point, and answers
+    // every normal QP without a clarabel build.
+    let mut active = SqpSolver::new(SqpSettings::default()).unwrap();
+    let out4 = solve_and_verify(&mut problem, &mut active);
+    assert!((&out4.x - &out.x).amax() < 1e-6, "{:?}", out4.report);
+    assert_eq!(out4.report.qp_builds, 0, "{:?}", out4.report);
 }

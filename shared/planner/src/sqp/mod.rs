@@ -62,7 +62,7 @@ use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
 pub use clarabel::solver::SolverStatus as QpStatus;
-pub use settings::{HessianApprox, SqpSettings, SqpSettingsError};
+pub use settings::{HessianApprox, QpSolverKind, SqpSettings, SqpSettingsError};
 pub use solver::SqpSolver;
 
 /// Problem dimensions.

@@ -16,6 +16,20 @@ pub enum HessianApprox {
     DampedBfgs,
 }
 
+/// Solver of the normal (and second-order-correction) QP subproblems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum QpSolverKind {
+    /// The dense dual active-set method of Goldfarb and Idnani (exact active set, no
+    /// allocation), falling back to clarabel when it fails or finds the QP infeasible (clarabel
+    /// then certifies the infeasibility that switches the SQP to its elastic mode). Far faster
+    /// for few variables and many rows (the TO: 10 × ~1700). The default.
+    #[default]
+    ActiveSet,
+    /// Clarabel's interior-point method for every QP (the planner's solver before
+    /// 2026-12-17; the elastic QPs always use it).
+    Clarabel,
+}
+
 /// SQP settings. Build with `SqpSettings::default()` and struct update syntax; checked by
 /// [`super::SqpSolver::new`] (and [`SqpSettings::validate`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +76,8 @@ pub struct SqpSettings {
     /// linearised constraints hold to rounding rather than to the interior-point tolerance.
     /// Default true.
     pub qp_polish: bool,
+    /// Solver of the normal QPs. Default [`QpSolverKind::ActiveSet`].
+    pub qp_solver: QpSolverKind,
     /// Clarabel iteration limit per QP. Default 200.
     pub qp_max_iter: u32,
     /// Clarabel gap and feasibility tolerance (`tol_gap_abs`, `tol_gap_rel`, `tol_feas`) in
@@ -89,6 +105,7 @@ impl Default for SqpSettings {
             penalty_max: 1e8,
             reuse_qp_solver: true,
             qp_polish: true,
+            qp_solver: QpSolverKind::ActiveSet,
             qp_max_iter: 200,
             qp_tol: 1e-9,
         }

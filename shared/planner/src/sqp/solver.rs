@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::settings::{HessianApprox, SqpSettings, SqpSettingsError};
+use super::settings::{HessianApprox, QpSolverKind, SqpSettings, SqpSettingsError};
 use super::{EvalError, NlpDims, NlpProblem, SqpError, SqpReport, SqpSolution, SqpStatus};
 use crate::qp::{DenseQp, QpOutcome, clarabel_settings};
 
@@ -160,6 +160,9 @@ impl Workspace {
             clarabel_settings(settings.qp_tol, settings.qp_max_iter),
             settings.reuse_qp_solver,
         );
+        if settings.qp_solver == QpSolverKind::ActiveSet {
+            normal = normal.with_active_set();
+        }
         for i in 0..n {
             normal.a[(m_lin + 2 * i, i)] = -1.0;
             normal.a[(m_lin + 2 * i + 1, i)] = 1.0;
