@@ -17,8 +17,15 @@
 //! completed so that `J_c q̈ + J̇_c q̇ = 0` (the paper's contact equality) — see
 //! [`crate::sample`].
 //!
-//! Objective (eq. 12), over the `n` waypoints `t_i = i h`: `w_torso Σ θ_torso²
-//! + w_x Σ (ξ∘ẍ_G)² + w_z Σ (ξ∘z̈_G)²`, with `ξ_k = m_k / m` each link's share of the mass.
+//! Objective (eq. 12), over the `n` waypoints `t_i = i h`, with `ξ_k = m_k / m` each link's
+//! share of the mass and `ẍ_G ∈ ℝ^{n×c}` the link COM accelerations ([`ToObjective`]):
+//! - [`ToObjective::Paper`] (the default, eq. 12 as written): `w_torso Σᵢ θ_torso,ᵢ²
+//!   + w_x Σᵢ (Σₖ ξₖ ẍᵢₖ)² + w_z Σᵢ (Σₖ ξₖ z̈ᵢₖ)²` — the ξ-weighted **sum** of the link COM
+//!   accelerations at each waypoint, squared, which is the whole-body COM acceleration (what
+//!   moves the ZMP away from the COM);
+//! - [`ToObjective::PerLink`] (the planner's objective before 2026-12-17): `… + w_x Σᵢ Σₖ
+//!   (ξₖ ẍᵢₖ)² + w_z Σᵢ Σₖ (ξₖ z̈ᵢₖ)²`, each link's term squared on its own, which also
+//!   penalises links accelerating against each other.
 //!
 //! Inequalities (eq. 11) at the waypoints **and** at `checks_per_interval` points inside each
 //! interval (constraints held only at the waypoints are violated in between): the stability
@@ -49,6 +56,27 @@ pub enum StabilityMeasure {
     ComX,
     /// The multibody ZMP of eq. 1 (angular momentum neglected).
     Zmp,
+}
+
+/// The TO objective's COM-acceleration term (eq. 12; see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ToObjective {
+    /// `(ẍ_G ξ)ᵀ w₂ (ẍ_G ξ)`: the mass-weighted sum of the link COM accelerations (the
+    /// whole-body COM acceleration) squared, per waypoint — the paper's eq. 12 as written.
+    #[default]
+    Paper,
+    /// `Σₖ (ξₖ ẍₖ)² w₂`: each link's mass-weighted COM acceleration squared on its own.
+    PerLink,
+}
+
+impl ToObjective {
+    /// The name used on command lines and in scenarios: `paper`, `per-link`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ToObjective::Paper => "paper",
+            ToObjective::PerLink => "per-link",
+        }
+    }
 }
 
 /// Objective weights (eq. 12). Defaults: torso 10 (1/rad²), COM accelerations 1 (s⁴/m²) —
@@ -89,6 +117,8 @@ pub struct ToSettings {
     pub support_margin: f64,
     /// Minimum normal force at each contact (N). Default 30 N (the paper).
     pub min_normal_force: f64,
+    /// Objective form. Default [`ToObjective::Paper`].
+    pub objective: ToObjective,
     /// Objective weights.
     pub weights: ToWeights,
     /// Dense-check step (s) and tolerance: a returned plan violates no bound by more than
@@ -109,6 +139,7 @@ impl Default for ToSettings {
             stability: StabilityMeasure::ComX,
             support_margin: 0.03,
             min_normal_force: 30.0,
+            objective: ToObjective::Paper,
             weights: ToWeights::default(),
             check_dt: 1e-3,
             check_tolerance: 0.02,
@@ -595,7 +626,11 @@ impl<'a> ToProblem<'a> {
             });
         }
         let nf = model.frames.len();
-        let n_res = settings.waypoints * (1 + 2 * nf);
+        let n_res = settings.waypoints
+            * match settings.objective {
+                ToObjective::Paper => 3,
+                ToObjective::PerLink => 1 + 2 * nf,
+            };
         let n_ineq = times.iter().filter(|t| t.inequality).count() * ROWS_PER_TIME;
         let total = model.total_mass();
         let xi = model
@@ -716,6 +751,27 @@ impl NlpProblem for ToProblem<'_> {
             };
             put(row, wt, OUT_TORSO, r, &mut jac);
             row += 1;
+            if self.settings.objective == ToObjective::Paper {
+                // (ẍ_G ξ): the mass-weighted sum over the links, x and z.
+                for (axis, scale) in [(0, wx), (1, wz)] {
+                    let mut v = 0.0;
+                    for k in 0..nf {
+                        v += self.xi[k] * out[OUT_LINK_ACC + 2 * k + axis];
+                    }
+                    r[row] = scale * v;
+                    if let Some(j) = jac.as_deref_mut() {
+                        for c in 0..NZ {
+                            let mut d = 0.0;
+                            for k in 0..nf {
+                                d += self.xi[k] * self.jacs[i][(OUT_LINK_ACC + 2 * k + axis, c)];
+                            }
+                            j[(row, c)] = scale * d;
+                        }
+                    }
+                    row += 1;
+                }
+                continue;
+            }
             for k in 0..nf {
                 put(row, wx * self.xi[k], OUT_LINK_ACC + 2 * k, r, &mut jac);
                 put(
@@ -829,6 +885,15 @@ impl NlpProblem for ToProblem<'_> {
     }
 }
 
+/// Floor of the Gauss-Newton Levenberg regularisation ([`SqpSettings::levenberg`]) with
+/// [`ToObjective::Paper`]. The paper's objective has two COM residuals per waypoint, so joint
+/// motions that leave the whole-body COM acceleration unchanged are nearly free in the
+/// Gauss-Newton model, and its steps along them are rejected by the nonlinear constraints:
+/// measured on the stand-up, 60 iterations without converging at the SQP's default 1e-8,
+/// 7 at 1e-5 (same optimum as damped BFGS to 1e-10). The regularisation changes the steps,
+/// not the KKT conditions of the optimum. The per-link objective keeps the SQP's setting.
+pub const PAPER_LEVENBERG: f64 = 1e-5;
+
 /// Largest constraint violation (the SQP's max-norm, in the constraints' own units: N, rad,
 /// rad/s, m) of an unconverged SQP iterate that [`plan_trajectory`] still turns into a plan,
 /// subject to the dense check.
@@ -875,7 +940,11 @@ pub fn plan_trajectory(
         })?;
     let req = ToRequest { q0, qn, ..*request };
     let mut problem = ToProblem::new(model, contacts, &req, settings)?;
-    let mut solver = SqpSolver::new(settings.sqp).map_err(ToSettingsError::from)?;
+    let mut sqp = settings.sqp;
+    if settings.objective == ToObjective::Paper {
+        sqp.levenberg = sqp.levenberg.max(PAPER_LEVENBERG);
+    }
+    let mut solver = SqpSolver::new(sqp).map_err(ToSettingsError::from)?;
     let z0 = DVector::zeros(NZ);
     // A feasible iterate that merely stopped short of optimality (iteration limit or a stalled
     // line search) is still a plan that keeps every constraint: for a re-plan from a moving

@@ -3,15 +3,15 @@
 //! with that commit's planner on the same requests (the final pose to the tallest pose and to
 //! a 0.75 m hip, the TO up, down, to 0.75 m, the `replan` experiment's re-plan 0.2 s into the
 //! stand-up, and the stand-up with constraints every 5 ms); they must agree within 1e-6
-//! (relative).
+//! (relative). 9e73a0d's objective was the per-link form ([`ToObjective::PerLink`]).
 
 #![allow(clippy::unwrap_used)]
 
 use aerobot_model::aerobot::{NQ, sitting_pose};
 use aerobot_model::{ClosedChain, ContactModel, Data, LoadOptions, model_from_str};
 use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
-use aerobot_planner::sqp::QpSolverKind;
-use aerobot_planner::to::{ToRequest, ToSettings, plan_trajectory};
+use aerobot_planner::sqp::{QpSolverKind, SqpStatus};
+use aerobot_planner::to::{ToObjective, ToRequest, ToSettings, plan_trajectory};
 
 /// Measured at 9e73a0d (see the module docs).
 const BASE_TALLEST_HIP: f64 = 0.870642857444;
@@ -82,12 +82,67 @@ fn run(to: &ToSettings) {
 
 #[test]
 fn same_optima_as_the_finite_difference_planner() {
-    run(&ToSettings::default());
+    run(&ToSettings {
+        objective: ToObjective::PerLink,
+        ..ToSettings::default()
+    });
 }
 
 #[test]
 fn same_optima_with_clarabel_qps() {
-    let mut to = ToSettings::default();
+    let mut to = ToSettings {
+        objective: ToObjective::PerLink,
+        ..ToSettings::default()
+    };
     to.sqp.qp_solver = QpSolverKind::Clarabel;
     run(&to);
+}
+
+/// Eq. 12 as written (the default) plans the stand-up and the sit-down, converged (not
+/// stopped at the iteration limit), with a smaller ZMP-COM gap than the per-link plan's.
+#[test]
+fn the_papers_objective_plans_up_and_down() {
+    let xml = include_str!("../../../launch/aerobot.urdf");
+    let model = model_from_str(xml, "aerobot.urdf", &LoadOptions::default()).unwrap();
+    let contacts = ContactModel::aerobot(&model).unwrap();
+    let sit = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
+    let fp = FinalPoseSettings::default();
+    let stand = optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &fp).unwrap();
+    let paper = ToSettings::default();
+    assert_eq!(paper.objective, ToObjective::Paper);
+    let per_link = ToSettings {
+        objective: ToObjective::PerLink,
+        ..paper
+    };
+    let up = plan_trajectory(&model, &contacts, &ToRequest::at_rest(sit, stand.q), &paper).unwrap();
+    let down = plan_trajectory(
+        &model,
+        &contacts,
+        &ToRequest::at_rest(up.plan.qn, sit),
+        &paper,
+    )
+    .unwrap();
+    let up_pl = plan_trajectory(
+        &model,
+        &contacts,
+        &ToRequest::at_rest(sit, stand.q),
+        &per_link,
+    )
+    .unwrap();
+    for (what, sol) in [("up", &up), ("down", &down), ("per-link up", &up_pl)] {
+        eprintln!(
+            "{what}: objective {:.9} in {} iterations ({:?}), ZMP-COM gap {:.1} mm",
+            sol.report.objective,
+            sol.report.iterations,
+            sol.report.status,
+            1e3 * sol.check.max_zmp_com_gap
+        );
+        assert_eq!(
+            sol.report.status,
+            SqpStatus::Converged,
+            "{what}: {:?}",
+            sol.report
+        );
+    }
+    assert!(up.check.max_zmp_com_gap < up_pl.check.max_zmp_com_gap);
 }
