@@ -73,7 +73,11 @@ impl Process {
         match self {
             Process::Record => record_args(&paths.recording, &paths.ready_file(self)),
             Process::Physics => physics_args(scenario, paths, urdf),
-            Process::Planner => planner_args(urdf, &paths.ready_file(self)),
+            Process::Planner => planner_args(
+                urdf,
+                &paths.ready_file(self),
+                scenario.planner.objective.as_arg(),
+            ),
             Process::Estimator => {
                 estimator_args(urdf, &paths.ready_file(self), scenario.on_physics_loss)
             }
@@ -155,14 +159,16 @@ pub fn physics_args(scenario: &Scenario, paths: &RunPaths, urdf: &str) -> Vec<St
     args
 }
 
-/// `aerobot-planner serve --urdf URDF --ready-file READY`.
-pub fn planner_args(urdf: &str, ready: &Path) -> Vec<String> {
+/// `aerobot-planner serve --urdf URDF --ready-file READY --objective OBJECTIVE`.
+pub fn planner_args(urdf: &str, ready: &Path, objective: &str) -> Vec<String> {
     vec![
         s("serve"),
         s("--urdf"),
         s(urdf),
         s("--ready-file"),
         path(ready),
+        s("--objective"),
+        s(objective),
     ]
 }
 
@@ -379,8 +385,16 @@ mod tests {
                 "--urdf",
                 "u.urdf",
                 "--ready-file",
-                "out/x/.ready/planner"
+                "out/x/.ready/planner",
+                "--objective",
+                "paper"
             ]
+        );
+        let per_link =
+            scenario("name = \"x\"\nduration = 1.0\n[planner]\nobjective = \"per-link\"\n");
+        assert_eq!(
+            Process::Planner.args(&per_link, &p, "u.urdf")[5..],
+            ["--objective", "per-link"]
         );
         assert_eq!(
             Process::Estimator.args(&sc, &p, "u.urdf"),

@@ -27,6 +27,9 @@
 //! balance = true           # the push response (observer feed-forward, yielding wheel); false:
 //!                          # the paper's controllers as they are
 //!
+//! [planner]
+//! objective = "paper"      # the TO objective: "paper" (eq. 12 as written) or "per-link"
+//!
 //! [restart]                # per-process restart policy: "never" (default) or "on-failure"
 //! estimator = "on-failure" # estimator | controller | planner | record
 //! max_restarts = 3         # per process
@@ -349,6 +352,9 @@ pub struct Scenario {
     /// `[controller]`: the controller's options.
     #[serde(default)]
     pub controller: ControllerOptions,
+    /// `[planner]`: the planner's options.
+    #[serde(default)]
+    pub planner: PlannerOptions,
     /// What the experiment shows: `"survives"` (default: both contacts kept, no tip) or
     /// `"tips"` (a documented failure, e.g. the paper's controllers under a push they were not
     /// made for). `launch/run.sh` reports an experiment whose outcome differs as failed.
@@ -369,6 +375,36 @@ pub struct ControllerOptions {
 impl Default for ControllerOptions {
     fn default() -> Self {
         ControllerOptions { balance: true }
+    }
+}
+
+/// `[planner]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerOptions {
+    /// The TO objective (`aerobot-planner serve --objective`). Default `paper`.
+    #[serde(default)]
+    pub objective: PlannerObjective,
+}
+
+/// `[planner] objective`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlannerObjective {
+    /// Eq. 12 as written: the whole-body COM acceleration squared.
+    #[default]
+    Paper,
+    /// Each link's mass-weighted COM acceleration squared on its own.
+    PerLink,
+}
+
+impl PlannerObjective {
+    /// The value of `aerobot-planner serve --objective`.
+    pub fn as_arg(self) -> &'static str {
+        match self {
+            PlannerObjective::Paper => "paper",
+            PlannerObjective::PerLink => "per-link",
+        }
     }
 }
 

@@ -26,6 +26,7 @@ pub use planner::{
 pub use serve::{PlanServer, ServeError, ServeOutcome, describe_request, qos, summary};
 
 use aerobot_msgs::{MotionMethod, MotionTarget, PlanRequest, PlanStatus, ProfileName, topics};
+use aerobot_planner::to::ToObjective;
 use aerobot_runtime::{DEFAULT_URDF, LoadModelError, load_aerobot};
 use aerobot_transport::{
     OpenError, PublisherError, SubscriberError, Transport, TransportConfig, WaitStrategy,
@@ -64,6 +65,10 @@ pub struct ServeArgs {
     /// Robot description.
     #[arg(long, default_value = DEFAULT_URDF)]
     pub urdf: PathBuf,
+    /// The TO objective's COM-acceleration term: `paper` (eq. 12 as written: the whole-body
+    /// COM acceleration squared) or `per-link` (each link's squared on its own).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub objective: ObjectiveArg,
     /// File created once the process is ready (subscribed and publishing).
     #[arg(long)]
     pub ready_file: Option<PathBuf>,
@@ -89,6 +94,24 @@ pub enum TargetArg {
     Sit,
     /// The most stable pose at `--height`.
     Height,
+}
+
+/// The TO objective on the command line ([`ToObjective`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ObjectiveArg {
+    /// Eq. 12 as written: `(ẍ_G ξ)ᵀ w₂ (ẍ_G ξ)`, the whole-body COM acceleration squared.
+    Paper,
+    /// Each link's mass-weighted COM acceleration squared on its own.
+    PerLink,
+}
+
+impl From<ObjectiveArg> for ToObjective {
+    fn from(o: ObjectiveArg) -> Self {
+        match o {
+            ObjectiveArg::Paper => ToObjective::Paper,
+            ObjectiveArg::PerLink => ToObjective::PerLink,
+        }
+    }
 }
 
 /// COM profile on the command line.
@@ -124,6 +147,17 @@ pub struct SolveArgs {
     /// Write JSON instead of bincode.
     #[arg(long)]
     pub json: bool,
+    /// The TO objective (see `serve --help`).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub objective: ObjectiveArg,
+    /// TO waypoints over the same 0.9 s horizon (the objective's sample times; spacing
+    /// 0.9 s / (N − 1)); at least 2. Default 10 (the paper).
+    #[arg(long, default_value_t = 10)]
+    pub waypoints: usize,
+    /// TO constraint checks inside each waypoint interval, at most 50. Default 4; 19 puts the
+    /// constraints every 5 ms with 10 waypoints (181 points).
+    #[arg(long, default_value_t = 4)]
+    pub checks_per_interval: usize,
     /// Robot description.
     #[arg(long, default_value = DEFAULT_URDF)]
     pub urdf: PathBuf,
@@ -154,6 +188,16 @@ pub enum CliError {
     /// `--height` with another target.
     #[error("--height is only used with --target height")]
     UnusedHeight,
+    /// A TO option out of range.
+    #[error("{flag} {value}: expected {expected}")]
+    Flag {
+        /// The flag.
+        flag: &'static str,
+        /// The value given.
+        value: usize,
+        /// What was expected.
+        expected: &'static str,
+    },
     /// The plan was written but its status is not `Ok`.
     #[error("plan {status:?} (written to {path}): {message}")]
     PlanFailed {
@@ -273,8 +317,9 @@ pub fn solve(args: &SolveArgs) -> Result<(aerobot_msgs::Plan, String), CliError>
         "sitting" => None,
         path => Some(read_start(std::path::Path::new(path))?),
     };
+    let settings = solve_settings(args)?;
     let (model, contacts) = load_aerobot(&args.urdf)?;
-    let mut planner = Planner::new(model, contacts, PlannerSettings::default())?;
+    let mut planner = Planner::new(model, contacts, settings)?;
     let request = solve_request(args, start.as_ref(), &planner.sitting_pose())?;
     let (plan, details) = plan_timed(&mut planner, &request);
     let format = if args.json {
@@ -285,6 +330,34 @@ pub fn solve(args: &SolveArgs) -> Result<(aerobot_msgs::Plan, String), CliError>
     write_plan(&args.out, &plan, format)?;
     let line = summary(&plan, &details);
     Ok((plan, line))
+}
+
+/// The planner settings of `aerobot-planner solve`: the defaults with `--objective`,
+/// `--waypoints` (over the default horizon) and `--checks-per-interval`, checked.
+pub fn solve_settings(args: &SolveArgs) -> Result<PlannerSettings, CliError> {
+    if args.waypoints < 2 {
+        return Err(CliError::Flag {
+            flag: "--waypoints",
+            value: args.waypoints,
+            expected: "at least 2 (the start and the end)",
+        });
+    }
+    if args.checks_per_interval > 50 {
+        return Err(CliError::Flag {
+            flag: "--checks-per-interval",
+            value: args.checks_per_interval,
+            expected: "at most 50",
+        });
+    }
+    let mut settings = PlannerSettings::default();
+    let horizon = settings.to.duration();
+    settings.to.objective = args.objective.into();
+    if args.waypoints != settings.to.waypoints {
+        settings.to.waypoints = args.waypoints;
+        settings.to.h = horizon / (args.waypoints - 1) as f64;
+    }
+    settings.to.checks_per_interval = args.checks_per_interval;
+    Ok(settings)
 }
 
 /// `aerobot-planner show`: the plan file as pretty JSON (checked as a plan first).
@@ -314,7 +387,10 @@ const IDLE_WAIT: Duration = Duration::from_millis(500);
 /// `aerobot-planner serve`: answers requests until SIGINT/SIGTERM.
 pub fn serve(args: &ServeArgs) -> Result<(), CliError> {
     let (model, contacts) = load_aerobot(&args.urdf)?;
-    let planner = Planner::new(model, contacts, PlannerSettings::default())?;
+    let mut settings = PlannerSettings::default();
+    settings.to.objective = args.objective.into();
+    tracing::info!("TO objective: {}", settings.to.objective.name());
+    let planner = Planner::new(model, contacts, settings)?;
     let mut server = PlanServer::new(planner);
     let strategy = WaitStrategy::Block;
     let transport = Transport::open(&TransportConfig::new("planner").with_wait(strategy))?;

@@ -191,3 +191,44 @@ fn serve_signals_ready_and_exits_0_on_sigint() {
     aerobot_transport::Transport::remove_instance_segment(&cfg).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn to_density_and_objective_flags_plan_or_name_the_bad_flag() {
+    let dir = temp_dir("cli-to-flags");
+    let out = dir.join("to.bin");
+    let to = ["--method", "to", "--target", "stand"];
+    for extra in [
+        &["--objective", "per-link"][..],
+        &["--objective", "paper", "--checks-per-interval", "19"][..],
+        &["--waypoints", "12", "--checks-per-interval", "2"][..],
+    ] {
+        let args: Vec<&str> = to.iter().chain(extra).copied().collect();
+        let o = solve(&args, &out);
+        assert!(o.status.success(), "{extra:?}: {}", text(&o.stderr));
+        assert!(
+            text(&o.stdout).starts_with("Ok: joint plan of 0.90 s"),
+            "{extra:?}"
+        );
+    }
+    for (extra, message) in [
+        (
+            &["--waypoints", "1"][..],
+            "--waypoints 1: expected at least 2",
+        ),
+        (
+            &["--checks-per-interval", "51"][..],
+            "--checks-per-interval 51: expected at most 50",
+        ),
+        (&["--waypoints", "-2"][..], "--waypoints"),
+        (&["--objective", "sum"][..], "--objective"),
+    ] {
+        let args: Vec<&str> = to.iter().chain(extra).copied().collect();
+        let o = solve(&args, &out);
+        assert!(!o.status.success(), "{extra:?} was accepted");
+        assert!(
+            text(&o.stderr).contains(message),
+            "{extra:?}: {}",
+            text(&o.stderr)
+        );
+    }
+}
