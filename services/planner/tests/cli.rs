@@ -200,7 +200,7 @@ fn to_density_and_objective_flags_plan_or_name_the_bad_flag() {
     for extra in [
         &["--objective", "per-link"][..],
         &["--objective", "paper", "--checks-per-interval", "19"][..],
-        &["--waypoints", "12", "--checks-per-interval", "2"][..],
+        &["--waypoints", "6", "--checks-per-interval", "9"][..],
     ] {
         let args: Vec<&str> = to.iter().chain(extra).copied().collect();
         let o = solve(&args, &out);
