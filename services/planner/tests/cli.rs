@@ -219,7 +219,7 @@ fn to_density_and_objective_flags_plan_or_name_the_bad_flag() {
             &["--checks-per-interval", "51"][..],
             "--checks-per-interval 51: expected at most 50",
         ),
-        (&["--waypoints", "-2"][..], "--waypoints"),
+        (&["--waypoints", "two"][..], "--waypoints"),
         (&["--objective", "sum"][..], "--objective"),
     ] {
         let args: Vec<&str> = to.iter().chain(extra).copied().collect();
