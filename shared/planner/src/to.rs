@@ -556,8 +556,12 @@ struct ToProblem<'a> {
     n_ineq: usize,
     xi: Vec<f64>,
     limits: [(f64, f64, f64, f64); NJ],
-    cache_z: Option<DVector<f64>>,
+    /// The `z` the outputs were last evaluated at (valid when `cache_valid`).
+    cache_z: DVector<f64>,
+    cache_valid: bool,
     cache_jac: bool,
+    /// The actuators' effort limits (N m), in `model.actuated` order.
+    efforts: Vec<f64>,
     outs: Vec<Vec<f64>>,
     jacs: Vec<DMatrix<f64>>,
 }
@@ -655,8 +659,14 @@ impl<'a> ToProblem<'a> {
             n_ineq,
             xi,
             limits,
-            cache_z: None,
+            cache_z: DVector::zeros(NZ),
+            cache_valid: false,
             cache_jac: false,
+            efforts: model
+                .actuated
+                .iter()
+                .map(|&j| model.joints[j].limits.effort)
+                .collect(),
         })
     }
 
@@ -685,12 +695,10 @@ impl<'a> ToProblem<'a> {
 
     /// Evaluates every time point at `z` (and the Jacobians w.r.t. `z` if asked), cached.
     fn ensure(&mut self, z: &DVector<f64>, with_jac: bool) -> Result<(), EvalError> {
-        if let Some(c) = &self.cache_z
-            && c == z
-            && (self.cache_jac || !with_jac)
-        {
+        if self.cache_valid && self.cache_z == *z && (self.cache_jac || !with_jac) {
             return Ok(());
         }
+        self.cache_valid = false;
         let coeffs = self.coeffs(z.as_slice());
         for i in 0..self.times.len() {
             let y = self.y_at(&coeffs, &self.times[i]);
@@ -705,7 +713,8 @@ impl<'a> ToProblem<'a> {
                     .map_err(|e| EvalError::source("sample", e))?;
             }
         }
-        self.cache_z = Some(z.clone());
+        self.cache_z.copy_from(z);
+        self.cache_valid = true;
         self.cache_jac = with_jac;
         Ok(())
     }
@@ -806,13 +815,7 @@ impl NlpProblem for ToProblem<'_> {
         let s = self.settings;
         let weight = self.ev.model().total_mass() * self.ev.model().gravity;
         let mu = self.ev.contacts().mu;
-        let efforts: Vec<f64> = self
-            .ev
-            .model()
-            .actuated
-            .iter()
-            .map(|&j| self.ev.model().joints[j].limits.effort)
-            .collect();
+        let efforts = &self.efforts;
         let coeffs = self.coeffs(x.as_slice());
         let xs_idx = match s.stability {
             StabilityMeasure::ComX => OUT_COM_X,

@@ -455,7 +455,8 @@ fn run<P: NlpProblem + ?Sized>(
         // ---- Hessian model.
         if st.hessian == HessianApprox::GaussNewton {
             ws.h.gemm_tr(1.0, &ws.cur.jr, &ws.cur.jr, 0.0);
-            let max_diag = ws.h.diagonal().amax();
+            // (not `diagonal()`, which allocates a vector)
+            let max_diag = (0..n).map(|i| ws.h[(i, i)].abs()).fold(0.0, f64::max);
             let reg = st.levenberg * max_diag.max(1.0);
             for i in 0..n {
                 ws.h[(i, i)] += reg;

@@ -1,0 +1,88 @@
+//! The TO's SQP iterations allocate nothing after set-up: a plan stopped after 3 iterations
+//! and one stopped after 6 make exactly as many allocations (set-up, the result, the dense
+//! check), counted by a global allocator per thread. So a 1 kHz controller could run the
+//! planner on a worker thread without the allocator disturbing its loop.
+
+#![allow(clippy::unwrap_used)]
+
+use aerobot_model::aerobot::sitting_pose;
+use aerobot_model::{ContactModel, Data, LoadOptions, model_from_str};
+use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
+use aerobot_planner::to::{ToObjective, ToRequest, ToSettings, plan_trajectory};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
+
+#[test]
+fn sqp_iterations_of_the_to_allocate_nothing() {
+    let xml = include_str!("../../../launch/aerobot.urdf");
+    let model = model_from_str(xml, "aerobot.urdf", &LoadOptions::default()).unwrap();
+    let contacts = ContactModel::aerobot(&model).unwrap();
+    let sit = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
+    let stand = optimise_final_pose(
+        &model,
+        &contacts,
+        &sit,
+        PoseTarget::Tallest,
+        &FinalPoseSettings::default(),
+    )
+    .unwrap();
+    let request = ToRequest::at_rest(sit, stand.q);
+    for objective in [ToObjective::Paper, ToObjective::PerLink] {
+        let mut counts = Vec::new();
+        for max_iter in [3, 6] {
+            let mut settings = ToSettings {
+                objective,
+                ..ToSettings::default()
+            };
+            settings.sqp.max_iter = max_iter;
+            settings.sqp.tol_kkt = 1e-14; // never converged: every run takes max_iter
+            let before = allocations();
+            let result = plan_trajectory(&model, &contacts, &request, &settings);
+            let n = allocations() - before;
+            let iterations = match &result {
+                Ok(s) => s.report.iterations,
+                Err(e) => panic!("{objective:?}, {max_iter} iterations: {e}"),
+            };
+            assert_eq!(iterations, max_iter, "{objective:?}");
+            counts.push(n);
+        }
+        assert!(counts[0] > 0, "the counter sees the set-up");
+        assert_eq!(
+            counts[0],
+            counts[1],
+            "{objective:?}: 3 more SQP iterations made {} more allocations",
+            counts[1] as i64 - counts[0] as i64
+        );
+    }
+}
