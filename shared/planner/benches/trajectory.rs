@@ -1,7 +1,9 @@
 //! Criterion benches of the paper's planning problems on Aerobot: the final pose, the sit→stand
-//! trajectory optimisation (10 waypoints, h = 0.1 s; with today's 4 checks per interval and
-//! densely, every 5 ms), a re-plan from a moving state (the `replan` experiment's request), the
-//! COM profile from sitting, and one sample evaluation with and without its Jacobian.
+//! trajectory optimisation (10 waypoints, h = 0.1 s; with 4 checks per interval and densely,
+//! every 5 ms; eq. 12 as written and the per-link objective), a re-plan from a moving state
+//! (the `replan` experiment's request), the COM profile from sitting, and one sample
+//! evaluation with and without its Jacobian (the names of 9e73a0d's bench are kept, so the two
+//! can be run side by side).
 use aerobot_model::aerobot::{NQ, sitting_pose};
 use aerobot_model::{
     ClosedChain, ContactModel, Data, LoadOptions, center_of_mass_position, model_from_str,
@@ -9,7 +11,7 @@ use aerobot_model::{
 use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
 use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
 use aerobot_planner::sample::{NY, SampleEvaluator, n_outputs};
-use aerobot_planner::to::{ToRequest, ToSettings, plan_trajectory};
+use aerobot_planner::to::{ToObjective, ToRequest, ToSettings, plan_trajectory};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
 use std::hint::black_box;
@@ -21,6 +23,7 @@ fn bench(c: &mut Criterion) {
     let mut data = Data::new(&model);
     let sit = sitting_pose(&model, &contacts, &mut data).expect("pose");
     let settings = FinalPoseSettings::default();
+    let settings_fp = settings;
     let stand = optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &settings)
         .expect("final pose");
     let mut g = c.benchmark_group("aerobot_planning");
@@ -45,36 +48,50 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
-    // The "TO stand-up": the final pose, then the SQP (what `solve --target stand` runs).
-    g.bench_function("to_standup_final_pose_plus_sqp_n10_c4", |b| {
-        b.iter(|| {
-            let pose = optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &settings)
-                .expect("final pose");
-            black_box(
-                plan_trajectory(&model, &contacts, &ToRequest::at_rest(sit, pose.q), &to)
+    // The "TO stand-up": the final pose, then the SQP (what `solve --target stand` runs),
+    // with 4 checks per interval (today's settings) and with constraints every 5 ms (9 intervals
+    // × 20 + 1 = 181 check times); eq. 12 as written (`paper`, the default) and `per-link`.
+    let per_link = ToSettings {
+        objective: ToObjective::PerLink,
+        ..ToSettings::default()
+    };
+    for (name, settings) in [
+        ("to_standup_final_pose_plus_sqp_n10_c4", to),
+        ("to_standup_final_pose_plus_sqp_n10_c4_per_link", per_link),
+        (
+            "to_standup_final_pose_plus_sqp_n10_every5ms_181pts",
+            ToSettings {
+                checks_per_interval: 19,
+                ..to
+            },
+        ),
+        (
+            "to_standup_final_pose_plus_sqp_n10_every5ms_181pts_per_link",
+            ToSettings {
+                checks_per_interval: 19,
+                ..per_link
+            },
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let pose =
+                    optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &settings_fp)
+                        .expect("final pose");
+                black_box(
+                    plan_trajectory(
+                        &model,
+                        &contacts,
+                        &ToRequest::at_rest(sit, pose.q),
+                        &settings,
+                    )
                     .expect("TO")
                     .report
                     .iterations,
-            )
-        })
-    });
-    // Constraints every 5 ms: 9 intervals × 20 + 1 = 181 check times.
-    let dense = ToSettings {
-        checks_per_interval: 19,
-        ..ToSettings::default()
-    };
-    g.bench_function("to_standup_final_pose_plus_sqp_n10_every5ms_181pts", |b| {
-        b.iter(|| {
-            let pose = optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &settings)
-                .expect("final pose");
-            black_box(
-                plan_trajectory(&model, &contacts, &ToRequest::at_rest(sit, pose.q), &dense)
-                    .expect("dense TO")
-                    .report
-                    .iterations,
-            )
-        })
-    });
+                )
+            })
+        });
+    }
     // The `replan` experiment's request: 0.2 s into the stand-up, re-planned to a 0.75 m hip
     // height from the moving state (final pose + SQP).
     let first = plan_trajectory(&model, &contacts, &ToRequest::at_rest(sit, stand.q), &to)
@@ -85,34 +102,35 @@ fn bench(c: &mut Criterion) {
     first
         .full_state(&mut chain, &model, &contacts, 0.2, &mut q, &mut v, &mut a)
         .expect("state at 0.2 s");
-    g.bench_function("replan_moving_t0.2_to_hip0.75", |b| {
-        b.iter(|| {
-            let pose = optimise_final_pose(
-                &model,
-                &contacts,
-                &q,
-                PoseTarget::HipHeight(0.75),
-                &settings,
-            )
-            .expect("re-plan final pose");
-            black_box(
-                plan_trajectory(
+    for (name, settings_to) in [
+        ("replan_moving_t0.2_to_hip0.75", to),
+        ("replan_moving_t0.2_to_hip0.75_per_link", per_link),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let pose = optimise_final_pose(
                     &model,
                     &contacts,
-                    &ToRequest {
-                        q0: q,
-                        v0: v,
-                        a0: a,
-                        qn: pose.q,
-                    },
-                    &to,
+                    &q,
+                    PoseTarget::HipHeight(0.75),
+                    &settings,
                 )
-                .expect("re-plan TO")
-                .report
-                .iterations,
-            )
-        })
-    });
+                .expect("re-plan final pose");
+                let request = ToRequest {
+                    q0: q,
+                    v0: v,
+                    a0: a,
+                    qn: pose.q,
+                };
+                black_box(
+                    plan_trajectory(&model, &contacts, &request, &settings_to)
+                        .expect("re-plan TO")
+                        .report
+                        .iterations,
+                )
+            })
+        });
+    }
     let c0 = center_of_mass_position(&model, &mut data, &sit);
     let c1 = center_of_mass_position(&model, &mut data, &stand.q);
     let mut solver = ComProfileSolver::new(ComProfileConfig::default()).expect("COM solver");

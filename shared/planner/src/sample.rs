@@ -23,9 +23,13 @@
 //! long chain (closure, RNEA, the contact split, link COMs, a ZMP quotient) of which each
 //! would need its own derivative recursion and test; with `N ≤ 15` directions one dual pass
 //! is already cheap. Measured with `cargo bench -p aerobot-planner --bench trajectory --
-//! aerobot_sample` (one sample, mid stand-up): the `f64` value 4.7 µs, the 15 central
-//! differences it replaces 113 µs, the dual pass with 10 directions — see the README's
-//! planner table. [`SampleEvaluator::eval_with_jacobian_fd`] (central differences) is kept
+//! aerobot_sample` (one sample mid stand-up, 2026-12-17, load average ~7 on 2 vCPUs): the
+//! `f64` value 3.6 µs; the Jacobian along the 15 coordinates of `y` 22 µs exact against 172 µs
+//! by the 30 central differences it replaces (9e73a0d); along the TO's 10 directions 17 µs.
+//! Analytic recursions were not written (so not measured): after this change the TO's time
+//! is no longer dominated by the derivatives (the dense check, the QPs and the line search
+//! share it), so the simpler AD, checked against differences, was kept.
+//! [`SampleEvaluator::eval_with_jacobian_fd`] (central differences) is kept
 //! only as the tests' oracle.
 //!
 //! The derivatives with respect to the spline coefficients follow exactly by the chain rule,
