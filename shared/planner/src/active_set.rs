@@ -12,6 +12,9 @@
 //! far cheaper than an interior-point iteration's sparse `(n + m)`-dimensional factorisation.
 //! Every buffer is sized at construction: a solve allocates nothing.
 
+// Dense numeric kernels index several arrays with one loop variable.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::DMatrix;
 
 /// Outcome of [`ActiveSetQp::solve`].

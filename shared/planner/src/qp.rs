@@ -413,6 +413,7 @@ mod tests {
     /// The active-set solver against clarabel on random strictly convex QPs of the TO's
     /// shape (few variables, many rows, some equalities, many active inequalities).
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn active_set_matches_clarabel_on_random_qps() {
         use crate::active_set::{ActiveSetOutcome, ActiveSetQp};
         use rand::{Rng, SeedableRng};

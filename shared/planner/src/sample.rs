@@ -181,6 +181,7 @@ impl<const N: usize> SampleEvaluator<N> {
     /// [`Self::eval`] plus `jac = d out / d y · dy` (`n_outputs × N`): the outputs'
     /// derivatives along the `N` directions `dy` (column `d` of the seed is `dy[·][d]`),
     /// exact, by forward-mode automatic differentiation (see the module docs).
+    #[allow(clippy::needless_range_loop)]
     pub fn eval_with_derivatives(
         &mut self,
         y: &[f64; NY],

@@ -19,8 +19,8 @@
 //!
 //! Objective (eq. 12), over the `n` waypoints `t_i = i h`, with `ξ_k = m_k / m` each link's
 //! share of the mass and `ẍ_G ∈ ℝ^{n×c}` the link COM accelerations ([`ToObjective`]):
-//! - [`ToObjective::Paper`] (the default, eq. 12 as written): `w_torso Σᵢ θ_torso,ᵢ²
-//!   + w_x Σᵢ (Σₖ ξₖ ẍᵢₖ)² + w_z Σᵢ (Σₖ ξₖ z̈ᵢₖ)²` — the ξ-weighted **sum** of the link COM
+//! - [`ToObjective::Paper`] (the default, eq. 12 as written):
+//!   `w_torso Σᵢ θ_torso,ᵢ² + w_x Σᵢ (Σₖ ξₖ ẍᵢₖ)² + w_z Σᵢ (Σₖ ξₖ z̈ᵢₖ)²` — the ξ-weighted **sum** of the link COM
 //!   accelerations at each waypoint, squared, which is the whole-body COM acceleration (what
 //!   moves the ZMP away from the COM);
 //! - [`ToObjective::PerLink`] (the planner's objective before 2026-12-17): `… + w_x Σᵢ Σₖ
