@@ -14,6 +14,11 @@
 //! actuated joints. For Aerobot nq = nv = 9, nu = 6, see [`aerobot`]. Units are SI; spatial
 //! quantities are in the world frame at the world origin (see [`spatial`]).
 //!
+//! The kinematics, [`rnea`], [`center_of_mass`], [`zmp`], [`contact_points`] and
+//! [`contact_jacobian`] are generic over the scalar ([`scalar::Real`]: `f64`, the default of
+//! [`Data`], or the forward-mode dual number [`scalar::Dual`]), so a caller can take their exact
+//! derivatives (the planner does); [`crba`], [`aba`] and the statics stay `f64`.
+//!
 //! The crate does no I/O and reads no clock: the caller reads the URDF file and passes its text.
 
 pub mod aerobot;
