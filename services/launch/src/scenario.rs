@@ -33,6 +33,9 @@
 //! [estimator]
 //! filters = "corner-matched" # or "backward-euler" (the filters before 2026-12-17)
 //!
+//! [planner]
+//! objective = "paper"      # the TO objective: "paper" (eq. 12 as written) or "per-link"
+//!
 //! [restart]                # per-process restart policy: "never" (default) or "on-failure"
 //! estimator = "on-failure" # estimator | controller | planner | record
 //! max_restarts = 3         # per process
@@ -404,6 +407,9 @@ pub struct Scenario {
     /// `[estimator]`: the estimator's options.
     #[serde(default)]
     pub estimator: EstimatorOptions,
+    /// `[planner]`: the planner's options.
+    #[serde(default)]
+    pub planner: PlannerOptions,
     /// What the experiment shows: `"survives"` (default: both contacts kept, no tip) or
     /// `"tips"` (a documented failure, e.g. the paper's controllers under a push they were not
     /// made for). `launch/run.sh` reports an experiment whose outcome differs as failed.
@@ -467,6 +473,36 @@ pub enum FilterDiscretisation {
     CornerMatched,
     /// α = ωΔt/(1+ωΔt): the filters before 2026-12-17.
     BackwardEuler,
+}
+
+/// `[planner]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerOptions {
+    /// The TO objective (`aerobot-planner serve --objective`). Default `paper`.
+    #[serde(default)]
+    pub objective: PlannerObjective,
+}
+
+/// `[planner] objective`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlannerObjective {
+    /// Eq. 12 as written: the whole-body COM acceleration squared.
+    #[default]
+    Paper,
+    /// Each link's mass-weighted COM acceleration squared on its own.
+    PerLink,
+}
+
+impl PlannerObjective {
+    /// The value of `aerobot-planner serve --objective`.
+    pub fn as_arg(self) -> &'static str {
+        match self {
+            PlannerObjective::Paper => "paper",
+            PlannerObjective::PerLink => "per-link",
+        }
+    }
 }
 
 /// `expect`: the outcome an experiment shows.

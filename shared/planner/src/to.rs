@@ -17,8 +17,15 @@
 //! completed so that `J_c q̈ + J̇_c q̇ = 0` (the paper's contact equality) — see
 //! [`crate::sample`].
 //!
-//! Objective (eq. 12), over the `n` waypoints `t_i = i h`: `w_torso Σ θ_torso²
-//! + w_x Σ (ξ∘ẍ_G)² + w_z Σ (ξ∘z̈_G)²`, with `ξ_k = m_k / m` each link's share of the mass.
+//! Objective (eq. 12), over the `n` waypoints `t_i = i h`, with `ξ_k = m_k / m` each link's
+//! share of the mass and `ẍ_G ∈ ℝ^{n×c}` the link COM accelerations ([`ToObjective`]):
+//! - [`ToObjective::Paper`] (the default, eq. 12 as written):
+//!   `w_torso Σᵢ θ_torso,ᵢ² + w_x Σᵢ (Σₖ ξₖ ẍᵢₖ)² + w_z Σᵢ (Σₖ ξₖ z̈ᵢₖ)²` — the ξ-weighted **sum** of the link COM
+//!   accelerations at each waypoint, squared, which is the whole-body COM acceleration (what
+//!   moves the ZMP away from the COM);
+//! - [`ToObjective::PerLink`] (the planner's objective before 2026-12-17): `… + w_x Σᵢ Σₖ
+//!   (ξₖ ẍᵢₖ)² + w_z Σᵢ Σₖ (ξₖ z̈ᵢₖ)²`, each link's term squared on its own, which also
+//!   penalises links accelerating against each other.
 //!
 //! Inequalities (eq. 11) at the waypoints **and** at `checks_per_interval` points inside each
 //! interval (constraints held only at the waypoints are violated in between): the stability
@@ -49,6 +56,27 @@ pub enum StabilityMeasure {
     ComX,
     /// The multibody ZMP of eq. 1 (angular momentum neglected).
     Zmp,
+}
+
+/// The TO objective's COM-acceleration term (eq. 12; see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ToObjective {
+    /// `(ẍ_G ξ)ᵀ w₂ (ẍ_G ξ)`: the mass-weighted sum of the link COM accelerations (the
+    /// whole-body COM acceleration) squared, per waypoint — the paper's eq. 12 as written.
+    #[default]
+    Paper,
+    /// `Σₖ (ξₖ ẍₖ)² w₂`: each link's mass-weighted COM acceleration squared on its own.
+    PerLink,
+}
+
+impl ToObjective {
+    /// The name used on command lines and in scenarios: `paper`, `per-link`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ToObjective::Paper => "paper",
+            ToObjective::PerLink => "per-link",
+        }
+    }
 }
 
 /// Objective weights (eq. 12). Defaults: torso 10 (1/rad²), COM accelerations 1 (s⁴/m²) —
@@ -89,6 +117,8 @@ pub struct ToSettings {
     pub support_margin: f64,
     /// Minimum normal force at each contact (N). Default 30 N (the paper).
     pub min_normal_force: f64,
+    /// Objective form. Default [`ToObjective::Paper`].
+    pub objective: ToObjective,
     /// Objective weights.
     pub weights: ToWeights,
     /// Dense-check step (s) and tolerance: a returned plan violates no bound by more than
@@ -109,6 +139,7 @@ impl Default for ToSettings {
             stability: StabilityMeasure::ComX,
             support_margin: 0.03,
             min_normal_force: 30.0,
+            objective: ToObjective::Paper,
             weights: ToWeights::default(),
             check_dt: 1e-3,
             check_tolerance: 0.02,
@@ -350,7 +381,7 @@ pub fn check_plan(
     settings: &ToSettings,
     dt: f64,
 ) -> Result<PlanCheck, PlanEvalError> {
-    let mut ev = SampleEvaluator::new(model, contacts, &plan.q0);
+    let mut ev = SampleEvaluator::<0>::new(model, contacts, &plan.q0);
     let mut out = vec![0.0; n_outputs(model)];
     let steps = (plan.duration / dt).ceil() as usize;
     let mut c = PlanCheck {
@@ -516,7 +547,7 @@ const ROWS_PER_TIME: usize = 38;
 
 /// The TO as an [`NlpProblem`] over the null-space coordinates `z`.
 struct ToProblem<'a> {
-    ev: SampleEvaluator,
+    ev: SampleEvaluator<NZ>,
     settings: &'a ToSettings,
     particular: [[f64; N_COEFF]; NJ],
     /// Per time: t, is it a waypoint, is it an inequality time, `dΩ⁽ᵈ⁾·N` (3 × 2), `Ω⁽ᵈ⁾` rows.
@@ -525,11 +556,14 @@ struct ToProblem<'a> {
     n_ineq: usize,
     xi: Vec<f64>,
     limits: [(f64, f64, f64, f64); NJ],
-    cache_z: Option<DVector<f64>>,
+    /// The `z` the outputs were last evaluated at (valid when `cache_valid`).
+    cache_z: DVector<f64>,
+    cache_valid: bool,
     cache_jac: bool,
+    /// The actuators' effort limits (N m), in `model.actuated` order.
+    efforts: Vec<f64>,
     outs: Vec<Vec<f64>>,
     jacs: Vec<DMatrix<f64>>,
-    y_jac: DMatrix<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -539,6 +573,8 @@ struct TimePoint {
     rows: [[f64; N_COEFF]; 3],
     /// `g[d][k] = Ω⁽ᵈ⁾(t) · N_k`.
     g: [[f64; NZ_PER_JOINT]; 3],
+    /// `dy/dz` (the seed of the sample's derivatives): `seed[d·NJ + j][2j + k] = g[d][k]`.
+    seed: [[f64; NZ]; NY],
 }
 
 impl<'a> ToProblem<'a> {
@@ -577,15 +613,28 @@ impl<'a> ToProblem<'a> {
                     g[d][k] = dot(&rows[d], &NULL_BASIS[k]);
                 }
             }
+            let mut seed = [[0.0; NZ]; NY];
+            for j in 0..NJ {
+                for d in 0..3 {
+                    for k in 0..NZ_PER_JOINT {
+                        seed[d * NJ + j][NZ_PER_JOINT * j + k] = g[d][k];
+                    }
+                }
+            }
             times.push(TimePoint {
                 waypoint: i % per == 0,
                 inequality: i != 0 && i != n_times - 1,
                 rows,
                 g,
+                seed,
             });
         }
         let nf = model.frames.len();
-        let n_res = settings.waypoints * (1 + 2 * nf);
+        let n_res = settings.waypoints
+            * match settings.objective {
+                ToObjective::Paper => 3,
+                ToObjective::PerLink => 1 + 2 * nf,
+            };
         let n_ineq = times.iter().filter(|t| t.inequality).count() * ROWS_PER_TIME;
         let total = model.total_mass();
         let xi = model
@@ -610,9 +659,14 @@ impl<'a> ToProblem<'a> {
             n_ineq,
             xi,
             limits,
-            cache_z: None,
+            cache_z: DVector::zeros(NZ),
+            cache_valid: false,
             cache_jac: false,
-            y_jac: DMatrix::zeros(n_out, NY),
+            efforts: model
+                .actuated
+                .iter()
+                .map(|&j| model.joints[j].limits.effort)
+                .collect(),
         })
     }
 
@@ -641,41 +695,26 @@ impl<'a> ToProblem<'a> {
 
     /// Evaluates every time point at `z` (and the Jacobians w.r.t. `z` if asked), cached.
     fn ensure(&mut self, z: &DVector<f64>, with_jac: bool) -> Result<(), EvalError> {
-        if let Some(c) = &self.cache_z
-            && c == z
-            && (self.cache_jac || !with_jac)
-        {
+        if self.cache_valid && self.cache_z == *z && (self.cache_jac || !with_jac) {
             return Ok(());
         }
+        self.cache_valid = false;
         let coeffs = self.coeffs(z.as_slice());
         for i in 0..self.times.len() {
             let y = self.y_at(&coeffs, &self.times[i]);
             let out = &mut self.outs[i];
             if with_jac {
                 self.ev
-                    .eval_with_jacobian(&y, out, &mut self.y_jac)
+                    .eval_with_derivatives(&y, &self.times[i].seed, out, &mut self.jacs[i])
                     .map_err(|e| EvalError::source("sample", e))?;
-                let jac = &mut self.jacs[i];
-                jac.fill(0.0);
-                let g = &self.times[i].g;
-                for j in 0..NJ {
-                    for k in 0..NZ_PER_JOINT {
-                        let col = NZ_PER_JOINT * j + k;
-                        for d in 0..3 {
-                            let w = g[d][k];
-                            for r in 0..jac.nrows() {
-                                jac[(r, col)] += self.y_jac[(r, d * NJ + j)] * w;
-                            }
-                        }
-                    }
-                }
             } else {
                 self.ev
                     .eval(&y, out)
                     .map_err(|e| EvalError::source("sample", e))?;
             }
         }
-        self.cache_z = Some(z.clone());
+        self.cache_z.copy_from(z);
+        self.cache_valid = true;
         self.cache_jac = with_jac;
         Ok(())
     }
@@ -721,6 +760,27 @@ impl NlpProblem for ToProblem<'_> {
             };
             put(row, wt, OUT_TORSO, r, &mut jac);
             row += 1;
+            if self.settings.objective == ToObjective::Paper {
+                // (ẍ_G ξ): the mass-weighted sum over the links, x and z.
+                for (axis, scale) in [(0, wx), (1, wz)] {
+                    let mut v = 0.0;
+                    for k in 0..nf {
+                        v += self.xi[k] * out[OUT_LINK_ACC + 2 * k + axis];
+                    }
+                    r[row] = scale * v;
+                    if let Some(j) = jac.as_deref_mut() {
+                        for c in 0..NZ {
+                            let mut d = 0.0;
+                            for k in 0..nf {
+                                d += self.xi[k] * self.jacs[i][(OUT_LINK_ACC + 2 * k + axis, c)];
+                            }
+                            j[(row, c)] = scale * d;
+                        }
+                    }
+                    row += 1;
+                }
+                continue;
+            }
             for k in 0..nf {
                 put(row, wx * self.xi[k], OUT_LINK_ACC + 2 * k, r, &mut jac);
                 put(
@@ -755,13 +815,7 @@ impl NlpProblem for ToProblem<'_> {
         let s = self.settings;
         let weight = self.ev.model().total_mass() * self.ev.model().gravity;
         let mu = self.ev.contacts().mu;
-        let efforts: Vec<f64> = self
-            .ev
-            .model()
-            .actuated
-            .iter()
-            .map(|&j| self.ev.model().joints[j].limits.effort)
-            .collect();
+        let efforts = &self.efforts;
         let coeffs = self.coeffs(x.as_slice());
         let xs_idx = match s.stability {
             StabilityMeasure::ComX => OUT_COM_X,
@@ -834,6 +888,15 @@ impl NlpProblem for ToProblem<'_> {
     }
 }
 
+/// Floor of the Gauss-Newton Levenberg regularisation ([`SqpSettings::levenberg`]) with
+/// [`ToObjective::Paper`]. The paper's objective has two COM residuals per waypoint, so joint
+/// motions that leave the whole-body COM acceleration unchanged are nearly free in the
+/// Gauss-Newton model, and its steps along them are rejected by the nonlinear constraints:
+/// measured on the stand-up, 60 iterations without converging at the SQP's default 1e-8,
+/// 7 at 1e-5 (same optimum as damped BFGS to 1e-10). The regularisation changes the steps,
+/// not the KKT conditions of the optimum. The per-link objective keeps the SQP's setting.
+pub const PAPER_LEVENBERG: f64 = 1e-5;
+
 /// Largest constraint violation (the SQP's max-norm, in the constraints' own units: N, rad,
 /// rad/s, m) of an unconverged SQP iterate that [`plan_trajectory`] still turns into a plan,
 /// subject to the dense check.
@@ -880,7 +943,11 @@ pub fn plan_trajectory(
         })?;
     let req = ToRequest { q0, qn, ..*request };
     let mut problem = ToProblem::new(model, contacts, &req, settings)?;
-    let mut solver = SqpSolver::new(settings.sqp).map_err(ToSettingsError::from)?;
+    let mut sqp = settings.sqp;
+    if settings.objective == ToObjective::Paper {
+        sqp.levenberg = sqp.levenberg.max(PAPER_LEVENBERG);
+    }
+    let mut solver = SqpSolver::new(sqp).map_err(ToSettingsError::from)?;
     let z0 = DVector::zeros(NZ);
     // A feasible iterate that merely stopped short of optimality (iteration limit or a stalled
     // line search) is still a plan that keeps every constraint: for a re-plan from a moving

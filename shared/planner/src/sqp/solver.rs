@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::settings::{HessianApprox, SqpSettings, SqpSettingsError};
+use super::settings::{HessianApprox, QpSolverKind, SqpSettings, SqpSettingsError};
 use super::{EvalError, NlpDims, NlpProblem, SqpError, SqpReport, SqpSolution, SqpStatus};
 use crate::qp::{DenseQp, QpOutcome, clarabel_settings};
 
@@ -160,6 +160,9 @@ impl Workspace {
             clarabel_settings(settings.qp_tol, settings.qp_max_iter),
             settings.reuse_qp_solver,
         );
+        if settings.qp_solver == QpSolverKind::ActiveSet {
+            normal = normal.with_active_set();
+        }
         for i in 0..n {
             normal.a[(m_lin + 2 * i, i)] = -1.0;
             normal.a[(m_lin + 2 * i + 1, i)] = 1.0;
@@ -452,7 +455,8 @@ fn run<P: NlpProblem + ?Sized>(
         // ---- Hessian model.
         if st.hessian == HessianApprox::GaussNewton {
             ws.h.gemm_tr(1.0, &ws.cur.jr, &ws.cur.jr, 0.0);
-            let max_diag = ws.h.diagonal().amax();
+            // (not `diagonal()`, which allocates a vector)
+            let max_diag = (0..n).map(|i| ws.h[(i, i)].abs()).fold(0.0, f64::max);
             let reg = st.levenberg * max_diag.max(1.0);
             for i in 0..n {
                 ws.h[(i, i)] += reg;
