@@ -180,7 +180,10 @@ fn split_prewake(name: &str, description: &str, floor: bool) -> LoopConfig {
     };
     let mut rt = BTreeMap::new();
     rt.insert("physics".to_string(), loop_rt(LOOP_FIFO + 2, Wait::Block));
-    rt.insert("estimator".to_string(), loop_rt(LOOP_FIFO + 1, Wait::Prewake));
+    rt.insert(
+        "estimator".to_string(),
+        loop_rt(LOOP_FIFO + 1, Wait::Prewake),
+    );
     rt.insert("controller".to_string(), loop_rt(LOOP_FIFO, Wait::Prewake));
     if !floor {
         let other = RtSpec {
@@ -200,9 +203,8 @@ fn split_prewake(name: &str, description: &str, floor: bool) -> LoopConfig {
     }
 }
 
-/// The launcher's default placement (`aerobot_launch::rt::DEFAULT`) written out: physics on
-/// the other CPU, estimator (above the controller) and controller on the loop CPU, all three
-/// SCHED_FIFO + mlock with `wait`; recorder and planner on the other CPU.
+/// Physics on the other CPU, estimator (above the controller) and controller on the loop CPU,
+/// all three SCHED_FIFO + mlock with `wait`; recorder and planner on the other CPU.
 fn cross_placement(name: &str, description: &str, wait: Wait, floor: bool) -> LoopConfig {
     let loop_rt = |cpu, fifo| RtSpec {
         cpu: Some(cpu),
@@ -258,21 +260,21 @@ pub fn standard_configs() -> Vec<LoopConfig> {
         ("record", o),
     ];
     vec![
+        LoopConfig {
+            name: "floor".into(),
+            description: "the floor: the same chain over the same transport, each process only its pure compute (no heartbeat, watchdog, logging, recorder, planner process), placed and waiting as `split-fifo` (the default)".into(),
+            floor: true,
+            ..config("floor", "", &split[..3], true, None)
+        },
         cross_placement(
-            "floor",
-            "the floor: the same chain over the same transport, each process only its pure compute (no heartbeat, watchdog, logging, recorder, planner process), placed and waiting as `cross-fifo-prewake`",
+            "floor-cross-prewake",
+            "the floor placed and waiting as `cross-fifo-prewake`",
             Wait::Prewake,
-            true,
-        ),
-        cross_placement(
-            "floor-block",
-            "the floor with blocking waits, placed as `cross-core-fifo`",
-            Wait::Block,
             true,
         ),
         LoopConfig {
             name: "default".into(),
-            description: "no [rt.*] tables: the launcher's default placement (today: as `cross-fifo-prewake`)".into(),
+            description: "no [rt.*] tables: the launcher's default placement (today: as `split-fifo`)".into(),
             rt: BTreeMap::new(),
             hog_cpu: None,
             no_rt: false,

@@ -212,7 +212,12 @@ fn transport_findings(md: &mut String, t: &TransportReport) {
     // The loop's situation: 1 kHz, per placement, the sensor sample.
     for pl in [Placement::SameCore, Placement::SplitCores] {
         let mut best: Option<&CaseResult> = None;
-        for m in [Mechanism::IoxBlock, Mechanism::IoxSpin, Mechanism::IoxBusy] {
+        for m in [
+            Mechanism::IoxBlock,
+            Mechanism::IoxSpin,
+            Mechanism::IoxBusy,
+            Mechanism::IoxPreWake,
+        ] {
             if let Some(c) = case(t, m, SampleKind::Sensor, Pacing::Hz1000, pl)
                 && best.is_none_or(|b| c.round_trip.p99_ns < b.round_trip.p99_ns)
             {

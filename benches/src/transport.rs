@@ -62,6 +62,12 @@ pub enum Mechanism {
     IoxSpin,
     /// iceoryx2, both ends busy-poll ([`WaitStrategy::BusyPoll`]).
     IoxBusy,
+    /// iceoryx2, both ends pre-wake ([`WaitStrategy::PreWake`]: block until 20 µs before the
+    /// next 1 kHz sample is due, poll until 100 µs after, then block). Flat out, every sample
+    /// comes early and ends the blocking phase: it then measures the blocking path.
+    #[value(name = "iox-prewake")]
+    #[serde(rename = "iox-prewake")]
+    IoxPreWake,
     /// Unix datagram socket between two processes, bincode-encoded, blocking `recv` (baseline).
     UnixSocket,
     /// crossbeam bounded channels between two threads of this process, blocking `recv`.
@@ -70,10 +76,11 @@ pub enum Mechanism {
 
 impl Mechanism {
     /// Every mechanism.
-    pub const ALL: [Mechanism; 5] = [
+    pub const ALL: [Mechanism; 6] = [
         Mechanism::IoxBlock,
         Mechanism::IoxSpin,
         Mechanism::IoxBusy,
+        Mechanism::IoxPreWake,
         Mechanism::UnixSocket,
         Mechanism::Crossbeam,
     ];
@@ -84,6 +91,7 @@ impl Mechanism {
             Mechanism::IoxBlock => "iox-block",
             Mechanism::IoxSpin => "iox-spin",
             Mechanism::IoxBusy => "iox-busy",
+            Mechanism::IoxPreWake => "iox-prewake",
             Mechanism::UnixSocket => "unix-socket",
             Mechanism::Crossbeam => "crossbeam",
         }
@@ -95,6 +103,7 @@ impl Mechanism {
             Mechanism::IoxBlock => Some(WaitStrategy::Block),
             Mechanism::IoxSpin => Some(WaitStrategy::SpinThenBlock { spin }),
             Mechanism::IoxBusy => Some(WaitStrategy::BusyPoll),
+            Mechanism::IoxPreWake => Some(crate::full_loop::Wait::Prewake.strategy()),
             Mechanism::UnixSocket | Mechanism::Crossbeam => None,
         }
     }

@@ -17,14 +17,7 @@ fn three_seconds_of_the_floor_chain_are_measured_like_the_stack() {
     let out = std::env::temp_dir().join(format!("aerobot-floor-quick-{}", std::process::id()));
     let o = Command::new(EXE)
         .current_dir(root())
-        .args([
-            "loop",
-            "--configs",
-            "floor-block",
-            "--duration",
-            "3",
-            "--out",
-        ])
+        .args(["loop", "--configs", "floor", "--duration", "3", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -33,7 +26,7 @@ fn three_seconds_of_the_floor_chain_are_measured_like_the_stack() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     let floor = &report["loops"][0];
-    assert_eq!(floor["config"]["name"], "floor-block");
+    assert_eq!(floor["config"]["name"], "floor");
     let stats = &floor["stats"];
     // Three seconds at 1 kHz, each tick answered (a loaded machine may miss a few).
     let ticks = stats["ticks"].as_u64().unwrap();
@@ -48,7 +41,7 @@ fn three_seconds_of_the_floor_chain_are_measured_like_the_stack() {
         assert!(us > 0.0 && us < 1000.0, "{p}: {us} µs per cycle");
     }
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(md.contains("| floor-block |"), "{md}");
+    assert!(md.contains("| floor |"), "{md}");
     std::fs::remove_dir_all(&out).unwrap();
 }
 

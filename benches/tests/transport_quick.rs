@@ -74,7 +74,10 @@ fn short_transport_bench_fills_histograms_and_writes_the_report() {
     let files = write_report(&report, &out).unwrap();
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&files.json).unwrap()).unwrap();
-    assert_eq!(json["transport"]["cases"].as_array().unwrap().len(), 10);
+    assert_eq!(
+        json["transport"]["cases"].as_array().unwrap().len(),
+        Mechanism::ALL.len() * 2
+    );
     assert!(
         json["transport"]["cases"][0]["round_trip"]["p99_ns"]
             .as_u64()

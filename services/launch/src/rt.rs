@@ -26,33 +26,34 @@ pub struct DefaultRt {
     pub wait: Option<RtWait>,
 }
 
-/// The default placement of a realtime run on a machine with two or more CPUs: physics alone
-/// on one CPU with the recorder and the planner (both SCHED_OTHER, so the physics preempts
-/// them), estimator and controller on the other; the three loop processes SCHED_FIFO with
-/// mlock, the estimator above the controller so that its poll never keeps the controller's
-/// CPU from it, and all three waiting with [`RtWait::Prewake`]. Measured against the other
-/// configurations by `aerobot-bench loop` (README, "Latency").
+/// The default placement of a realtime run on a machine with two or more CPUs: the three loop
+/// processes on one CPU (the last the launcher may use) under SCHED_FIFO 80 with mlock and
+/// blocking waits, the recorder and the planner (SCHED_OTHER) on the other. On one CPU no
+/// wake-up of the chain crosses CPUs, and neither the recorder's writing nor a plan's
+/// computation can take the loop's CPU. Measured against the other configurations, pre-waking
+/// ones included, by `aerobot-bench loop` (README, "Latency"): the lowest loop CPU and the
+/// lowest p99 on this 2-vCPU machine.
 pub const DEFAULT: [DefaultRt; 5] = [
     DefaultRt {
         process: Process::Physics,
-        loop_cpu: false,
+        loop_cpu: true,
         fifo: Some(80),
         mlock: true,
-        wait: Some(RtWait::Prewake),
+        wait: None,
     },
     DefaultRt {
         process: Process::Estimator,
         loop_cpu: true,
-        fifo: Some(81),
+        fifo: Some(80),
         mlock: true,
-        wait: Some(RtWait::Prewake),
+        wait: None,
     },
     DefaultRt {
         process: Process::Controller,
         loop_cpu: true,
         fifo: Some(80),
         mlock: true,
-        wait: Some(RtWait::Prewake),
+        wait: None,
     },
     DefaultRt {
         process: Process::Record,
@@ -264,31 +265,31 @@ mod tests {
     fn a_realtime_run_gets_the_default_placement_on_a_capable_machine() {
         let p = placement(&scenario(""), true, true, &caps(&[0, 1], true, true));
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
-        let physics = &p.rt["physics"];
-        assert_eq!(
-            (physics.cpu, physics.fifo, physics.mlock),
-            (Some(0), Some(80), Some(true))
-        );
-        assert_eq!(physics.wait, Some(RtWait::Prewake));
-        assert_eq!(p.rt["estimator"].cpu, Some(1));
-        assert!(p.rt["estimator"].fifo > p.rt["controller"].fifo);
-        assert_eq!(p.rt["record"].fifo, None);
-        assert_eq!(p.rt["record"].wait, None);
+        for name in ["physics", "estimator", "controller"] {
+            let r = &p.rt[name];
+            assert_eq!(
+                (r.cpu, r.fifo, r.mlock),
+                (Some(1), Some(80), Some(true)),
+                "{name}"
+            );
+            assert_eq!(r.wait, None, "{name} blocks");
+        }
+        assert_eq!((p.rt["record"].cpu, p.rt["record"].fifo), (Some(0), None));
+        assert_eq!((p.rt["planner"].cpu, p.rt["planner"].fifo), (Some(0), None));
         assert!(
             p.summary.starts_with("default real-time placement"),
             "{}",
             p.summary
         );
         assert!(
-            p.summary
-                .contains("physics cpu=0,fifo=80,mlock,wait=prewake"),
+            p.summary.contains("physics cpu=1,fifo=80,mlock;"),
             "{}",
             p.summary
         );
         // On CPUs 2 and 5 the loop goes to the last one.
         let p = placement(&scenario(""), true, true, &caps(&[2, 5], true, true));
         assert_eq!(
-            (p.rt["physics"].cpu, p.rt["controller"].cpu),
+            (p.rt["record"].cpu, p.rt["controller"].cpu),
             (Some(2), Some(5))
         );
     }
@@ -301,7 +302,7 @@ mod tests {
         for r in p.rt.values() {
             assert_eq!((r.fifo, r.mlock, r.wait), (None, None, None), "{r:?}");
         }
-        assert_eq!(p.rt["physics"].cpu, Some(0));
+        assert_eq!(p.rt["physics"].cpu, Some(1));
         let p = placement(&scenario(""), true, true, &caps(&[0], true, true));
         assert!(p.warnings[0].contains("two CPUs"), "{:?}", p.warnings);
         assert!(p.rt.values().all(|r| r.cpu.is_none() && r.wait.is_none()));

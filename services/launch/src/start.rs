@@ -17,6 +17,9 @@ use crate::{ENV_PREFIX, ENV_RT, LaunchError, Run, interrupted, io};
 
 /// How long each process gets to create its ready file.
 pub const READY_TIMEOUT: Duration = Duration::from_secs(30);
+/// Motion injectors run at once, at most: each has a publisher on the motion topic, whose
+/// publisher count the stack's QoS bounds (`PubSubQos::stack().max_publishers`).
+const MOTION_INJECTORS: usize = 4;
 /// How long a live injector gets to send its push.
 const INJECTOR_TIMEOUT: Duration = Duration::from_secs(10);
 
@@ -274,9 +277,9 @@ pub(crate) fn start_stack(
     }
     events.log(None, "ready", "launch", "every process is ready");
     // The scheduled pushes one after the other (the physics sums overlapping pushes in the
-    // order they came), then the motions all at once: each injector lingers a fraction of a
-    // second until its subscriber has taken the sample, and the controller starts its queued
-    // motions by time, whatever order they came in.
+    // order they came), then the motions [`MOTION_INJECTORS`] at a time: each injector lingers
+    // a fraction of a second until its subscriber has taken the sample, and the controller
+    // starts its queued motions by time, whatever order they came in.
     let mut injected = 0;
     for (i, p) in run.scenario.push.iter().enumerate() {
         if !p.live {
@@ -291,7 +294,9 @@ pub(crate) fn start_stack(
         .enumerate()
         .map(|(i, m)| ("aerobot-ctl", motion_args(m, i + 1)))
         .collect();
-    inject_all(run, &motions)?;
+    for batch in motions.chunks(MOTION_INJECTORS) {
+        inject_all(run, batch)?;
+    }
     events.log(
         None,
         "injected",
