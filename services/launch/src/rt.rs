@@ -3,7 +3,7 @@
 //! best configuration measured by `aerobot-bench loop`, see the README's latency section),
 //! reduced to what this machine permits (CPUs in the launcher's affinity mask, SCHED_FIFO,
 //! mlock). A lockstep run gets no default: its results do not depend on timing, and SCHED_FIFO
-//! spinning processes would only compete with the rest of the machine.
+//! processes stepping flat out would only take the CPUs from the rest of the machine.
 
 use std::collections::BTreeMap;
 
@@ -179,7 +179,7 @@ pub fn placement(
     }
 }
 
-/// `physics cpu=0,fifo=80,mlock,wait=prewake; ...`, or `none`.
+/// `physics cpu=1,fifo=80,mlock; record cpu=0; ...` (`,wait=...` where set), or `none`.
 fn describe(rt: &BTreeMap<String, Rt>) -> String {
     if rt.is_empty() {
         return "none".to_string();
