@@ -5,9 +5,9 @@
 # compute only), a perf breakdown of where each loop process's CPU goes, and the lockstep
 # throughput — then writes the report (report.md, bench.json, latency.svg) under the output folder.
 #
-#   launch/bench.sh                  everything: transport, 12 loop configurations x 60 s, perf
+#   launch/bench.sh                  everything: transport, 14 loop configurations x 60 s, perf
 #                                    profiles, lockstep throughput, a 600 s soak of `default`
-#   launch/bench.sh --quick          a short variant that checks the machinery (< 1 min after the build)
+#   launch/bench.sh --quick          a short variant that checks the machinery (~20 s after the build)
 #   launch/bench.sh --duration S     seconds per loop configuration (default 60)
 #   launch/bench.sh --soak S         soak length of the best-guess configuration (default 600; 0: none)
 #   launch/bench.sh --out DIR        output folder (default results/bench)
