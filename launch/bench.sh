@@ -9,7 +9,7 @@
 #                                    profiles, lockstep throughput, a 600 s soak of `default`
 #   launch/bench.sh --quick          a short variant that checks the machinery (~20 s after the build)
 #   launch/bench.sh --duration S     seconds per loop configuration (default 60)
-#   launch/bench.sh --soak S         soak length of the best-guess configuration (default 600; 0: none)
+#   launch/bench.sh --soak S         soak length of the `default` configuration (default 600; 0: none)
 #   launch/bench.sh --out DIR        output folder (default results/bench)
 #   launch/bench.sh --no-build       use the binaries already in target/release
 # Any other option is passed to `aerobot-bench all` (see aerobot-bench all --help), e.g.
