@@ -519,31 +519,19 @@ fn main() -> ExitCode {
         }
         Cmd::Transport { common, transport } => {
             if let Err(e) = run_transport(&common, &transport, &mut report) {
-                return if e.starts_with("--") {
-                    bad_args(e)
-                } else {
-                    fail(e)
-                };
+                return exit_for(e);
             }
             finish(&common, report)
         }
         Cmd::Loop { common, full } => {
             if let Err(e) = run_loops(&common, &full, &mut report) {
-                return if e.starts_with("--") {
-                    bad_args(e)
-                } else {
-                    fail(e)
-                };
+                return exit_for(e);
             }
             finish(&common, report)
         }
         Cmd::Lockstep { common, lockstep } => {
             if let Err(e) = run_lockstep(&common, &lockstep, &mut report) {
-                return if e.starts_with("--") {
-                    bad_args(e)
-                } else {
-                    fail(e)
-                };
+                return exit_for(e);
             }
             finish(&common, report)
         }
@@ -554,28 +542,26 @@ fn main() -> ExitCode {
             lockstep,
         } => {
             if let Err(e) = run_transport(&common, &transport, &mut report) {
-                return if e.starts_with("--") {
-                    bad_args(e)
-                } else {
-                    fail(e)
-                };
+                return exit_for(e);
             }
             if let Err(e) = run_loops(&common, &full, &mut report) {
-                return if e.starts_with("--") {
-                    bad_args(e)
-                } else {
-                    fail(e)
-                };
+                return exit_for(e);
             }
             if let Err(e) = run_lockstep(&common, &lockstep, &mut report) {
-                return if e.starts_with("--") {
-                    bad_args(e)
-                } else {
-                    fail(e)
-                };
+                return exit_for(e);
             }
             finish(&common, report)
         }
+    }
+}
+
+/// Exit status of a failed part: 2 for invalid arguments (their messages start with the
+/// option, `--...`), 1 otherwise.
+fn exit_for(e: String) -> ExitCode {
+    if e.starts_with("--") {
+        bad_args(e)
+    } else {
+        fail(e)
     }
 }
 

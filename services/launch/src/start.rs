@@ -421,6 +421,36 @@ mod tests {
     use crate::paths::RunPaths;
     use crate::scenario::Scenario;
 
+    fn options(realtime: bool) -> LaunchOptions {
+        LaunchOptions {
+            scenario: PathBuf::from("t.toml"),
+            out: PathBuf::from("out"),
+            bin_dir: PathBuf::from("bin"),
+            urdf: PathBuf::from("u.urdf"),
+            realtime,
+            timeout: None,
+            rt_defaults: true,
+            live: None,
+            live_rate_hz: None,
+        }
+    }
+
+    fn run<'a>(scenario: &'a Scenario, opts: &'a LaunchOptions) -> Run<'a> {
+        Run {
+            scenario,
+            opts,
+            prefix: "p_",
+            paths: RunPaths::new(&opts.out, &scenario.name),
+            urdf: "u.urdf".into(),
+            placement: crate::rt::placement(
+                scenario,
+                opts.realtime,
+                opts.rt_defaults,
+                &crate::rt::Capabilities::probe(),
+            ),
+        }
+    }
+
     #[test]
     fn a_process_gets_aerobot_rt_only_for_non_empty_settings() {
         let scenario = Scenario::parse(
@@ -428,30 +458,8 @@ mod tests {
             Path::new("t.toml"),
         )
         .unwrap();
-        let opts = LaunchOptions {
-            scenario: PathBuf::from("t.toml"),
-            out: PathBuf::from("out"),
-            bin_dir: PathBuf::from("bin"),
-            urdf: PathBuf::from("u.urdf"),
-            realtime: false,
-            timeout: None,
-            rt_defaults: true,
-            live: None,
-            live_rate_hz: None,
-        };
-        let run = Run {
-            scenario: &scenario,
-            opts: &opts,
-            prefix: "p_",
-            paths: RunPaths::new(&opts.out, &scenario.name),
-            urdf: "u.urdf".into(),
-            placement: crate::rt::placement(
-                &scenario,
-                false,
-                true,
-                &crate::rt::Capabilities::probe(),
-            ),
-        };
+        let opts = options(false);
+        let run = run(&scenario, &opts);
         let physics = spec(&run, Process::Physics);
         assert_eq!(physics.rt.as_deref(), Some("cpu=1,fifo=80,mlock"));
         assert_eq!(
@@ -469,30 +477,8 @@ mod tests {
             Path::new("t.toml"),
         )
         .unwrap();
-        let opts = LaunchOptions {
-            scenario: PathBuf::from("t.toml"),
-            out: PathBuf::from("out"),
-            bin_dir: PathBuf::from("bin"),
-            urdf: PathBuf::from("u.urdf"),
-            realtime: true,
-            timeout: None,
-            rt_defaults: true,
-            live: None,
-            live_rate_hz: None,
-        };
-        let run = Run {
-            scenario: &scenario,
-            opts: &opts,
-            prefix: "p_",
-            paths: RunPaths::new(&opts.out, &scenario.name),
-            urdf: "u.urdf".into(),
-            placement: crate::rt::placement(
-                &scenario,
-                true,
-                true,
-                &crate::rt::Capabilities::probe(),
-            ),
-        };
+        let opts = options(true);
+        let run = run(&scenario, &opts);
         let e = spec(&run, Process::Estimator);
         assert_eq!(e.rt.as_deref(), Some("cpu=1"));
         assert_eq!(
