@@ -864,36 +864,77 @@ fn run_floor_config(
     }
     let (rec, rt_warnings) = run.finish().map_err(floor_err)?;
     let wall_s = started.elapsed().as_secs_f64();
+    Ok(analysed(
+        RunMeta {
+            config: config.clone(),
+            rt_via: "aerobot-bench floor-node arguments".into(),
+            scenario,
+            run_dir,
+            motions,
+            rt_warnings,
+            loadavg_before,
+            wall_s,
+        },
+        (&rec.sensor, &rec.estimate, &rec.command, &rec.status),
+        &samples,
+        profile,
+    ))
+}
+
+/// What identifies a run, beside its samples.
+struct RunMeta {
+    config: LoopConfig,
+    rt_via: String,
+    scenario: PathBuf,
+    run_dir: PathBuf,
+    motions: usize,
+    rt_warnings: Vec<String>,
+    loadavg_before: String,
+    wall_s: f64,
+}
+
+/// The result of a run, stack or floor alike: latencies from its samples, CPU and misses from
+/// its CPU samples, the profile if one was taken.
+fn analysed(
+    meta: RunMeta,
+    (sensor, estimate, command, status): (
+        &[aerobot_msgs::SensorSample],
+        &[aerobot_msgs::StateEstimate],
+        &[aerobot_msgs::ActuatorCommand],
+        &[aerobot_msgs::ControllerStatus],
+    ),
+    samples: &CpuSamples,
+    profile: RunProfile,
+) -> LoopResult {
     let (stats, histograms) = analyze_loop(
-        &rec.sensor,
-        &rec.estimate,
-        &rec.command,
-        &rec.status,
+        sensor,
+        estimate,
+        command,
+        status,
         PERIOD_NS,
         COMMAND_TIMEOUT_NS,
     );
-    let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(&rec.sensor);
+    let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(sensor);
     let (stages, syscalls, profile_note) = profile.finish(&cpu);
-    let misses = samples.attribute_misses(&rec.sensor);
-    Ok(LoopResult {
-        misses,
+    LoopResult {
+        misses: samples.attribute_misses(sensor),
         stages,
         syscalls,
         profile_note,
-        config: config.clone(),
-        rt_via: "aerobot-bench floor-node arguments".into(),
-        scenario,
-        run_dir,
-        motions,
+        config: meta.config,
+        rt_via: meta.rt_via,
+        scenario: meta.scenario,
+        run_dir: meta.run_dir,
+        motions: meta.motions,
         stats,
         cpu,
         loop_cpu_percent,
         cpu_window_s,
-        rt_warnings,
-        loadavg_before,
-        wall_s,
+        rt_warnings: meta.rt_warnings,
+        loadavg_before: meta.loadavg_before,
+        wall_s: meta.wall_s,
         histograms: Some(histograms),
-    })
+    }
 }
 
 fn window_cpu(samples: &[CpuSample], from_ns: u64, to_ns: u64) -> Option<(CpuSample, CpuSample)> {
@@ -1029,36 +1070,26 @@ pub fn run_loop_config(
         });
     }
     let rec = aerobot_recording::read_recording(&run_dir.join("recording.mcap"))?;
-    let (stats, histograms) = analyze_loop(
-        &rec.sensor,
-        &rec.estimate,
-        &rec.command,
-        &rec.controller_status,
-        PERIOD_NS,
-        COMMAND_TIMEOUT_NS,
-    );
-    let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(&rec.sensor);
-    let (stages, syscalls, profile_note) = profile.finish(&cpu);
-    let misses = samples.attribute_misses(&rec.sensor);
-    Ok(LoopResult {
-        misses,
-        stages,
-        syscalls,
-        profile_note,
-        config: config.clone(),
-        rt_via,
-        scenario,
-        rt_warnings: rt_warnings(&run_dir.join("logs")),
-        run_dir,
-        motions,
-        stats,
-        cpu,
-        loop_cpu_percent,
-        cpu_window_s,
-        loadavg_before,
-        wall_s,
-        histograms: Some(histograms),
-    })
+    Ok(analysed(
+        RunMeta {
+            config: config.clone(),
+            rt_via,
+            scenario,
+            rt_warnings: rt_warnings(&run_dir.join("logs")),
+            run_dir,
+            motions,
+            loadavg_before,
+            wall_s,
+        },
+        (
+            &rec.sensor,
+            &rec.estimate,
+            &rec.command,
+            &rec.controller_status,
+        ),
+        &samples,
+        profile,
+    ))
 }
 
 #[cfg(test)]
