@@ -1,8 +1,11 @@
-//! COM profile solve (goal: <= 1 ms) for the default 64 segments and a 0.3 m height change.
+//! COM profile solve (goal: <= 0.2 ms, issue 15) for 64 and 128 segments and a 0.3 m height
+//! change, by the default active-set method and by clarabel (the reference) in the same run.
 
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
+use aerobot_planner::com_profile::{
+    ComProfileConfig, ComProfileKind, ComProfileSolver, ComQpMethod,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -18,15 +21,20 @@ fn bench(c: &mut Criterion) {
             ("fast", ComProfileKind::Fast),
             ("slow", ComProfileKind::Slow),
         ] {
-            group.bench_function(format!("solve_{name}_n{n}"), |b| {
-                b.iter(|| {
-                    black_box(
-                        solver
-                            .solve(kind, 0.0, black_box(0.55), black_box(0.85))
-                            .unwrap(),
-                    )
+            for (method_name, method) in [
+                ("", ComQpMethod::ActiveSet),
+                ("_clarabel", ComQpMethod::Clarabel),
+            ] {
+                group.bench_function(format!("solve_{name}_n{n}{method_name}"), |b| {
+                    b.iter(|| {
+                        black_box(
+                            solver
+                                .solve_with(kind, 0.0, black_box(0.55), black_box(0.85), method)
+                                .unwrap(),
+                        )
+                    });
                 });
-            });
+            }
         }
         group.bench_function(format!("setup_n{n}"), |b| {
             b.iter(|| black_box(ComProfileSolver::new(config).unwrap()));

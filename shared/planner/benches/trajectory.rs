@@ -8,7 +8,9 @@ use aerobot_model::aerobot::{NQ, sitting_pose};
 use aerobot_model::{
     ClosedChain, ContactModel, Data, LoadOptions, center_of_mass_position, model_from_str,
 };
-use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
+use aerobot_planner::com_profile::{
+    ComProfileConfig, ComProfileKind, ComProfileSolver, ComQpMethod,
+};
 use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
 use aerobot_planner::sample::{NY, SampleEvaluator, n_outputs};
 use aerobot_planner::to::{ToObjective, ToRequest, ToSettings, plan_trajectory};
@@ -134,16 +136,24 @@ fn bench(c: &mut Criterion) {
     let c0 = center_of_mass_position(&model, &mut data, &sit);
     let c1 = center_of_mass_position(&model, &mut data, &stand.q);
     let mut solver = ComProfileSolver::new(ComProfileConfig::default()).expect("COM solver");
-    g.bench_function("com_profile_fast_sit_to_stand", |b| {
-        b.iter(|| {
-            black_box(
-                solver
-                    .solve(ComProfileKind::Fast, c0.x, c0.y, c1.y)
-                    .expect("profile")
-                    .duration(),
-            )
-        })
-    });
+    for (name, method) in [
+        ("com_profile_fast_sit_to_stand", ComQpMethod::ActiveSet),
+        (
+            "com_profile_fast_sit_to_stand_clarabel",
+            ComQpMethod::Clarabel,
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(
+                    solver
+                        .solve_with(ComProfileKind::Fast, c0.x, c0.y, c1.y, method)
+                        .expect("profile")
+                        .duration(),
+                )
+            })
+        });
+    }
     g.finish();
 
     // Where the time goes: one sample (mid stand-up) with and without its Jacobian.

@@ -36,6 +36,11 @@ pub(crate) struct ActiveSetQp {
     m: usize,
     l: DMatrix<f64>,
     j: DMatrix<f64>,
+    /// `J = L⁻ᵀ` of the last [`Self::factor`] (`j` is rotated during a solve).
+    j0: DMatrix<f64>,
+    /// `tr(P)` and `tr(P⁻¹)` of the last factorisation (QuadProg++'s tolerance).
+    c1: f64,
+    c2: f64,
     r: DMatrix<f64>,
     d: Vec<f64>,
     z: Vec<f64>,
@@ -53,6 +58,10 @@ pub(crate) struct ActiveSetQp {
     excluded: Vec<bool>,
     /// Iterations of the last solve (constraint additions and drops).
     pub iterations: usize,
+    /// Largest total violation `Σ max(0, A_i x − b_i)` accepted as feasible; `None`: QuadProg++'s
+    /// `(m − n_eq) ε tr(P) tr(P⁻¹) 100`, which grows with the conditioning of `P` (fine for the
+    /// SQP's 10 variables, too loose for the COM profile's 64–256 snaps).
+    pub violation_tol: Option<f64>,
 }
 
 impl ActiveSetQp {
@@ -62,6 +71,9 @@ impl ActiveSetQp {
             m,
             l: DMatrix::zeros(n, n),
             j: DMatrix::zeros(n, n),
+            j0: DMatrix::zeros(n, n),
+            c1: 0.0,
+            c2: 0.0,
             r: DMatrix::zeros(n, n),
             d: vec![0.0; n],
             z: vec![0.0; n],
@@ -76,6 +88,7 @@ impl ActiveSetQp {
             is_active: vec![false; m],
             excluded: vec![false; m],
             iterations: 0,
+            violation_tol: None,
         }
     }
 
@@ -93,9 +106,17 @@ impl ActiveSetQp {
         x: &mut [f64],
         z: &mut [f64],
     ) -> ActiveSetOutcome {
-        let (n, m) = (self.n, self.m);
-        debug_assert!(p.shape() == (n, n) && a.shape() == (m, n) && b.len() == m);
-        self.iterations = 0;
+        if !self.factor(p) {
+            return ActiveSetOutcome::Failed;
+        }
+        self.solve_factored(q, a, b, n_eq, x, z)
+    }
+
+    /// Factorises `P = L Lᵀ` and forms `J = L⁻ᵀ`, for [`Self::solve_factored`] to reuse over
+    /// solves with the same `P`. `false` if `P` is not (numerically) positive definite.
+    pub(crate) fn factor(&mut self, p: &DMatrix<f64>) -> bool {
+        let n = self.n;
+        debug_assert!(p.shape() == (n, n));
         // Cholesky P = L Lᵀ (lower triangle of `l`).
         self.l.copy_from(p);
         for c in 0..n {
@@ -104,7 +125,7 @@ impl ActiveSetQp {
                 diag -= self.l[(c, k)] * self.l[(c, k)];
             }
             if !(diag > 0.0 && diag.is_finite()) {
-                return ActiveSetOutcome::Failed;
+                return false;
             }
             let diag = diag.sqrt();
             self.l[(c, c)] = diag;
@@ -116,19 +137,38 @@ impl ActiveSetQp {
                 self.l[(rw, c)] = v / diag;
             }
         }
-        let (c1, mut c2) = (p.trace(), 0.0);
+        self.c1 = p.trace();
+        self.c2 = 0.0;
         // J = L⁻ᵀ: column i of L⁻¹ by forward substitution is row i of J.
-        self.j.fill(0.0);
+        self.j0.fill(0.0);
         for i in 0..n {
             for rw in i..n {
                 let mut v = if rw == i { 1.0 } else { 0.0 };
                 for k in i..rw {
-                    v -= self.l[(rw, k)] * self.j[(i, k)];
+                    v -= self.l[(rw, k)] * self.j0[(i, k)];
                 }
-                self.j[(i, rw)] = v / self.l[(rw, rw)];
+                self.j0[(i, rw)] = v / self.l[(rw, rw)];
             }
-            c2 += self.j[(i, i)];
+            self.c2 += self.j0[(i, i)];
         }
+        true
+    }
+
+    /// [`Self::solve`] with the `P` of the last successful [`Self::factor`].
+    pub(crate) fn solve_factored(
+        &mut self,
+        q: &[f64],
+        a: &DMatrix<f64>,
+        b: &[f64],
+        n_eq: usize,
+        x: &mut [f64],
+        z: &mut [f64],
+    ) -> ActiveSetOutcome {
+        let (n, m) = (self.n, self.m);
+        debug_assert!(a.shape() == (m, n) && b.len() == m);
+        self.iterations = 0;
+        let (c1, c2) = (self.c1, self.c2);
+        self.j.copy_from(&self.j0);
         // Unconstrained minimum x = −P⁻¹ q.
         for i in 0..n {
             let mut v = -q[i];
@@ -188,7 +228,10 @@ impl ActiveSetQp {
                 self.excluded[i] = false;
                 psi += self.s[i].min(0.0);
             }
-            if psi.abs() <= (m - n_eq) as f64 * f64::EPSILON * c1 * c2 * 100.0 {
+            let tol = self
+                .violation_tol
+                .unwrap_or((m - n_eq) as f64 * f64::EPSILON * c1 * c2 * 100.0);
+            if psi.abs() <= tol {
                 break 'l1;
             }
             self.u_old[..iq].copy_from_slice(&self.u[..iq]);

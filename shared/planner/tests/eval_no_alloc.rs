@@ -1,10 +1,13 @@
 //! The evaluations meant for playback at 1 kHz (`ComProfile::eval`, `JointSplines::eval`)
-//! allocate nothing: counted by a global allocator (per thread, so parallel tests do not
+//! and the COM solver's re-solve (`ComProfileSolver::solve`, the active-set method; clarabel's
+//! re-solve allocates a few buffers, so its reference path is not claimed) allocate nothing: counted by a global allocator (per thread, so parallel tests do not
 //! interfere).
 
 #![allow(clippy::unwrap_used)]
 
-use aerobot_planner::com_profile::{ComProfileConfig, ComProfileKind, ComProfileSolver};
+use aerobot_planner::com_profile::{
+    ComProfileConfig, ComProfileKind, ComProfileSolver, ComQpMethod,
+};
 use aerobot_planner::poly::{BoundaryState, FitKind, JointSplines, PolyBasis};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -38,6 +41,32 @@ static GLOBAL: Counting = Counting;
 
 fn allocations() -> usize {
     ALLOCS.with(Cell::get)
+}
+
+#[test]
+fn com_profile_resolve_does_not_allocate() {
+    let mut solver = ComProfileSolver::new(ComProfileConfig::default()).unwrap();
+    solver
+        .solve_with(
+            ComProfileKind::Fast,
+            0.0,
+            0.55,
+            0.85,
+            ComQpMethod::ActiveSet,
+        )
+        .unwrap();
+    let before = allocations();
+    let mut acc = 0.0;
+    for (kind, z0, z1) in [
+        (ComProfileKind::Fast, 0.55, 0.85),
+        (ComProfileKind::Slow, 0.85, 0.6),
+        (ComProfileKind::Fast, 0.7, 0.7),
+    ] {
+        acc += solver.solve(kind, 0.0, z0, z1).unwrap().end_height();
+    }
+    assert_eq!(allocations() - before, 0, "the COM re-solve allocated");
+    assert!(acc.is_finite());
+    assert_eq!(solver.clarabel_fallbacks, 0);
 }
 
 #[test]

@@ -18,12 +18,15 @@
 //! On each segment `zdd` is a quadratic; the acceleration bounds are imposed on its three
 //! Bernstein coefficients, which by the convex-hull property bounds `zdd` on the **whole**
 //! segment (slightly conservative, the gap vanishes as `N` grows), and `integral zdd^2` is an
-//! exact quadratic form. The QP (clarabel, sparse: knot accelerations and jerks and segment
-//! snaps as variables, the exact segment transitions as equalities, the height and velocity
-//! end conditions as two summed rows) is posed in normalised time `s = t / T`, so its
-//! constraint matrix depends only on `N`: one clarabel solver is set up per
-//! [`ComProfileSolver`] and each solve only updates `b` and the snap-regulariser diagonal of
-//! `P` (which scales with `T^-4`). After the QP, the snaps are corrected by
+//! exact quadratic form. The QP is posed in normalised time `s = t / T`, so its constraint
+//! matrix depends only on `N`, and it is set up once per [`ComProfileSolver`]; each solve only
+//! updates `b` and the snap-regulariser diagonal of `P` (which scales with `T^-4`). Its sparse
+//! form has the knot accelerations and jerks and the segment snaps as variables, the exact
+//! segment transitions as equalities and the height and velocity end conditions as two summed
+//! rows (clarabel, [`ComQpMethod::Clarabel`]). By default ([`ComQpMethod::ActiveSet`]) it is
+//! reduced to the `N` snaps, the knot states being linear in them, and solved densely by the
+//! dual active-set method of the TO's SQP: the same optimum, several times faster (see the
+//! README's planner-speed table). After the QP, the snaps are corrected by
 //! a minimum-norm 4x4 solve so that the end state holds to rounding, and the result is checked
 //! against the bounds exactly (per-segment extremum of the quadratic). The bounds are imposed
 //! in the QP tightened by [`BOUND_BACKOFF`] to leave room for that correction.
@@ -31,13 +34,12 @@
 //! Two named profiles ([`ComProfileKind`]): `Fast` (accelerated, same horizon as the TO,
 //! default 0.9 s) and `Slow` (decelerated: longer, lower acceleration bound, default 1.6 s).
 
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT, ZeroConeT,
-};
+use clarabel::solver::SolverStatus;
 use thiserror::Error;
 
-use crate::qp::clarabel_settings;
+mod solver;
+
+pub use solver::{ComProfileSolver, ComQpMethod};
 
 /// Capacity of [`ComProfile`] in segments.
 pub const MAX_SEGMENTS: usize = 256;
@@ -477,338 +479,6 @@ fn check_finite(what: &'static str, value: f64) -> Result<(), ComSolveError> {
     }
 }
 
-/// The COM solver: a clarabel QP set up once for `n_segments` (its matrices do not depend on
-/// the request), re-solved with a new right-hand side per request.
-pub struct ComProfileSolver {
-    config: ComProfileConfig,
-    solver: DefaultSolver<f64>,
-    /// Nonzeros of `P` without the snap regulariser, and the positions of the `U_k` diagonal.
-    p_base: Vec<f64>,
-    p_nz: Vec<f64>,
-    u_diag: Vec<usize>,
-    b: Vec<f64>,
-    n_eq: usize,
-    /// Scratch for the end-state correction: end-state sensitivity to each segment's snap.
-    sens: Vec<[f64; 4]>,
-}
-
-impl core::fmt::Debug for ComProfileSolver {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("ComProfileSolver")
-            .field("config", &self.config)
-            .field("n_eq", &self.n_eq)
-            .field("m", &self.b.len())
-            .finish_non_exhaustive()
-    }
-}
-
-/// Variable layout of the normalised-time QP for `n` segments: knot `k` holds `[A, Jt]` at
-/// `2k, 2k + 1` (`A = d2z/ds2`, `Jt = hs d3z/ds3`, `hs = 1/n`), segment `k` holds
-/// `U = hs^2 d4z/ds4` at `2(n+1) + k`. Height and velocity are not variables: their end
-/// conditions are two dense rows (sums over all segments).
-struct Layout {
-    n: usize,
-}
-
-impl Layout {
-    fn a(&self, k: usize) -> usize {
-        2 * k
-    }
-    fn j(&self, k: usize) -> usize {
-        2 * k + 1
-    }
-    fn u(&self, k: usize) -> usize {
-        2 * (self.n + 1) + k
-    }
-    fn n_var(&self) -> usize {
-        3 * self.n + 2
-    }
-}
-
-/// Row of the height end condition in the QP (`b` set per solve).
-const ROW_HEIGHT: usize = 0;
-
-/// Rows of the acceleration-bound constraints (two per Bernstein coefficient): interior knots
-/// `1..n` then segment midpoint coefficients `0..n`.
-fn n_bound_points(n: usize) -> usize {
-    (n - 1) + n
-}
-
-impl ComProfileSolver {
-    /// Sets up the QP for `config.n_segments`.
-    ///
-    /// # Errors
-    /// [`ComConfigError`] naming an invalid field. (A clarabel setup failure, which would be a
-    /// bug, is reported as a config error on `n_segments`.)
-    pub fn new(config: ComProfileConfig) -> Result<Self, ComConfigError> {
-        config.validate()?;
-        let n = config.n_segments;
-        let l = Layout { n };
-        // ---- Objective: N * sum_k hs [A, Jt, U] Qt [A, Jt, U]^T  (= integral of A^2 ds).
-        let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-        let mut p_push = |r: usize, c: usize, v: f64| {
-            let (r, c) = if r <= c { (r, c) } else { (c, r) };
-            pi.push(r);
-            pj.push(c);
-            pv.push(v);
-        };
-        for k in 0..n {
-            let (a, j, u) = (l.a(k), l.j(k), l.u(k));
-            p_push(a, a, 2.0);
-            p_push(a, j, 1.0);
-            p_push(a, u, 1.0 / 3.0);
-            p_push(j, j, 2.0 / 3.0);
-            p_push(j, u, 0.25);
-            p_push(u, u, 0.1);
-        }
-        let n_var = l.n_var();
-        let p = CscMatrix::new_from_triplets(n_var, n_var, pi, pj, pv);
-        let mut u_diag = Vec::with_capacity(n);
-        for k in 0..n {
-            let col = l.u(k);
-            let idx = (p.colptr[col]..p.colptr[col + 1]).find(|&i| p.rowval[i] == col);
-            match idx {
-                Some(i) => u_diag.push(i),
-                None => {
-                    return Err(ComConfigError {
-                        field: "n_segments",
-                        value: n as f64,
-                        expected: "a size for which the objective pattern builds (bug)",
-                    });
-                }
-            }
-        }
-        let p_base = p.nzval.clone();
-        let q = vec![0.0; n_var];
-        // ---- Constraints.
-        let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
-        let mut row = 0;
-        let mut a_push = |r: usize, c: usize, v: f64| {
-            ai.push(r);
-            aj.push(c);
-            av.push(v);
-        };
-        // Height and velocity end conditions, from the exact transitions (all in s-units):
-        //   V_{k+1} = V_k + hs (A_k + Jt_k/2 + U_k/6),  V_0 = 0
-        //   z_{k+1} = z_k + hs V_k + hs^2 (A_k/2 + Jt_k/6 + U_k/24)
-        // so  V_N / hs           = sum_k (A_k + Jt_k/2 + U_k/6)                       = 0
-        // and (z_N - z_0) / hs^2 = sum_k (n-1-k)(A_k + Jt_k/2 + U_k/6)
-        //                                + (A_k/2 + Jt_k/6 + U_k/24)                  = dz n^2.
-        // The height row is divided by n to keep its coefficients O(1).
-        let nf = n as f64;
-        for k in 0..n {
-            let w = (n - 1 - k) as f64;
-            a_push(ROW_HEIGHT, l.a(k), (w + 0.5) / nf);
-            a_push(ROW_HEIGHT, l.j(k), (w / 2.0 + 1.0 / 6.0) / nf);
-            a_push(ROW_HEIGHT, l.u(k), (w / 6.0 + 1.0 / 24.0) / nf);
-            a_push(ROW_HEIGHT + 1, l.a(k), 1.0);
-            a_push(ROW_HEIGHT + 1, l.j(k), 0.5);
-            a_push(ROW_HEIGHT + 1, l.u(k), 1.0 / 6.0);
-        }
-        row += 2;
-        // Rest at both ends: A = Jt = 0.
-        for k in [0, n] {
-            a_push(row, l.a(k), 1.0);
-            a_push(row + 1, l.j(k), 1.0);
-            row += 2;
-        }
-        // Exact acceleration and jerk transitions (b = 0).
-        for k in 0..n {
-            let (a0, j0, u) = (l.a(k), l.j(k), l.u(k));
-            // A_{k+1} = A_k + Jt_k + U_k/2
-            a_push(row, l.a(k + 1), 1.0);
-            a_push(row, a0, -1.0);
-            a_push(row, j0, -1.0);
-            a_push(row, u, -0.5);
-            row += 1;
-            // Jt_{k+1} = Jt_k + U_k
-            a_push(row, l.j(k + 1), 1.0);
-            a_push(row, j0, -1.0);
-            a_push(row, u, -1.0);
-            row += 1;
-        }
-        let n_eq = row;
-        // Bernstein coefficients of A on each segment: knots A_k (interior), midpoints
-        // A_k + Jt_k / 2; each bounded above (row +) and below (row -).
-        for k in 1..n {
-            a_push(row, l.a(k), 1.0);
-            a_push(row + 1, l.a(k), -1.0);
-            row += 2;
-        }
-        for k in 0..n {
-            a_push(row, l.a(k), 1.0);
-            a_push(row, l.j(k), 0.5);
-            a_push(row + 1, l.a(k), -1.0);
-            a_push(row + 1, l.j(k), -0.5);
-            row += 2;
-        }
-        let m = row;
-        debug_assert_eq!(m - n_eq, 2 * n_bound_points(n));
-        let a = CscMatrix::new_from_triplets(m, n_var, ai, aj, av);
-        let b = vec![0.0; m];
-        let cones: [SupportedConeT<f64>; 2] = [ZeroConeT(n_eq), NonnegativeConeT(m - n_eq)];
-        // Iterative refinement roughly doubles the solve time (profiled: refinement solves and
-        // residual products dominate); it is not needed here because the snaps are corrected
-        // to the exact end state afterwards and the bounds are verified exactly.
-        let mut settings = clarabel_settings(1e-8, 200);
-        settings.iterative_refinement_enable = false;
-        let solver =
-            DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|_| ComConfigError {
-                field: "n_segments",
-                value: n as f64,
-                expected: "a size clarabel accepts",
-            })?;
-        Ok(Self {
-            config,
-            solver,
-            p_nz: p_base.clone(),
-            p_base,
-            u_diag,
-            b,
-            n_eq,
-            sens: vec![[0.0; 4]; n],
-        })
-    }
-
-    /// The configuration.
-    #[must_use]
-    pub fn config(&self) -> &ComProfileConfig {
-        &self.config
-    }
-
-    /// Solves the named profile `kind` from height `z0` to `z1` (m) with the horizontal COM held
-    /// at `x0` (m).
-    ///
-    /// # Errors
-    /// [`ComSolveError::NonFinite`] for non-finite inputs, [`ComSolveError::Infeasible`] if the
-    /// height change cannot be made within the kind's duration and bounds, QP failures.
-    pub fn solve(
-        &mut self,
-        kind: ComProfileKind,
-        x0: f64,
-        z0: f64,
-        z1: f64,
-    ) -> Result<ComProfile, ComSolveError> {
-        check_finite("x0", x0)?;
-        check_finite("z0", z0)?;
-        check_finite("z1", z1)?;
-        let limits = self.config.limits(kind);
-        let n = self.config.n_segments;
-        let l = Layout { n };
-        let t = limits.duration;
-        let accel_max = limits.accel_max;
-        let accel_min = (-self.config.gravity + self.config.liftoff_margin).max(-accel_max);
-        let delta_z = z1 - z0;
-        // Necessary condition: a bang-bang profile with the same bounds.
-        let (up, down) = (accel_max, -accel_min);
-        let reachable = 0.5 * up * down * t * t / (up + down);
-        let infeasible = ComSolveError::Infeasible {
-            kind,
-            delta_z,
-            duration: t,
-            accel_min,
-            accel_max,
-            reachable,
-        };
-        if delta_z.abs() > reachable {
-            return Err(infeasible);
-        }
-        // ---- Right-hand side.
-        self.b.fill(0.0);
-        self.b[ROW_HEIGHT] = delta_z * n as f64;
-        let t2 = t * t;
-        let hi = (accel_max - BOUND_BACKOFF) * t2;
-        let lo = (accel_min + BOUND_BACKOFF) * t2;
-        let mut row = self.n_eq;
-        for _ in 0..n_bound_points(n) {
-            self.b[row] = hi;
-            self.b[row + 1] = -lo;
-            row += 2;
-        }
-        // Objective: N T^3 (integral zdd^2 + w integral snap^2) = base + w N^4 / T^4 sum U_k^2.
-        self.p_nz.copy_from_slice(&self.p_base);
-        let nf = n as f64;
-        let snap_diag = 2.0 * self.config.snap_weight * nf.powi(4) / (t2 * t2);
-        for &i in &self.u_diag {
-            self.p_nz[i] += snap_diag;
-        }
-        self.solver
-            .update_P(&self.p_nz)
-            .and_then(|()| self.solver.update_b(&self.b))
-            .map_err(|e| ComSolveError::QpSetup(e.to_string()))?;
-        self.solver.solve();
-        match self.solver.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                return Err(infeasible);
-            }
-            other => return Err(ComSolveError::Qp(other)),
-        }
-        // ---- Physical snaps: d4z/dt4 = U / (hs^2 T^4).
-        let hs = 1.0 / n as f64;
-        let scale = 1.0 / (hs * hs * t2 * t2);
-        let mut snap = [0.0; MAX_SEGMENTS];
-        for (k, s) in snap.iter_mut().enumerate().take(n) {
-            *s = self.solver.solution.x[l.u(k)] * scale;
-            check_finite("QP snap", *s)?;
-        }
-        // ---- Minimum-norm correction of the snaps so that the end state is exact.
-        let h = t / n as f64;
-        for (k, row) in self.sens.iter_mut().enumerate() {
-            let r0 = t - k as f64 * h;
-            let r1 = t - (k + 1) as f64 * h;
-            *row = [
-                (r0.powi(4) - r1.powi(4)) / 24.0,
-                (r0.powi(3) - r1.powi(3)) / 6.0,
-                (r0 * r0 - r1 * r1) / 2.0,
-                h,
-            ];
-        }
-        let mut profile = ComProfile {
-            kind,
-            x0,
-            z0,
-            z1,
-            duration: t,
-            n_segments: n,
-            snap,
-            knots: [[0.0; 4]; MAX_SEGMENTS + 1],
-        };
-        for _ in 0..2 {
-            profile.integrate();
-            let end = profile.knots[n];
-            let res = [z1 - end[0], -end[1], -end[2], -end[3]];
-            // delta = S^T (S S^T)^-1 res with S the 4 x N sensitivity.
-            let mut gram = nalgebra::Matrix4::<f64>::zeros();
-            for s in &self.sens {
-                for i in 0..4 {
-                    for j in 0..4 {
-                        gram[(i, j)] += s[i] * s[j];
-                    }
-                }
-            }
-            let Some(w) = gram
-                .lu()
-                .solve(&nalgebra::Vector4::new(res[0], res[1], res[2], res[3]))
-            else {
-                return Err(ComSolveError::QpSetup(
-                    "singular end-state sensitivity (bug)".to_string(),
-                ));
-            };
-            for (s, row) in profile.snap.iter_mut().zip(&self.sens) {
-                *s += row[0] * w[0] + row[1] * w[1] + row[2] * w[2] + row[3] * w[3];
-            }
-        }
-        profile.integrate();
-        let (min, max) = profile.accel_range();
-        if min < accel_min - 1e-9 || max > accel_max + 1e-9 || !(min.is_finite() && max.is_finite())
-        {
-            return Err(ComSolveError::BoundViolation { min, max });
-        }
-        Ok(profile)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -922,6 +592,51 @@ mod tests {
             max > free_max,
             "a limited deceleration needs a harder push, {max} vs {free_max}"
         );
+    }
+
+    #[test]
+    fn active_set_and_clarabel_give_the_same_optimum() {
+        // Free and bound-active requests (the lift-off margin of 7 m/s^2 makes the deceleration
+        // bound active on a 0.4 m rise), both kinds, several segment counts.
+        for (liftoff_margin, n_segments) in
+            [(2.0, 64), (7.0, 64), (2.0, 16), (7.0, 128), (7.0, 256)]
+        {
+            let config = ComProfileConfig {
+                liftoff_margin,
+                n_segments,
+                ..ComProfileConfig::default()
+            };
+            let mut s = ComProfileSolver::new(config).unwrap();
+            for (kind, z0, z1) in [
+                (ComProfileKind::Fast, 0.5, 0.9),
+                (ComProfileKind::Fast, 0.85, 0.55),
+                (ComProfileKind::Slow, 0.6, 0.8),
+                (ComProfileKind::Slow, 0.7, 0.7),
+            ] {
+                let a = s
+                    .solve_with(kind, 0.0, z0, z1, ComQpMethod::ActiveSet)
+                    .unwrap();
+                let c = s
+                    .solve_with(kind, 0.0, z0, z1, ComQpMethod::Clarabel)
+                    .unwrap();
+                let w = config.snap_weight;
+                let (ja, jc) = (objective(&a, w), objective(&c, w));
+                // clarabel stops at a relative gap of 1e-8; the active set is exact, so it is
+                // never worse beyond that, and the two agree to it.
+                assert!(
+                    (ja - jc).abs() <= 1e-6 * jc.max(1e-12),
+                    "{kind:?} {z0}->{z1} margin {liftoff_margin} N {n_segments}: {ja} vs {jc}"
+                );
+                let worst = (0..=200)
+                    .map(|i| {
+                        let t = a.duration() * i as f64 / 200.0;
+                        (a.eval(t).unwrap().zdd - c.eval(t).unwrap().zdd).abs()
+                    })
+                    .fold(0.0, f64::max);
+                assert!(worst < 1e-3, "zdd differs by {worst} m/s^2");
+            }
+            assert_eq!(s.clarabel_fallbacks, 0, "the active set fell back");
+        }
     }
 
     #[test]
