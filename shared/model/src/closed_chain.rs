@@ -150,8 +150,8 @@ impl ClosedChain {
         contact_jacobian(model, contacts, &mut self.data);
         let mut rhs = Vector3::zeros();
         for r in 0..3 {
-            for i in NB..model.nv() {
-                rhs[r] -= self.data.jc[(r, i)] * v[i];
+            for (i, vi) in v.iter().enumerate().take(model.nv()).skip(NB) {
+                rhs[r] -= self.data.jc[(r, i)] * *vi;
             }
         }
         let vb = self
@@ -180,8 +180,8 @@ impl ClosedChain {
         contact_jacobian(model, contacts, &mut self.data);
         let mut rhs = -self.data.jc_dot_v;
         for r in 0..3 {
-            for i in NB..model.nv() {
-                rhs[r] -= self.data.jc[(r, i)] * a[i];
+            for (i, ai) in a.iter().enumerate().take(model.nv()).skip(NB) {
+                rhs[r] -= self.data.jc[(r, i)] * *ai;
             }
         }
         let ab = self

@@ -20,6 +20,8 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), NotPositiveDefinite
         for k in 0..j {
             d -= a[(j, k)] * a[(j, k)];
         }
+        // Written so that a NaN pivot fails too.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(d > 0.0) {
             return Err(NotPositiveDefinite { pivot: j });
         }
@@ -61,6 +63,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::unwrap_used)]
     fn solves_spd_system() {
         let a = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
         let b = DVector::from_vec(vec![1.0, -2.0, 0.5]);

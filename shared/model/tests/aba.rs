@@ -1,3 +1,5 @@
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::spatial::Force;
 use aerobot_model::{Data, aba, forward_kinematics, point_jacobian, rnea};

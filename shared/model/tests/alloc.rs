@@ -1,4 +1,7 @@
 //! After `Data::new`, the algorithms allocate nothing (counting global allocator).
+
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::aerobot::sitting_pose;
 use aerobot_model::spatial::Force;

@@ -1,4 +1,7 @@
 //! The closed chain keeps both contacts on the ground and the wheel rolling.
+
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::aerobot::sitting_pose;
 use aerobot_model::{ClosedChain, Data, contact_jacobian, forward_kinematics_with_velocity};

@@ -1,3 +1,5 @@
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::aerobot::sitting_pose;
 use aerobot_model::{Data, center_of_mass, forward_kinematics, zmp};

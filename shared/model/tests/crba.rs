@@ -1,3 +1,5 @@
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::{Data, crba, linalg::cholesky_in_place, rnea};
 use common::*;

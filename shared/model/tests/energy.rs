@@ -1,3 +1,5 @@
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::{Data, crba, forward_kinematics_with_velocity};
 use common::*;

@@ -1,4 +1,7 @@
 //! Jacobians and their `J̇ q̇` terms against central finite differences.
+
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::{
     ContactModel, Data, Model, center_of_mass, contact_jacobian, contact_points,

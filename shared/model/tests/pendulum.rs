@@ -1,4 +1,7 @@
 //! A fixed-base two-link pendulum against its closed-form M, h and g.
+
+#![allow(clippy::unwrap_used)]
+
 use aerobot_model::{
     Data, LoadOptions, RootJoint, crba, generalized_gravity, model_from_str, nonlinear_effects,
 };

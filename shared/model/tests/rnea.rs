@@ -1,3 +1,5 @@
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::{Data, crba, generalized_gravity, nonlinear_effects, rnea};
 use common::*;

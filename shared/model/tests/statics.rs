@@ -1,3 +1,5 @@
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::aerobot::{STABILISER, THIGH, sitting_pose};
 use aerobot_model::{Data, center_of_mass_position, static_equilibrium};

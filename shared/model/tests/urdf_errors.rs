@@ -1,4 +1,7 @@
 //! Every URDF the planar model cannot represent gives its own named error, never a panic.
+
+#![allow(clippy::unwrap_used)]
+
 mod common;
 use aerobot_model::{LoadOptions, UrdfError, model_from_str};
 use common::AEROBOT_URDF;

@@ -304,6 +304,7 @@ impl JointPlan {
 
     /// The full contact-consistent state `(q, v, a)` at `t` (base from `chain`, which must be
     /// anchored at `self.q0`). `q` carries the base guess in and the solution out.
+    #[allow(clippy::too_many_arguments)]
     pub fn full_state(
         &self,
         chain: &mut ClosedChain,

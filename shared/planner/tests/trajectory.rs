@@ -1,4 +1,7 @@
 //! The sit→stand and stand→sit plans of the paper, end to end: final pose, TO, dense check.
+
+#![allow(clippy::unwrap_used)]
+
 use aerobot_model::aerobot::{NQ, sitting_pose};
 use aerobot_model::{ContactModel, Data, LoadOptions, Model, model_from_str};
 use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};

@@ -1,4 +1,6 @@
 //! Shared helpers of the model tests: the Aerobot model and random states.
+
+#![allow(clippy::unwrap_used)]
 #![allow(dead_code)]
 
 use aerobot_model::{ContactModel, LoadOptions, Model, model_from_str};
