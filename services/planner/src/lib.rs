@@ -7,14 +7,17 @@
 //! - [`PlanServer::serve_one`] answers one request over iceoryx2, [`run`] loops it
 //!   (`aerobot-planner serve`) until SIGINT/SIGTERM;
 //! - `aerobot-planner solve` plans offline and writes a [`PlanFile`] (bincode 2 or JSON),
-//!   `aerobot-planner show` prints one as JSON.
+//!   `aerobot-planner show` prints one as JSON, `aerobot-planner bench` times the planning
+//!   problems of the planner-speed table ([`bench`]).
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+mod bench;
 mod file;
 mod planner;
 mod serve;
 
+pub use bench::{BenchArgs, bench};
 pub use file::{
     EncodeFileError, FileError, FileFormat, PLAN_FILE_VERSION, PlanFile, PlanFileError, StartFile,
     decode_plan_file, encode_plan_file, read_plan, read_plan_file, read_start, write_plan,
@@ -57,6 +60,9 @@ pub enum Command {
     Solve(SolveArgs),
     /// Print a plan file as JSON.
     Show(ShowArgs),
+    /// Time the planning problems of the planner-speed table (TO stand-up, re-plan, final
+    /// pose, COM profile) and print them beside the paper's times.
+    Bench(BenchArgs),
 }
 
 /// `aerobot-planner serve`.
@@ -211,6 +217,14 @@ pub enum CliError {
     /// JSON printing.
     #[error("cannot print the plan as JSON: {0}")]
     Print(serde_json::Error),
+    /// `bench --filter` matched no problem.
+    #[error(
+        "--filter {0:?} matches no problem (names contain e.g. \"TO stand-up\", \"re-plan\", \"final pose\", \"COM\")"
+    )]
+    Filter(String),
+    /// A bench problem failed.
+    #[error("bench: {0}")]
+    Bench(#[from] Box<aerobot_planner::problems::ProblemError>),
     /// iceoryx2 set-up.
     #[error(transparent)]
     Open(#[from] OpenError),
@@ -261,6 +275,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         }
         Command::Show(a) => {
             println!("{}", show(a)?);
+            Ok(())
+        }
+        Command::Bench(a) => {
+            print!("{}", bench(a)?);
             Ok(())
         }
     }

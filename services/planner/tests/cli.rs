@@ -232,3 +232,52 @@ fn to_density_and_objective_flags_plan_or_name_the_bad_flag() {
         );
     }
 }
+
+#[test]
+fn bench_prints_every_problem_of_the_table_or_names_the_bad_flag() {
+    let urdf = urdf();
+    let urdf = urdf.to_str().unwrap();
+    let out = planner(&["bench", "--runs", "1", "--urdf", urdf]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ")).collect();
+    // Header + the eight problems, each with the paper's column and a verdict on its goal.
+    assert_eq!(rows.len(), 9, "{table}");
+    assert!(
+        rows[0].starts_with("| problem | the paper | p50"),
+        "{table}"
+    );
+    for row in &rows[1..] {
+        assert!(row.contains(" ms |") && row.contains("met |"), "{row}");
+    }
+    assert!(
+        table.contains("2940 ms (fmincon)") && table.contains("8.95 ms"),
+        "{table}"
+    );
+    // A filter keeps the matching rows only.
+    let out = planner(&["bench", "--runs", "2", "--filter", "COM", "--urdf", urdf]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let rows = text(&out.stdout)
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains("COM profile"))
+        .count();
+    assert_eq!(rows, 2);
+    for (args, expected) in [
+        (
+            vec!["bench", "--runs", "0"],
+            "--runs 0: expected 1 to 10000",
+        ),
+        (
+            vec!["bench", "--filter", "nose"],
+            "--filter \"nose\" matches no problem",
+        ),
+    ] {
+        let out = planner(&args);
+        assert_eq!(out.status.code(), Some(1));
+        assert!(
+            text(&out.stderr).contains(expected),
+            "{}",
+            text(&out.stderr)
+        );
+    }
+}

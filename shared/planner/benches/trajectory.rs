@@ -4,14 +4,11 @@
 //! (the `replan` experiment's request), the COM profile from sitting, and one sample
 //! evaluation with and without its Jacobian (the names of 9e73a0d's bench are kept, so the two
 //! can be run side by side).
-use aerobot_model::aerobot::{NQ, sitting_pose};
-use aerobot_model::{
-    ClosedChain, ContactModel, Data, LoadOptions, center_of_mass_position, model_from_str,
-};
-use aerobot_planner::com_profile::{
-    ComProfileConfig, ComProfileKind, ComProfileSolver, ComQpMethod,
-};
+use aerobot_model::aerobot::sitting_pose;
+use aerobot_model::{ContactModel, Data, LoadOptions, model_from_str};
+use aerobot_planner::com_profile::ComQpMethod;
 use aerobot_planner::final_pose::{FinalPoseSettings, PoseTarget, optimise_final_pose};
+use aerobot_planner::problems::{CHECKS_EVERY_5MS, Problem, StandardProblems};
 use aerobot_planner::sample::{NY, SampleEvaluator, n_outputs};
 use aerobot_planner::to::{ToObjective, ToRequest, ToSettings, plan_trajectory};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -25,20 +22,10 @@ fn bench(c: &mut Criterion) {
     let mut data = Data::new(&model);
     let sit = sitting_pose(&model, &contacts, &mut data).expect("pose");
     let settings = FinalPoseSettings::default();
-    let settings_fp = settings;
     let stand = optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &settings)
         .expect("final pose");
     let mut g = c.benchmark_group("aerobot_planning");
     g.sample_size(10);
-    g.bench_function("final_pose_tallest", |b| {
-        b.iter(|| {
-            black_box(
-                optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &settings)
-                    .expect("final pose")
-                    .hip_height,
-            )
-        })
-    });
     let to = ToSettings::default();
     g.bench_function("to_sit_to_stand_n10_h0.1", |b| {
         b.iter(|| {
@@ -50,111 +37,68 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
-    // The "TO stand-up": the final pose, then the SQP (what `solve --target stand` runs),
-    // with 4 checks per interval (today's settings) and with constraints every 5 ms (9 intervals
-    // × 20 + 1 = 181 check times); eq. 12 as written (`paper`, the default) and `per-link`.
-    let per_link = ToSettings {
-        objective: ToObjective::PerLink,
-        ..ToSettings::default()
+    // The problems of the planner-speed table (`aerobot-planner bench` times the same ones):
+    // the "TO stand-up" is the final pose, then the SQP (what `solve --target stand`
+    // runs), with 4 checks per interval (today's settings) and with constraints every 5 ms;
+    // eq. 12 as written (`paper`, the default) and `per-link`; the `replan` experiment's
+    // request; the fast COM profile from sitting.
+    let mut problems =
+        StandardProblems::new(model.clone(), contacts.clone()).expect("the standard problems");
+    let stand_up = |objective, checks_per_interval| Problem::StandUp {
+        objective,
+        checks_per_interval,
     };
-    for (name, settings) in [
-        ("to_standup_final_pose_plus_sqp_n10_c4", to),
-        ("to_standup_final_pose_plus_sqp_n10_c4_per_link", per_link),
+    for (name, problem) in [
+        ("final_pose_tallest", Problem::FinalPose),
+        (
+            "to_standup_final_pose_plus_sqp_n10_c4",
+            stand_up(ToObjective::Paper, 4),
+        ),
+        (
+            "to_standup_final_pose_plus_sqp_n10_c4_per_link",
+            stand_up(ToObjective::PerLink, 4),
+        ),
         (
             "to_standup_final_pose_plus_sqp_n10_every5ms_181pts",
-            ToSettings {
-                checks_per_interval: 19,
-                ..to
-            },
+            stand_up(ToObjective::Paper, CHECKS_EVERY_5MS),
         ),
         (
             "to_standup_final_pose_plus_sqp_n10_every5ms_181pts_per_link",
-            ToSettings {
-                checks_per_interval: 19,
-                ..per_link
+            stand_up(ToObjective::PerLink, CHECKS_EVERY_5MS),
+        ),
+        (
+            "replan_moving_t0.2_to_hip0.75",
+            Problem::Replan {
+                objective: ToObjective::Paper,
+            },
+        ),
+        (
+            "replan_moving_t0.2_to_hip0.75_per_link",
+            Problem::Replan {
+                objective: ToObjective::PerLink,
+            },
+        ),
+        (
+            "com_profile_fast_sit_to_stand",
+            Problem::ComProfileFast {
+                method: ComQpMethod::ActiveSet,
+            },
+        ),
+        (
+            "com_profile_fast_sit_to_stand_clarabel",
+            Problem::ComProfileFast {
+                method: ComQpMethod::Clarabel,
             },
         ),
     ] {
         g.bench_function(name, |b| {
-            b.iter(|| {
-                let pose =
-                    optimise_final_pose(&model, &contacts, &sit, PoseTarget::Tallest, &settings_fp)
-                        .expect("final pose");
-                black_box(
-                    plan_trajectory(
-                        &model,
-                        &contacts,
-                        &ToRequest::at_rest(sit, pose.q),
-                        &settings,
-                    )
-                    .expect("TO")
-                    .report
-                    .iterations,
-                )
-            })
-        });
-    }
-    // The `replan` experiment's request: 0.2 s into the stand-up, re-planned to a 0.75 m hip
-    // height from the moving state (final pose + SQP).
-    let first = plan_trajectory(&model, &contacts, &ToRequest::at_rest(sit, stand.q), &to)
-        .expect("TO")
-        .plan;
-    let mut chain = ClosedChain::new(&model, &contacts, &first.q0);
-    let (mut q, mut v, mut a) = (first.q0, [0.0; NQ], [0.0; NQ]);
-    first
-        .full_state(&mut chain, &model, &contacts, 0.2, &mut q, &mut v, &mut a)
-        .expect("state at 0.2 s");
-    for (name, settings_to) in [
-        ("replan_moving_t0.2_to_hip0.75", to),
-        ("replan_moving_t0.2_to_hip0.75_per_link", per_link),
-    ] {
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                let pose = optimise_final_pose(
-                    &model,
-                    &contacts,
-                    &q,
-                    PoseTarget::HipHeight(0.75),
-                    &settings,
-                )
-                .expect("re-plan final pose");
-                let request = ToRequest {
-                    q0: q,
-                    v0: v,
-                    a0: a,
-                    qn: pose.q,
-                };
-                black_box(
-                    plan_trajectory(&model, &contacts, &request, &settings_to)
-                        .expect("re-plan TO")
-                        .report
-                        .iterations,
-                )
-            })
-        });
-    }
-    let c0 = center_of_mass_position(&model, &mut data, &sit);
-    let c1 = center_of_mass_position(&model, &mut data, &stand.q);
-    let mut solver = ComProfileSolver::new(ComProfileConfig::default()).expect("COM solver");
-    for (name, method) in [
-        ("com_profile_fast_sit_to_stand", ComQpMethod::ActiveSet),
-        (
-            "com_profile_fast_sit_to_stand_clarabel",
-            ComQpMethod::Clarabel,
-        ),
-    ] {
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                black_box(
-                    solver
-                        .solve_with(ComProfileKind::Fast, c0.x, c0.y, c1.y, method)
-                        .expect("profile")
-                        .duration(),
-                )
-            })
+            b.iter(|| black_box(problems.solve(problem).expect(name)))
         });
     }
     g.finish();
+    let first = plan_trajectory(&model, &contacts, &ToRequest::at_rest(sit, stand.q), &to)
+        .expect("TO")
+        .plan;
 
     // Where the time goes: one sample (mid stand-up) with and without its Jacobian.
     let mut s = c.benchmark_group("aerobot_sample");

@@ -6,8 +6,11 @@
 //!   layout, basis `Omega(t)` and derivatives in normalised time, boundary-condition rows,
 //!   minimum-jerk initial guesses).
 //! - [`sqp`]: a reusable SQP solver for least-squares objectives with nonlinear equality and
-//!   inequality constraints; QP subproblems are solved by clarabel.
+//!   inequality constraints; QP subproblems are solved by a dense dual active-set method, with
+//!   clarabel as the fallback.
 //! - [`com_profile`]: the optimal vertical centre-of-mass profile (the "COM solver").
+//! - [`final_pose`], [`to`]: the final-pose optimiser and the trajectory optimisation on the
+//!   model; [`problems`]: the planning problems their speed is measured on.
 //!
 //! The crate does no I/O and reads no clock; wall time is measured by callers.
 
@@ -17,6 +20,7 @@ mod active_set;
 pub mod com_profile;
 pub mod final_pose;
 pub mod poly;
+pub mod problems;
 mod qp;
 pub mod sample;
 pub mod sqp;
