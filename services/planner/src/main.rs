@@ -1,4 +1,4 @@
-//! `aerobot-planner`: the planner process (`serve`) and its offline CLI (`solve`, `show`).
+//! `aerobot-planner`: the planner process (`serve`) and its offline CLI (`solve`, `show`, `bench`).
 use aerobot_planner_service::{Args, run};
 use clap::Parser;
 use std::process::ExitCode;
