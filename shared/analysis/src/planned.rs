@@ -12,7 +12,7 @@
 use aerobot_model::aerobot::NQ;
 use aerobot_model::{ClosedChain, ContactModel, Data, Model, center_of_mass};
 use aerobot_msgs::{ControlMode, ControllerStatus, Plan, PlanKind, StateEstimate};
-use aerobot_planner::to::JointPlan;
+use aerobot_plan::joint_plan::JointPlan;
 
 /// Evaluates the planned COM of one controller tick.
 pub(crate) struct PlannedCom<'a> {

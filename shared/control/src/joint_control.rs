@@ -11,7 +11,7 @@ use crate::inverse_dynamics::{
 };
 use aerobot_model::aerobot::{NQ, NU, WHEEL};
 use aerobot_model::{ClosedChain, ContactModel, Data, Model, compute_all_terms};
-use aerobot_planner::to::{JointPlan, PlanEvalError};
+use aerobot_plan::joint_plan::{JointPlan, PlanEvalError};
 
 /// Why a joint controller produced no command.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]

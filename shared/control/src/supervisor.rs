@@ -14,8 +14,8 @@ use crate::tsid::formulation::{TsidReference, TsidSettings};
 use crate::tsid::tasks::ComReference;
 use aerobot_model::aerobot::{BASE_X, NQ, NU, WHEEL};
 use aerobot_model::{ClosedChain, ContactModel, Model};
-use aerobot_planner::com_profile::ComProfile;
-use aerobot_planner::to::JointPlan;
+use aerobot_plan::com_profile::ComProfile;
+use aerobot_plan::joint_plan::JointPlan;
 
 /// The active mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -2,9 +2,8 @@
 //!
 //! Model-independent building blocks of the offline planner:
 //!
-//! - [`poly`]: the 7th-order joint polynomials of the trajectory optimisation (coefficient
-//!   layout, basis `Omega(t)` and derivatives in normalised time, boundary-condition rows,
-//!   minimum-jerk initial guesses).
+//! - [`poly`] (re-exported from `aerobot-plan`, where the plan types live apart from their
+//!   optimisers): the 7th-order joint polynomials of the trajectory optimisation.
 //! - [`sqp`]: a reusable SQP solver for least-squares objectives with nonlinear equality and
 //!   inequality constraints; QP subproblems are solved by a dense dual active-set method, with
 //!   clarabel as the fallback.
@@ -19,7 +18,7 @@
 mod active_set;
 pub mod com_profile;
 pub mod final_pose;
-pub mod poly;
+pub use aerobot_plan::poly;
 pub mod problems;
 mod qp;
 pub mod sample;

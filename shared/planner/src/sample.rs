@@ -35,9 +35,7 @@
 //! The derivatives with respect to the spline coefficients follow exactly by the chain rule,
 //! since `y` is linear in them.
 
-use aerobot_model::aerobot::{
-    BASE_PITCH, HIP_FRAME, LEFT_SHOULDER, NQ, RIGHT_SHOULDER, STABILISER, THIGH, TORSO, WHEEL,
-};
+use aerobot_model::aerobot::{BASE_PITCH, HIP_FRAME, NQ, THIGH, TORSO, WHEEL};
 use aerobot_model::{
     ClosedChain, ClosureError, ContactModel, Data, Dual, Model, Real, acceleration_pass,
     center_of_mass_from_kinematics, contact_jacobian, contact_points, forward_kinematics,
@@ -45,12 +43,7 @@ use aerobot_model::{
 };
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-/// The joints the trajectory optimisation moves, in the layout `x = [a; b; c; d; e]`.
-pub const TO_JOINTS: [usize; NJ] = [STABILISER, THIGH, TORSO, LEFT_SHOULDER, RIGHT_SHOULDER];
-/// Number of TO joints.
-pub const NJ: usize = 5;
-/// Length of a sample input `y = (q_j, q̇_j, q̈_j)`.
-pub const NY: usize = 3 * NJ;
+pub use aerobot_plan::joint_plan::{NJ, NY, TO_JOINTS};
 
 /// Index of the torso's world pitch (rad, 0 = upright) in the output vector.
 pub const OUT_TORSO: usize = 0;

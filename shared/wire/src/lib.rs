@@ -3,8 +3,8 @@
 //! pure controller depends on the wire format.
 
 use aerobot_msgs::{PLAN_JOINTS, PLAN_MAX_SEGMENTS, Plan, PlanKind, ProfileName};
-use aerobot_planner::com_profile::{ComProfile, ComProfileKind, ComSolveError};
-use aerobot_planner::to::JointPlan;
+use aerobot_plan::com_profile::{ComProfile, ComProfileError, ComProfileKind};
+use aerobot_plan::joint_plan::JointPlan;
 
 /// Why a plan sample is not a usable plan.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -30,7 +30,7 @@ pub enum PlanDecodeError {
     NonFinite(&'static str),
     /// The COM profile could not be rebuilt.
     #[error("COM profile: {0}")]
-    Profile(#[from] ComSolveError),
+    Profile(#[from] ComProfileError),
 }
 
 fn kind(plan: &Plan) -> Result<PlanKind, PlanDecodeError> {

@@ -39,10 +39,11 @@ use thiserror::Error;
 
 mod solver;
 
+pub use aerobot_plan::com_profile::{
+    ComEvalError, ComProfile, ComProfileError, ComProfileKind, ComRef, MAX_SEGMENTS, segment_state,
+};
 pub use solver::{ComProfileSolver, ComQpMethod};
 
-/// Capacity of [`ComProfile`] in segments.
-pub const MAX_SEGMENTS: usize = 256;
 /// Tightening of the acceleration bounds inside the QP, m/s^2 (covers the end-state correction
 /// and the QP tolerance).
 pub const BOUND_BACKOFF: f64 = 1e-6;
@@ -50,15 +51,6 @@ pub const BOUND_BACKOFF: f64 = 1e-6;
 pub const GRAVITY: f64 = 9.81;
 /// Default snap-regulariser weight of [`ComProfileConfig::snap_weight`], s^4.
 pub const SNAP_WEIGHT_DEFAULT: f64 = 1e-6;
-
-/// Which named profile.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum ComProfileKind {
-    /// Decelerated height change: longer duration, lower acceleration bound.
-    Slow,
-    /// Accelerated height change over the TO horizon.
-    Fast,
-}
 
 /// Duration and acceleration bound of one named profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -202,7 +194,7 @@ pub struct ComConfigError {
     pub expected: &'static str,
 }
 
-/// Why [`ComProfileSolver::solve`] (or [`ComProfile::from_snap`]) failed.
+/// Why [`ComProfileSolver::solve`] failed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ComSolveError {
     /// An input was NaN or infinite.
@@ -247,228 +239,9 @@ pub enum ComSolveError {
         /// Maximum zdd found, m/s^2.
         max: f64,
     },
-    /// `snap` passed to [`ComProfile::from_snap`] has an unsupported length.
-    #[error("snap has {0} segments, expected 1..=256")]
-    SegmentCount(usize),
-    /// A duration was not finite and > 0.
-    #[error("duration must be finite and > 0 s, got {0}")]
-    InvalidDuration(f64),
-}
-
-/// Why [`ComProfile::eval`] failed.
-#[derive(Debug, Clone, Copy, PartialEq, Error)]
-pub enum ComEvalError {
-    /// The time argument was NaN or infinite.
-    #[error("time `t` must be finite, got {0}")]
-    NonFiniteTime(f64),
-}
-
-/// COM reference at one instant (m, m/s, m/s^2; world frame, x forward, z up).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ComRef {
-    /// Horizontal position, m.
-    pub x: f64,
-    /// Height, m.
-    pub z: f64,
-    /// Horizontal velocity, m/s.
-    pub xd: f64,
-    /// Vertical velocity, m/s.
-    pub zd: f64,
-    /// Horizontal acceleration, m/s^2.
-    pub xdd: f64,
-    /// Vertical acceleration, m/s^2.
-    pub zdd: f64,
-}
-
-/// A solved COM profile: fixed capacity ([`MAX_SEGMENTS`]), `Copy`, evaluation
-/// allocation-free. The defining data are `kind, x0, z0, duration` and the per-segment snaps
-/// ([`ComProfile::snap`]); the knot states are derived from them (see
-/// [`ComProfile::from_snap`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ComProfile {
-    kind: ComProfileKind,
-    x0: f64,
-    z0: f64,
-    z1: f64,
-    duration: f64,
-    n_segments: usize,
-    /// Physical snap per segment, m/s^4.
-    snap: [f64; MAX_SEGMENTS],
-    /// State `[z, zd, zdd, zddd]` at each knot `t_k = k T / N`.
-    knots: [[f64; 4]; MAX_SEGMENTS + 1],
-}
-
-impl ComProfile {
-    /// Rebuilds a profile from its defining data (e.g. received over the wire): integrates the
-    /// snaps exactly from rest at `z0`. `z1` is the integrated end height.
-    ///
-    /// # Errors
-    /// [`ComSolveError::NonFinite`], [`ComSolveError::InvalidDuration`],
-    /// [`ComSolveError::SegmentCount`].
-    pub fn from_snap(
-        kind: ComProfileKind,
-        x0: f64,
-        z0: f64,
-        duration: f64,
-        snap: &[f64],
-    ) -> Result<Self, ComSolveError> {
-        check_finite("x0", x0)?;
-        check_finite("z0", z0)?;
-        if !(duration > 0.0 && duration.is_finite()) {
-            return Err(ComSolveError::InvalidDuration(duration));
-        }
-        if snap.is_empty() || snap.len() > MAX_SEGMENTS {
-            return Err(ComSolveError::SegmentCount(snap.len()));
-        }
-        for &s in snap {
-            check_finite("snap", s)?;
-        }
-        let mut out = Self {
-            kind,
-            x0,
-            z0,
-            z1: z0,
-            duration,
-            n_segments: snap.len(),
-            snap: [0.0; MAX_SEGMENTS],
-            knots: [[0.0; 4]; MAX_SEGMENTS + 1],
-        };
-        out.snap[..snap.len()].copy_from_slice(snap);
-        out.integrate();
-        out.z1 = out.knots[out.n_segments][0];
-        Ok(out)
-    }
-
-    fn integrate(&mut self) {
-        let h = self.segment_duration();
-        self.knots[0] = [self.z0, 0.0, 0.0, 0.0];
-        for k in 0..self.n_segments {
-            self.knots[k + 1] = segment_state(self.knots[k], self.snap[k], h);
-        }
-    }
-
-    /// Which named profile.
-    #[must_use]
-    pub fn kind(&self) -> ComProfileKind {
-        self.kind
-    }
-
-    /// Duration `T`, s.
-    #[must_use]
-    pub fn duration(&self) -> f64 {
-        self.duration
-    }
-
-    /// Held horizontal COM position, m.
-    #[must_use]
-    pub fn x0(&self) -> f64 {
-        self.x0
-    }
-
-    /// Start height, m.
-    #[must_use]
-    pub fn start_height(&self) -> f64 {
-        self.z0
-    }
-
-    /// End height, m.
-    #[must_use]
-    pub fn end_height(&self) -> f64 {
-        self.z1
-    }
-
-    /// Number of segments `N`.
-    #[must_use]
-    pub fn n_segments(&self) -> usize {
-        self.n_segments
-    }
-
-    /// Segment duration `T / N`, s.
-    #[must_use]
-    pub fn segment_duration(&self) -> f64 {
-        self.duration / self.n_segments as f64
-    }
-
-    /// Snap per segment (length `N`), m/s^4.
-    #[must_use]
-    pub fn snap(&self) -> &[f64] {
-        &self.snap[..self.n_segments]
-    }
-
-    /// COM reference at `t` (s): the profile on `[0, T]`, the start state at rest for
-    /// `t < 0`, the end state at rest for `t > T`. Allocation-free.
-    ///
-    /// # Errors
-    /// [`ComEvalError::NonFiniteTime`] if `t` is not finite.
-    pub fn eval(&self, t: f64) -> Result<ComRef, ComEvalError> {
-        if !t.is_finite() {
-            return Err(ComEvalError::NonFiniteTime(t));
-        }
-        let mut out = ComRef {
-            x: self.x0,
-            ..ComRef::default()
-        };
-        if t <= 0.0 {
-            out.z = self.z0;
-            return Ok(out);
-        }
-        if t >= self.duration {
-            out.z = self.z1;
-            return Ok(out);
-        }
-        let h = self.segment_duration();
-        let k = ((t / h) as usize).min(self.n_segments - 1);
-        let tau = t - k as f64 * h;
-        let [z, zd, zdd, _] = segment_state(self.knots[k], self.snap[k], tau);
-        out.z = z;
-        out.zd = zd;
-        out.zdd = zdd;
-        Ok(out)
-    }
-
-    /// Exact `(min, max)` of `zdd` over the profile, m/s^2.
-    #[must_use]
-    pub fn accel_range(&self) -> (f64, f64) {
-        let h = self.segment_duration();
-        let (mut lo, mut hi) = (0.0f64, 0.0f64);
-        for k in 0..self.n_segments {
-            let [_, _, a, j] = self.knots[k];
-            let s = self.snap[k];
-            let mut visit = |v: f64| {
-                lo = lo.min(v);
-                hi = hi.max(v);
-            };
-            visit(a);
-            visit(self.knots[k + 1][2]);
-            if s != 0.0 {
-                let tau = -j / s;
-                if tau > 0.0 && tau < h {
-                    visit(a + j * tau + 0.5 * s * tau * tau);
-                }
-            }
-        }
-        (lo, hi)
-    }
-
-    /// Peak `|zdd|`, m/s^2.
-    #[must_use]
-    pub fn peak_abs_accel(&self) -> f64 {
-        let (lo, hi) = self.accel_range();
-        lo.abs().max(hi.abs())
-    }
-}
-
-/// State `[z, zd, zdd, zddd]` after `tau` seconds of constant `snap` from `x`.
-fn segment_state(x: [f64; 4], snap: f64, tau: f64) -> [f64; 4] {
-    let [z, v, a, j] = x;
-    let t2 = tau * tau;
-    let t3 = t2 * tau;
-    [
-        z + v * tau + a * t2 / 2.0 + j * t3 / 6.0 + snap * t3 * tau / 24.0,
-        v + a * tau + j * t2 / 2.0 + snap * t3 / 6.0,
-        a + j * tau + snap * t2 / 2.0,
-        j + snap * tau,
-    ]
+    /// The solved snaps did not make a profile (indicates a bug).
+    #[error(transparent)]
+    Profile(#[from] ComProfileError),
 }
 
 fn check_finite(what: &'static str, value: f64) -> Result<(), ComSolveError> {
@@ -499,7 +272,7 @@ mod tests {
             let p = s.solve(kind, 0.02, z0, z1).unwrap();
             let t = p.duration();
             assert_eq!(p.kind(), kind);
-            let end = p.knots[p.n_segments()];
+            let end = p.end_state();
             assert!((end[0] - z1).abs() < 1e-9, "z(T) {}", end[0]);
             for v in &end[1..] {
                 assert!(v.abs() < 1e-9, "end derivative {v}");
@@ -513,13 +286,16 @@ mod tests {
                 let r = p.eval(tt).unwrap();
                 assert_eq!((r.x, r.z, r.zd, r.zdd), (0.02, z0, 0.0, 0.0));
             }
+            // The end height is the snaps' integral (what the controller rebuilds from them),
+            // equal to the request to rounding.
+            assert!((p.end_height() - z1).abs() < 1e-12, "end {}", p.end_height());
             for tt in [t, t + 5.0] {
                 let r = p.eval(tt).unwrap();
-                assert_eq!((r.x, r.z, r.zd, r.zdd), (0.02, z1, 0.0, 0.0));
+                assert_eq!((r.x, r.z, r.zd, r.zdd), (0.02, p.end_height(), 0.0, 0.0));
             }
             // Jerk is continuous and zero at both ends by construction: check at t = 0+, T-.
-            assert_eq!(p.knots[0][3], 0.0);
-            assert!(p.knots[p.n_segments()][3].abs() < 1e-9);
+            assert_eq!(p.knot(0)[3], 0.0);
+            assert!(p.end_state()[3].abs() < 1e-9);
         }
     }
 
@@ -717,7 +493,7 @@ mod tests {
         let mut acc = 0.0;
         for k in 0..p.n_segments() {
             for (x, wt) in nodes {
-                let a = segment_state(p.knots[k], p.snap()[k], x * h)[2];
+                let a = segment_state(p.knot(k), p.snap()[k], x * h)[2];
                 acc += wt * h * a * a;
             }
             acc += w * h * p.snap()[k].powi(2);
@@ -896,11 +672,11 @@ mod tests {
         }
         assert_eq!(
             ComProfile::from_snap(ComProfileKind::Slow, 0.0, 0.6, 1.0, &[]),
-            Err(ComSolveError::SegmentCount(0))
+            Err(ComProfileError::SegmentCount(0))
         );
         assert!(matches!(
             ComProfile::from_snap(ComProfileKind::Slow, 0.0, 0.6, 1.0, &[f64::INFINITY]),
-            Err(ComSolveError::NonFinite { what: "snap", .. })
+            Err(ComProfileError::NonFinite { what: "snap", .. })
         ));
     }
 }

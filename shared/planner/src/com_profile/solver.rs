@@ -11,7 +11,7 @@ use nalgebra::DMatrix;
 
 use super::{
     BOUND_BACKOFF, ComConfigError, ComProfile, ComProfileConfig, ComProfileKind, ComSolveError,
-    MAX_SEGMENTS, check_finite,
+    MAX_SEGMENTS, check_finite, segment_state,
 };
 use crate::active_set::{ActiveSetOutcome, ActiveSetQp};
 use crate::qp::clarabel_settings;
@@ -342,19 +342,11 @@ impl ComProfileSolver {
                 h,
             ];
         }
-        let mut profile = ComProfile {
-            kind,
-            x0,
-            z0,
-            z1,
-            duration: t,
-            n_segments: n,
-            snap,
-            knots: [[0.0; 4]; MAX_SEGMENTS + 1],
-        };
         for _ in 0..2 {
-            profile.integrate();
-            let end = profile.knots[n];
+            let mut end = [z0, 0.0, 0.0, 0.0];
+            for &s in &snap[..n] {
+                end = segment_state(end, s, h);
+            }
             let res = [z1 - end[0], -end[1], -end[2], -end[3]];
             // delta = S^T (S S^T)^-1 res with S the 4 x N sensitivity.
             let mut gram = nalgebra::Matrix4::<f64>::zeros();
@@ -373,11 +365,13 @@ impl ComProfileSolver {
                     "singular end-state sensitivity (bug)".to_string(),
                 ));
             };
-            for (s, row) in profile.snap.iter_mut().zip(&self.sens) {
+            for (s, row) in snap.iter_mut().zip(&self.sens) {
                 *s += row[0] * w[0] + row[1] * w[1] + row[2] * w[2] + row[3] * w[3];
             }
         }
-        profile.integrate();
+        // The profile as the controller rebuilds it from the snaps (its end height is the
+        // integrated one, equal to `z1` to rounding).
+        let profile = ComProfile::from_snap(kind, x0, z0, t, &snap[..n])?;
         let (min, max) = profile.accel_range();
         if min < accel_min - 1e-9 || max > accel_max + 1e-9 || !(min.is_finite() && max.is_finite())
         {

@@ -521,7 +521,9 @@ impl<const J: usize> JointSplines<J> {
     }
 }
 
-fn dot(a: &[f64; N_COEFF], b: &[f64; N_COEFF]) -> f64 {
+/// `aᵀ b` of two coefficient (or basis-row) vectors.
+#[must_use]
+pub fn dot(a: &[f64; N_COEFF], b: &[f64; N_COEFF]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
