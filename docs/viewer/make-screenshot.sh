@@ -5,7 +5,9 @@
 # source needs), opened on a recording with its 3D panel and captured by headless Chromium
 # (software WebGL, puppeteer-core: shoot.js).
 #
-#   docs/viewer/make-screenshot.sh                      records launch/scenarios/to-push.toml (lockstep) first
+#   docs/viewer/make-screenshot.sh                      records launch/scenarios/to-push.toml first
+#                                                       (--realtime: a lockstep recording lacks the
+#                                                       push arrow, see the README)
 #   docs/viewer/make-screenshot.sh REC.mcap [OUT.png]   an existing recording
 #
 # Environment: TIME_S (sim time shown, default 2.55: inside the 2.5 s push), CAM
@@ -27,7 +29,7 @@ if [ ! -d "$here/node_modules/@foxglove/studio-base/assets" ] || [ ! -d "$here/n
 fi
 if [ -z "$rec" ]; then
   tmp="$(mktemp -d)"
-  (cd "$root" && "$bin/aerobot-launch" run launch/scenarios/to-push.toml --out "$tmp" >"$tmp/launch.log" 2>&1) \
+  (cd "$root" && "$bin/aerobot-launch" run launch/scenarios/to-push.toml --realtime --out "$tmp" >"$tmp/launch.log" 2>&1) \
     || { cat "$tmp/launch.log" >&2; exit 1; }
   rec="$tmp/to-push/recording.mcap"
 fi
