@@ -46,6 +46,7 @@ mod events;
 pub mod paths;
 pub mod process;
 pub mod rt;
+pub mod safe_mode;
 pub mod scenario;
 mod start;
 pub mod supervise;

@@ -36,6 +36,9 @@
 //! [planner]
 //! objective = "paper"      # the TO objective: "paper" (eq. 12 as written) or "per-link"
 //!
+//! [safe_mode]
+//! stop = "ramp"            # the physics' safe stop: "ramp" (default) or "lock" (safe_mode.rs)
+//!
 //! [restart]                # per-process restart policy: "never" (default) or "on-failure"
 //! estimator = "on-failure" # estimator | controller | planner | record
 //! max_restarts = 3         # per process
@@ -410,6 +413,9 @@ pub struct Scenario {
     /// `[planner]`: the planner's options.
     #[serde(default)]
     pub planner: PlannerOptions,
+    /// `[safe_mode]`: the physics' safe stop.
+    #[serde(default)]
+    pub safe_mode: crate::safe_mode::SafeModeOptions,
     /// What the experiment shows: `"survives"` (default: both contacts kept, no tip) or
     /// `"tips"` (a documented failure, e.g. the paper's controllers under a push they were not
     /// made for). `launch/run.sh` reports an experiment whose outcome differs as failed.

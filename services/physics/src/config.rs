@@ -1,5 +1,6 @@
 //! Command line and the validated run configuration.
 
+use crate::brake::SafeStop;
 use crate::core::SafeModeConfig;
 use crate::pose::StartPose;
 use aerobot_service::{PHYSICS_NODE, ServiceArgs};
@@ -67,9 +68,15 @@ pub struct Args {
     /// Safe mode: missed ticks during which the last command is held, as simulated time (ms).
     #[arg(long, default_value_t = 5.0)]
     pub safe_timeout_ms: f64,
-    /// Safe mode: ramp from the held command to the brake, as simulated time (ms).
+    /// Safe mode: ramp from the held command to the brake, as simulated time (ms; the `lock`
+    /// stop's engagement).
     #[arg(long, default_value_t = 20.0)]
     pub safe_ramp_ms: f64,
+    /// Safe mode: the braking law. `ramp`: decelerate every joint from its current velocity
+    /// along one smooth reference, then hold; `lock`: brake every joint at the position of the
+    /// safe-mode entry (the brake before 2026-12-17, which stops a moving robot at speed).
+    #[arg(long, value_enum, default_value_t = SafeStop::Ramp)]
+    pub safe_stop: SafeStop,
     /// Lockstep: pause before publishing the sample of this simulated time (s; repeatable) —
     /// a barrier for a launcher that injects faults at exact simulated times. Needs
     /// `--pause-dir`.
@@ -250,7 +257,10 @@ impl RunConfig {
             command_timeout,
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             lockstep_wait: Duration::from_millis(args.lockstep_wait_ms),
-            safe_mode: SafeModeConfig::from_ms(args.safe_timeout_ms, args.safe_ramp_ms, period_ns),
+            safe_mode: SafeModeConfig {
+                stop: args.safe_stop,
+                ..SafeModeConfig::from_ms(args.safe_timeout_ms, args.safe_ramp_ms, period_ns)
+            },
             pause_at_ns,
             pause_dir: args.pause_dir.clone(),
             summary_file: args.summary_file.clone(),
@@ -285,6 +295,7 @@ mod tests {
         assert_eq!(c.transport.node_name, NODE_NAME);
         assert_eq!(c.safe_mode.timeout_ticks, 5);
         assert_eq!(c.safe_mode.ramp_ticks, 20);
+        assert_eq!(c.safe_mode.stop, SafeStop::Ramp);
         assert_eq!(c.lockstep_wait, Duration::from_secs(35));
         assert!(c.pause_at_ns.is_empty());
     }
@@ -302,8 +313,12 @@ mod tests {
             "0.25",
             "--pause-dir",
             "/tmp/p",
+            "--safe-stop",
+            "lock",
         ])
         .unwrap();
+        assert_eq!(c.safe_mode.stop, SafeStop::Lock);
+        assert!(Args::try_parse_from(["aerobot-physics", "--safe-stop", "slam"]).is_err());
         assert_eq!(c.safe_mode.timeout_ticks, 12);
         assert_eq!(c.safe_mode.ramp_ticks, 1);
         assert_eq!(c.pause_at_ns, vec![250_000_000, 1_500_000_000]);

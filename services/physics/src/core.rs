@@ -2,6 +2,7 @@
 //! disturbances, step the simulator, build the sensor sample. Allocation-free after
 //! construction, so the process loop around it is too.
 
+use crate::brake::{BrakeGains, BrakePlan, RampStop, SafeStop};
 use crate::disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
 use aerobot_msgs::{
     ActuatorCommand, AppliedDisturbance, Disturbance, EnumValueError, Header, SensorSample,
@@ -27,29 +28,30 @@ const PITCH: usize = aerobot_msgs::idx::BASE_PITCH;
 /// A tick stepped without a *fresh* valid command (none arrived in time, or it was rejected)
 /// is a missed tick. For the first [`Self::timeout_ticks`] consecutive missed ticks the last
 /// valid command's torques `τ_held` are held. From the next one on the drivers are in safe
-/// mode: every joint (the drive wheel included) is *braked* at the position `q_lock` it has
-/// when safe mode starts,
-///
-/// `τ_i = clamp(τ_held,i + w (K_i (q_lock,i − q_i) − D_i q̇_i), ±effort_i)`,
-///
-/// with `w` ramping linearly from 0 to 1 over [`Self::ramp_ticks`]. This models an engaging
-/// holding brake: it keeps carrying the load the joint carried when it engaged (`τ_held`;
-/// without that preload a spring-only brake first lets the joints sag and the castor lift)
-/// and resists any motion from there like a stiff damped spring, never beyond the joint's
-/// effort limit (a brake slips at its holding torque). Before the first command `τ_held` is
-/// zero. The first fresh valid command ends safe mode at once (the controller resynchronises
-/// and holds, see `aerobot-controller`).
+/// mode and stop the robot with the law of [`Self::stop`] (see [`crate::brake`]): by default
+/// ([`SafeStop::Ramp`]) every joint, the drive wheel included, decelerates from its current
+/// velocity along one smooth braking reference and is then held at rest, tracked with
+/// `τ_held` as preload plus the brake's spring and damper, never beyond the joint's effort
+/// limit; [`SafeStop::Lock`] brakes every joint at the position it has when safe mode starts
+/// (the brake before 2026-12-17, which locks a moving robot at speed). Before the first
+/// command `τ_held` is zero. The first fresh valid command ends safe mode at once (the
+/// controller resynchronises and holds, see `aerobot-controller`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SafeModeConfig {
     /// Consecutive missed ticks during which the last command is held. Default 5 (5 ms at
     /// 1 kHz).
     pub timeout_ticks: u64,
-    /// Ticks over which the brake's spring and damper engage (≥ 1). Default 20.
+    /// [`SafeStop::Lock`]: ticks over which the brake's spring and damper engage (≥ 1).
+    /// Default 20.
     pub ramp_ticks: u64,
     /// Brake stiffness `K`, actuated order (N m / rad).
     pub stiffness: [f64; NU],
     /// Brake damping `D`, actuated order (N m s / rad).
     pub damping: [f64; NU],
+    /// The braking law. Default [`SafeStop::Ramp`].
+    pub stop: SafeStop,
+    /// The ramp stop's deceleration bounds and stop times.
+    pub ramp: RampStop,
 }
 
 impl SafeModeConfig {
@@ -78,6 +80,8 @@ impl Default for SafeModeConfig {
             ramp_ticks: 20,
             stiffness: Self::STIFFNESS,
             damping: Self::DAMPING,
+            stop: SafeStop::default(),
+            ramp: RampStop::default(),
         }
     }
 }
@@ -122,15 +126,13 @@ impl Default for SafetyStats {
     }
 }
 
-/// Safe-mode state: the lock pose and the torques the ramp starts from.
+/// Safe-mode state: the stop latched at entry.
 #[derive(Debug, Clone, Copy)]
 struct SafeState {
     /// Steps taken in safe mode so far.
     steps: u64,
-    /// Joint positions at entry (actuated order, rad).
-    q_lock: [f64; NU],
-    /// The held command's torques at entry (the brake's preload).
-    tau_from: [f64; NU],
+    /// The stop: entry state, the held torques (the preload), the stop time.
+    plan: BrakePlan,
 }
 
 /// Why a command was refused (the previous torques stay in force; counted in
@@ -500,11 +502,17 @@ impl PhysicsCore {
                     ..s
                 },
                 None => {
-                    let q = self.sim.q();
+                    let (q, v) = (self.sim.q(), self.sim.v());
+                    let c = &self.safe_config;
                     SafeState {
                         steps: 1,
-                        q_lock: ACTUATED_Q.map(|j| q[j]),
-                        tau_from: self.tau,
+                        plan: BrakePlan::start(
+                            c.stop,
+                            &c.ramp,
+                            ACTUATED_Q.map(|j| q[j]),
+                            ACTUATED_Q.map(|j| v[j]),
+                            self.tau,
+                        ),
                     }
                 }
             })
@@ -539,18 +547,23 @@ impl PhysicsCore {
         Ok(())
     }
 
-    /// The safe-mode torque: the held load plus the engaging brake spring and damper.
+    /// The safe-mode torque of the latched stop (see [`crate::brake`]).
     fn safe_torque(&self, s: &SafeState) -> [f64; NU] {
         let c = &self.safe_config;
-        let w = (s.steps as f64 / c.ramp_ticks as f64).min(1.0);
         let (q, v) = (self.sim.q(), self.sim.v());
-        let mut tau = [0.0; NU];
-        for k in 0..NU {
-            let j = ACTUATED_Q[k];
-            let brake = c.stiffness[k] * (s.q_lock[k] - q[j]) - c.damping[k] * v[j];
-            tau[k] = (s.tau_from[k] + w * brake).clamp(-self.effort[k], self.effort[k]);
-        }
-        tau
+        let gains = BrakeGains {
+            stiffness: c.stiffness,
+            damping: c.damping,
+        };
+        s.plan.torque(
+            s.steps,
+            self.dt_ns as f64 * 1e-9,
+            c.ramp_ticks,
+            &gains,
+            &self.effort,
+            &ACTUATED_Q.map(|j| q[j]),
+            &ACTUATED_Q.map(|j| v[j]),
+        )
     }
 
     fn update_stats(&mut self) {

@@ -33,12 +33,14 @@
 //! simulator, the disturbance table and the transport ports are sized once); only the
 //! throttled warnings about rejected inputs format a log line.
 
+pub mod brake;
 pub mod config;
 pub mod core;
 pub mod disturbance;
 pub mod pose;
 pub mod run;
 
+pub use brake::{BrakePlan, RampStop, SafeStop};
 pub use config::{Args, ClockMode, ConfigError, NODE_NAME, RunConfig};
 pub use core::{CommandOutcome, CommandReject, PhysicsCore, SafeModeConfig, SafetyStats};
 pub use disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};

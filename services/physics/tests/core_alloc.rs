@@ -6,7 +6,7 @@
 mod common;
 
 use aerobot_msgs::{Disturbance, DisturbanceProfile, StartMode, sensor_status};
-use aerobot_physics::{CommandOutcome, CommandReject};
+use aerobot_physics::{CommandOutcome, CommandReject, SafeModeConfig, SafeStop};
 use common::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -99,27 +99,35 @@ fn ticks_do_not_allocate() {
 #[test]
 fn safe_mode_ticks_do_not_allocate() {
     let (_, tau) = sitting();
-    let mut core = core();
-    for k in 0..50u64 {
-        core.sensor_sample();
-        core.sample_published();
-        core.offer_command(&command(k + 1, k + 1, tau)).unwrap();
-        core.step().unwrap();
+    for stop in [SafeStop::Ramp, SafeStop::Lock] {
+        let mut core = core_with(SafeModeConfig {
+            stop,
+            ..SafeModeConfig::default()
+        });
+        for k in 0..50u64 {
+            core.sensor_sample();
+            core.sample_published();
+            core.offer_command(&command(k + 1, k + 1, tau)).unwrap();
+            core.step().unwrap();
+        }
+        let before = allocations();
+        // The commands stop: hold, then the stop (entry, deceleration, hold); then they
+        // return, and stop again.
+        for round in 0..2 {
+            for _ in 0..200 {
+                let s = core.sensor_sample();
+                core.sample_published();
+                std::hint::black_box(s);
+                core.step().unwrap();
+            }
+            assert!(core.in_safe_mode(), "{stop:?} round {round}");
+            let seq = core.seq();
+            core.offer_command(&command(seq, seq, tau)).unwrap();
+            core.step().unwrap();
+            assert!(!core.in_safe_mode());
+        }
+        assert_eq!(allocations() - before, 0, "safe mode ({stop:?}) allocated");
     }
-    let before = allocations();
-    // The commands stop: hold, brake ramp, brake; then they return.
-    for _ in 0..200 {
-        let s = core.sensor_sample();
-        core.sample_published();
-        std::hint::black_box(s);
-        core.step().unwrap();
-    }
-    assert!(core.in_safe_mode());
-    let seq = core.seq();
-    core.offer_command(&command(seq, seq, tau)).unwrap();
-    core.step().unwrap();
-    assert!(!core.in_safe_mode());
-    assert_eq!(allocations() - before, 0, "safe mode allocated");
 }
 
 #[test]

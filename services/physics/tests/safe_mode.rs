@@ -5,7 +5,7 @@
 mod common;
 
 use aerobot_msgs::{ActuatorCommand, SensorSample, contact_flags, sensor_status, topics};
-use aerobot_physics::{CommandReject, PhysicsCore, RunEnd, SafeModeConfig, run};
+use aerobot_physics::{CommandReject, PhysicsCore, RunEnd, SafeModeConfig, SafeStop, run};
 use aerobot_sim::{SimConfig, Simulator};
 use aerobot_transport::{Transport, TransportConfig, WaitStrategy};
 use common::*;
@@ -48,9 +48,12 @@ fn the_first_sample_reports_the_start_contacts() {
 }
 
 #[test]
-fn missing_commands_hold_then_ramp_to_the_brake_which_keeps_the_robot_up() {
+fn missing_commands_hold_then_ramp_to_the_lock_brake_which_keeps_the_robot_up() {
     let (q0, tau) = sitting();
-    let mut core = core();
+    let mut core = core_with(SafeModeConfig {
+        stop: SafeStop::Lock,
+        ..SafeModeConfig::default()
+    });
     let cfg = *core.safe_mode_config();
     assert_eq!((cfg.timeout_ticks, cfg.ramp_ticks), (5, 20));
     for _ in 0..100 {

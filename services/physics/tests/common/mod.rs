@@ -81,10 +81,15 @@ pub fn finish(prefix: &str) {
 
 /// A physics core at the sitting pose, 1 ms period.
 pub fn core() -> PhysicsCore {
+    core_with(aerobot_physics::SafeModeConfig::default())
+}
+
+/// [`core`] with the given safe-mode settings.
+pub fn core_with(safe: aerobot_physics::SafeModeConfig) -> PhysicsCore {
     let (model, contacts) = aerobot();
     let (q, _) = sitting();
     let sim = Simulator::new(model, contacts, SimConfig::default(), &q).unwrap();
-    PhysicsCore::new(sim, 1_000_000)
+    PhysicsCore::with_safe_mode(sim, 1_000_000, safe)
 }
 
 /// A command `seq` answering sensor sample `source_seq` with torques `tau`.

@@ -1,0 +1,313 @@
+//! The braking law of safe mode: what the motor drivers do once commands have stopped.
+//!
+//! Two laws, chosen with `--safe-stop` ([`SafeStop`]):
+//!
+//! - [`SafeStop::Ramp`] (the default), a controlled stop along the current motion (IEC
+//!   61800-5-2's SS1/SS2: decelerate, then hold at standstill). At entry every joint's position
+//!   `q₀`, velocity `v₀` and the held command's torque `τ_held` are latched. All joints follow
+//!   one braking reference of a common stop time `T`,
+//!
+//!   `v_ref(t) = v₀ φ(t/T)`, `φ(σ) = 1 − 3σ² + 2σ³` (`φ(σ ≥ 1) = 0`),
+//!   `q_ref(t) = q₀ + v₀ T (σ − σ³ + σ⁴/2)` (so `q_ref(T) = q₀ + v₀ T / 2`),
+//!
+//!   tracked with the held torque as preload plus a spring-damper:
+//!
+//!   `τ = clamp(τ_held + K (q_ref − q) + D (v_ref − q̇), ±effort)`.
+//!
+//!   The reference starts at the joint's own state (no torque step at entry) and its
+//!   deceleration `v₀ φ'(σ)/T` rises from zero and falls back to zero (peak `1.5 |v₀| / T` at
+//!   `σ = ½`), so the contact forces change smoothly. `T = clamp(max_i 1.5 |v₀,i| / a_max,i,
+//!   T_min, T_max)`: the slowest-to-stop joint at its bounded deceleration `a_max,i` sets it, and
+//!   *every* joint stops over the same `T`. A common `T` scales the whole joint velocity by
+//!   `φ`, so the robot slows down along the path it was on: on the ground the base's motion
+//!   follows from the joints' through the contacts, its velocity scales with them, and the
+//!   centre of mass decelerates at about `|v_com| · 1.5 / T` — a bounded vertical deceleration
+//!   is what keeps the contacts closed and the landing soft (a stop that locks the joints at
+//!   speed throws the torso's momentum into the contacts: the robot hops). Each joint's
+//!   deceleration needs a torque well inside its effort limit with the defaults
+//!   ([`RampStop::MAX_DECEL`]); the drivers need only their own joint's state, no whole-body
+//!   model.
+//! - [`SafeStop::Lock`], the brake before 2026-12-17: every joint is braked at the position
+//!   `q_lock` it has at entry, `τ = clamp(τ_held + w (K (q_lock − q) − D q̇), ±effort)` with `w`
+//!   ramping 0 → 1 over the ramp ticks. It locks a moving robot at speed (measured: both
+//!   contacts open for 71 ms when the stand-up is stopped at speed), kept to show the
+//!   difference (docs/FAULTS.md).
+//!
+//! Allocation-free: a [`BrakePlan`] is a few fixed arrays, latched once per safe-mode entry.
+
+use aerobot_sim::NU;
+
+/// Which braking law safe mode applies (`aerobot-physics --safe-stop`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum SafeStop {
+    /// Decelerate every joint from its current velocity along one smooth reference, then hold
+    /// (the default).
+    #[default]
+    Ramp,
+    /// Brake every joint at the position of the safe-mode entry (the brake before 2026-12-17).
+    Lock,
+}
+
+/// Settings of the [`SafeStop::Ramp`] stop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RampStop {
+    /// Largest deceleration of each joint's reference, actuated order (rad/s²).
+    pub max_decel: [f64; NU],
+    /// Shortest stop time `T_min` (s): a robot at rest settles on the brake over it.
+    pub min_time_s: f64,
+    /// Longest stop time `T_max` (s): a joint faster than its `a_max` allows is stopped over
+    /// `T_max` at a higher deceleration (the effort limit bounds its torque).
+    pub max_time_s: f64,
+}
+
+impl RampStop {
+    /// Deceleration bounds for the shipped URDF (wheel, stabiliser, thigh, torso, shoulders).
+    /// The thigh, whose rotation lifts the torso (most of the mass, ~0.4 m away), is the one
+    /// that matters: 6 rad/s² stops its stand-up peak speed (~1.2 rad/s) in 0.3 s, a centre of
+    /// mass deceleration of about 2 m/s² (0.2 g), which changes the total normal force by about
+    /// 20 %. The stabiliser and torso get the same bound; the wheel (radius 0.1 m) and the
+    /// light arms may stop faster.
+    pub const MAX_DECEL: [f64; NU] = [40.0, 6.0, 6.0, 6.0, 20.0, 20.0];
+}
+
+impl Default for RampStop {
+    fn default() -> Self {
+        RampStop {
+            max_decel: Self::MAX_DECEL,
+            min_time_s: 0.05,
+            max_time_s: 1.0,
+        }
+    }
+}
+
+/// Brake spring and damper, actuated order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakeGains {
+    /// Stiffness `K` (N m / rad).
+    pub stiffness: [f64; NU],
+    /// Damping `D` (N m s / rad).
+    pub damping: [f64; NU],
+}
+
+/// The stop latched at a safe-mode entry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakePlan {
+    /// The law.
+    pub stop: SafeStop,
+    /// Joint positions at entry (actuated order, rad): `q_lock` of [`SafeStop::Lock`], `q₀` of
+    /// the ramp.
+    pub q0: [f64; NU],
+    /// Joint velocities at entry (rad/s); zero for [`SafeStop::Lock`].
+    pub v0: [f64; NU],
+    /// The held command's torques at entry: the preload (N m).
+    pub tau_held: [f64; NU],
+    /// Common stop time `T` (s); 0 for [`SafeStop::Lock`].
+    pub stop_time_s: f64,
+}
+
+/// `φ(σ) = 1 − 3σ² + 2σ³` on `[0, 1]`, 0 beyond, and its integral `σ − σ³ + σ⁴/2` (½ beyond 1).
+fn profile(sigma: f64) -> (f64, f64) {
+    let s = sigma.clamp(0.0, 1.0);
+    let phi = 1.0 - s * s * (3.0 - 2.0 * s);
+    let integral = s - s * s * s + 0.5 * s * s * s * s;
+    (phi, integral)
+}
+
+impl BrakePlan {
+    /// Latches the stop at entry: joint positions `q`, velocities `v` (actuated order), the
+    /// held torques. The ramp's `T` comes from the fastest joint relative to its bound.
+    pub fn start(
+        stop: SafeStop,
+        ramp: &RampStop,
+        q: [f64; NU],
+        v: [f64; NU],
+        tau_held: [f64; NU],
+    ) -> BrakePlan {
+        match stop {
+            SafeStop::Lock => BrakePlan {
+                stop,
+                q0: q,
+                v0: [0.0; NU],
+                tau_held,
+                stop_time_s: 0.0,
+            },
+            SafeStop::Ramp => {
+                let mut t = ramp.min_time_s;
+                for k in 0..NU {
+                    // A non-finite velocity or bound gives no time: the limits below hold.
+                    let need = 1.5 * v[k].abs() / ramp.max_decel[k];
+                    if need.is_finite() {
+                        t = t.max(need);
+                    }
+                }
+                let t = t.min(ramp.max_time_s).max(f64::MIN_POSITIVE);
+                BrakePlan {
+                    stop,
+                    q0: q,
+                    v0: v.map(|x| if x.is_finite() { x } else { 0.0 }),
+                    tau_held,
+                    stop_time_s: t,
+                }
+            }
+        }
+    }
+
+    /// The reference at `t` s after entry: `(q_ref, v_ref)` (for [`SafeStop::Lock`], the lock
+    /// pose and zero).
+    pub fn reference(&self, t: f64) -> ([f64; NU], [f64; NU]) {
+        if self.stop == SafeStop::Lock {
+            return (self.q0, [0.0; NU]);
+        }
+        let big_t = self.stop_time_s;
+        let (phi, integral) = profile(t / big_t);
+        let mut q = [0.0; NU];
+        let mut v = [0.0; NU];
+        for k in 0..NU {
+            q[k] = self.q0[k] + self.v0[k] * big_t * integral;
+            v[k] = self.v0[k] * phi;
+        }
+        (q, v)
+    }
+
+    /// The torque of safe-mode step `step` (1 at entry) of period `dt_s`, with the joints at
+    /// `q`, `v` (actuated order); `ramp_ticks` is [`SafeStop::Lock`]'s engagement ramp.
+    pub fn torque(
+        &self,
+        step: u64,
+        dt_s: f64,
+        ramp_ticks: u64,
+        gains: &BrakeGains,
+        effort: &[f64; NU],
+        q: &[f64; NU],
+        v: &[f64; NU],
+    ) -> [f64; NU] {
+        let (w, t) = match self.stop {
+            SafeStop::Lock => ((step as f64 / ramp_ticks.max(1) as f64).min(1.0), 0.0),
+            // The reference starts at the entry state: full gains at once, no torque step.
+            SafeStop::Ramp => (1.0, step.saturating_sub(1) as f64 * dt_s),
+        };
+        let (q_ref, v_ref) = self.reference(t);
+        let mut tau = [0.0; NU];
+        for k in 0..NU {
+            let brake = gains.stiffness[k] * (q_ref[k] - q[k]) + gains.damping[k] * (v_ref[k] - v[k]);
+            tau[k] = (self.tau_held[k] + w * brake).clamp(-effort[k], effort[k]);
+        }
+        tau
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GAINS: BrakeGains = BrakeGains {
+        stiffness: [600.0, 2500.0, 2500.0, 1200.0, 150.0, 150.0],
+        damping: [30.0, 150.0, 150.0, 70.0, 6.0, 6.0],
+    };
+    const EFFORT: [f64; NU] = [60.0, 150.0, 250.0, 150.0, 30.0, 30.0];
+
+    fn moving() -> ([f64; NU], [f64; NU], [f64; NU]) {
+        (
+            [0.1, -0.2, -1.0, 0.5, 0.0, 0.0],
+            [2.0, 0.3, 1.2, -0.6, 0.1, -0.1],
+            [1.0, 40.0, -120.0, 30.0, 2.0, 2.0],
+        )
+    }
+
+    #[test]
+    fn the_stop_time_is_set_by_the_joint_slowest_to_stop_within_its_bound() {
+        let (q, v, tau) = moving();
+        let ramp = RampStop::default();
+        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
+        // The thigh: 1.5 · 1.2 / 6 = 0.3 s (the wheel needs 1.5 · 2 / 40 = 0.075 s).
+        assert!((plan.stop_time_s - 0.3).abs() < 1e-12, "{}", plan.stop_time_s);
+        // At rest the shortest time; a runaway joint at most the longest.
+        let rest = BrakePlan::start(SafeStop::Ramp, &ramp, q, [0.0; NU], tau);
+        assert_eq!(rest.stop_time_s, ramp.min_time_s);
+        let fast = BrakePlan::start(SafeStop::Ramp, &ramp, q, [0.0, 0.0, 100.0, 0.0, 0.0, 0.0], tau);
+        assert_eq!(fast.stop_time_s, ramp.max_time_s);
+        let nan = BrakePlan::start(SafeStop::Ramp, &ramp, q, [f64::NAN; NU], tau);
+        assert_eq!(nan.stop_time_s, ramp.min_time_s);
+        assert_eq!(nan.v0, [0.0; NU]);
+    }
+
+    #[test]
+    fn the_reference_decelerates_within_the_bound_and_ends_at_rest() {
+        let (q, v, tau) = moving();
+        let ramp = RampStop::default();
+        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
+        let big_t = plan.stop_time_s;
+        // Starts at the entry state.
+        let (q_ref, v_ref) = plan.reference(0.0);
+        assert_eq!((q_ref, v_ref), (q, v));
+        // The deceleration (finite differences of v_ref) stays within each joint's bound and
+        // never reverses the motion; position and velocity agree (q_ref' = v_ref).
+        let h = 1e-4;
+        let mut t = 0.0;
+        while t < big_t + 0.1 {
+            let (q1, v1) = plan.reference(t);
+            let (q2, v2) = plan.reference(t + h);
+            for k in 0..NU {
+                let a = (v2[k] - v1[k]) / h;
+                assert!(a.abs() <= ramp.max_decel[k] * (1.0 + 1e-3), "joint {k} at {t}: {a}");
+                assert!(v1[k] * v[k] >= 0.0, "joint {k} reverses at {t}");
+                let dq = (q2[k] - q1[k]) / h;
+                assert!((dq - 0.5 * (v1[k] + v2[k])).abs() < 1e-6, "joint {k} at {t}");
+            }
+            t += h * 37.0;
+        }
+        // At rest after T, at q0 + v0 T / 2, and held there.
+        for t in [big_t, big_t + 1.0] {
+            let (q_end, v_end) = plan.reference(t);
+            for k in 0..NU {
+                assert_eq!(v_end[k], 0.0);
+                assert!((q_end[k] - (q[k] + 0.5 * v[k] * big_t)).abs() < 1e-12);
+            }
+        }
+        // The thigh's peak deceleration is its bound: 1.5 v0 / T at T/2.
+        let (_, va) = plan.reference(0.5 * big_t - h);
+        let (_, vb) = plan.reference(0.5 * big_t + h);
+        let a = (vb[2] - va[2]) / (2.0 * h);
+        assert!((a + ramp.max_decel[2]).abs() < 1e-3, "{a}");
+    }
+
+    #[test]
+    fn the_ramp_torque_starts_at_the_held_torque_and_tracks_the_reference() {
+        let (q, v, tau) = moving();
+        let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau);
+        // Entry: on the reference, the held torque exactly (no step).
+        assert_eq!(plan.torque(1, 1e-3, 20, &GAINS, &EFFORT, &q, &v), tau);
+        // A joint that lags the reference is pushed on, one that leads is held back.
+        let t = 0.1;
+        let (q_ref, v_ref) = plan.reference(t);
+        let step = 1 + (t / 1e-3).round() as u64;
+        let mut q_lag = q_ref;
+        q_lag[2] -= 0.01;
+        let tau_lag = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &q_lag, &v_ref);
+        assert!((tau_lag[2] - (tau[2] + GAINS.stiffness[2] * 0.01)).abs() < 1e-9);
+        assert!((tau_lag[0] - tau[0]).abs() < 1e-9, "on its reference: the preload");
+        // Never beyond the effort limit.
+        let far = [10.0; NU];
+        let tau_far = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &far, &[0.0; NU]);
+        for k in 0..NU {
+            assert_eq!(tau_far[k], -EFFORT[k], "joint {k}");
+        }
+    }
+
+    #[test]
+    fn the_lock_brake_is_the_old_law() {
+        let (q, v, tau) = moving();
+        let plan = BrakePlan::start(SafeStop::Lock, &RampStop::default(), q, v, tau);
+        let q1 = [0.11, -0.21, -0.98, 0.49, 0.0, 0.01];
+        for step in [1, 10, 20, 500] {
+            let got = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &q1, &v);
+            let w = (step as f64 / 20.0).min(1.0);
+            for k in 0..NU {
+                let expected = (tau[k]
+                    + w * (GAINS.stiffness[k] * (q[k] - q1[k]) - GAINS.damping[k] * v[k]))
+                    .clamp(-EFFORT[k], EFFORT[k]);
+                assert!((got[k] - expected).abs() < 1e-9, "step {step} joint {k}");
+            }
+        }
+    }
+}
