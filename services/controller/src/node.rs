@@ -282,6 +282,12 @@ impl ControllerNode {
                 self.settings,
             )?),
         };
+        if e.flags & estimate_flags::PHYSICS_SAFE_MODE != 0 {
+            // The drivers are stopping the robot (they ignore commands until the stop is
+            // over): hold where it is now, so that hold takes over at rest, where the stop
+            // ended, not at a pose the robot has braked past. Drops the motion.
+            sup.hold(&e.q, t);
+        }
         let external = if e.flags & estimate_flags::OBSERVER_VALID != 0 {
             e.external_force
         } else {

@@ -198,6 +198,9 @@ impl Estimator {
         };
         self.com_and_zmp(&mut e);
         self.external_force(s, &mut e);
+        if s.status_flags & aerobot_msgs::sensor_status::SAFE_MODE != 0 {
+            e.flags |= estimate_flags::PHYSICS_SAFE_MODE;
+        }
         e.header.seq = self.seq;
         e.header.sim_time_ns = s.header.sim_time_ns;
         e.header.source_seq = s.header.seq;

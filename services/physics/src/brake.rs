@@ -63,11 +63,12 @@ pub struct RampStop {
 impl RampStop {
     /// Deceleration bounds for the shipped URDF (wheel, stabiliser, thigh, torso, shoulders).
     /// The thigh, whose rotation lifts the torso (most of the mass, ~0.4 m away), is the one
-    /// that matters: 6 rad/s² stops its stand-up peak speed (~1.2 rad/s) in 0.3 s, a centre of
-    /// mass deceleration of about 2 m/s² (0.2 g), which changes the total normal force by about
-    /// 20 %. The stabiliser and torso get the same bound; the wheel (radius 0.1 m) and the
-    /// light arms may stop faster.
-    pub const MAX_DECEL: [f64; NU] = [40.0, 6.0, 6.0, 6.0, 20.0, 20.0];
+    /// that matters: 8 rad/s² stops its stand-up peak speed (3.1 rad/s, measured) in 0.59 s at
+    /// a peak deceleration of the torso's centre of mass of about 3 m/s² (0.3 g), which changes
+    /// the total normal force by about 30 %. The stabiliser and torso get the same bound; the
+    /// wheel (radius 0.1 m) and the light arms (4 rad/s at the stand-up's peak) may stop
+    /// faster.
+    pub const MAX_DECEL: [f64; NU] = [40.0, 8.0, 8.0, 8.0, 20.0, 20.0];
 }
 
 impl Default for RampStop {
@@ -75,7 +76,7 @@ impl Default for RampStop {
         RampStop {
             max_decel: Self::MAX_DECEL,
             min_time_s: 0.05,
-            max_time_s: 1.0,
+            max_time_s: 0.8,
         }
     }
 }
@@ -169,6 +170,16 @@ impl BrakePlan {
         (q, v)
     }
 
+    /// Whether the stop is over after `steps` safe-mode steps of `dt_s`: the ramp's reference
+    /// has come to rest (`(steps − 1) dt ≥ T`); the lock brake is over at once (a command ends
+    /// it whenever it comes).
+    pub fn finished(&self, steps: u64, dt_s: f64) -> bool {
+        match self.stop {
+            SafeStop::Lock => true,
+            SafeStop::Ramp => steps.saturating_sub(1) as f64 * dt_s >= self.stop_time_s,
+        }
+    }
+
     /// The torque of safe-mode step `step` (1 at entry) of period `dt_s`, with the joints at
     /// `q`, `v` (actuated order); `ramp_ticks` is [`SafeStop::Lock`]'s engagement ramp.
     pub fn torque(
@@ -219,8 +230,11 @@ mod tests {
         let (q, v, tau) = moving();
         let ramp = RampStop::default();
         let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
-        // The thigh: 1.5 · 1.2 / 6 = 0.3 s (the wheel needs 1.5 · 2 / 40 = 0.075 s).
-        assert!((plan.stop_time_s - 0.3).abs() < 1e-12, "{}", plan.stop_time_s);
+        // The thigh: 1.5 · 1.2 / 8 = 0.225 s (the wheel needs 1.5 · 2 / 40 = 0.075 s).
+        assert!((plan.stop_time_s - 0.225).abs() < 1e-12, "{}", plan.stop_time_s);
+        assert!(!plan.finished(225, 1e-3) && plan.finished(226, 1e-3));
+        let lock = BrakePlan::start(SafeStop::Lock, &ramp, q, v, tau);
+        assert!(lock.finished(1, 1e-3), "a command ends the lock brake at once");
         // At rest the shortest time; a runaway joint at most the longest.
         let rest = BrakePlan::start(SafeStop::Ramp, &ramp, q, [0.0; NU], tau);
         assert_eq!(rest.stop_time_s, ramp.min_time_s);

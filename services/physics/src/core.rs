@@ -34,8 +34,10 @@ const PITCH: usize = aerobot_msgs::idx::BASE_PITCH;
 /// `τ_held` as preload plus the brake's spring and damper, never beyond the joint's effort
 /// limit; [`SafeStop::Lock`] brakes every joint at the position it has when safe mode starts
 /// (the brake before 2026-12-17, which locks a moving robot at speed). Before the first
-/// command `τ_held` is zero. The first fresh valid command ends safe mode at once (the
-/// controller resynchronises and holds, see `aerobot-controller`).
+/// command `τ_held` is zero. A ramp stop runs to its end (the reference at rest) before the
+/// first fresh valid command ends safe mode; the lock brake ends at that command at once.
+/// While in safe mode the controller holds the pose the robot is in (the estimate's
+/// `PHYSICS_SAFE_MODE` flag), so that it takes over at rest.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SafeModeConfig {
     /// Consecutive missed ticks during which the last command is held. Default 5 (5 ms at
@@ -495,7 +497,10 @@ impl PhysicsCore {
         } else {
             self.missed_in_a_row + 1
         };
-        let safe = if missed_in_a_row > self.safe_config.timeout_ticks {
+        // A ramp stop, once begun, runs to rest before a command takes over again.
+        let dt_s = self.dt_ns as f64 * 1e-9;
+        let stopping = self.safe.is_some_and(|s| !s.plan.finished(s.steps, dt_s));
+        let safe = if missed_in_a_row > self.safe_config.timeout_ticks || stopping {
             Some(match self.safe {
                 Some(s) => SafeState {
                     steps: s.steps + 1,

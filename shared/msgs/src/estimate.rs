@@ -12,6 +12,10 @@ pub mod estimate_flags {
     pub const EXTRAPOLATED: u32 = 1 << 2;
     /// `external_force` and `push_estimate` hold an observer estimate.
     pub const OBSERVER_VALID: u32 = 1 << 3;
+    /// The sensor sample was stepped in the physics' safe mode (its `SAFE_MODE` status bit):
+    /// the drivers are stopping the robot and ignore commands; the controller holds the pose
+    /// it is in, so that it takes over at rest where the stop ended.
+    pub const PHYSICS_SAFE_MODE: u32 = 1 << 4;
 }
 
 /// Published by the estimator for every sensor sample. 440 bytes.
