@@ -12,6 +12,10 @@ use aerobot_msgs::{
     PlanRequest, PlanStatus, StateEstimate, controller_flags, estimate_flags,
 };
 
+/// While the physics is in safe mode, a joint this far (rad) from the hold pose moves the
+/// hold pose to where the robot is.
+const SAFE_MODE_HOLD_TOLERANCE: f64 = 0.01;
+
 /// Capacity of the queue of motion commands waiting for their start time.
 pub const MOTION_QUEUE: usize = 32;
 
@@ -285,8 +289,15 @@ impl ControllerNode {
         if e.flags & estimate_flags::PHYSICS_SAFE_MODE != 0 {
             // The drivers are stopping the robot (they ignore commands until the stop is
             // over): hold where it is now, so that hold takes over at rest, where the stop
-            // ended, not at a pose the robot has braked past. Drops the motion.
-            sup.hold(&e.q, t);
+            // ended, not at a pose the robot has braked past. Drops the motion. A robot that
+            // has not moved from the hold pose keeps its hold (and the push response's state).
+            let moved = sup.hold_pose()[3..]
+                .iter()
+                .zip(&e.q[3..])
+                .any(|(a, b)| (a - b).abs() > SAFE_MODE_HOLD_TOLERANCE);
+            if sup.mode() != Mode::Hold || moved {
+                sup.hold(&e.q, t);
+            }
         }
         let external = if e.flags & estimate_flags::OBSERVER_VALID != 0 {
             e.external_force

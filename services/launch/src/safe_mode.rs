@@ -57,7 +57,10 @@ mod tests {
     fn the_lock_stop_reaches_the_physics_and_the_default_adds_nothing() {
         let default = physics_args("").unwrap();
         assert!(!default.iter().any(|a| a == "--safe-stop"), "{default:?}");
-        assert_eq!(physics_args("[safe_mode]\nstop = \"ramp\"\n").unwrap(), default);
+        assert_eq!(
+            physics_args("[safe_mode]\nstop = \"ramp\"\n").unwrap(),
+            default
+        );
         let lock = physics_args("[safe_mode]\nstop = \"lock\"\n").unwrap();
         let at = lock.iter().position(|a| a == "--safe-stop").unwrap();
         assert_eq!(lock[at + 1], "lock");

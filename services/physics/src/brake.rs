@@ -58,17 +58,23 @@ pub struct RampStop {
     /// Longest stop time `T_max` (s): a joint faster than its `a_max` allows is stopped over
     /// `T_max` at a higher deceleration (the effort limit bounds its torque).
     pub max_time_s: f64,
+    /// The drive wheel (actuated index 0) is damped toward its reference velocity only, with
+    /// no spring and no preload: a pushed robot rolls under the push, damped, as the
+    /// controller's push response lets it (a wheel held in place tipped the robot under a
+    /// 300 N push toward the wheel, measured). Default true.
+    pub damped_wheel: bool,
 }
 
 impl RampStop {
     /// Deceleration bounds for the shipped URDF (wheel, stabiliser, thigh, torso, shoulders).
     /// The thigh, whose rotation lifts the torso (most of the mass, ~0.4 m away), is the one
-    /// that matters: 8 rad/s² stops its stand-up peak speed (3.1 rad/s, measured) in 0.59 s at
-    /// a peak deceleration of the torso's centre of mass of about 3 m/s² (0.3 g), which changes
-    /// the total normal force by about 30 %. The stabiliser and torso get the same bound; the
-    /// wheel (radius 0.1 m) and the light arms (4 rad/s at the stand-up's peak) may stop
-    /// faster.
-    pub const MAX_DECEL: [f64; NU] = [40.0, 8.0, 8.0, 8.0, 20.0, 20.0];
+    /// that matters: 20 rad/s² stops its stand-up peak speed (3.1 rad/s, measured) in 0.24 s,
+    /// 0.37 rad past the pose of the entry: a longer stop carries the robot so far along its
+    /// motion that it leaves its balance (measured with 8 rad/s²: 0.59 s, the castor lifted),
+    /// a shorter one throws the torso's momentum into the contacts. The stabiliser and torso
+    /// get the same bound; the wheel (radius 0.1 m) and the light arms (4 rad/s at the
+    /// stand-up's peak) may stop faster.
+    pub const MAX_DECEL: [f64; NU] = [40.0, 20.0, 20.0, 20.0, 40.0, 40.0];
 }
 
 impl Default for RampStop {
@@ -76,7 +82,8 @@ impl Default for RampStop {
         RampStop {
             max_decel: Self::MAX_DECEL,
             min_time_s: 0.05,
-            max_time_s: 0.8,
+            max_time_s: 0.3,
+            damped_wheel: true,
         }
     }
 }
@@ -104,6 +111,8 @@ pub struct BrakePlan {
     pub tau_held: [f64; NU],
     /// Common stop time `T` (s); 0 for [`SafeStop::Lock`].
     pub stop_time_s: f64,
+    /// [`RampStop::damped_wheel`] (false for [`SafeStop::Lock`]).
+    pub damped_wheel: bool,
 }
 
 /// `φ(σ) = 1 − 3σ² + 2σ³` on `[0, 1]`, 0 beyond, and its integral `σ − σ³ + σ⁴/2` (½ beyond 1).
@@ -131,6 +140,7 @@ impl BrakePlan {
                 v0: [0.0; NU],
                 tau_held,
                 stop_time_s: 0.0,
+                damped_wheel: false,
             },
             SafeStop::Ramp => {
                 let mut t = ramp.min_time_s;
@@ -148,6 +158,7 @@ impl BrakePlan {
                     v0: v.map(|x| if x.is_finite() { x } else { 0.0 }),
                     tau_held,
                     stop_time_s: t,
+                    damped_wheel: ramp.damped_wheel,
                 }
             }
         }
@@ -200,8 +211,13 @@ impl BrakePlan {
         let (q_ref, v_ref) = self.reference(t);
         let mut tau = [0.0; NU];
         for k in 0..NU {
-            let brake = gains.stiffness[k] * (q_ref[k] - q[k]) + gains.damping[k] * (v_ref[k] - v[k]);
-            tau[k] = (self.tau_held[k] + w * brake).clamp(-effort[k], effort[k]);
+            let damper = gains.damping[k] * (v_ref[k] - v[k]);
+            tau[k] = if k == 0 && self.damped_wheel {
+                damper
+            } else {
+                self.tau_held[k] + w * (gains.stiffness[k] * (q_ref[k] - q[k]) + damper)
+            }
+            .clamp(-effort[k], effort[k]);
         }
         tau
     }
@@ -230,15 +246,28 @@ mod tests {
         let (q, v, tau) = moving();
         let ramp = RampStop::default();
         let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
-        // The thigh: 1.5 · 1.2 / 8 = 0.225 s (the wheel needs 1.5 · 2 / 40 = 0.075 s).
-        assert!((plan.stop_time_s - 0.225).abs() < 1e-12, "{}", plan.stop_time_s);
-        assert!(!plan.finished(225, 1e-3) && plan.finished(226, 1e-3));
+        // The thigh: 1.5 · 1.2 / 20 = 0.09 s (the wheel needs 1.5 · 2 / 40 = 0.075 s).
+        assert!(
+            (plan.stop_time_s - 0.09).abs() < 1e-12,
+            "{}",
+            plan.stop_time_s
+        );
+        assert!(!plan.finished(90, 1e-3) && plan.finished(92, 1e-3));
         let lock = BrakePlan::start(SafeStop::Lock, &ramp, q, v, tau);
-        assert!(lock.finished(1, 1e-3), "a command ends the lock brake at once");
+        assert!(
+            lock.finished(1, 1e-3),
+            "a command ends the lock brake at once"
+        );
         // At rest the shortest time; a runaway joint at most the longest.
         let rest = BrakePlan::start(SafeStop::Ramp, &ramp, q, [0.0; NU], tau);
         assert_eq!(rest.stop_time_s, ramp.min_time_s);
-        let fast = BrakePlan::start(SafeStop::Ramp, &ramp, q, [0.0, 0.0, 100.0, 0.0, 0.0, 0.0], tau);
+        let fast = BrakePlan::start(
+            SafeStop::Ramp,
+            &ramp,
+            q,
+            [0.0, 0.0, 100.0, 0.0, 0.0, 0.0],
+            tau,
+        );
         assert_eq!(fast.stop_time_s, ramp.max_time_s);
         let nan = BrakePlan::start(SafeStop::Ramp, &ramp, q, [f64::NAN; NU], tau);
         assert_eq!(nan.stop_time_s, ramp.min_time_s);
@@ -263,10 +292,16 @@ mod tests {
             let (q2, v2) = plan.reference(t + h);
             for k in 0..NU {
                 let a = (v2[k] - v1[k]) / h;
-                assert!(a.abs() <= ramp.max_decel[k] * (1.0 + 1e-3), "joint {k} at {t}: {a}");
+                assert!(
+                    a.abs() <= ramp.max_decel[k] * (1.0 + 1e-3),
+                    "joint {k} at {t}: {a}"
+                );
                 assert!(v1[k] * v[k] >= 0.0, "joint {k} reverses at {t}");
                 let dq = (q2[k] - q1[k]) / h;
-                assert!((dq - 0.5 * (v1[k] + v2[k])).abs() < 1e-6, "joint {k} at {t}");
+                assert!(
+                    (dq - 0.5 * (v1[k] + v2[k])).abs() < 1e-6,
+                    "joint {k} at {t}"
+                );
             }
             t += h * 37.0;
         }
@@ -289,8 +324,10 @@ mod tests {
     fn the_ramp_torque_starts_at_the_held_torque_and_tracks_the_reference() {
         let (q, v, tau) = moving();
         let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau);
-        // Entry: on the reference, the held torque exactly (no step).
-        assert_eq!(plan.torque(1, 1e-3, 20, &GAINS, &EFFORT, &q, &v), tau);
+        // Entry: on the reference, the held torque exactly (no step), the wheel damped only.
+        let entry = plan.torque(1, 1e-3, 20, &GAINS, &EFFORT, &q, &v);
+        assert_eq!(entry[0], 0.0);
+        assert_eq!(entry[1..], tau[1..]);
         // A joint that lags the reference is pushed on, one that leads is held back.
         let t = 0.1;
         let (q_ref, v_ref) = plan.reference(t);
@@ -299,11 +336,23 @@ mod tests {
         q_lag[2] -= 0.01;
         let tau_lag = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &q_lag, &v_ref);
         assert!((tau_lag[2] - (tau[2] + GAINS.stiffness[2] * 0.01)).abs() < 1e-9);
-        assert!((tau_lag[0] - tau[0]).abs() < 1e-9, "on its reference: the preload");
+        assert!(
+            (tau_lag[1] - tau[1]).abs() < 1e-9,
+            "on its reference: the preload"
+        );
+        // The wheel: damping toward v_ref, no spring, no preload.
+        let mut v_fast = v_ref;
+        v_fast[0] += 1.0;
+        let tau_wheel = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &q_lag, &v_fast);
+        assert!(
+            (tau_wheel[0] + GAINS.damping[0]).abs() < 1e-9,
+            "{}",
+            tau_wheel[0]
+        );
         // Never beyond the effort limit.
         let far = [10.0; NU];
         let tau_far = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &far, &[0.0; NU]);
-        for k in 0..NU {
+        for k in 1..NU {
             assert_eq!(tau_far[k], -EFFORT[k], "joint {k}");
         }
     }
