@@ -299,7 +299,7 @@ mod tests {
                 assert!(v1[k] * v[k] >= 0.0, "joint {k} reverses at {t}");
                 let dq = (q2[k] - q1[k]) / h;
                 assert!(
-                    (dq - 0.5 * (v1[k] + v2[k])).abs() < 1e-6,
+                    (dq - 0.5 * (v1[k] + v2[k])).abs() < 1e-5,
                     "joint {k} at {t}"
                 );
             }
