@@ -59,10 +59,14 @@ pub struct RampStop {
     /// `T_max` at a higher deceleration (the effort limit bounds its torque).
     pub max_time_s: f64,
     /// The drive wheel (actuated index 0) is damped toward its reference velocity only, with
-    /// no spring and no preload: a pushed robot rolls under the push, damped, as the
-    /// controller's push response lets it (a wheel held in place tipped the robot under a
-    /// 300 N push toward the wheel, measured). Default true.
+    /// [`Self::wheel_damping`] and no spring or preload: a pushed robot rolls under the push,
+    /// damped, as the controller's push response lets it (a wheel held in place, or damped
+    /// with the joints' brake damping of 30 N m s/rad — 3000 N s/m at the 0.1 m radius —
+    /// tipped the robot under a 300 N push toward the wheel, measured). Default true.
     pub damped_wheel: bool,
+    /// The damped wheel's damping (N m s / rad): 1.0 is 100 N s/m at the ground (0.1 m
+    /// radius), which stops the 47 kg robot's rolling with a time constant of about 0.5 s.
+    pub wheel_damping: f64,
 }
 
 impl RampStop {
@@ -84,6 +88,7 @@ impl Default for RampStop {
             min_time_s: 0.05,
             max_time_s: 0.3,
             damped_wheel: true,
+            wheel_damping: 1.0,
         }
     }
 }
@@ -111,8 +116,9 @@ pub struct BrakePlan {
     pub tau_held: [f64; NU],
     /// Common stop time `T` (s); 0 for [`SafeStop::Lock`].
     pub stop_time_s: f64,
-    /// [`RampStop::damped_wheel`] (false for [`SafeStop::Lock`]).
-    pub damped_wheel: bool,
+    /// [`RampStop::damped_wheel`]'s damping (N m s / rad); `None`: the wheel is braked like
+    /// the other joints ([`SafeStop::Lock`]).
+    pub wheel_damping: Option<f64>,
 }
 
 /// `φ(σ) = 1 − 3σ² + 2σ³` on `[0, 1]`, 0 beyond, and its integral `σ − σ³ + σ⁴/2` (½ beyond 1).
@@ -140,7 +146,7 @@ impl BrakePlan {
                 v0: [0.0; NU],
                 tau_held,
                 stop_time_s: 0.0,
-                damped_wheel: false,
+                wheel_damping: None,
             },
             SafeStop::Ramp => {
                 let mut t = ramp.min_time_s;
@@ -158,7 +164,7 @@ impl BrakePlan {
                     v0: v.map(|x| if x.is_finite() { x } else { 0.0 }),
                     tau_held,
                     stop_time_s: t,
-                    damped_wheel: ramp.damped_wheel,
+                    wheel_damping: ramp.damped_wheel.then_some(ramp.wheel_damping),
                 }
             }
         }
@@ -211,11 +217,12 @@ impl BrakePlan {
         let (q_ref, v_ref) = self.reference(t);
         let mut tau = [0.0; NU];
         for k in 0..NU {
-            let damper = gains.damping[k] * (v_ref[k] - v[k]);
-            tau[k] = if k == 0 && self.damped_wheel {
-                damper
-            } else {
-                self.tau_held[k] + w * (gains.stiffness[k] * (q_ref[k] - q[k]) + damper)
+            tau[k] = match self.wheel_damping {
+                Some(d) if k == 0 => d * (v_ref[k] - v[k]),
+                _ => {
+                    let damper = gains.damping[k] * (v_ref[k] - v[k]);
+                    self.tau_held[k] + w * (gains.stiffness[k] * (q_ref[k] - q[k]) + damper)
+                }
             }
             .clamp(-effort[k], effort[k]);
         }
