@@ -62,10 +62,12 @@ pub struct RampStop {
     /// [`Self::wheel_damping`] and no spring or preload: a pushed robot rolls under the push,
     /// damped, as the controller's push response lets it (a wheel held in place, or damped
     /// with the joints' brake damping of 30 N m s/rad — 3000 N s/m at the 0.1 m radius —
-    /// tipped the robot under a 300 N push toward the wheel, measured). Default true.
+    /// lifted the wheel under a 300 N push toward the castor, measured). Default true.
     pub damped_wheel: bool,
-    /// The damped wheel's damping (N m s / rad): 1.0 is 100 N s/m at the ground (0.1 m
-    /// radius), which stops the 47 kg robot's rolling with a time constant of about 0.5 s.
+    /// The damped wheel's damping (N m s / rad): 4 is 400 N s/m at the ground (0.1 m radius),
+    /// which stops the 47 kg robot's rolling with a time constant of about 0.12 s. Measured
+    /// (docs/FAULTS.md): with 1 the base rolled back under a stop 0.45 s into the stand-up and
+    /// the castor lifted; with the joints' 30 the wheel lifted under the push toward the castor.
     pub wheel_damping: f64,
 }
 
@@ -88,7 +90,7 @@ impl Default for RampStop {
             min_time_s: 0.05,
             max_time_s: 0.3,
             damped_wheel: true,
-            wheel_damping: 1.0,
+            wheel_damping: 4.0,
         }
     }
 }
