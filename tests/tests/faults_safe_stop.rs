@@ -380,14 +380,12 @@ fn all_phases(phases: &[Phase], lock: bool, assert: bool) {
     for &phase in phases {
         for victim in ["estimator", "controller"] {
             let m = stop_case(victim, phase, &peaks, lock);
-            if assert {
-                if let Err(e) = std::panic::catch_unwind(|| check(victim, phase, &m)) {
-                    failures.push(
-                        e.downcast_ref::<String>()
-                            .cloned()
-                            .unwrap_or_else(|| format!("{victim} {phase:?}")),
-                    );
-                }
+            if assert && let Err(e) = std::panic::catch_unwind(|| check(victim, phase, &m)) {
+                failures.push(
+                    e.downcast_ref::<String>()
+                        .cloned()
+                        .unwrap_or_else(|| format!("{victim} {phase:?}")),
+                );
             }
         }
     }

@@ -443,3 +443,52 @@ mod tests {
         assert_eq!(node.resyncs, 2);
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
+mod safe_mode_tests {
+    use super::*;
+    use aerobot_model::Data;
+    use aerobot_model::aerobot::sitting_pose;
+    use aerobot_runtime::load_aerobot;
+
+    fn estimate(seq: u64, q: [f64; 9], safe: bool) -> StateEstimate {
+        let mut e = StateEstimate {
+            q,
+            ..StateEstimate::default()
+        };
+        e.header.seq = seq;
+        e.header.sim_time_ns = seq * 1_000_000;
+        e.header.source_seq = seq + 1;
+        if safe {
+            e.flags |= estimate_flags::PHYSICS_SAFE_MODE;
+        }
+        e
+    }
+
+    #[test]
+    fn while_the_physics_stops_the_robot_the_hold_pose_follows_it() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
+        let (model, contacts) = load_aerobot(&path).unwrap();
+        let q = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
+        let mut node = ControllerNode::new(model, contacts, SupervisorSettings::default());
+        node.update(&estimate(1, q, false)).unwrap();
+        let hold = |n: &ControllerNode| *n.supervisor.as_ref().unwrap().hold_pose();
+        assert_eq!(hold(&node), q);
+        // The drivers brake the robot: within the tolerance the hold stays, beyond it follows.
+        let mut moved = q;
+        moved[5] += 0.5 * SAFE_MODE_HOLD_TOLERANCE;
+        node.update(&estimate(2, moved, true)).unwrap();
+        assert_eq!(hold(&node), q, "a robot that has not moved keeps its hold");
+        moved[5] += SAFE_MODE_HOLD_TOLERANCE;
+        node.update(&estimate(3, moved, true)).unwrap();
+        assert_eq!(hold(&node), moved, "the hold follows the braked robot");
+        // Out of safe mode the hold pose stays where the stop ended.
+        let mut later = moved;
+        later[5] += 0.1;
+        node.update(&estimate(4, later, false)).unwrap();
+        assert_eq!(hold(&node), moved);
+        assert_eq!(node.resyncs, 0, "no resynchronisation needed");
+    }
+}

@@ -359,6 +359,20 @@ mod tests {
     }
 
     #[test]
+    fn the_physics_safe_mode_is_passed_on() {
+        let (mut est, q) = estimator();
+        let mut s = SensorSample {
+            q,
+            ..Default::default()
+        };
+        s.header.seq = 1;
+        assert_eq!(est.update(&s).flags & estimate_flags::PHYSICS_SAFE_MODE, 0);
+        s.header.seq = 2;
+        s.status_flags = aerobot_msgs::sensor_status::SAFE_MODE;
+        assert_ne!(est.update(&s).flags & estimate_flags::PHYSICS_SAFE_MODE, 0);
+    }
+
+    #[test]
     fn a_sensor_seq_that_goes_back_restarts_the_filters() {
         let (mut est, q) = estimator();
         let mut s = SensorSample {

@@ -95,13 +95,15 @@ impl Default for RampStop {
     }
 }
 
-/// Brake spring and damper, actuated order.
+/// Brake spring and damper, actuated order, and the lock brake's engagement ramp.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BrakeGains {
     /// Stiffness `K` (N m / rad).
     pub stiffness: [f64; NU],
     /// Damping `D` (N m s / rad).
     pub damping: [f64; NU],
+    /// [`SafeStop::Lock`]: ticks over which `K` and `D` engage (≥ 1).
+    pub ramp_ticks: u64,
 }
 
 /// The stop latched at a safe-mode entry.
@@ -152,9 +154,9 @@ impl BrakePlan {
             },
             SafeStop::Ramp => {
                 let mut t = ramp.min_time_s;
-                for k in 0..NU {
+                for (vk, a_max) in v.iter().zip(&ramp.max_decel) {
                     // A non-finite velocity or bound gives no time: the limits below hold.
-                    let need = 1.5 * v[k].abs() / ramp.max_decel[k];
+                    let need = 1.5 * vk.abs() / a_max;
                     if need.is_finite() {
                         t = t.max(need);
                     }
@@ -200,19 +202,18 @@ impl BrakePlan {
     }
 
     /// The torque of safe-mode step `step` (1 at entry) of period `dt_s`, with the joints at
-    /// `q`, `v` (actuated order); `ramp_ticks` is [`SafeStop::Lock`]'s engagement ramp.
+    /// `q`, `v` (actuated order).
     pub fn torque(
         &self,
         step: u64,
         dt_s: f64,
-        ramp_ticks: u64,
         gains: &BrakeGains,
         effort: &[f64; NU],
         q: &[f64; NU],
         v: &[f64; NU],
     ) -> [f64; NU] {
         let (w, t) = match self.stop {
-            SafeStop::Lock => ((step as f64 / ramp_ticks.max(1) as f64).min(1.0), 0.0),
+            SafeStop::Lock => ((step as f64 / gains.ramp_ticks.max(1) as f64).min(1.0), 0.0),
             // The reference starts at the entry state: full gains at once, no torque step.
             SafeStop::Ramp => (1.0, step.saturating_sub(1) as f64 * dt_s),
         };
@@ -239,6 +240,7 @@ mod tests {
     const GAINS: BrakeGains = BrakeGains {
         stiffness: [600.0, 2500.0, 2500.0, 1200.0, 150.0, 150.0],
         damping: [30.0, 150.0, 150.0, 70.0, 6.0, 6.0],
+        ramp_ticks: 20,
     };
     const EFFORT: [f64; NU] = [60.0, 150.0, 250.0, 150.0, 30.0, 30.0];
 
@@ -334,7 +336,7 @@ mod tests {
         let (q, v, tau) = moving();
         let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau);
         // Entry: on the reference, the held torque exactly (no step), the wheel damped only.
-        let entry = plan.torque(1, 1e-3, 20, &GAINS, &EFFORT, &q, &v);
+        let entry = plan.torque(1, 1e-3, &GAINS, &EFFORT, &q, &v);
         assert_eq!(entry[0], 0.0);
         assert_eq!(entry[1..], tau[1..]);
         // A joint that lags the reference is pushed on, one that leads is held back.
@@ -343,7 +345,7 @@ mod tests {
         let step = 1 + (t / 1e-3).round() as u64;
         let mut q_lag = q_ref;
         q_lag[2] -= 0.01;
-        let tau_lag = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &q_lag, &v_ref);
+        let tau_lag = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_ref);
         assert!((tau_lag[2] - (tau[2] + GAINS.stiffness[2] * 0.01)).abs() < 1e-9);
         assert!(
             (tau_lag[1] - tau[1]).abs() < 1e-9,
@@ -352,15 +354,15 @@ mod tests {
         // The wheel: damping toward v_ref, no spring, no preload.
         let mut v_fast = v_ref;
         v_fast[0] += 1.0;
-        let tau_wheel = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &q_lag, &v_fast);
+        let tau_wheel = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_fast);
         assert!(
-            (tau_wheel[0] + GAINS.damping[0]).abs() < 1e-9,
+            (tau_wheel[0] + RampStop::default().wheel_damping).abs() < 1e-9,
             "{}",
             tau_wheel[0]
         );
         // Never beyond the effort limit.
         let far = [10.0; NU];
-        let tau_far = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &far, &[0.0; NU]);
+        let tau_far = plan.torque(step, 1e-3, &GAINS, &EFFORT, &far, &[0.0; NU]);
         for k in 1..NU {
             assert_eq!(tau_far[k], -EFFORT[k], "joint {k}");
         }
@@ -372,7 +374,7 @@ mod tests {
         let plan = BrakePlan::start(SafeStop::Lock, &RampStop::default(), q, v, tau);
         let q1 = [0.11, -0.21, -0.98, 0.49, 0.0, 0.01];
         for step in [1, 10, 20, 500] {
-            let got = plan.torque(step, 1e-3, 20, &GAINS, &EFFORT, &q1, &v);
+            let got = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q1, &v);
             let w = (step as f64 / 20.0).min(1.0);
             for k in 0..NU {
                 let expected = (tau[k]

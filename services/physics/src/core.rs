@@ -559,11 +559,11 @@ impl PhysicsCore {
         let gains = BrakeGains {
             stiffness: c.stiffness,
             damping: c.damping,
+            ramp_ticks: c.ramp_ticks,
         };
         s.plan.torque(
             s.steps,
             self.dt_ns as f64 * 1e-9,
-            c.ramp_ticks,
             &gains,
             &self.effort,
             &ACTUATED_Q.map(|j| q[j]),
