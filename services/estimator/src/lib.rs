@@ -198,6 +198,9 @@ impl Estimator {
         };
         self.com_and_zmp(&mut e);
         self.external_force(s, &mut e);
+        if s.status_flags & aerobot_msgs::sensor_status::SAFE_MODE != 0 {
+            e.flags |= estimate_flags::PHYSICS_SAFE_MODE;
+        }
         e.header.seq = self.seq;
         e.header.sim_time_ns = s.header.sim_time_ns;
         e.header.source_seq = s.header.seq;
@@ -353,6 +356,20 @@ mod tests {
         assert!(e.support[0] < e.com[0] && e.com[0] < e.support[1]);
         assert_eq!(e.header.source_seq, 9);
         assert_eq!(e.header.seq, 10, "the first estimate has seq 1");
+    }
+
+    #[test]
+    fn the_physics_safe_mode_is_passed_on() {
+        let (mut est, q) = estimator();
+        let mut s = SensorSample {
+            q,
+            ..Default::default()
+        };
+        s.header.seq = 1;
+        assert_eq!(est.update(&s).flags & estimate_flags::PHYSICS_SAFE_MODE, 0);
+        s.header.seq = 2;
+        s.status_flags = aerobot_msgs::sensor_status::SAFE_MODE;
+        assert_ne!(est.update(&s).flags & estimate_flags::PHYSICS_SAFE_MODE, 0);
     }
 
     #[test]
