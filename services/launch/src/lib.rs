@@ -30,7 +30,8 @@
 //!   ([`aerobot_transport::leftovers`]).
 //!
 //! # Parts
-//! - [`scenario`]: the scenario file and its validation.
+//! - [`scenario`]: the scenario file and its validation; [`validate`]: what `check` and `run`
+//!   refuse beyond its fields (`--out`, push ends, links and points against the URDF).
 //! - [`process`]: the process table ([`process::Process`], in start order) and one function
 //!   per command line (each process, the injectors, the CSV export); [`paths`]: the run's files.
 //! - `start`: the run folder, spawning in order with readiness checks, the launcher's node,
@@ -50,6 +51,7 @@ pub mod scenario;
 mod start;
 pub mod supervise;
 pub mod teardown;
+pub mod validate;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -105,6 +107,9 @@ pub enum LaunchError {
     /// Bad scenario.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// The scenario, `--out` or `--urdf` refused before anything starts ([`validate`]).
+    #[error(transparent)]
+    Check(#[from] validate::ValidateError),
     /// A file or folder could not be written or read.
     #[error("{path}: {source}")]
     Io {
@@ -220,7 +225,7 @@ pub struct RunReport {
 /// The library entry point of `aerobot-launch run` (and of anything that runs several
 /// scenarios).
 pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
-    let mut scenario = Scenario::load(&opts.scenario)?;
+    let mut scenario = validate::check(&opts.scenario, &opts.out, &opts.urdf)?;
     if opts.realtime {
         scenario.clock = Clock::Realtime;
     }

@@ -1,8 +1,8 @@
 //! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime] [--live [ADDR]] [--live-rate-hz HZ]`:
 //! one scenario, end to end (`--live`: watch it in Foxglove).
-//! `aerobot-launch check SCENARIO.toml`: validate only.
-use aerobot_launch::scenario::Scenario;
-use aerobot_launch::{LaunchOptions, install_signal_handlers, run};
+//! `aerobot-launch check SCENARIO.toml [--out DIR] [--urdf URDF]`: validate only (the scenario,
+//! its links and points against the URDF, `--out`); `run` does the same checks first.
+use aerobot_launch::{LaunchOptions, install_signal_handlers, run, validate};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -52,17 +52,27 @@ enum Cmd {
         #[arg(long, value_name = "HZ", requires = "live")]
         live_rate_hz: Option<f64>,
     },
-    /// Validate a scenario without starting anything.
+    /// Validate a scenario (with the run's --out and --urdf) without starting anything.
     Check {
         /// Scenario file.
         scenario: PathBuf,
+        /// Output folder the run would write to.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Robot description the links and points are checked against.
+        #[arg(long, default_value = "launch/aerobot.urdf")]
+        urdf: PathBuf,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Cmd::Check { scenario } => match Scenario::load(&scenario) {
+        Cmd::Check {
+            scenario,
+            out,
+            urdf,
+        } => match validate::check(&scenario, &out, &urdf) {
             Ok(s) => {
                 println!(
                     "{}: ok ({} s, {:?}, {} motions, {} pushes, {} faults)",

@@ -573,6 +573,7 @@ impl Scenario {
             message: e.to_string().trim_end().to_string(),
         })?;
         s.validate(path)?;
+        crate::validate::times(&s, path)?;
         Ok(s)
     }
 
