@@ -261,6 +261,10 @@ pub enum EncodeFileError {
     Json(#[from] serde_json::Error),
 }
 
+/// Most bytes a bincode plan file may claim while it is decoded (a plan is ~3 KB: 40 + 18
+/// numbers, at most 256 snaps, a 256-byte message).
+pub const DECODE_LIMIT_BYTES: usize = 64 * 1024;
+
 /// Decodes a plan file; JSON if the first non-blank byte is `{`, else bincode.
 pub fn decode_plan_file(bytes: &[u8], path: &Path) -> Result<PlanFile, FileError> {
     let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
@@ -270,13 +274,14 @@ pub fn decode_plan_file(bytes: &[u8], path: &Path) -> Result<PlanFile, FileError
             source,
         });
     }
-    let (file, used): (PlanFile, usize) =
-        bincode::serde::decode_from_slice(bytes, bincode::config::standard()).map_err(
-            |source| FileError::Decode {
-                path: path.to_path_buf(),
-                source,
-            },
-        )?;
+    // The limit bounds what a length prefix may claim: without it a corrupt `snap` or
+    // `message` length (up to 2⁶⁴) was allocated before it was read, and aborted the process.
+    let config = bincode::config::standard().with_limit::<DECODE_LIMIT_BYTES>();
+    let (file, used): (PlanFile, usize) = bincode::serde::decode_from_slice(bytes, config)
+        .map_err(|source| FileError::Decode {
+            path: path.to_path_buf(),
+            source,
+        })?;
     if used != bytes.len() {
         return Err(FileError::Trailing {
             path: path.to_path_buf(),
