@@ -33,6 +33,7 @@
 
 pub mod codec;
 mod export;
+pub mod guard;
 mod messages;
 pub mod outlet;
 pub mod proto;

@@ -143,6 +143,20 @@ pub enum ReadError {
     },
 }
 
+/// Reads `path` whole and checks it within bounds ([`crate::guard`]) before the MCAP reader
+/// sees it.
+fn read_bytes(path: &Path) -> Result<Vec<u8>, ReadError> {
+    let bytes = std::fs::read(path).map_err(|source| ReadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    crate::guard::check(&bytes).map_err(|source| ReadError::Mcap {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(bytes)
+}
+
 fn push<T: ProtoDecode>(
     out: &mut Vec<T>,
     body: &[u8],
@@ -167,10 +181,7 @@ fn push<T: ProtoDecode>(
 /// Messages on channels other than the nine `/aerobot/...` topics are counted in
 /// [`Recording::skipped`].
 pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
-    let bytes = std::fs::read(path).map_err(|source| ReadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_bytes(path)?;
     let stream = mcap::MessageStream::new(&bytes).map_err(|source| ReadError::Mcap {
         path: path.to_path_buf(),
         source,
@@ -219,10 +230,7 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
 
 /// Every message of one channel (`/tf`, `/scene`, …) as `(log time, body)`, in file order.
 pub fn read_channel(path: &Path, channel: &str) -> Result<Vec<(u64, Vec<u8>)>, ReadError> {
-    let bytes = std::fs::read(path).map_err(|source| ReadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_bytes(path)?;
     let mcap_err = |source| ReadError::Mcap {
         path: path.to_path_buf(),
         source,
@@ -249,10 +257,7 @@ pub struct RunRecord {
 
 /// Reads the metadata records and attachments of a recording.
 pub fn read_run_record(path: &Path) -> Result<RunRecord, ReadError> {
-    let bytes = std::fs::read(path).map_err(|source| ReadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_bytes(path)?;
     let mcap_err = |source| ReadError::Mcap {
         path: path.to_path_buf(),
         source,
