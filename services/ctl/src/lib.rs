@@ -100,6 +100,9 @@ pub enum CtlError {
     },
 }
 
+/// Largest `--at`, s (about 11.6 days, as `aerobot-disturb`'s `MAX_TIME_S`).
+pub const MAX_AT_S: f64 = 1.0e6;
+
 /// Builds the command (validated).
 pub fn motion_command(cli: &Cli) -> Result<MotionCommand, CtlError> {
     let (target, height) = match cli.target {
@@ -118,12 +121,14 @@ pub fn motion_command(cli: &Cli) -> Result<MotionCommand, CtlError> {
     };
     let at_sim_ns = match cli.at {
         None => 0,
-        Some(at) if at.is_finite() && at >= 0.0 => (at * 1e9).round() as u64,
+        // Bounded like aerobot-disturb's times: a larger value saturated the u64 nanoseconds
+        // (1e300 s became 18446744073.7 s; found by tests/fuzz_requests.rs).
+        Some(at) if at.is_finite() && (0.0..=MAX_AT_S).contains(&at) => (at * 1e9).round() as u64,
         Some(at) => {
             return Err(CtlError::Value {
                 what: "--at",
                 value: at,
-                expected: "a finite simulated time >= 0 s",
+                expected: "a finite simulated time in [0, 1e6] s",
             });
         }
     };
@@ -219,5 +224,17 @@ mod tests {
         let e = parse(&["aerobot-ctl", "sit", "--at=-1"]).unwrap_err();
         assert!(e.contains("--at = -1"), "{e}");
         assert!(parse(&["aerobot-ctl", "jump"]).is_err());
+        // Found by tests/fuzz_requests.rs: a huge start time saturated instead of failing.
+        let e = parse(&["aerobot-ctl", "stand", "--at", "1e300"]).unwrap_err();
+        assert!(
+            e.contains("--at = 1e300: expected a finite simulated time in [0, 1e6] s"),
+            "{e}"
+        );
+        assert_eq!(
+            parse(&["aerobot-ctl", "stand", "--at", "1e6"])
+                .unwrap()
+                .at_sim_ns,
+            1_000_000_000_000_000
+        );
     }
 }
