@@ -189,12 +189,21 @@ fn seq_gaps(recording: &Path) -> (BTreeMap<&'static str, (u64, u64)>, u64) {
     for s in &rec.plan {
         note(Topic::Plan, 0, s.header.seq);
     }
-    for s in &rec.disturbance {
-        note(Topic::Disturbance, 0, s.header.seq);
-    }
-    for s in &rec.motion {
-        note(Topic::Motion, 0, s.header.seq);
-    }
+    // Each push and each motion comes from an injector of its own (one publisher, one
+    // sample): its seq is 1.
+    let mut single = |topic: Topic, seqs: Vec<u64>| {
+        let e = found.entry(topic.name()).or_default();
+        e.0 += seqs.len() as u64;
+        e.1 += seqs.iter().filter(|&&s| s != 1).count() as u64;
+    };
+    single(
+        Topic::Disturbance,
+        rec.disturbance.iter().map(|s| s.header.seq).collect(),
+    );
+    single(
+        Topic::Motion,
+        rec.motion.iter().map(|s| s.header.seq).collect(),
+    );
     (found, rec.disturbance.len() as u64)
 }
 

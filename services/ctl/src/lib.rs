@@ -178,6 +178,10 @@ pub fn run(cli: &Cli) -> Result<String, CtlError> {
         }
         std::thread::sleep(Duration::from_millis(10));
     }
+    // The first (and only) sample of this publisher, numbered like every stream (from 1):
+    // with seq 0 the recording's seq check could not tell it from a missing stamp.
+    let mut cmd = cmd;
+    cmd.header.seq = 1;
     publisher.publish(&cmd)?;
     // The sample lives in this process's shared memory: stay until the controller (which polls
     // its motion queue at least every 20 ms while it waits) has taken it.
