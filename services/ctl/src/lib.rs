@@ -198,6 +198,7 @@ pub fn run(cli: &Cli) -> Result<String, CtlError> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)] // tests may unwrap
 mod tests {
     use super::*;
 

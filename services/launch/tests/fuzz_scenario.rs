@@ -107,7 +107,7 @@ fn value() -> impl Strategy<Value = String> {
             "\"\\u0000\"",
         ])
         .prop_map(str::to_string),
-        any::<f64>().prop_map(|x| format!("{x:?}").replace("NaN", "nan").replace("inf", "inf")),
+        any::<f64>().prop_map(|x| format!("{x:?}").replace("NaN", "nan")),
         any::<i64>().prop_map(|x| x.to_string()),
         "[a-z0-9_./-]{0,50}".prop_map(|s| format!("{s:?}")),
     ]

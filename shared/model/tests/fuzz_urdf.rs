@@ -116,7 +116,7 @@ fn apply(edits: &[Edit]) -> String {
             _ => None,
         })
         .collect();
-    numbered.sort_by(|a, b| b.0.cmp(&a.0));
+    numbered.sort_by_key(|&(k, _)| std::cmp::Reverse(k));
     numbered.dedup_by_key(|(k, _)| *k);
     for (k, v) in numbered {
         let (s, e) = spans[k];

@@ -128,8 +128,11 @@ const TOPICS: [Topic; TOPIC_COUNT] = [
 ];
 
 /// A small real recording (every topic, with `/tf` and `/scene`) and its message bodies.
-fn seed() -> &'static (Vec<u8>, Vec<(Topic, Vec<u8>)>) {
-    static SEED: std::sync::OnceLock<(Vec<u8>, Vec<(Topic, Vec<u8>)>)> = std::sync::OnceLock::new();
+/// The seed file's bytes and its `(topic, body)` messages.
+type Seed = (Vec<u8>, Vec<(Topic, Vec<u8>)>);
+
+fn seed() -> &'static Seed {
+    static SEED: std::sync::OnceLock<Seed> = std::sync::OnceLock::new();
     SEED.get_or_init(|| {
         let dir = common::temp_dir("fuzz-seed");
         let path = dir.join("seed.mcap");
