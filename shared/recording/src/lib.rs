@@ -27,7 +27,9 @@
 //! # Pieces
 //!
 //! * [`RecordingWriter`]: samples ([`Sample`]) → the MCAP file ([`WriteSummary`]).
-//! * [`read_recording`] → [`Recording`]: typed samples per topic.
+//! * [`read_recording`] → [`Recording`]: typed samples per topic (every reader first makes a
+//!   bounded, CRC-first pass over the file, [`guard`], so a corrupt file fails instead of
+//!   aborting on a huge allocation).
 //! * [`GapCounter`]: received samples, sequence gaps and drops per topic ([`TopicStats`]).
 //! * [`export_csv`]: one CSV per topic with flattened column names ([`Topic::csv_columns`]).
 
