@@ -579,6 +579,7 @@ impl Scenario {
             message: e.to_string().trim_end().to_string(),
         })?;
         s.validate(path)?;
+        crate::validate::times(&s, path)?;
         Ok(s)
     }
 
