@@ -1,5 +1,6 @@
 //! Settings of the simulator and their validation.
 
+use crate::dissipation::Dissipation;
 use aerobot_model::aerobot::LayoutError;
 
 /// Settings of a [`crate::Simulator`]. Every field has a documented default
@@ -36,6 +37,9 @@ pub struct SimConfig {
     /// below this margin (m). Default 10⁻⁴ m: contacts farther than that are integrated as
     /// free flight with RK4.
     pub contact_margin: f64,
+    /// Joint friction and wheel rolling resistance of the plant (the control model has none).
+    /// Default [`Dissipation::NONE`]: the ideal plant.
+    pub dissipation: Dissipation,
 }
 
 impl Default for SimConfig {
@@ -52,6 +56,7 @@ impl Default for SimConfig {
             limit_damping: 100.0,
             stabilisation: 0.2,
             contact_margin: 1e-4,
+            dissipation: Dissipation::NONE,
         }
     }
 }
@@ -149,7 +154,7 @@ impl SimConfig {
         if !(0.0..=1.0).contains(&self.stabilisation) {
             return Err(SimConfigError::Stabilisation(self.stabilisation));
         }
-        Ok(())
+        self.dissipation.validate()
     }
 
     /// Substep length `h = dt / substeps` (s).

@@ -12,6 +12,8 @@
 //! - `τ_limit` spring-damper stops past the URDF position limits of the actuated joints
 //!   (stiffness [`SimConfig::limit_stiffness`], damping [`SimConfig::limit_damping`] while past
 //!   the limit, never pulling toward the limit);
+//! - joint friction and the wheel's rolling resistance of [`SimConfig::dissipation`] (none by
+//!   default: see [`Dissipation`]; the plant's, not the control model's);
 //! - `f_e` [`ExternalForce`]s: world forces on points fixed to links;
 //! - `λ = [wheel f_z, wheel f_x, castor f_z]` the ground reactions at the drive wheel (normal
 //!   and Coulomb friction, coefficient [`aerobot_model::ContactModel::mu`]) and the castor
@@ -47,12 +49,14 @@
 
 pub mod config;
 pub mod contact;
+pub mod dissipation;
 mod linalg;
 pub mod output;
 pub mod simulator;
 
 pub use config::{MAX_SUBSTEPS, SimConfig, SimConfigError};
 pub use contact::{ContactMode, WheelMode};
+pub use dissipation::{Dissipation, FRICTION_SPEED};
 pub use output::{ContactFlags, Energy, ExternalForce, StateError, StepError, StepOutput};
 pub use simulator::Simulator;
 

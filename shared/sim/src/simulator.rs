@@ -449,6 +449,11 @@ impl Simulator {
         for (k, &j) in ACTUATED.iter().enumerate() {
             lim[k] = self.limit_torque(k, q[j], v[j]);
             self.tau_full[j] = tau[k] + lim[k];
+            // Exactly no term for a frictionless joint (the ideal plant stays bit-identical).
+            let friction = self.config.dissipation.joint_torque(k, v[j]);
+            if friction != 0.0 {
+                self.tau_full[j] += friction;
+            }
         }
         lim
     }
@@ -545,6 +550,9 @@ impl Simulator {
                 j = self.model.joints[i].parent;
             }
         }
+        if wheel_candidate {
+            self.add_rolling_resistance(h, &mut rhs);
+        }
         let mut l = [[0.0; NQ]; NQ];
         for (i, row) in l.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
@@ -613,6 +621,24 @@ impl Simulator {
             sums.fallbacks += 1;
         }
         Ok(lim)
+    }
+
+    /// Adds the wheel's rolling-resistance moment ([`crate::Dissipation::rolling_moment`], with
+    /// the normal force of the previous substep) to the generalised forces `rhs`.
+    fn add_rolling_resistance(&self, h: f64, rhs: &mut [f64; NQ]) {
+        let d = &self.config.dissipation;
+        if d.rolling_resistance == 0.0 {
+            return;
+        }
+        let body = self.contacts.wheel_body;
+        let normal = self.last_impulse[WHEEL_NORMAL] / h;
+        let moment = d.rolling_moment(normal, self.contacts.wheel_radius, self.data.v[body].w);
+        let f = Force::new(moment, 0.0, 0.0);
+        let mut j = Some(body);
+        while let Some(i) = j {
+            rhs[i] += self.data.s[i].dot(&f);
+            j = self.model.joints[i].parent;
+        }
     }
 
     /// A free-flight substep: classical fourth-order Runge–Kutta on the smooth dynamics

@@ -43,7 +43,16 @@ fn stepping_does_not_allocate() {
     let (q_ref, tau_ff, _) = sitting();
     let mut lifted = q_ref;
     lifted[1] += 0.02;
-    let mut sim = simulator(SimConfig::default(), &lifted);
+    // With joint friction and rolling resistance on: their terms are in the hot path too.
+    let config = SimConfig {
+        dissipation: aerobot_sim::Dissipation {
+            viscous: [0.2; 6],
+            coulomb: [0.5; 6],
+            rolling_resistance: 0.01,
+        },
+        ..SimConfig::default()
+    };
+    let mut sim = simulator(config, &lifted);
     let hip = sim.frame_id("torso").unwrap();
     let before = allocations();
     let (mut flight, mut contact, mut slipped, mut castor_off) = (0, 0, false, false);
