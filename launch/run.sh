@@ -9,6 +9,9 @@
 #   launch/run.sh hold            one scenario (by name; several names work too)
 #   launch/run.sh --realtime      wall-clock 1 kHz instead
 #   launch/run.sh --out DIR       another output folder
+#   launch/run.sh --plant NAME    every experiment on the plant launch/plants/NAME.toml (or a
+#                                 plant file path) instead of the ideal one; default output
+#                                 results/plant-NAME/
 #
 # One progress line per experiment: name, success (both contacts kept, no tip), whether that is
 # the outcome the scenario documents (`expect`, default "survives"), hip height change of its
@@ -17,7 +20,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-out=results
+out=
+plant=
 extra=()
 names=()
 while [ $# -gt 0 ]; do
@@ -26,12 +30,26 @@ while [ $# -gt 0 ]; do
       [ $# -ge 2 ] || { echo "run.sh: --out needs a folder" >&2; exit 2; }
       out="$2"; shift 2 ;;
     --realtime) extra+=(--realtime); shift ;;
-    -h|--help) sed -n 2,16p "$0"; exit 0 ;;
+    --plant)
+      [ $# -ge 2 ] || { echo "run.sh: --plant needs a plant name or file" >&2; exit 2; }
+      plant="$2"; shift 2 ;;
+    -h|--help) sed -n 2,19p "$0"; exit 0 ;;
     -*) echo "run.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac
 done
 
+if [ -n "$plant" ]; then
+  plant_file="$plant"
+  [ -f "$plant_file" ] || plant_file="launch/plants/$plant.toml"
+  if [ ! -f "$plant_file" ]; then
+    echo "run.sh: no plant $plant (have: $(ls launch/plants | sed 's/\.toml//' | tr '\n' ' '))" >&2
+    exit 2
+  fi
+  extra+=(--plant "$plant_file")
+  [ -n "$out" ] || out="results/plant-$(basename "$plant_file" .toml)"
+fi
+[ -n "$out" ] || out=results
 if [ ${#names[@]} -eq 0 ]; then
   for f in launch/scenarios/*.toml; do names+=("$(basename "$f" .toml)"); done
 fi

@@ -27,7 +27,7 @@ pub const MAX_ENCODED: usize = 1024;
 )]
 #[serde(rename_all = "kebab-case")]
 pub enum SampleKind {
-    /// [`SensorSample`], 320 bytes (physics → estimator).
+    /// [`SensorSample`], 488 bytes (physics → estimator).
     Sensor,
     /// [`StateEstimate`], 352 bytes (estimator → controller).
     Estimate,

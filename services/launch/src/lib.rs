@@ -44,6 +44,7 @@
 mod describe;
 mod events;
 pub mod paths;
+pub mod plant;
 pub mod process;
 pub mod rt;
 pub mod scenario;
@@ -97,6 +98,8 @@ pub struct LaunchOptions {
     pub live: Option<String>,
     /// Rate of the live view's 1 kHz topics, Hz (default: the recorder's, 50 Hz).
     pub live_rate_hz: Option<f64>,
+    /// A plant file replacing the scenario's plant (`aerobot-launch run --plant`).
+    pub plant: Option<PathBuf>,
 }
 
 /// Why a run failed.
@@ -113,6 +116,9 @@ pub enum LaunchError {
         /// Why.
         source: std::io::Error,
     },
+    /// The plant file of the run could not be written.
+    #[error("{0}")]
+    Plant(String),
     /// A process could not be started.
     #[error("cannot start {process} ({binary}): {source}")]
     Spawn {
@@ -224,6 +230,11 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
     if opts.realtime {
         scenario.clock = Clock::Realtime;
     }
+    if let Some(file) = &opts.plant {
+        let plant = Some(plant::PlantRef::File(file.clone()));
+        plant::check(plant.as_ref(), &opts.scenario)?;
+        scenario.plant = plant;
+    }
     let prefix = format!(
         "aerobot_{}_{}_",
         scenario.name.replace('-', "_"),
@@ -278,6 +289,7 @@ fn run_stack(
         ),
     };
     let mut events = prepare(&run)?;
+    plant::write_plant_file(scenario, &run.paths).map_err(|e| LaunchError::Plant(e.to_string()))?;
     events.log(None, "rt", "launch", &run.placement.summary);
     for w in &run.placement.warnings {
         events.log(None, "warning", "launch", w);

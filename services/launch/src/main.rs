@@ -1,4 +1,4 @@
-//! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime] [--live [ADDR]] [--live-rate-hz HZ]`:
+//! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime] [--live [ADDR]] [--live-rate-hz HZ] [--plant FILE]`:
 //! one scenario, end to end (`--live`: watch it in Foxglove).
 //! `aerobot-launch check SCENARIO.toml`: validate only.
 use aerobot_launch::scenario::Scenario;
@@ -51,6 +51,10 @@ enum Cmd {
         /// recording has every sample).
         #[arg(long, value_name = "HZ", requires = "live")]
         live_rate_hz: Option<f64>,
+        /// The simulated robot: a plant file (launch/plants/*.toml) replacing the scenario's
+        /// plant (default: the scenario's, else the ideal plant, the URDF as it is).
+        #[arg(long)]
+        plant: Option<PathBuf>,
     },
     /// Validate a scenario without starting anything.
     Check {
@@ -90,6 +94,7 @@ fn main() -> ExitCode {
             no_rt,
             live,
             live_rate_hz,
+            plant,
         } => {
             install_signal_handlers();
             let bin_dir = bin_dir
@@ -109,6 +114,7 @@ fn main() -> ExitCode {
                 rt_defaults: !no_rt,
                 live: live.map(|a| a.to_string()),
                 live_rate_hz,
+                plant,
             };
             match run(&opts) {
                 Ok(report) => {

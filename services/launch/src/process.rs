@@ -155,6 +155,7 @@ pub fn physics_args(scenario: &Scenario, paths: &RunPaths, urdf: &str) -> Vec<St
         s("--summary-file"),
         path(&paths.physics_summary),
     ];
+    args.extend(crate::plant::physics_args(scenario, paths));
     let action_times = scenario.action_times();
     if scenario.clock == Clock::Lockstep && !action_times.is_empty() {
         for t in &action_times {

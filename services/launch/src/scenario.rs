@@ -56,6 +56,9 @@
 //! `process = "disturb"` kills the injector of a `live` push at the same `at` once it has
 //! sent its push (while it lingers with its iceoryx2 publisher open).
 //!
+//! `plant = "FILE"` or a `[plant]` table: the simulated robot's differences from the URDF
+//! (see [`crate::plant`]; default: the ideal plant).
+//!
 //! Unknown fields are errors; every error names the file and the field.
 
 use serde::Deserialize;
@@ -415,6 +418,10 @@ pub struct Scenario {
     /// made for). `launch/run.sh` reports an experiment whose outcome differs as failed.
     #[serde(default)]
     pub expect: Expect,
+    /// `plant`: how the simulated robot differs from the URDF (a plant file or a table; see
+    /// [`crate::plant`]). Default: none, the ideal plant.
+    #[serde(default)]
+    pub plant: Option<crate::plant::PlantRef>,
 }
 
 /// `[controller]`.
@@ -539,6 +546,14 @@ pub enum ScenarioError {
         /// toml's message.
         message: String,
     },
+    /// The plant is not valid (the message names the plant and the field).
+    #[error("scenario {path}: {message}")]
+    Plant {
+        /// File.
+        path: PathBuf,
+        /// The plant's error.
+        message: String,
+    },
     /// A value out of range.
     #[error("scenario {path}: {field} = {value}: expected {expected}")]
     Field {
@@ -603,6 +618,7 @@ impl Scenario {
                 "a simulated time in (0, 3600] s",
             ));
         }
+        crate::plant::check(self.plant.as_ref(), path)?;
         if let Some(hz) = self.controller.to_feedforward_hz
             && !(hz.is_finite() && hz > 0.0 && hz <= 1000.0)
         {

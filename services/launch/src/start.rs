@@ -432,6 +432,7 @@ mod tests {
             rt_defaults: true,
             live: None,
             live_rate_hz: None,
+            plant: None,
         }
     }
 

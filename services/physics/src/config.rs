@@ -94,6 +94,10 @@ pub struct Args {
     /// Before the first tick, wait until this file exists (a launcher's "go").
     #[arg(long)]
     pub start_file: Option<PathBuf>,
+    /// The plant: a TOML file of how the simulated robot differs from the URDF (see
+    /// `aerobot-plant`). Default: the ideal plant (the URDF as it is).
+    #[arg(long)]
+    pub plant: Option<PathBuf>,
 }
 
 /// Everything [`crate::run()`] needs, validated.
@@ -131,6 +135,8 @@ pub struct RunConfig {
     pub ready_file: Option<PathBuf>,
     /// File whose appearance starts the first tick.
     pub start_file: Option<PathBuf>,
+    /// Plant file (`None`: the ideal plant).
+    pub plant: Option<PathBuf>,
 }
 
 /// An invalid command-line value.
@@ -257,6 +263,7 @@ impl RunConfig {
             transport,
             ready_file: args.service.ready_file.clone(),
             start_file: args.start_file.clone(),
+            plant: args.plant.clone(),
         })
     }
 }

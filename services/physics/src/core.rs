@@ -7,6 +7,7 @@ use aerobot_msgs::{
     ActuatorCommand, AppliedDisturbance, Disturbance, EnumValueError, Header, SensorSample,
     contact_flags, sensor_status,
 };
+use aerobot_plant::{ActuatorSpec, Actuators, SensorSpec, Sensors};
 use aerobot_sim::{ExternalForce, NU, Simulator, StepError};
 
 /// Joint index (in `q`, and in the model's joint list) of each actuator, actuated order.
@@ -227,6 +228,13 @@ pub struct PhysicsCore {
     last_step_safe: bool,
     pitch0: f64,
     stats: SafetyStats,
+    /// The plant's actuators between the drivers' torques and the joints (ideal by default).
+    actuators: Actuators,
+    /// The plant's sensors: what the sample's `q`, `v` show (ideal by default).
+    sensors: Sensors,
+    /// The truth of the current state: COM `[x, z]` and centre of pressure (x).
+    truth_com: [f64; 2],
+    truth_cop: f64,
 }
 
 impl PhysicsCore {
@@ -237,13 +245,22 @@ impl PhysicsCore {
     }
 
     /// Wraps `sim` with the given safe-mode settings.
-    pub fn with_safe_mode(sim: Simulator, dt_ns: u64, safe_config: SafeModeConfig) -> PhysicsCore {
+    pub fn with_safe_mode(
+        mut sim: Simulator,
+        dt_ns: u64,
+        safe_config: SafeModeConfig,
+    ) -> PhysicsCore {
         let mut effort = [0.0; NU];
         for (k, &j) in ACTUATED_Q.iter().enumerate() {
             effort[k] = sim.model().joints[j].limits.effort;
         }
         let pitch0 = sim.q()[PITCH];
+        let sensors = ideal_sensors(&sim);
+        let (truth_com, truth_cop) = sim.com_and_cop();
         PhysicsCore {
+            sensors,
+            truth_com,
+            truth_cop,
             effort,
             safe_config: SafeModeConfig {
                 ramp_ticks: safe_config.ramp_ticks.max(1),
@@ -269,7 +286,20 @@ impl PhysicsCore {
             missed_commands: 0,
             rejected_commands: 0,
             rejected_disturbances: 0,
+            actuators: Actuators::new(ActuatorSpec::default(), dt_ns as f64 * 1e-9),
         }
+    }
+
+    /// Puts the plant's actuators (delay, bandwidth, rate limit; `aerobot-plant`) between the
+    /// drivers' torques (command or safe mode) and the simulator.
+    pub fn set_actuators(&mut self, actuators: Actuators) {
+        self.actuators = actuators;
+    }
+
+    /// Makes the sample's `q`, `v` the plant's sensor readings (encoders, noise, delay;
+    /// `aerobot-plant`) instead of the truth, which stays in its `*_true` fields.
+    pub fn set_sensors(&mut self, sensors: Sensors) {
+        self.sensors = sensors;
     }
 
     /// `header.seq` of the current sensor sample: steps taken + 1 (the first sample, of the
@@ -378,8 +408,12 @@ impl PhysicsCore {
                 source_seq: self.applied_seq,
                 wall_ns: 0,
             },
-            q: *self.sim.q(),
-            v: *self.sim.v(),
+            q: *self.sensors.q(),
+            v: *self.sensors.v(),
+            q_true: *self.sim.q(),
+            v_true: *self.sim.v(),
+            com_true: self.truth_com,
+            zmp_true: self.truth_cop,
             tau_applied: out.tau_applied,
             contact_force: out.contact_force,
             contact_flags: flags,
@@ -515,6 +549,7 @@ impl PhysicsCore {
             Some(s) => self.safe_torque(s),
             None => self.tau,
         };
+        let tau = self.actuators.apply(&tau);
         self.sim.step(&tau, &self.forces[..n])?;
         // Committed only after a successful step (the state is unchanged after an error).
         match (&self.safe, &safe) {
@@ -536,6 +571,8 @@ impl PhysicsCore {
         self.applied_seq = if self.last_step_safe { 0 } else { self.tau_seq };
         self.fresh = false;
         self.update_stats();
+        self.sensors.measure(self.sim.q(), self.sim.v());
+        (self.truth_com, self.truth_cop) = self.sim.com_and_cop();
         Ok(())
     }
 
@@ -570,5 +607,16 @@ impl PhysicsCore {
             st.open_steps_now += 1;
             st.longest_lift_off_steps = st.longest_lift_off_steps.max(st.open_steps_now);
         }
+    }
+}
+
+/// Ideal sensors of `sim`'s state (the sample shows the truth).
+fn ideal_sensors(sim: &Simulator) -> Sensors {
+    let names = ACTUATED_Q.map(|j| sim.model().joints[j].name.as_str());
+    let ideal = SensorSpec::default();
+    // An ideal spec names no joint: it fits every model.
+    match Sensors::new(&ideal, names, sim.q(), sim.v()) {
+        Ok(s) => s,
+        Err(e) => unreachable!("ideal sensors: {e}"),
     }
 }

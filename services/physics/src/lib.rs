@@ -28,6 +28,10 @@
 //! - `--duration`: after that much simulated time the final state is published and the
 //!   process exits 0; SIGINT/SIGTERM also end it with exit code 0.
 //!
+//! `--plant FILE` (an [`aerobot_plant::Plant`]) makes the simulated robot differ from the URDF
+//! the other processes use: link masses, COMs and inertias, joint friction, rolling
+//! resistance, ground friction, castor radius ([`plant`]). Without it the plant is ideal.
+//!
 //! The URDF is checked against the sample layout at start-up
 //! ([`aerobot_runtime::load_aerobot`]). After start-up the loop allocates nothing (the
 //! simulator, the disturbance table and the transport ports are sized once); only the
@@ -36,11 +40,13 @@
 pub mod config;
 pub mod core;
 pub mod disturbance;
+pub mod plant;
 pub mod pose;
 pub mod run;
 
 pub use config::{Args, ClockMode, ConfigError, NODE_NAME, RunConfig};
 pub use core::{CommandOutcome, CommandReject, PhysicsCore, SafeModeConfig, SafetyStats};
 pub use disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
+pub use plant::{PlantLoadError, build_plant, load_plant, plant_sensors};
 pub use pose::{StartPose, StartPoseError, load_start_pose};
 pub use run::{RunEnd, RunError, RunSummary, run};

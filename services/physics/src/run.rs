@@ -3,8 +3,10 @@
 use crate::config::{ClockMode, RunConfig};
 use crate::core::{CommandReject, PhysicsCore, SafetyStats};
 use crate::disturbance::DisturbanceReject;
+use crate::plant::{PlantLoadError, build_plant, load_plant, plant_sensors};
 use crate::pose::{StartPoseError, load_start_pose};
 use aerobot_msgs::{ActuatorCommand, Disturbance, SensorSample, topics};
+use aerobot_plant::Actuators;
 use aerobot_runtime::{LoadModelError, load_aerobot, monotonic_ns, sleep_until_ns};
 use aerobot_service::{Next, Peer, ReadyFileError, Shell, ShellConfig, ShellOpenError};
 use aerobot_sim::{SimConfig, SimConfigError, Simulator, StepError};
@@ -42,6 +44,9 @@ pub enum RunError {
     /// The start configuration could not be built.
     #[error(transparent)]
     StartPose(#[from] StartPoseError),
+    /// The plant file could not be read, or does not fit the URDF.
+    #[error(transparent)]
+    Plant(#[from] PlantLoadError),
     /// The simulator refused the model or settings.
     #[error("simulator: {0}")]
     Sim(#[from] SimConfigError),
@@ -205,14 +210,20 @@ struct Throttles {
 /// crate docs for the protocol.
 pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
     let (model, contacts) = load_aerobot(&config.urdf)?;
-    let q0 = load_start_pose(&config.start_pose, &model, &contacts)?;
+    // The simulated robot: the URDF with the plant's perturbations (only the physics has them).
+    let plant = load_plant(config.plant.as_deref())?;
+    let p = build_plant(&plant, config.plant.as_deref(), &model, &contacts)?;
+    let q0 = load_start_pose(&config.start_pose, &p.model, &p.contacts)?;
     let sim_config = SimConfig {
         dt: config.period_ns as f64 * 1e-9,
         substeps: config.substeps,
+        dissipation: p.dissipation,
         ..SimConfig::default()
     };
-    let sim = Simulator::new(model, contacts, sim_config, &q0)?;
+    let sim = Simulator::new(p.model, p.contacts, sim_config, &q0)?;
     let mut core = PhysicsCore::with_safe_mode(sim, config.period_ns, config.safe_mode);
+    core.set_actuators(Actuators::new(plant.actuators, sim_config.dt));
+    core.set_sensors(plant_sensors(&plant, config.plant.as_deref(), core.sim())?);
 
     let shell_config = ShellConfig {
         transport: config.transport.clone(),
@@ -249,6 +260,7 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
         period_ns = config.period_ns,
         substeps = config.substeps,
         ticks = ?config.ticks,
+        plant = %config.plant.as_deref().map_or("ideal".into(), |f| f.display().to_string()),
         "physics running"
     );
     let mut counts = Counts::default();

@@ -23,6 +23,7 @@
 
 mod criteria;
 mod error;
+mod estimation;
 mod kinematics;
 mod planned;
 mod series;
@@ -30,10 +31,12 @@ mod settings;
 mod stats;
 mod summary;
 mod table;
+mod truth;
 mod view;
 
 pub use criteria::criteria_markdown;
 pub use error::AnalysisError;
+pub use estimation::{EstimationError, estimation_error};
 pub use kinematics::HipKinematics;
 pub use series::{TimeSeries, time_series};
 pub use settings::AnalysisSettings;
@@ -43,4 +46,5 @@ pub use summary::{
     PushResponse, PushSummary, Summary, TipEvent, summarize,
 };
 pub use table::{Experiment, UPRIGHT_TILT_RAD, comparison, results_table};
+pub use truth::{q_true, v_true};
 pub use view::RecordingView;

@@ -1,5 +1,6 @@
 //! [`time_series`]: the figure's series, one row per valid state estimate.
 
+use crate::truth::{q_true, q_true_field};
 use aerobot_model::aerobot::NU;
 use aerobot_model::{ContactModel, Model};
 use aerobot_msgs::{estimate_flags, idx};
@@ -171,10 +172,10 @@ pub fn time_series(
         };
         const E: &str = "estimate";
         const S: &str = "sensor";
-        for (k, &v) in s.q.iter().enumerate() {
-            finite(S, j, || format!("q[{k}]"), v)?;
+        for (k, &v) in q_true(s).iter().enumerate() {
+            finite(S, j, || format!("{}[{k}]", q_true_field(s)), v)?;
         }
-        let (hip, torso) = kin.hip(&s.q);
+        let (hip, torso) = kin.hip(q_true(s));
         out.t_s.push(secs(e.header.sim_time_ns));
         out.com_x_m
             .push(finite(E, i, || "com[0]".into(), e.com[0])?);

@@ -1,5 +1,6 @@
 //! [`summarize`]: the metrics of one experiment ([`Summary`]).
 
+use crate::truth::{q_true, q_true_field, v_true};
 use aerobot_model::Model;
 use aerobot_model::aerobot::{BASE_PITCH, NQ, NU};
 use aerobot_msgs::{
@@ -297,6 +298,9 @@ pub struct Summary {
     pub motions: Vec<MotionSummary>,
     /// Every push physics applied, in time order.
     pub pushes: Vec<PushSummary>,
+    /// The estimator against the truth (`None` for a recording without truth fields).
+    #[serde(default)]
+    pub estimation: Option<crate::EstimationError>,
 }
 
 fn check_times(topic: &'static str, times: impl Iterator<Item = u64>) -> Result<(), AnalysisError> {
@@ -327,8 +331,8 @@ struct Tick {
 
 fn check_sensor(index: usize, s: &SensorSample) -> Result<(), AnalysisError> {
     const T: &str = "sensor";
-    for (k, &v) in s.q.iter().enumerate() {
-        finite(T, index, || format!("q[{k}]"), v)?;
+    for (k, &v) in q_true(s).iter().enumerate() {
+        finite(T, index, || format!("{}[{k}]", q_true_field(s)), v)?;
     }
     for (k, &v) in s.tau_applied.iter().enumerate() {
         finite(T, index, || format!("tau_applied[{k}]"), v)?;
@@ -440,7 +444,7 @@ pub fn summarize(
     for (i, s) in sensor.iter().enumerate() {
         check_sensor(i, s)?;
         let t = secs(s.header.sim_time_ns);
-        let (hip, torso_angle) = kin.hip(&s.q);
+        let (hip, torso_angle) = kin.hip(q_true(s));
         ticks.push(Tick {
             t,
             hip,
@@ -460,7 +464,7 @@ pub fn summarize(
                 normal_force_n,
             });
         }
-        let pitch = s.q[BASE_PITCH];
+        let pitch = q_true(s)[BASE_PITCH];
         let tilt = torso_angle.abs();
         if first_tip.is_none()
             && (pitch.abs() > settings.max_base_pitch_rad || tilt > settings.max_torso_tilt_rad)
@@ -563,6 +567,7 @@ pub fn summarize(
         fallback_ticks: ctl.fallback,
         motions,
         pushes,
+        estimation: crate::estimation_error(sensor, view.estimate, judge_from),
     })
 }
 
@@ -1017,15 +1022,15 @@ fn push_summaries(
             if k.t < judge_from {
                 continue;
             }
-            let tipped = s.q[BASE_PITCH].abs() > settings.max_base_pitch_rad
+            let tipped = q_true(s)[BASE_PITCH].abs() > settings.max_base_pitch_rad
                 || k.torso_angle.abs() > settings.max_torso_tilt_rad;
             if tipped || contact_loss(s).is_some() {
                 survived = false;
                 break;
             }
         }
-        let q0 = &sensor[a].q;
-        let q1 = &sensor[last].q;
+        let q0 = q_true(&sensor[a]);
+        let q1 = q_true(&sensor[last]);
         let posture_return_error_rad = (ACTUATED_OFFSET + 1..NQ)
             .map(|j| (q1[j] - q0[j]).abs())
             .fold(0.0, f64::max);
@@ -1068,7 +1073,7 @@ fn push_summaries(
         let mut calm_from = None;
         let mut settle = None;
         for (i, s) in sensor.iter().enumerate().take(last + 1).skip(b_idx) {
-            if s.v[idx::BASE_X].abs() < SETTLE_SPEED {
+            if v_true(s)[idx::BASE_X].abs() < SETTLE_SPEED {
                 let from = *calm_from.get_or_insert(i);
                 if ticks[i].t - ticks[from].t >= SETTLE_HOLD_S {
                     settle = Some(from);
@@ -1079,7 +1084,8 @@ fn push_summaries(
             }
         }
         let drift_settle_s = settle.map(|i| (ticks[i].t - end_s).max(0.0));
-        let rolled_m = sensor[settle.unwrap_or(last)].q[idx::BASE_X] - sensor[a].q[idx::BASE_X];
+        let rolled_m =
+            q_true(&sensor[settle.unwrap_or(last)])[idx::BASE_X] - q_true(&sensor[a])[idx::BASE_X];
         let observer = observer_accuracy(view, ticks, a, end_s, peak[0], impulse[0]);
         let (a_ns, last_ns) = (
             sensor[a].header.sim_time_ns,

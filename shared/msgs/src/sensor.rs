@@ -37,7 +37,8 @@ pub struct AppliedDisturbance {
     pub id: u32,
 }
 
-/// Published by physics every tick: the measured robot state. 320 bytes.
+/// Published by physics every tick: the measured robot state (and the truth, for the recorder).
+/// 488 bytes.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("aerobot::SensorSample")]
@@ -66,4 +67,16 @@ pub struct SensorSample {
     pub missed_commands: u64,
     /// Number of commands rejected since start.
     pub rejected_commands: u64,
+    /// Ground truth, not a measurement: the simulated robot's generalised positions, `[NQ]`.
+    /// `q` is what its sensors read (equal to this on the ideal plant). For the recorder and
+    /// the analysis only: no estimator or controller reads it (`tests/ground_truth.rs`).
+    pub q_true: [f64; NQ],
+    /// Ground truth: generalised velocities, `[NV]` (see `q_true`).
+    pub v_true: [f64; NV],
+    /// Ground truth: the simulated robot's centre of mass `[x, z]` (its own masses, not the
+    /// URDF's), m (see `q_true`).
+    pub com_true: [f64; 2],
+    /// Ground truth: the zero-moment point, the centre of pressure of the tick's contact forces
+    /// on the ground (x, m; NaN without normal force) (see `q_true`).
+    pub zmp_true: f64,
 }

@@ -31,7 +31,7 @@ fn bytes_of<T: WireMessage>(v: &T) -> &[u8] {
 fn sizes_and_alignments() {
     assert_eq!(size_of::<Header>(), 32);
     assert_eq!(size_of::<AppliedDisturbance>(), 40);
-    assert_eq!(size_of::<SensorSample>(), 320);
+    assert_eq!(size_of::<SensorSample>(), 488);
     assert_eq!(size_of::<StateEstimate>(), 440);
     assert_eq!(size_of::<ActuatorCommand>(), 88);
     assert_eq!(size_of::<Disturbance>(), 136);
@@ -48,7 +48,7 @@ fn sizes_and_alignments() {
     ] {
         assert_eq!(align, 8, "{name} alignment");
     }
-    assert_eq!(SensorSample::SIZE, 320);
+    assert_eq!(SensorSample::SIZE, 488);
     assert_eq!(StateEstimate::ALIGN, 8);
 }
 
@@ -57,7 +57,8 @@ fn no_implicit_padding() {
     assert_contiguous!(Header; seq, sim_time_ns, source_seq, wall_ns);
     assert_contiguous!(AppliedDisturbance; force, point, active, id);
     assert_contiguous!(SensorSample; header, q, v, tau_applied, contact_force, contact_flags,
-        _pad0, disturbance, status_flags, _pad1, missed_commands, rejected_commands);
+        _pad0, disturbance, status_flags, _pad1, missed_commands, rejected_commands, q_true, v_true,
+        com_true, zmp_true);
     assert_contiguous!(StateEstimate; header, q, v, a, com, com_vel, com_acc, zmp_x, support,
         contact_force, contact_flags, flags, external_force, push_estimate);
     assert_contiguous!(ActuatorCommand; header, tau, mode, flags);
@@ -131,7 +132,7 @@ fn layout_hash_is_a_compile_time_constant_and_nonzero() {
     const H: u64 = layout_hash();
     assert_eq!(H, layout_hash());
     assert_ne!(H, 0);
-    assert_eq!(LAYOUT_VERSION, 2);
+    assert_eq!(LAYOUT_VERSION, 3);
 }
 
 #[test]

@@ -1,5 +1,7 @@
 //! The plant description: its fields, defaults and validation.
 
+use crate::actuator::ActuatorSpec;
+use crate::sensor::SensorSpec;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -33,6 +35,12 @@ pub struct Plant {
     /// Friction per actuated URDF joint. Default: none.
     #[serde(default)]
     pub joints: BTreeMap<String, JointFriction>,
+    /// `[actuators]`: delay, bandwidth, rate limit. Default: ideal.
+    #[serde(default)]
+    pub actuators: ActuatorSpec,
+    /// `[sensors]`: encoders, noise, delay. Default: ideal.
+    #[serde(default)]
+    pub sensors: SensorSpec,
 }
 
 /// `[links.<link>]`: a link's mass properties in the plant, relative to the URDF's.
@@ -135,6 +143,8 @@ impl Plant {
                 .values()
                 .all(|l| *l == LinkPerturbation::default())
             && self.joints.values().all(|j| *j == JointFriction::default())
+            && self.actuators.is_ideal()
+            && self.sensors.is_ideal()
     }
 
     /// Checks every range (names are checked against the model by [`Plant::apply`]).
@@ -185,6 +195,12 @@ impl Plant {
                     ));
                 }
             }
+        }
+        if let Some((field, value, expected)) = self.actuators.invalid() {
+            return Err(err(field.into(), value, expected));
+        }
+        if let Some((field, value, expected)) = self.sensors.invalid() {
+            return Err(err(field, value, expected));
         }
         for (name, j) in &self.joints {
             if !(j.viscous.is_finite() && (0.0..=100.0).contains(&j.viscous)) {

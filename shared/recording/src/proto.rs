@@ -411,6 +411,14 @@ pub mod records {
             missed_commands: u64 = missed_commands,
             /// Commands rejected since start.
             rejected_commands: u64 = rejected_commands,
+            /// Ground truth: the simulated robot's q (what `q` measures), m / rad.
+            q_true: [f64; NQ] = q_true,
+            /// Ground truth: the simulated robot's v, m/s / rad/s.
+            v_true: [f64; NV] = v_true,
+            /// Ground truth: the simulated robot's COM [x, z], m.
+            com_true: [f64; 2] = com_true,
+            /// Ground truth: the centre of pressure of the contact forces (x), m.
+            zmp_true: f64 = zmp_true,
         }
     }
 

@@ -244,6 +244,25 @@ impl Simulator {
         }
     }
 
+    /// The truth a sensor sample carries beside the measurement: the centre of mass `[x, z]`
+    /// of the simulated model (m) and the centre of pressure of the last step's contact forces
+    /// on the ground (x, m; NaN without normal force — before the first step, or in flight).
+    /// Does not change the next step's numbers.
+    pub fn com_and_cop(&mut self) -> ([f64; 2], f64) {
+        self.ensure_kinematics();
+        let cp = contact_points(&self.contacts, &self.data);
+        let f = self.output.contact_force;
+        let normal = f[0] + f[2];
+        let cop = if normal > 0.0 {
+            (f[0] * cp.wheel_centre.x + f[2] * cp.castor_centre.x) / normal
+        } else {
+            f64::NAN
+        };
+        let com = center_of_mass_position(&self.model, &mut self.data, &self.q);
+        self.kinematics_current = false;
+        ([com.x, com.y], cop)
+    }
+
     /// Advances the state by `config.dt` in `config.substeps` substeps, with actuator torques
     /// `tau` (nu = 6, actuated order, N m; clipped at the URDF efforts) held over the step and
     /// the `external` forces applied throughout. Allocation-free.
