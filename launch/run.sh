@@ -110,6 +110,12 @@ done
 if ls "$out"/*/summary.json >/dev/null 2>&1; then
   "$bin/aerobot-record" table "$out" >/dev/null
   echo "== results in $out/ (table: $out/README.md)"
+  # A plant's folder inside a results folder: that folder's table gets the plant's column.
+  parent=$(dirname "$out")
+  if [ -n "$plant" ] && [[ "$(basename "$out")" == plant-* ]] && ls "$parent"/*/summary.json >/dev/null 2>&1; then
+    "$bin/aerobot-record" table "$parent" >/dev/null
+    echo "== $parent/README.md: the plants side by side"
+  fi
 fi
 status=0
 if [ ${#failed[@]} -gt 0 ]; then

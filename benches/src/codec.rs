@@ -152,6 +152,10 @@ struct SensorSampleDef {
     _pad1: u32,
     missed_commands: u64,
     rejected_commands: u64,
+    q_true: [f64; 9],
+    v_true: [f64; 9],
+    com_true: [f64; 2],
+    zmp_true: f64,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -262,6 +266,10 @@ bench_sample!(
         _pad1: 0,
         missed_commands: 17,
         rejected_commands: 2,
+        q_true: fill(0.1),
+        v_true: fill(-0.2),
+        com_true: fill(0.4),
+        zmp_true: 0.02,
     }
 );
 

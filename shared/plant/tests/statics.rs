@@ -72,6 +72,10 @@ fn the_ideal_plant_steps_bit_identically() {
         let a = plain.step(&tau, &[]).unwrap();
         let b = planted.step(&tau, &[]).unwrap();
         assert_eq!(a, b, "step {k}");
+        // The physics reads the truth (COM, centre of pressure) after every step: that must
+        // not change the next step's numbers either.
+        let (com, cop) = planted.com_and_cop();
+        assert!(com[1] > 0.0 && cop.is_finite());
     }
 }
 

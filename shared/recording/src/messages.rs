@@ -33,6 +33,10 @@ json_struct!(SensorSample, "aerobot.SensorSample", skip [_pad0, _pad1], {
     status_flags: "bits: 1 safe mode, 2 command missing, 4 command rejected",
     missed_commands: "ticks since start without a fresh command",
     rejected_commands: "commands rejected since start",
+    q_true: "ground truth: the simulated robot's generalised positions (q is what the sensors read), m / rad",
+    v_true: "ground truth: the simulated robot's generalised velocities, m/s / rad/s",
+    com_true: "ground truth: the simulated robot's centre of mass [x, z], m",
+    zmp_true: "ground truth: centre of pressure of the contact forces, world x, m",
 });
 
 json_struct!(StateEstimate, "aerobot.StateEstimate", skip [], {

@@ -7,7 +7,7 @@
 //! * The estimate: `world` → the root link (`shank`, the planar floating base `q[0..3]`) → one
 //!   transform per URDF joint, parent link → child link, as `robot_state_publisher` gives
 //!   them, so Foxglove's URDF layer (`/robot_description`) draws the robot.
-//! * The truth (the sensor sample's `q`): the same tree with every frame prefixed `truth/`,
+//! * The truth (the sensor sample's `q_true`): the same tree with every frame prefixed `truth/`,
 //!   under its own root `truth`, which hangs from `world` by the identity: pick `truth` as
 //!   the display frame to see it alone, or `world` to see both.
 //!
@@ -299,7 +299,7 @@ impl Visuals {
     /// Takes the sensor sample's true pose (its tree is computed by the next
     /// [`Self::estimate`]) and the push it applies.
     pub fn truth(&mut self, s: &SensorSample) {
-        self.truth_q = Some((s.q, s.header.sim_time_ns));
+        self.truth_q = Some((s.q_true, s.header.sim_time_ns));
         self.push =
             (s.disturbance.active != 0).then_some((s.disturbance.force, s.disturbance.point));
     }

@@ -15,6 +15,7 @@
 
 pub mod comparison;
 pub mod figure;
+pub mod plants;
 mod report;
 mod table;
 

@@ -121,6 +121,9 @@ pub fn table(dir: &Path) -> Result<TableOutput, TableError> {
          limit (joint in brackets); solve time is the controller's whole tick.\n\n",
     );
     md.push_str(&results_table(&experiments));
+    if let Some(section) = crate::plants::plants_section(dir, &experiments)? {
+        md.push_str(&section);
+    }
     md.push_str(
         "\nPushes: the force along the ground (+ toward the wheel, − toward the castor), when it \
          started, how far it rolled the robot and when the base was at rest again (|ẋ| < 0.05 m/s \

@@ -1,0 +1,113 @@
+#!/usr/bin/env bash
+# Monte-Carlo over seeded plants around launch/plants/realistic.toml (issue 19): per controller,
+# the fraction of stand/sit cycles completed (both contacts kept, no tip) and the distribution
+# of the smallest ZMP margin to the support's ends.
+#
+#   launch/mc.sh                  50 plants × the three controllers' stand/sit experiments
+#   launch/mc.sh --quick          2 plants × the TO and improved-TSID experiments (a smoke run)
+#   launch/mc.sh --plants N       N plants; --seed S the first plant's seed (default 1)
+#   launch/mc.sh --out DIR        output folder (default results/mc)
+#
+# Plant i: every link's mass × U(0.9, 1.1), its COM moved by U(−2, 2) cm in x and z, the
+# realistic plant's actuators and sensors with sensor seed i, μ = 0.6; drawn by Python's
+# random.Random(i) (reproducible). Writes DIR/plants/plant-<i>.toml, DIR/<i>/<experiment>/ and
+# DIR/README.md. Exit 1 if a run could not be run or reported, 2 on a usage error. Assumes the
+# binaries are built (launch/run.sh or cargo build --release --bins).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+plants=50
+seed=1
+out=results/mc
+scenarios=(to tsid-slow improved-slow)
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) plants=2; scenarios=(to improved-fast); shift ;;
+    --plants) [ $# -ge 2 ] || { echo "mc.sh: --plants needs a number" >&2; exit 2; }
+      plants="$2"; shift 2 ;;
+    --seed) [ $# -ge 2 ] || { echo "mc.sh: --seed needs a number" >&2; exit 2; }
+      seed="$2"; shift 2 ;;
+    --out) [ $# -ge 2 ] || { echo "mc.sh: --out needs a folder" >&2; exit 2; }
+      out="$2"; shift 2 ;;
+    -h|--help) sed -n 2,17p "$0"; exit 0 ;;
+    *) echo "mc.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+[[ "$plants" =~ ^[1-9][0-9]*$ ]] || { echo "mc.sh: --plants $plants: expected a count >= 1" >&2; exit 2; }
+[[ "$seed" =~ ^[0-9]+$ ]] || { echo "mc.sh: --seed $seed: expected a number >= 0" >&2; exit 2; }
+bin="${CARGO_TARGET_DIR:-target}/release"
+for b in aerobot-launch aerobot-record; do
+  [ -x "$bin/$b" ] || { echo "mc.sh: $bin/$b missing: build first (cargo build --release --locked --bins)" >&2; exit 1; }
+done
+mkdir -p "$out/plants"
+
+# The plants.
+python3 - "$out/plants" "$seed" "$plants" <<'PY'
+import random, sys, pathlib
+folder, first, n = pathlib.Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+links = ["shank", "drive_wheel", "stabiliser", "castor", "thigh", "torso", "head", "left_arm", "right_arm"]
+for i in range(first, first + n):
+    r = random.Random(i)
+    lines = [f'name = "mc-{i}"', "ground_mu = 0.6", ""]
+    for link in links:
+        lines += [f"[links.{link}]", f"mass_scale = {r.uniform(0.9, 1.1):.4f}",
+                  f"com_offset = [{r.uniform(-0.02, 0.02):.4f}, {r.uniform(-0.02, 0.02):.4f}]", ""]
+    lines += ["[actuators]", "delay_ticks = 1", "bandwidth_hz = 200.0", "",
+              "[sensors]", f"seed = {i}", "delay_ticks = 1", "counts_per_rev = 16384",
+              "q_noise = 1e-4", "v_noise = 5e-3", ""]
+    (folder / f"plant-{i}.toml").write_text("\n".join(lines))
+PY
+
+failed=0
+for ((i = seed; i < seed + plants; i++)); do
+  for s in "${scenarios[@]}"; do
+    run="$out/$i/$s"
+    mkdir -p "$out/$i"
+    if ! "$bin/aerobot-launch" run "launch/scenarios/$s.toml" --plant "$out/plants/plant-$i.toml" \
+        --out "$out/$i" --bin-dir "$bin" >"$out/$i/$s.launch.log" 2>&1; then
+      echo "plant $i $s: FAILED TO RUN (see $out/$i/$s.launch.log)"
+      failed=1
+      continue
+    fi
+    if ! line=$("$bin/aerobot-record" report "$run/recording.mcap" --out "$run" --name "$s" 2>"$run/report.log"); then
+      echo "plant $i $s: REPORT FAILED"
+      failed=1
+      continue
+    fi
+    # Only the summary is kept: the recordings of 150 runs would fill the disk.
+    rm -f "$run/recording.mcap" "$run/timeseries.csv"
+    echo "plant $i $s: $(sed -n 's/.*"success":\([a-z]*\).*/success \1/p' <<<"$line")"
+  done
+done
+
+python3 - "$out" "$seed" "$plants" "${scenarios[@]}" <<'PY'
+import json, sys, pathlib, statistics
+out, first, n, scenarios = pathlib.Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), sys.argv[4:]
+rows = ["| experiment | cycles completed | min ZMP margin (mm): min / 10 % / median | min castor force (N): min / median |",
+        "|---|---:|---:|---:|"]
+for s in scenarios:
+    done, margins, castor, ran = 0, [], [], 0
+    for i in range(first, first + n):
+        f = out / str(i) / s / "summary.json"
+        if not f.is_file():
+            continue
+        d = json.loads(f.read_text())
+        ran += 1
+        done += 1 if d["success"] else 0
+        margins.append(d["min_support_margin_m"]["value"] * 1e3)
+        castor.append(d["min_castor_normal_force_n"]["value"])
+    if not ran:
+        rows.append(f"| {s} | 0/0 | — | — |")
+        continue
+    margins.sort()
+    p10 = margins[int(0.1 * (len(margins) - 1))]
+    rows.append(f"| {s} | {done}/{ran} ({100 * done / ran:.0f} %) | {margins[0]:.1f} / {p10:.1f} / "
+                f"{statistics.median(margins):.1f} | {min(castor):.1f} / {statistics.median(castor):.1f} |")
+text = ("# Monte-Carlo over seeded plants\n\n"
+        f"Generated by `launch/mc.sh`: plants {first}..{first + n - 1} (`plants/`), each link's mass "
+        "× U(0.9, 1.1) and COM ± 2 cm, the realistic plant's actuators and sensors. A cycle is "
+        "completed when the run keeps both contacts and does not tip.\n\n" + "\n".join(rows) + "\n")
+(out / "README.md").write_text(text)
+print(text)
+PY
+exit $failed
