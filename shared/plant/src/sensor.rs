@@ -292,7 +292,7 @@ mod tests {
         let s = SensorSpec::default();
         assert!(s.is_ideal());
         let r = ramp(&s, 5);
-        assert_eq!(r[3], (3e-4, 0.1));
+        assert_eq!(r[3], (1e-4 * 3.0, 0.1));
     }
 
     #[test]

@@ -560,10 +560,10 @@ mod tests {
         );
         assert!(cols.contains(&"contact_force[2]".to_owned()));
         assert!(cols.contains(&"disturbance.force[1]".to_owned()));
-        assert_eq!(cols.last().map(String::as_str), Some("rejected_commands"));
+        assert_eq!(cols.last().map(String::as_str), Some("zmp_true"));
         // 4 header + 9 q + 9 v + 6 tau + 3 lambda + flags + (2+2+1+1) disturbance + status
-        // + 2 counters.
-        assert_eq!(cols.len(), 4 + 9 + 9 + 6 + 3 + 1 + 6 + 1 + 2);
+        // + 2 counters + the truth (9 q + 9 v + 2 COM + 1 ZMP).
+        assert_eq!(cols.len(), 4 + 9 + 9 + 6 + 3 + 1 + 6 + 1 + 2 + 21);
         let plan = Topic::Plan.csv_columns();
         assert!(plan.contains(&"coeffs.right_shoulder[7]".to_owned()));
         assert!(plan.contains(&"snap[255]".to_owned()));

@@ -83,6 +83,10 @@ impl Rng {
             _pad1: 0,
             missed_commands: self.u64(),
             rejected_commands: self.u64(),
+            q_true: self.fill(),
+            v_true: self.fill(),
+            com_true: self.fill(),
+            zmp_true: self.f64(),
         }
     }
 
