@@ -156,6 +156,7 @@ pub fn physics_args(scenario: &Scenario, paths: &RunPaths, urdf: &str) -> Vec<St
         path(&paths.physics_summary),
     ];
     args.extend(scenario.safe_mode.physics_args());
+    args.extend(crate::plant::physics_args(scenario, paths));
     let action_times = scenario.action_times();
     if scenario.clock == Clock::Lockstep && !action_times.is_empty() {
         for t in &action_times {

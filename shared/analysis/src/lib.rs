@@ -23,18 +23,23 @@
 
 mod criteria;
 mod error;
+mod estimation;
 mod kinematics;
 mod planned;
+mod plants;
 mod series;
 mod settings;
 mod stats;
 mod summary;
 mod table;
+mod truth;
 mod view;
 
 pub use criteria::criteria_markdown;
 pub use error::AnalysisError;
+pub use estimation::{EstimationError, estimation_error};
 pub use kinematics::HipKinematics;
+pub use plants::plants_table;
 pub use series::{TimeSeries, time_series};
 pub use settings::AnalysisSettings;
 pub use stats::{percentile_nearest_rank, rms};
@@ -43,4 +48,5 @@ pub use summary::{
     PushResponse, PushSummary, Summary, TipEvent, summarize,
 };
 pub use table::{Experiment, UPRIGHT_TILT_RAD, comparison, results_table};
+pub use truth::{q_true, v_true};
 pub use view::RecordingView;

@@ -244,6 +244,25 @@ impl Simulator {
         }
     }
 
+    /// The truth a sensor sample carries beside the measurement: the centre of mass `[x, z]`
+    /// of the simulated model (m) and the centre of pressure of the last step's contact forces
+    /// on the ground (x, m; NaN without normal force — before the first step, or in flight).
+    /// Does not change the next step's numbers.
+    pub fn com_and_cop(&mut self) -> ([f64; 2], f64) {
+        self.ensure_kinematics();
+        let cp = contact_points(&self.contacts, &self.data);
+        let f = self.output.contact_force;
+        let normal = f[0] + f[2];
+        let cop = if normal > 0.0 {
+            (f[0] * cp.wheel_centre.x + f[2] * cp.castor_centre.x) / normal
+        } else {
+            f64::NAN
+        };
+        let com = center_of_mass_position(&self.model, &mut self.data, &self.q);
+        self.kinematics_current = false;
+        ([com.x, com.y], cop)
+    }
+
     /// Advances the state by `config.dt` in `config.substeps` substeps, with actuator torques
     /// `tau` (nu = 6, actuated order, N m; clipped at the URDF efforts) held over the step and
     /// the `external` forces applied throughout. Allocation-free.
@@ -449,6 +468,11 @@ impl Simulator {
         for (k, &j) in ACTUATED.iter().enumerate() {
             lim[k] = self.limit_torque(k, q[j], v[j]);
             self.tau_full[j] = tau[k] + lim[k];
+            // Exactly no term for a frictionless joint (the ideal plant stays bit-identical).
+            let friction = self.config.dissipation.joint_torque(k, v[j]);
+            if friction != 0.0 {
+                self.tau_full[j] += friction;
+            }
         }
         lim
     }
@@ -545,6 +569,9 @@ impl Simulator {
                 j = self.model.joints[i].parent;
             }
         }
+        if wheel_candidate {
+            self.add_rolling_resistance(h, &mut rhs);
+        }
         let mut l = [[0.0; NQ]; NQ];
         for (i, row) in l.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
@@ -613,6 +640,24 @@ impl Simulator {
             sums.fallbacks += 1;
         }
         Ok(lim)
+    }
+
+    /// Adds the wheel's rolling-resistance moment ([`crate::Dissipation::rolling_moment`], with
+    /// the normal force of the previous substep) to the generalised forces `rhs`.
+    fn add_rolling_resistance(&self, h: f64, rhs: &mut [f64; NQ]) {
+        let d = &self.config.dissipation;
+        if d.rolling_resistance == 0.0 {
+            return;
+        }
+        let body = self.contacts.wheel_body;
+        let normal = self.last_impulse[WHEEL_NORMAL] / h;
+        let moment = d.rolling_moment(normal, self.contacts.wheel_radius, self.data.v[body].w);
+        let f = Force::new(moment, 0.0, 0.0);
+        let mut j = Some(body);
+        while let Some(i) = j {
+            rhs[i] += self.data.s[i].dot(&f);
+            j = self.model.joints[i].parent;
+        }
     }
 
     /// A free-flight substep: classical fourth-order Runge–Kutta on the smooth dynamics
