@@ -15,7 +15,7 @@
 use aerobot_msgs::{ControlMode, SensorSample, sensor_status};
 use aerobot_recording::read_recording;
 use aerobot_tests::{bin_dir, launch_run, repo_root as repo};
-use aerobot_transport::{IOX_ROOT, SHM_DIR, leftovers};
+use aerobot_transport::{IOX_ROOT, SHM_DIR, leftovers, run_prefix};
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -139,7 +139,7 @@ fn launch(tag: &str, text: &str, name: &str) -> RunOut {
         .stderr(Stdio::piped())
         .spawn()
         .expect("launcher runs");
-    let prefix = format!("aerobot_{}_{}_", name.replace('-', "_"), child.id());
+    let prefix = run_prefix(name, child.id());
     let output = child.wait_with_output().expect("launcher exits");
     let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
     RunOut {

@@ -8,7 +8,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // tests may unwrap
 
 use aerobot_tests::launch_run;
-use aerobot_transport::{IOX_ROOT, leftovers};
+use aerobot_transport::{IOX_ROOT, leftovers, run_prefix};
 use std::path::Path;
 
 fn json_u64(text: &str, key: &str) -> u64 {
@@ -24,7 +24,7 @@ fn killing_the_estimator_is_reported_and_leaves_nothing_behind() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("launcher runs");
-    let prefix = format!("aerobot_kill_estimator_{}_", child.id());
+    let prefix = run_prefix("kill-estimator", child.id());
     let result = child.wait_with_output().expect("launcher exits");
     let stderr = String::from_utf8_lossy(&result.stderr);
     let run = out.join("kill-estimator");

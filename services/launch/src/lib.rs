@@ -55,7 +55,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use aerobot_transport::leftovers;
+use aerobot_transport::{IOX_ROOT, PrefixFitError, check_prefix_fits, leftovers, run_prefix};
 
 use paths::RunPaths;
 use scenario::{Clock, Scenario, ScenarioError};
@@ -145,6 +145,9 @@ pub enum LaunchError {
         /// Its log.
         log: PathBuf,
     },
+    /// The iceoryx2 root is too long for the run's prefix.
+    #[error(transparent)]
+    Prefix(#[from] PrefixFitError),
     /// The launcher's own iceoryx2 node could not be opened.
     #[error("launcher transport: {0}")]
     Transport(String),
@@ -224,11 +227,10 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
     if opts.realtime {
         scenario.clock = Clock::Realtime;
     }
-    let prefix = format!(
-        "aerobot_{}_{}_",
-        scenario.name.replace('-', "_"),
-        std::process::id()
-    );
+    let prefix = run_prefix(&scenario.name, std::process::id());
+    let root = std::env::var_os(aerobot_transport::ENV_ROOT)
+        .map_or_else(|| PathBuf::from(IOX_ROOT), PathBuf::from);
+    check_prefix_fits(&root, &prefix)?;
     let result = run_stack(&scenario, opts, &prefix);
     if result.is_err() {
         let path = RunPaths::new(&opts.out, &scenario.name).physics_summary;

@@ -367,7 +367,8 @@ impl Default for Outputs {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// Name (used for the output folder and the iceoryx2 prefix): letters, digits, `-`, `_`.
+    /// Name (the output folder; a fragment of it and a hash make the iceoryx2 prefix,
+    /// `aerobot_transport::run_prefix`): 1 to 64 letters, digits, `-`, `_`.
     pub name: String,
     /// What it shows.
     #[serde(default)]
@@ -588,12 +589,12 @@ impl Scenario {
                 .name
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-            || self.name.len() > 40
+            || self.name.len() > 64
         {
             return Err(err(
                 "name".into(),
                 format!("{:?}", self.name),
-                "1 to 40 letters, digits, '-' or '_'",
+                "1 to 64 letters, digits, '-' or '_'",
             ));
         }
         if !(self.duration.is_finite() && self.duration > 0.0 && self.duration <= 3600.0) {

@@ -72,7 +72,7 @@
 //! Nodes and services are files below the config's root path (`/tmp/aerobot-iceoryx2/`) and
 //! shared-memory objects in `/dev/shm`, all named with the prefix (`aerobot_`). Processes
 //! see each other only if root path and prefix match, so a launcher exports
-//! `AEROBOT_IOX_PREFIX=aerobot_<run>_` to its children and tests use a unique prefix each.
+//! `AEROBOT_IOX_PREFIX` = [`run_prefix`] (short whatever the run's name) to its children and tests use a unique prefix each.
 //! Everything is removed when the last user of a resource drops it; after a SIGKILL the next
 //! [`Transport::open`] or [`Transport::cleanup_stale`] removes the remains. [`leftovers`] lists
 //! what of a prefix is still there (a finished run must leave nothing).
@@ -81,6 +81,7 @@ mod clock;
 mod config;
 mod error;
 mod leftovers;
+mod naming;
 mod publisher;
 mod service;
 mod signal;
@@ -98,6 +99,10 @@ pub use error::{
     SubscriberError, WaitError,
 };
 pub use leftovers::{IOX_ROOT, SHM_DIR, leftovers, leftovers_in};
+pub use naming::{
+    EVENT_SOCKET_SUFFIX_MAX, NAME_FRAGMENT_LEN, PrefixFitError, RUN_PREFIX_MAX_LEN, SUN_PATH_MAX,
+    check_prefix_fits, run_prefix,
+};
 pub use publisher::Publisher;
 pub use service::{LAYOUT_ATTRIBUTE_KEY, layout_attribute_value};
 pub use signal::{Stop, stop_requested};
