@@ -1,5 +1,6 @@
-//! `aerobot-ctl stand|sit|height H [--method to|tsid|tsid-improved] [--profile slow|fast]
-//! [--at SIM_SECONDS]`: builds a [`MotionCommand`] and publishes it to the controller.
+//! `aerobot-ctl [--run NAME] stand|sit|height H [--method to|tsid|tsid-improved] [--profile
+//! slow|fast] [--at SIM_SECONDS]`: builds a [`MotionCommand`] and publishes it to the
+//! controller (of the running stack `NAME`, found in the run registry `aerobot-runs`).
 
 use aerobot_msgs::{MotionCommand, MotionMethod, MotionTarget, ProfileName, topics};
 use aerobot_transport::{
@@ -27,6 +28,11 @@ pub struct Cli {
     /// Motion id (echoed in the controller's log).
     #[arg(long, global = true, default_value_t = 1)]
     pub id: u32,
+    /// The running stack to command, by its scenario name (`NAME`, or `NAME@PID` when two
+    /// runs share it; `aerobot-launch list` shows them). Default: the stack of
+    /// `AEROBOT_IOX_PREFIX` / `AEROBOT_IOX_ROOT`.
+    #[arg(long, global = true, value_name = "NAME")]
+    pub run: Option<String>,
     /// How long to wait for the controller to be listening (s).
     #[arg(long, global = true, default_value_t = 2.0)]
     pub connect_timeout: f64,
@@ -79,6 +85,9 @@ pub enum CtlError {
         /// Expectation.
         expected: &'static str,
     },
+    /// `--run` names no single running stack.
+    #[error(transparent)]
+    Run(#[from] aerobot_runs::FindError),
     /// iceoryx2 set-up.
     #[error(transparent)]
     Open(#[from] OpenError),
@@ -160,7 +169,12 @@ pub fn run(cli: &Cli) -> Result<String, CtlError> {
             expected: "a finite time > 0 s",
         });
     }
-    let transport = Transport::open(&TransportConfig::new("ctl"))?;
+    let mut config = TransportConfig::new("ctl");
+    if let Some(run) = &cli.run {
+        let entry = aerobot_runs::find(run)?;
+        config = config.with_prefix(entry.prefix).with_root_path(entry.root);
+    }
+    let transport = Transport::open(&config)?;
     let qos = PubSubQos::stack();
     let mut publisher = transport.publisher::<MotionCommand>(topics::MOTION, &qos)?;
     let deadline = Instant::now() + Duration::from_secs_f64(cli.connect_timeout);

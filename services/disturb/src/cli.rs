@@ -26,6 +26,11 @@ pub const NODE_NAME: &str = "disturb";
 #[derive(Debug, Parser)]
 #[command(name = "aerobot-disturb", version, about)]
 pub struct Cli {
+    /// The running stack to push, by its scenario name (`NAME`, or `NAME@PID` when two runs
+    /// share it; `aerobot-launch list` shows them). Default: the stack of
+    /// `AEROBOT_IOX_PREFIX` / `AEROBOT_IOX_ROOT`.
+    #[arg(long, global = true, value_name = "NAME")]
+    pub run: Option<String>,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -93,6 +98,9 @@ pub enum CliError {
     /// The schedule is invalid.
     #[error(transparent)]
     Schedule(#[from] ScheduleError),
+    /// `--run` names no single running stack.
+    #[error(transparent)]
+    Run(#[from] aerobot_runs::FindError),
     /// The transport could not be opened.
     #[error(transparent)]
     Open(#[from] OpenError),
@@ -148,7 +156,12 @@ pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<SendOutcome, CliError> 
         }
         return Ok(SendOutcome::Sent(pushes.len()));
     }
-    let transport = Transport::open(&TransportConfig::new(NODE_NAME))?;
+    let mut config = TransportConfig::new(NODE_NAME);
+    if let Some(run) = &cli.run {
+        let entry = aerobot_runs::find(run)?;
+        config = config.with_prefix(entry.prefix).with_root_path(entry.root);
+    }
+    let transport = Transport::open(&config)?;
     let opts = SendOptions {
         connect_timeout,
         ..SendOptions::default()

@@ -1,6 +1,6 @@
 //! `aerobot-disturb`: push the simulated Aerobot.
 //!
-//! - `aerobot-disturb push --link torso --point hip --fx 300 [--fz 0] --duration 0.2
+//! - `aerobot-disturb [--run NAME] push --link torso --point hip --fx 300 [--fz 0] --duration 0.2
 //!   [--delay 1.0 | --at 2.5] [--profile step|ramp|sine|impulse] [--frequency 2.0] [--id N]
 //!   [--urdf PATH] [--interlock-n 1000] [--connect-timeout-s 2] [--dry-run]`
 //! - `aerobot-disturb run FILE.toml [--urdf PATH] [--interlock-n 1000] ...`

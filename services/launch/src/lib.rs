@@ -38,6 +38,9 @@
 //! - [`supervise`]: the loop and its decisions (restart policy, due actions, time limit,
 //!   physics-loss notices).
 //! - [`teardown`]: the orderly shutdown, the run's report, cleanup and the leftover check.
+//! - [`runs`]: the run in the registry of running stacks (`aerobot-runs`: found by name by
+//!   `aerobot-disturb --run` / `aerobot-ctl --run`), the inject hint printed when it is up,
+//!   `aerobot-launch list`.
 //! - [`run`]: one scenario end to end, for `aerobot-launch run` and any caller that runs
 //!   several.
 
@@ -46,6 +49,7 @@ mod events;
 pub mod paths;
 pub mod process;
 pub mod rt;
+pub mod runs;
 pub mod scenario;
 mod start;
 pub mod supervise;
@@ -231,6 +235,15 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
     let root = std::env::var_os(aerobot_transport::ENV_ROOT)
         .map_or_else(|| PathBuf::from(IOX_ROOT), PathBuf::from);
     check_prefix_fits(&root, &prefix)?;
+    // Removed when the run is over, on every path (the guard drops at the end of `run`).
+    let _registration = runs::register(
+        &scenario,
+        &prefix,
+        &root,
+        &RunPaths::new(&opts.out, &scenario.name).dir,
+    )
+    .map_err(|w| eprintln!("aerobot-launch: warning: {w}"))
+    .ok();
     let result = run_stack(&scenario, opts, &prefix);
     if result.is_err() {
         let path = RunPaths::new(&opts.out, &scenario.name).physics_summary;
@@ -287,6 +300,9 @@ fn run_stack(
     // Dropped last on an error: the launcher's node goes before the processes are stopped.
     let mut set = ProcessSet::default();
     let (mut node, go) = start_stack(&run, &mut set, &mut events)?;
+    for line in runs::inject_hint(&scenario.name, prefix, scenario.clock).lines() {
+        eprintln!("aerobot-launch: {line}");
+    }
     let supervised = supervise(&run, &mut set, &mut node, &mut events, go)?;
     events.log(
         Some(scenario.duration),

@@ -1,6 +1,7 @@
 //! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime] [--live [ADDR]] [--live-rate-hz HZ]`:
 //! one scenario, end to end (`--live`: watch it in Foxglove).
 //! `aerobot-launch check SCENARIO.toml`: validate only.
+//! `aerobot-launch list`: the running stacks (clock, simulated time, processes).
 use aerobot_launch::scenario::Scenario;
 use aerobot_launch::{LaunchOptions, install_signal_handlers, run};
 use clap::{Parser, Subcommand};
@@ -52,6 +53,9 @@ enum Cmd {
         #[arg(long, value_name = "HZ", requires = "live")]
         live_rate_hz: Option<f64>,
     },
+    /// List the running stacks: name, clock, simulated time, launcher pid, prefix,
+    /// processes (address one with `aerobot-disturb --run NAME`, `aerobot-ctl --run NAME`).
+    List,
     /// Validate a scenario without starting anything.
     Check {
         /// Scenario file.
@@ -62,6 +66,16 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Cmd::List => match aerobot_launch::runs::list() {
+            Ok(text) => {
+                print!("{text}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("aerobot-launch: error: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Cmd::Check { scenario } => match Scenario::load(&scenario) {
             Ok(s) => {
                 println!(
