@@ -39,6 +39,9 @@
 //! - [`supervise`]: the loop and its decisions (restart policy, due actions, time limit,
 //!   physics-loss notices).
 //! - [`teardown`]: the orderly shutdown, the run's report, cleanup and the leftover check.
+//! - [`runs`]: the run in the registry of running stacks (`aerobot-runs`: found by name by
+//!   `aerobot-disturb --run` / `aerobot-ctl --run`), the inject hint printed when it is up,
+//!   `aerobot-launch list`.
 //! - [`run`]: one scenario end to end, for `aerobot-launch run` and any caller that runs
 //!   several.
 
@@ -49,6 +52,7 @@ pub mod plant;
 pub mod process;
 pub mod rt;
 pub mod safe_mode;
+pub mod runs;
 pub mod scenario;
 mod start;
 pub mod supervise;
@@ -59,7 +63,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use aerobot_transport::leftovers;
+use aerobot_transport::{IOX_ROOT, PrefixFitError, check_prefix_fits, leftovers, run_prefix};
 
 use paths::RunPaths;
 use scenario::{Clock, Scenario, ScenarioError};
@@ -157,6 +161,9 @@ pub enum LaunchError {
         /// Its log.
         log: PathBuf,
     },
+    /// The iceoryx2 root is too long for the run's prefix.
+    #[error(transparent)]
+    Prefix(#[from] PrefixFitError),
     /// The launcher's own iceoryx2 node could not be opened.
     #[error("launcher transport: {0}")]
     Transport(String),
@@ -241,11 +248,19 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
         plant::check(plant.as_ref(), &opts.scenario)?;
         scenario.plant = plant;
     }
-    let prefix = format!(
-        "aerobot_{}_{}_",
-        scenario.name.replace('-', "_"),
-        std::process::id()
-    );
+    let prefix = run_prefix(&scenario.name, std::process::id());
+    let root = std::env::var_os(aerobot_transport::ENV_ROOT)
+        .map_or_else(|| PathBuf::from(IOX_ROOT), PathBuf::from);
+    check_prefix_fits(&root, &prefix)?;
+    // Removed when the run is over, on every path (the guard drops at the end of `run`).
+    let _registration = runs::register(
+        &scenario,
+        &prefix,
+        &root,
+        &RunPaths::new(&opts.out, &scenario.name).dir,
+    )
+    .map_err(|w| eprintln!("aerobot-launch: warning: {w}"))
+    .ok();
     let result = run_stack(&scenario, opts, &prefix);
     if result.is_err() {
         let path = RunPaths::new(&opts.out, &scenario.name).physics_summary;
@@ -303,6 +318,9 @@ fn run_stack(
     // Dropped last on an error: the launcher's node goes before the processes are stopped.
     let mut set = ProcessSet::default();
     let (mut node, go) = start_stack(&run, &mut set, &mut events)?;
+    for line in runs::inject_hint(&scenario.name, prefix, scenario.clock).lines() {
+        eprintln!("aerobot-launch: {line}");
+    }
     let supervised = supervise(&run, &mut set, &mut node, &mut events, go)?;
     events.log(
         Some(scenario.duration),

@@ -2,6 +2,7 @@
 //! one scenario, end to end (`--live`: watch it in Foxglove).
 //! `aerobot-launch check SCENARIO.toml [--out DIR] [--urdf URDF]`: validate only (the scenario,
 //! its links and points against the URDF, `--out`); `run` does the same checks first.
+//! `aerobot-launch list`: the running stacks (clock, simulated time, processes).
 use aerobot_launch::{LaunchOptions, install_signal_handlers, run, validate};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -56,6 +57,9 @@ enum Cmd {
         #[arg(long)]
         plant: Option<PathBuf>,
     },
+    /// List the running stacks: name, clock, simulated time, launcher pid, prefix,
+    /// processes (address one with `aerobot-disturb --run NAME`, `aerobot-ctl --run NAME`).
+    List,
     /// Validate a scenario (with the run's --out and --urdf) without starting anything.
     Check {
         /// Scenario file.
@@ -72,6 +76,16 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Cmd::List => match aerobot_launch::runs::list() {
+            Ok(text) => {
+                print!("{text}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("aerobot-launch: error: {e}");
+                ExitCode::FAILURE
+            }
+        },
         Cmd::Check {
             scenario,
             out,
