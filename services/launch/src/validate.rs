@@ -355,6 +355,7 @@ mod tests {
             rt_defaults: false,
             live: None,
             live_rate_hz: None,
+            plant: None,
         };
         let out = dir.join("out");
         let e = crate::run(&opts(nose, out.clone()))

@@ -16,7 +16,7 @@
 //! (`y`, which the planar model projects away), so composing the chain from `world` gives back
 //! each link's `oMf` exactly (a test checks it to 1e-9).
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 
 use aerobot_model::{Data, LoadOptions, Model, UrdfError, forward_kinematics, model_from_str};
 use aerobot_msgs::{SensorSample, StateEstimate, idx};
@@ -65,11 +65,27 @@ pub struct Visuals {
     castor: Option<usize>,
     tf: FrameTransforms,
     scene: SceneUpdate,
-    /// The latest applied push (from the sensor sample): force and point, or none.
+    /// The push of the estimate being drawn (from its tick's sensor sample): force and point,
+    /// or none.
     push: Option<([f64; 2], [f64; 2])>,
-    /// The latest sensor sample's `q` and sim time, not yet in the truth's tree.
-    truth_q: Option<([f64; aerobot_msgs::NQ], u64)>,
+    /// Sensor samples not yet matched to an estimate, oldest first: in lockstep the writer
+    /// receives the sensor stream in bursts ahead of the estimates, so each estimate takes the
+    /// truth and push of *its* tick (same sim time), not the latest sample's. Capacity
+    /// [`TRUTH_QUEUE`], reserved once; when full the oldest is dropped.
+    truth_queue: VecDeque<Truth>,
 }
+
+/// A sensor sample's part in the visuals.
+#[derive(Debug, Clone, Copy)]
+struct Truth {
+    sim_time_ns: u64,
+    q: [f64; aerobot_msgs::NQ],
+    push: Option<([f64; 2], [f64; 2])>,
+}
+
+/// Sensor samples kept waiting for their estimate (4 s at 1 kHz; lockstep bursts measured
+/// at ~330).
+pub const TRUTH_QUEUE: usize = 4096;
 
 impl core::fmt::Debug for Visuals {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
@@ -236,7 +252,7 @@ impl Visuals {
                 entities: vec![com, zmp, support, contacts, push],
             },
             push: None,
-            truth_q: None,
+            truth_queue: VecDeque::with_capacity(TRUTH_QUEUE),
         })
     }
 
@@ -284,27 +300,45 @@ impl Visuals {
     }
 
     /// Both trees: the estimate's for `e.q` (the first [`Self::tree_len`] transforms), the
-    /// truth's (the rest) for the last [`Self::truth`].
+    /// truth's (the rest) from the sensor sample of the estimate's tick (the latest one at or
+    /// before its sim time; the truth tree is kept as it was if none has arrived yet).
     pub fn estimate(&mut self, e: &StateEstimate) -> &FrameTransforms {
-        if let Some((q, t)) = self.truth_q.take() {
+        let t = e.header.sim_time_ns;
+        // Drop what is older than this tick's sample; keep later ones for later estimates.
+        while self.truth_queue.len() > 1 && self.truth_queue[1].sim_time_ns <= t {
+            self.truth_queue.pop_front();
+        }
+        if let Some(truth) = self
+            .truth_queue
+            .front()
+            .copied()
+            .filter(|s| s.sim_time_ns <= t)
+        {
+            self.truth_queue.pop_front();
             let n = self.tree_len();
-            self.tf.transforms[n].timestamp = Some(stamp(t));
-            self.fill_tree(n + 1, &q, t);
+            self.tf.transforms[n].timestamp = Some(stamp(truth.sim_time_ns));
+            self.fill_tree(n + 1, &truth.q, truth.sim_time_ns);
+            self.push = truth.push;
         }
         // Last, so `data` holds the estimate's kinematics for [`Self::scene`].
-        self.fill_tree(0, &e.q, e.header.sim_time_ns);
+        self.fill_tree(0, &e.q, t);
         &self.tf
     }
 
-    /// Takes the sensor sample's true pose (its tree is computed by the next
-    /// [`Self::estimate`]) and the push it applies.
+    /// Queues the sensor sample's true pose and the push it applies, for the estimate of the
+    /// same tick ([`Self::estimate`]).
     pub fn truth(&mut self, s: &SensorSample) {
-        self.truth_q = Some((s.q_true, s.header.sim_time_ns));
-        self.push =
-            (s.disturbance.active != 0).then_some((s.disturbance.force, s.disturbance.point));
+        if self.truth_queue.len() == TRUTH_QUEUE {
+            self.truth_queue.pop_front();
+        }
+        self.truth_queue.push_back(Truth {
+            sim_time_ns: s.header.sim_time_ns,
+            q: s.q_true,
+            push: (s.disturbance.active != 0).then_some((s.disturbance.force, s.disturbance.point)),
+        });
     }
 
-    /// The scene for the estimate `e` and the latest push; the contact points come from the
+    /// The scene for the estimate `e` and its tick's push; the contact points come from the
     /// forward kinematics of the last [`Self::estimate`] (call it first with the same `e`).
     pub fn scene(&mut self, e: &StateEstimate) -> &SceneUpdate {
         let ts = Some(stamp(e.header.sim_time_ns));
@@ -383,3 +417,44 @@ pub fn decode_scene_update(body: &[u8]) -> Result<SceneUpdate, ProtoDecodeError>
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("cannot decode the well-known message: {0}")]
 pub struct ProtoDecodeError(pub String);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use aerobot_msgs::idx::BASE_PITCH;
+
+    /// In lockstep the sensor samples of many ticks arrive before their estimates: each
+    /// estimate must still draw its own tick's truth and push, not the burst's last.
+    #[test]
+    fn a_burst_of_sensor_samples_is_matched_to_the_estimates_by_sim_time() {
+        let mut v = Visuals::new(include_str!("../../../launch/aerobot.urdf")).unwrap();
+        let ms = 1_000_000u64;
+        let mut sensors = Vec::new();
+        for k in 1..=10u64 {
+            let mut s = SensorSample::default();
+            s.header.sim_time_ns = k * ms;
+            s.q_true[BASE_PITCH] = 0.01 * k as f64;
+            if k == 5 {
+                s.disturbance.active = 1;
+                s.disturbance.force = [300.0, 0.0];
+            }
+            sensors.push(s);
+        }
+        for s in &sensors {
+            v.truth(s);
+        }
+        let n = v.tree_len();
+        for k in 1..=10u64 {
+            let mut e = StateEstimate::default();
+            e.header.sim_time_ns = k * ms;
+            let tf = v.estimate(&e);
+            assert_eq!(tf.transforms[n].timestamp, Some(stamp(k * ms)), "tick {k}");
+            let shaft = v.scene(&e).entities[SCENE_PUSH].arrows[0].shaft_length;
+            assert_eq!(shaft > 0.0, k == 5, "tick {k}: push shaft {shaft}");
+        }
+        // An estimate ahead of every sensor sample keeps the last truth drawn.
+        let mut e = StateEstimate::default();
+        e.header.sim_time_ns = 20 * ms;
+        assert_eq!(v.estimate(&e).transforms[n].timestamp, Some(stamp(10 * ms)));
+    }
+}

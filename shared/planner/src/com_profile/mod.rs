@@ -288,7 +288,11 @@ mod tests {
             }
             // The end height is the snaps' integral (what the controller rebuilds from them),
             // equal to the request to rounding.
-            assert!((p.end_height() - z1).abs() < 1e-12, "end {}", p.end_height());
+            assert!(
+                (p.end_height() - z1).abs() < 1e-12,
+                "end {}",
+                p.end_height()
+            );
             for tt in [t, t + 5.0] {
                 let r = p.eval(tt).unwrap();
                 assert_eq!((r.x, r.z, r.zd, r.zdd), (0.02, p.end_height(), 0.0, 0.0));
