@@ -440,7 +440,7 @@ mod tests {
             s.header.seq = k;
             let e = est.update(&s);
             // The first sample starts the observer's integral; the next ones carry it.
-            assert_eq!(e.flags & estimate_flags::OBSERVER_VALID != 0, true);
+            assert!(e.flags & estimate_flags::OBSERVER_VALID != 0);
             assert!(e.external_force.iter().all(|x| x.is_finite()));
         }
         s.v[0] = f64::NAN;

@@ -1,4 +1,7 @@
 //! `aerobot-model` as a user runs it: argument parsing, output keys, error messages.
+
+#![allow(clippy::unwrap_used)]
+
 use aerobot_model_cli::{Cli, run};
 use clap::Parser;
 use serde_json::Value;

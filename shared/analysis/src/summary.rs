@@ -1050,12 +1050,11 @@ fn push_summaries(
         let untracked = in_com_mode
             && motions
                 .iter()
-                .filter(|m| {
+                .rfind(|m| {
                     m.started_at_s
                         .or(m.requested_at_s)
                         .is_some_and(|t| t <= check_s)
                 })
-                .next_back()
                 .is_some_and(|m| m.method == "tsid");
         let posture_error_after_rad = view
             .controller_status

@@ -1,5 +1,8 @@
 //! The QR-projected inverse dynamics reproduces the desired accelerations with the contacts
 //! satisfied, and gives the static torques at rest.
+
+#![allow(clippy::unwrap_used)]
+
 use aerobot_control::inverse_dynamics::{Mat3x9, Mat9, PdGains, Vec9, projected_inverse_dynamics};
 use aerobot_control::joint_control::JointController;
 use aerobot_model::aerobot::{NQ, NU, sitting_pose};

@@ -1,5 +1,8 @@
 //! TSID: the QP solution satisfies the constraints, gives the statics at rest, agrees between
 //! the two solvers, and falls back safely when infeasible.
+
+#![allow(clippy::unwrap_used)]
+
 use aerobot_control::solvers::{ActiveSetSolver, ClarabelSolver};
 use aerobot_control::tsid::constraints::rows;
 use aerobot_control::tsid::controller::{SolvePath, TsidController, TsidFault};

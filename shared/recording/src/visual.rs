@@ -419,6 +419,7 @@ pub fn decode_scene_update(body: &[u8]) -> Result<SceneUpdate, ProtoDecodeError>
 pub struct ProtoDecodeError(pub String);
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use aerobot_msgs::idx::BASE_PITCH;

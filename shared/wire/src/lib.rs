@@ -131,6 +131,7 @@ pub fn decode_com_profile(plan: &Plan) -> Result<ComProfile, PlanDecodeError> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use aerobot_planner::com_profile::{ComProfileConfig, ComProfileSolver};
