@@ -567,11 +567,30 @@ impl Drop for FloorChild {
     }
 }
 
+impl Drop for FloorRun {
+    /// The nodes first (each [`FloorChild`] kills a node still running), then what they leave
+    /// in the chain's iceoryx2 instance, as the launcher does after a run: dead nodes'
+    /// resources and the instance's node counter in `/dev/shm`.
+    fn drop(&mut self) {
+        self.children.clear();
+        let cfg = TransportConfig::new("floor_cleanup").with_prefix(&self.prefix);
+        if let Ok(t) = Transport::open(&cfg) {
+            let _ = t.startup_cleanup();
+            let _ = t.cleanup_stale();
+        }
+        if let Err(e) = Transport::remove_instance_segment(&cfg) {
+            eprintln!("aerobot-bench: cannot remove the floor's iceoryx2 node counter: {e}");
+        }
+    }
+}
+
 /// The started chain: `(role, pid)` of each node, for the CPU sampling.
 #[derive(Debug)]
 pub struct FloorRun {
     children: Vec<FloorChild>,
     dir: PathBuf,
+    /// The chain's iceoryx2 prefix (`aerobot_floor_<pid>_`), cleaned up on drop.
+    prefix: String,
     /// When the physics was started.
     pub started: Instant,
 }
@@ -596,6 +615,7 @@ impl FloorRun {
         let mut run = FloorRun {
             children: Vec::new(),
             dir: dir.to_path_buf(),
+            prefix: prefix.clone(),
             started: Instant::now(),
         };
         for role in Role::ALL {

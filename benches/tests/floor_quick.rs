@@ -1,10 +1,11 @@
 //! The floor of the full loop for three seconds: the three floor nodes (this benchmark's own
 //! binary) move real samples over iceoryx2 at 1 kHz, the latency analysis and the CPU samples
 //! fill, and the report has the ratio table. Then the lockstep throughput of one short
-//! scenario, when the stack's binaries are built beside this one (as in CI).
+//! scenario, when the stack's binaries are built beside this one (as in CI). Nothing of the
+//! floor chain may remain in `/dev/shm` or the iceoryx2 root afterwards.
 #![allow(clippy::unwrap_used)]
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 const EXE: &str = env!("CARGO_BIN_EXE_aerobot-bench");
 
@@ -15,14 +16,21 @@ fn root() -> PathBuf {
 #[test]
 fn three_seconds_of_the_floor_chain_are_measured_like_the_stack() {
     let out = std::env::temp_dir().join(format!("aerobot-floor-quick-{}", std::process::id()));
-    let o = Command::new(EXE)
+    let child = Command::new(EXE)
         .current_dir(root())
         .args(["loop", "--configs", "floor", "--duration", "3", "--out"])
         .arg(&out)
-        .output()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
         .unwrap();
+    // The floor chain's iceoryx2 prefix is the bench process's pid.
+    let prefix = format!("aerobot_floor_{}_", child.id());
+    let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
+    let left = aerobot_transport::leftovers(&prefix);
+    assert!(left.is_empty(), "the floor chain left {left:?}");
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
     let floor = &report["loops"][0];
