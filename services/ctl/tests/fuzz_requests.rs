@@ -8,31 +8,9 @@ use std::time::Duration;
 
 use aerobot_ctl::{Cli, motion_command};
 use aerobot_msgs::{MotionMethod, MotionTarget, ProfileName};
+use aerobot_test_support::fuzz::{config, watchdog};
 use clap::Parser;
 use proptest::prelude::*;
-
-fn config(ci_cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(ci_cases);
-    ProptestConfig {
-        cases,
-        ..ProptestConfig::default()
-    }
-}
-
-/// Aborts the test binary if a property runs longer than `limit` (a hang is a failure too).
-fn watchdog(limit: Duration) -> std::sync::mpsc::Sender<()> {
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-            eprintln!("a property ran longer than {limit:?}: a hang");
-            std::process::abort();
-        }
-    });
-    tx
-}
 
 fn arg() -> impl Strategy<Value = String> {
     prop_oneof![
@@ -76,7 +54,7 @@ proptest! {
     fn any_arguments_make_a_valid_command_or_name_the_argument(
         args in prop::collection::vec(arg(), 0..6),
     ) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_requests", Duration::from_secs(10));
         let argv = std::iter::once("aerobot-ctl".to_string()).chain(args);
         let Ok(cli) = Cli::try_parse_from(argv) else {
             return Ok(()); // clap's own message names the argument

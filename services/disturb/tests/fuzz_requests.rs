@@ -11,30 +11,8 @@ use std::time::Duration;
 
 use aerobot_disturb::{Limits, Profile, PushSpec, Style, build_disturbance, parse_schedule};
 use aerobot_model::Model;
+use aerobot_test_support::fuzz::{config, watchdog};
 use proptest::prelude::*;
-
-fn config(ci_cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(ci_cases);
-    ProptestConfig {
-        cases,
-        ..ProptestConfig::default()
-    }
-}
-
-/// Aborts the test binary if a property runs longer than `limit` (a hang is a failure too).
-fn watchdog(limit: Duration) -> std::sync::mpsc::Sender<()> {
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-            eprintln!("a property ran longer than {limit:?}: a hang");
-            std::process::abort();
-        }
-    });
-    tx
-}
 
 fn model() -> &'static Model {
     static MODEL: std::sync::OnceLock<Model> = std::sync::OnceLock::new();
@@ -130,7 +108,7 @@ proptest! {
 
     #[test]
     fn any_push_spec_is_valid_within_the_interlock_or_names_the_argument(s in spec()) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_requests", Duration::from_secs(10));
         match build_disturbance(&s, model(), &Limits::default(), 1, Style::Cli) {
             Ok(d) => {
                 prop_assert!(d.validate().is_ok(), "{d:?}");
@@ -159,7 +137,7 @@ proptest! {
             0..4,
         ),
     ) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_requests", Duration::from_secs(10));
         let mut text = String::new();
         for p in &pushes {
             text.push_str("[[push]]\n");

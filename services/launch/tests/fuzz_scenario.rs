@@ -11,32 +11,10 @@ use std::time::Duration;
 
 use aerobot_launch::scenario::{Scenario, ScenarioError};
 use aerobot_launch::validate;
+use aerobot_test_support::fuzz::{config, watchdog};
 use proptest::prelude::*;
 
 const PATH: &str = "fuzz/scenario.toml";
-
-fn config(ci_cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(ci_cases);
-    ProptestConfig {
-        cases,
-        ..ProptestConfig::default()
-    }
-}
-
-/// Aborts the test binary if a property runs longer than `limit` (a hang is a failure too).
-fn watchdog(limit: Duration) -> std::sync::mpsc::Sender<()> {
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-            eprintln!("fuzz_scenario: a property ran longer than {limit:?}: a hang");
-            std::process::abort();
-        }
-    });
-    tx
-}
 
 fn model() -> &'static aerobot_model::Model {
     static MODEL: std::sync::OnceLock<aerobot_model::Model> = std::sync::OnceLock::new();
@@ -229,13 +207,13 @@ proptest! {
 
     #[test]
     fn any_text_is_parsed_or_refused_naming_the_file(text in "\\PC{0,300}") {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_scenario", Duration::from_secs(10));
         parse_is_total(&text)?;
     }
 
     #[test]
     fn odd_values_in_real_keys_are_refused_naming_the_field(text in scenario_text()) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_scenario", Duration::from_secs(10));
         parse_is_total(&text)?;
     }
 

@@ -10,33 +10,10 @@ use std::time::Duration;
 
 use aerobot_msgs::{MotionMethod, Plan, PlanKind, PlanStatus, ProfileName};
 use aerobot_planner_service::{FileFormat, PlanFile, decode_plan_file, encode_plan_file};
+use aerobot_test_support::fuzz::{config, watchdog};
 use proptest::prelude::*;
 
 const PATH: &str = "fuzz/plan.bin";
-
-/// CI's case count unless `PROPTEST_CASES` says otherwise.
-fn config(ci_cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(ci_cases);
-    ProptestConfig {
-        cases,
-        ..ProptestConfig::default()
-    }
-}
-
-/// Aborts the test binary if a property runs longer than `limit` (a hang is a failure too).
-fn watchdog(limit: Duration) -> std::sync::mpsc::Sender<()> {
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-            eprintln!("fuzz_plan_file: a property ran longer than {limit:?}: a hang");
-            std::process::abort();
-        }
-    });
-    tx
-}
 
 fn sample_plan() -> Plan {
     let mut p = Plan {
@@ -138,19 +115,19 @@ proptest! {
 
     #[test]
     fn any_bytes_decode_or_name_the_file(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_plan_file", Duration::from_secs(10));
         decode_is_total(&bytes)?;
     }
 
     #[test]
     fn edited_bincode_files_decode_or_name_the_file(e in edits()) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_plan_file", Duration::from_secs(10));
         decode_is_total(&apply(encoded(FileFormat::Bincode), &e))?;
     }
 
     #[test]
     fn edited_json_files_decode_or_name_the_file(e in edits()) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_plan_file", Duration::from_secs(10));
         decode_is_total(&apply(encoded(FileFormat::Json), &e))?;
     }
 }

@@ -9,30 +9,8 @@ use std::time::Duration;
 
 use aerobot_msgs::PlanRequest;
 use aerobot_planner_service::{describe_request, validate_request};
+use aerobot_test_support::fuzz::{config, watchdog};
 use proptest::prelude::*;
-
-fn config(ci_cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(ci_cases);
-    ProptestConfig {
-        cases,
-        ..ProptestConfig::default()
-    }
-}
-
-/// Aborts the test binary if a property runs longer than `limit` (a hang is a failure too).
-fn watchdog(limit: Duration) -> std::sync::mpsc::Sender<()> {
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-            eprintln!("a property ran longer than {limit:?}: a hang");
-            std::process::abort();
-        }
-    });
-    tx
-}
 
 fn float() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -71,7 +49,7 @@ proptest! {
 
     #[test]
     fn any_request_is_accepted_or_refused_naming_the_field(r in request()) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_requests", Duration::from_secs(10));
         let _ = describe_request(&r);
         if let Err(e) = validate_request(&r) {
             let msg = e.to_string();

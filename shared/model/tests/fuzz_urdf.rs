@@ -11,33 +11,11 @@ mod common;
 use std::time::Duration;
 
 use aerobot_model::{ContactModel, Data, LoadOptions, compute_all_terms, model_from_str};
+use aerobot_test_support::fuzz::{config, watchdog};
 use common::AEROBOT_URDF;
 use proptest::prelude::*;
 
 const SOURCE: &str = "fuzz/aerobot.urdf";
-
-fn config(ci_cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(ci_cases);
-    ProptestConfig {
-        cases,
-        ..ProptestConfig::default()
-    }
-}
-
-/// Aborts the test binary if a property runs longer than `limit` (a hang is a failure too).
-fn watchdog(limit: Duration) -> std::sync::mpsc::Sender<()> {
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-            eprintln!("fuzz_urdf: a property ran longer than {limit:?}: a hang");
-            std::process::abort();
-        }
-    });
-    tx
-}
 
 /// Byte ranges of the numbers in the URDF's attribute values.
 fn numbers() -> &'static [(usize, usize)] {
@@ -183,13 +161,13 @@ proptest! {
 
     #[test]
     fn edited_urdfs_load_or_name_the_file(e in edits()) {
-        let _w = watchdog(Duration::from_secs(20));
+        let _w = watchdog("fuzz_urdf", Duration::from_secs(20));
         load_is_total(&apply(&e))?;
     }
 
     #[test]
     fn any_text_loads_or_names_the_file(xml in "\\PC{0,200}") {
-        let _w = watchdog(Duration::from_secs(20));
+        let _w = watchdog("fuzz_urdf", Duration::from_secs(20));
         load_is_total(&xml)?;
     }
 }

@@ -19,32 +19,10 @@ use std::time::Duration;
 use aerobot_msgs::*;
 use aerobot_recording::proto::ProtoDecode;
 use aerobot_recording::*;
+use aerobot_test_support::fuzz::{config, watchdog};
 use proptest::prelude::*;
 
 const URDF: &str = include_str!("../../../launch/aerobot.urdf");
-
-fn config(ci_cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(ci_cases);
-    ProptestConfig {
-        cases,
-        ..ProptestConfig::default()
-    }
-}
-
-/// Aborts the test binary if a property runs longer than `limit` (a hang is a failure too).
-fn watchdog(limit: Duration) -> std::sync::mpsc::Sender<()> {
-    let (tx, rx) = std::sync::mpsc::channel::<()>();
-    std::thread::spawn(move || {
-        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(limit) {
-            eprintln!("fuzz_decode: a property ran longer than {limit:?}: a hang");
-            std::process::abort();
-        }
-    });
-    tx
-}
 
 /// A sample of type `T` with the given bytes (cycled to its size).
 ///
@@ -283,7 +261,7 @@ proptest! {
     fn any_sample_is_recorded_and_read_back_bit_for_bit(
         bytes in prop::collection::vec(any::<u8>(), 1..256),
     ) {
-        let _w = watchdog(Duration::from_secs(30));
+        let _w = watchdog("fuzz_decode", Duration::from_secs(30));
         let written: Vec<Vec<u8>> = samples(&bytes).iter().map(sample_bytes).collect();
         let got = round_trip(&bytes);
         let masks = padding_masks();
@@ -295,7 +273,7 @@ proptest! {
 
     #[test]
     fn edited_recordings_are_read_or_refused_naming_the_file(e in edits()) {
-        let _w = watchdog(Duration::from_secs(30));
+        let _w = watchdog("fuzz_decode", Duration::from_secs(30));
         let (dir, path) = temp_file("fuzz-file");
         std::fs::write(&path, apply(seed().0.clone(), &e)).unwrap();
         read_is_total(&path)?;
@@ -310,7 +288,7 @@ proptest! {
     fn any_body_decodes_or_fails_for_every_topic(
         body in prop::collection::vec(any::<u8>(), 0..400),
     ) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_decode", Duration::from_secs(10));
         for t in TOPICS {
             let _ = decode(t, &body);
         }
@@ -318,7 +296,7 @@ proptest! {
 
     #[test]
     fn edited_bodies_decode_or_fail(k in any::<usize>(), e in edits()) {
-        let _w = watchdog(Duration::from_secs(10));
+        let _w = watchdog("fuzz_decode", Duration::from_secs(10));
         let bodies = &seed().1;
         let (topic, body) = &bodies[k % bodies.len()];
         if let Err(err) = decode(*topic, &apply(body.clone(), &e)) {
