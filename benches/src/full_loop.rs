@@ -51,7 +51,17 @@ pub struct LoopConfig {
     /// Not the stack: the floor chain ([`crate::floor`]) with these settings.
     #[serde(default)]
     pub floor: bool,
+    /// Also run `aerobot-bridge` (a `[bridge]` table), forwarding every sample of every
+    /// forwardable topic ([`BENCH_BRIDGE`]): the loop with and without the bridge.
+    #[serde(default)]
+    pub bridge: bool,
 }
+
+/// The `[bridge]` table of the `bridge` configurations: every forwardable topic, every
+/// sample (1 kHz), listening on an ephemeral loopback port. Nobody subscribes, so Zenoh
+/// drops the puts after the bridge has drained, encoded and handed them over: the bridge's
+/// own cost on the host is all there, the network's is not.
+pub const BENCH_BRIDGE: &str = "topics = [\"estimate\", \"controller_status\", \"heartbeat\", \"sensor\"]\nrate_hz = 1000.0\naccept = []\nlisten = [\"tcp/127.0.0.1:0\"]\n";
 
 /// Real-time settings of one process, as in the scenario table.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -164,6 +174,7 @@ fn config(
         hog_cpu: hog,
         no_rt: false,
         floor: false,
+        bridge: false,
     }
 }
 
@@ -200,6 +211,7 @@ fn split_prewake(name: &str, description: &str, floor: bool) -> LoopConfig {
         hog_cpu: None,
         no_rt: false,
         floor,
+        bridge: false,
     }
 }
 
@@ -231,6 +243,7 @@ fn cross_placement(name: &str, description: &str, wait: Wait, floor: bool) -> Lo
         hog_cpu: None,
         no_rt: false,
         floor,
+        bridge: false,
     }
 }
 
@@ -279,6 +292,16 @@ pub fn standard_configs() -> Vec<LoopConfig> {
             hog_cpu: None,
             no_rt: false,
             floor: false,
+            bridge: false,
+        },
+        LoopConfig {
+            name: "default-bridge".into(),
+            description: "`default` with `aerobot-bridge` forwarding estimate, controller status, heartbeat and sensor at every sample (1 kHz) to Zenoh".into(),
+            rt: BTreeMap::new(),
+            hog_cpu: None,
+            no_rt: false,
+            floor: false,
+            bridge: true,
         },
         LoopConfig {
             name: "none".into(),
@@ -287,6 +310,7 @@ pub fn standard_configs() -> Vec<LoopConfig> {
             hog_cpu: None,
             no_rt: true,
             floor: false,
+            bridge: false,
         },
         config(
             "one-core",
@@ -660,6 +684,10 @@ pub fn build_scenario(
             rt.insert(p.clone(), toml::Value::Table(e));
         }
         t.insert("rt".into(), toml::Value::Table(rt));
+    }
+    if config.bridge {
+        let b: toml::Table = toml::from_str(BENCH_BRIDGE).map_err(|e| bad(e.to_string()))?;
+        t.insert("bridge".into(), toml::Value::Table(b));
     }
     let text = toml::to_string(&t).map_err(|e| bad(e.to_string()))?;
     Ok((

@@ -2,11 +2,12 @@
 //! slow|fast] [--at SIM_SECONDS]`: builds a [`MotionCommand`] and publishes it to the
 //! controller (of the running stack `NAME`, found in the run registry `aerobot-runs`).
 
-use aerobot_msgs::{MotionCommand, MotionMethod, MotionTarget, ProfileName, topics};
+use aerobot_msgs::{MotionCommand, topics};
+use aerobot_requests::motion::{Goal, MotionError, MotionSpec};
 use aerobot_transport::{
     OpenError, PubSubQos, PublishError, PublisherError, Transport, TransportConfig,
 };
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use std::time::{Duration, Instant};
 
 /// Start a motion on the running controller.
@@ -33,6 +34,11 @@ pub struct Cli {
     /// `AEROBOT_IOX_PREFIX` / `AEROBOT_IOX_ROOT`.
     #[arg(long, global = true, value_name = "NAME")]
     pub run: Option<String>,
+    /// Send through Zenoh to the `aerobot-bridge` reachable at ENDPOINT (e.g.
+    /// tcp/192.168.1.20:7447) instead of into a local stack; `--run NAME` is then the
+    /// bridge's instance. The bridge applies the same validation and answers.
+    #[arg(long, global = true, value_name = "ENDPOINT", requires = "run")]
+    pub remote: Option<String>,
     /// How long to wait for the controller to be listening (s).
     #[arg(long, global = true, default_value_t = 2.0)]
     pub connect_timeout: f64,
@@ -52,25 +58,7 @@ pub enum Target {
     },
 }
 
-/// Execution method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Method {
-    /// TO joint plan, inverse dynamics + PD.
-    To,
-    /// TSID on a COM profile (the paper's tasks).
-    Tsid,
-    /// TSID with torso and posture tasks.
-    TsidImproved,
-}
-
-/// COM profile.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Profile {
-    /// Decelerated.
-    Slow,
-    /// Accelerated.
-    Fast,
-}
+pub use aerobot_requests::motion::{Method, Profile};
 
 /// Why no command was sent.
 #[derive(Debug, thiserror::Error)]
@@ -85,6 +73,12 @@ pub enum CtlError {
         /// Expectation.
         expected: &'static str,
     },
+    /// The motion is invalid.
+    #[error(transparent)]
+    Motion(#[from] MotionError),
+    /// The remote request failed (no bridge, or rejected).
+    #[error(transparent)]
+    Remote(#[from] aerobot_remote::RemoteError),
     /// `--run` names no single running stack.
     #[error(transparent)]
     Run(#[from] aerobot_runs::FindError),
@@ -109,51 +103,26 @@ pub enum CtlError {
     },
 }
 
-/// Builds the command (validated).
-pub fn motion_command(cli: &Cli) -> Result<MotionCommand, CtlError> {
-    let (target, height) = match cli.target {
-        Target::Stand => (MotionTarget::Stand, 0.0),
-        Target::Sit => (MotionTarget::Sit, 0.0),
-        Target::Height { height } => {
-            if !(height.is_finite() && height > 0.0 && height < 3.0) {
-                return Err(CtlError::Value {
-                    what: "height",
-                    value: height,
-                    expected: "a finite hip height in (0, 3) m",
-                });
-            }
-            (MotionTarget::Height, height)
-        }
+/// The request of `cli`, as a remote bridge takes it too.
+pub fn motion_spec(cli: &Cli) -> MotionSpec {
+    let (goal, height) = match cli.target {
+        Target::Stand => (Goal::Stand, None),
+        Target::Sit => (Goal::Sit, None),
+        Target::Height { height } => (Goal::Height, Some(height)),
     };
-    let at_sim_ns = match cli.at {
-        None => 0,
-        Some(at) if at.is_finite() && at >= 0.0 => (at * 1e9).round() as u64,
-        Some(at) => {
-            return Err(CtlError::Value {
-                what: "--at",
-                value: at,
-                expected: "a finite simulated time >= 0 s",
-            });
-        }
-    };
-    Ok(MotionCommand {
-        id: cli.id,
-        target: target.into(),
-        method: match cli.method {
-            Method::To => MotionMethod::To,
-            Method::Tsid => MotionMethod::Tsid,
-            Method::TsidImproved => MotionMethod::TsidImproved,
-        }
-        .into(),
-        profile: match cli.profile {
-            Profile::Slow => ProfileName::Slow,
-            Profile::Fast => ProfileName::Fast,
-        }
-        .into(),
+    MotionSpec {
+        goal,
         height,
-        at_sim_ns,
-        ..MotionCommand::default()
-    })
+        method: cli.method,
+        profile: cli.profile,
+        at: cli.at,
+        id: cli.id,
+    }
+}
+
+/// Builds the command (validated by `aerobot_requests::motion::motion_command`).
+pub fn motion_command(cli: &Cli) -> Result<MotionCommand, CtlError> {
+    Ok(aerobot_requests::motion::motion_command(&motion_spec(cli))?)
 }
 
 /// How long `aerobot-ctl` keeps its publisher alive after sending.
@@ -168,6 +137,27 @@ pub fn run(cli: &Cli) -> Result<String, CtlError> {
             value: cli.connect_timeout,
             expected: "a finite time > 0 s",
         });
+    }
+    if let (Some(endpoint), Some(instance)) = (&cli.remote, &cli.run) {
+        let envelope = aerobot_requests::remote::Envelope {
+            origin: aerobot_requests::remote::default_origin(),
+            seq: 1,
+            request: motion_spec(cli),
+        };
+        // A MotionSpec of plain numbers and enums always encodes.
+        let payload = serde_json::to_vec(&envelope).unwrap_or_default();
+        let session = aerobot_remote::ZenohSettings::connect_to(endpoint).open()?;
+        let answer = aerobot_remote::send_request(
+            &session,
+            instance,
+            aerobot_requests::remote::MOTION_KEY,
+            &payload,
+            endpoint,
+            Duration::from_secs_f64(cli.connect_timeout),
+        )?;
+        return Ok(format!(
+            "{{\"remote\": {endpoint:?}, \"answer\": {answer:?}}}"
+        ));
     }
     let mut config = TransportConfig::new("ctl");
     if let Some(run) = &cli.run {
@@ -205,6 +195,7 @@ pub fn run(cli: &Cli) -> Result<String, CtlError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use aerobot_msgs::{MotionMethod, MotionTarget, ProfileName};
 
     fn parse(args: &[&str]) -> Result<MotionCommand, String> {
         let cli = Cli::try_parse_from(args).map_err(|e| e.to_string())?;

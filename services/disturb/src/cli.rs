@@ -31,6 +31,11 @@ pub struct Cli {
     /// `AEROBOT_IOX_PREFIX` / `AEROBOT_IOX_ROOT`.
     #[arg(long, global = true, value_name = "NAME")]
     pub run: Option<String>,
+    /// Send through Zenoh to the `aerobot-bridge` reachable at ENDPOINT (e.g.
+    /// tcp/192.168.1.20:7447) instead of into a local stack; `--run NAME` is then the
+    /// bridge's instance. The bridge applies the same validation and answers.
+    #[arg(long, global = true, value_name = "ENDPOINT", requires = "run")]
+    pub remote: Option<String>,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -107,6 +112,12 @@ pub enum CliError {
     /// Sending failed.
     #[error(transparent)]
     Send(#[from] SendError),
+    /// The remote request failed (no bridge, or rejected).
+    #[error(transparent)]
+    Remote(#[from] aerobot_remote::RemoteError),
+    /// `--remote` takes one push, not a schedule.
+    #[error("--remote sends one push (`push`), not a schedule")]
+    RemoteSchedule,
     /// Printing failed.
     #[error("cannot write to stdout: {0}")]
     Stdout(std::io::Error),
@@ -155,6 +166,29 @@ pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<SendOutcome, CliError> 
             writeln!(out, "{}", describe(&d)).map_err(CliError::Stdout)?;
         }
         return Ok(SendOutcome::Sent(pushes.len()));
+    }
+    if let (Some(endpoint), Some(instance)) = (&cli.remote, &cli.run) {
+        let Command::Push { spec, .. } = &cli.command else {
+            return Err(CliError::RemoteSchedule);
+        };
+        let envelope = aerobot_requests::remote::Envelope {
+            origin: aerobot_requests::remote::default_origin(),
+            seq: 1,
+            request: spec.clone(),
+        };
+        let payload = serde_json::to_vec(&envelope).map_err(|e| CliError::Stdout(e.into()))?;
+        let session = aerobot_remote::ZenohSettings::connect_to(endpoint).open()?;
+        let answer = aerobot_remote::send_request(
+            &session,
+            instance,
+            aerobot_requests::remote::PUSH_KEY,
+            &payload,
+            endpoint,
+            connect_timeout.max(Duration::from_millis(500)),
+        )?;
+        writeln!(out, "{{\"remote\": {:?}, \"answer\": {:?}}}", endpoint, answer)
+            .map_err(CliError::Stdout)?;
+        return Ok(SendOutcome::Sent(1));
     }
     let mut config = TransportConfig::new(NODE_NAME);
     if let Some(run) = &cli.run {

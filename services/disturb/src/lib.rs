@@ -12,7 +12,9 @@
 //! * [`send`] — waits for the physics server's subscription and publishes.
 
 pub mod cli;
-mod push;
+/// The push requests and their validation live in `aerobot-requests` (shared with
+/// `aerobot-bridge`, which applies them to remote requests).
+pub(crate) use aerobot_requests::push;
 mod schedule;
 mod send;
 

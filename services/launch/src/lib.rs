@@ -38,12 +38,14 @@
 //! - [`supervise`]: the loop and its decisions (restart policy, due actions, time limit,
 //!   physics-loss notices).
 //! - [`teardown`]: the orderly shutdown, the run's report, cleanup and the leftover check.
+//! - [`bridge`]: the `[bridge]` table and the `aerobot-bridge` process (Zenoh).
 //! - [`runs`]: the run in the registry of running stacks (`aerobot-runs`: found by name by
 //!   `aerobot-disturb --run` / `aerobot-ctl --run`), the inject hint printed when it is up,
 //!   `aerobot-launch list`.
 //! - [`run`]: one scenario end to end, for `aerobot-launch run` and any caller that runs
 //!   several.
 
+pub mod bridge;
 mod describe;
 mod events;
 pub mod paths;
@@ -300,6 +302,8 @@ fn run_stack(
     // Dropped last on an error: the launcher's node goes before the processes are stopped.
     let mut set = ProcessSet::default();
     let (mut node, go) = start_stack(&run, &mut set, &mut events)?;
+    // Stopped (dropped) when this function returns, before the run's files are cleaned up.
+    let _bridge = bridge::start(&run, &mut events)?;
     for line in runs::inject_hint(&scenario.name, prefix, scenario.clock).lines() {
         eprintln!("aerobot-launch: {line}");
     }

@@ -416,6 +416,9 @@ pub struct Scenario {
     /// made for). `launch/run.sh` reports an experiment whose outcome differs as failed.
     #[serde(default)]
     pub expect: Expect,
+    /// `[bridge]`: start `aerobot-bridge` (Zenoh) with the stack (`crate::bridge`).
+    #[serde(default)]
+    pub bridge: Option<crate::bridge::BridgeOptions>,
 }
 
 /// `[controller]`.
@@ -578,6 +581,9 @@ impl Scenario {
     }
 
     fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
+        if let Some(b) = &self.bridge {
+            b.validate(path)?;
+        }
         let err = |field: String, value: String, expected: &str| ScenarioError::Field {
             path: path.to_path_buf(),
             field,

@@ -33,7 +33,8 @@ pub struct TrialSpec {
     pub push: Option<PushSpec>,
 }
 
-/// Longest run name the sweep uses: long names break iceoryx2's service names today.
+/// Longest run name the sweep uses (short folder names; any scenario name up to 64
+/// characters runs since the iceoryx2 prefix is a hash, `aerobot_transport::run_prefix`).
 pub const MAX_NAME_LEN: usize = 24;
 
 /// A trial that ran to its verdict.

@@ -9,7 +9,7 @@ use aerobot_model::aerobot::HIP_FRAME;
 use aerobot_msgs::{
     Disturbance, DisturbanceError, DisturbanceProfile, IMPULSE_MAX_DURATION_NS, MsgError, StartMode,
 };
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Default force interlock: the largest accepted peak force magnitude `|F|`, N.
 pub const DEFAULT_INTERLOCK_N: f64 = 1000.0;
@@ -45,7 +45,7 @@ impl fmt::Display for Arg {
 }
 
 /// Time shape of the force, as named on the command line and in schedules.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Profile {
     /// Constant force for the whole duration.
@@ -136,7 +136,7 @@ impl FromStr for PointSpec {
 /// One push as given on the command line (`aerobot-disturb push ...`) or as one `[[push]]`
 /// table of a schedule: the same fields, the same names. Times in seconds, forces in newtons,
 /// in the world frame.
-#[derive(Debug, Clone, PartialEq, clap::Args, Deserialize)]
+#[derive(Debug, Clone, PartialEq, clap::Args, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PushSpec {
     /// URDF link the force acts on.

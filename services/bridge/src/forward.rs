@@ -1,0 +1,139 @@
+//! Stack topics out to Zenoh: one polled subscriber per chosen topic (no listener, so the
+//! 1 kHz publishers notify nobody on the bridge's behalf), drained every cycle; the newest
+//! sample (or, at full rate, every sample) goes to `aerobot/<instance>/<topic>` as JSON
+//! `{"bridge_seq": n, "sample": {…}}`. `bridge_seq` counts the puts of that key, so a
+//! receiver counts what it lost; the sample's own `header.seq` says what the bridge skipped
+//! by decimation.
+
+use aerobot_msgs::{ControllerStatus, Heartbeat, SensorSample, StateEstimate, WireMessage, topics};
+use aerobot_recording::codec::JsonField;
+use aerobot_transport::{PubSubQos, Subscriber, SubscriberError, Transport};
+use zenoh::Wait;
+
+pub use aerobot_requests::remote::FORWARDABLE_TOPICS as FORWARDABLE;
+
+/// Why a topic cannot be forwarded.
+#[derive(Debug, thiserror::Error)]
+pub enum ForwardError {
+    /// Not one of [`FORWARDABLE`].
+    #[error("--topics: unknown topic {0:?}; expected one of {FORWARDABLE:?}")]
+    Unknown(String),
+    /// Its subscriber could not be created.
+    #[error(transparent)]
+    Subscriber(#[from] SubscriberError),
+    /// Its Zenoh publisher could not be declared.
+    #[error("zenoh publisher on {key}: {reason}")]
+    Publisher {
+        /// Key.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// One forwarded topic.
+pub trait Forward {
+    /// Drains the topic; puts the newest sample (`every`: each sample). Returns the newest
+    /// simulated time seen (ns), if any sample came.
+    fn pump(&mut self, every: bool) -> Option<u64>;
+    /// The key.
+    fn key(&self) -> &str;
+    /// Samples put so far.
+    fn forwarded(&self) -> u64;
+    /// Puts that failed.
+    fn failed(&self) -> u64;
+}
+
+struct Topic<T: WireMessage> {
+    sub: Subscriber<T>,
+    publisher: zenoh::pubsub::Publisher<'static>,
+    key: String,
+    seq: u64,
+    failed: u64,
+    /// Reused between puts.
+    buf: Vec<u8>,
+}
+
+impl<T: WireMessage + JsonField> Topic<T> {
+    fn put(&mut self, s: &T) {
+        self.seq += 1;
+        let v = serde_json::json!({"bridge_seq": self.seq, "sample": s.to_json()});
+        self.buf.clear();
+        if serde_json::to_writer(&mut self.buf, &v).is_err()
+            || self.publisher.put(self.buf.clone()).wait().is_err()
+        {
+            self.failed += 1;
+        }
+    }
+}
+
+impl<T: WireMessage + JsonField> Forward for Topic<T> {
+    fn pump(&mut self, every: bool) -> Option<u64> {
+        // Several processes beat on one heartbeat topic: the newest alone would hide the others.
+        let every = every || self.sub.topic() == topics::HEARTBEAT;
+        let mut newest: Option<T> = None;
+        while let Ok(Some(s)) = self.sub.try_receive() {
+            if every {
+                self.put(&s);
+            }
+            newest = Some(s);
+        }
+        let s = newest?;
+        if !every {
+            self.put(&s);
+        }
+        Some(s.header().sim_time_ns)
+    }
+    fn key(&self) -> &str {
+        &self.key
+    }
+    fn forwarded(&self) -> u64 {
+        self.seq - self.failed
+    }
+    fn failed(&self) -> u64 {
+        self.failed
+    }
+}
+
+fn topic<T: WireMessage + JsonField>(
+    transport: &Transport,
+    session: &zenoh::Session,
+    stack_topic: &'static str,
+    key: String,
+) -> Result<Box<dyn Forward>, ForwardError> {
+    let sub = transport.polled_subscriber::<T>(stack_topic, &PubSubQos::stack())?;
+    let publisher = session
+        .declare_publisher(key.clone())
+        .wait()
+        .map_err(|e| ForwardError::Publisher {
+            key: key.clone(),
+            reason: e.to_string(),
+        })?;
+    Ok(Box::new(Topic {
+        sub,
+        publisher,
+        key,
+        seq: 0,
+        failed: 0,
+        buf: Vec::with_capacity(4096),
+    }))
+}
+
+/// The forwarder of topic `name` ([`FORWARDABLE`]) for `instance`.
+pub fn open(
+    transport: &Transport,
+    session: &zenoh::Session,
+    instance: &str,
+    name: &str,
+) -> Result<Box<dyn Forward>, ForwardError> {
+    let key = aerobot_remote::key(instance, name);
+    match name {
+        "estimate" => topic::<StateEstimate>(transport, session, topics::ESTIMATE, key),
+        "controller_status" => {
+            topic::<ControllerStatus>(transport, session, topics::CONTROLLER_STATUS, key)
+        }
+        "heartbeat" => topic::<Heartbeat>(transport, session, topics::HEARTBEAT, key),
+        "sensor" => topic::<SensorSample>(transport, session, topics::SENSOR, key),
+        other => Err(ForwardError::Unknown(other.to_string())),
+    }
+}
