@@ -94,7 +94,11 @@ fn text(o: &Output) -> String {
 }
 
 /// One query on `key` with `payload`; the answer (`Ok`) or error reply (`Err`).
-fn query(session: &aerobot_remote::zenoh::Session, key: &str, payload: Vec<u8>) -> Result<String, String> {
+fn query(
+    session: &aerobot_remote::zenoh::Session,
+    key: &str,
+    payload: Vec<u8>,
+) -> Result<String, String> {
     let replies = session
         .get(key)
         .payload(payload)
@@ -119,7 +123,10 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let launcher_a = a.launch("host-a", &format!("listen = [\"{endpoint}\"]"));
     a.wait_up("host-a");
-    let launcher_b = b.launch("host-b", &format!("connect = [\"{endpoint}\"]\naccept = []"));
+    let launcher_b = b.launch(
+        "host-b",
+        &format!("connect = [\"{endpoint}\"]\naccept = []"),
+    );
     b.wait_up("host-b");
     let (pid_a, pid_b) = (launcher_a.id(), launcher_b.id());
 
@@ -136,7 +143,9 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
             if let Ok(v) = serde_json::from_slice::<serde_json::Value>(&s.payload().to_bytes()) {
                 let seq = v["bridge_seq"].as_u64().unwrap_or(0);
                 let wall = v["sample"]["header"]["wall_ns"].as_u64().unwrap_or(0);
-                sink.lock().unwrap().push((seq, now.saturating_sub(wall) as f64 * 1e-3));
+                sink.lock()
+                    .unwrap()
+                    .push((seq, now.saturating_sub(wall) as f64 * 1e-3));
             }
         })
         .wait()
@@ -144,15 +153,40 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
 
     let stand = b.tool(
         "aerobot-ctl",
-        &["--remote", &endpoint, "--run", "host-a", "stand", "--connect-timeout", "5"],
+        &[
+            "--remote",
+            &endpoint,
+            "--run",
+            "host-a",
+            "stand",
+            "--connect-timeout",
+            "5",
+        ],
     );
     assert!(stand.status.success(), "stand: {}", text(&stand));
-    assert!(text(&stand).contains("accepted: motion"), "{}", text(&stand));
+    assert!(
+        text(&stand).contains("accepted: motion"),
+        "{}",
+        text(&stand)
+    );
     let push = b.tool(
         "aerobot-disturb",
         &[
-            "--remote", &endpoint, "--run", "host-a", "push", "--link", "torso", "--point", "hip",
-            "--fx", "80", "--duration", "0.2", "--connect-timeout-s", "5",
+            "--remote",
+            &endpoint,
+            "--run",
+            "host-a",
+            "push",
+            "--link",
+            "torso",
+            "--point",
+            "hip",
+            "--fx",
+            "80",
+            "--duration",
+            "0.2",
+            "--connect-timeout-s",
+            "5",
         ],
     );
     assert!(push.status.success(), "push: {}", text(&push));
@@ -161,8 +195,21 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
     let over = b.tool(
         "aerobot-disturb",
         &[
-            "--remote", &endpoint, "--run", "host-a", "push", "--link", "torso", "--point", "hip",
-            "--fx", "900", "--fz", "900", "--duration", "0.2",
+            "--remote",
+            &endpoint,
+            "--run",
+            "host-a",
+            "push",
+            "--link",
+            "torso",
+            "--point",
+            "hip",
+            "--fx",
+            "900",
+            "--fz",
+            "900",
+            "--duration",
+            "0.2",
         ],
     );
     assert!(!over.status.success(), "{}", text(&over));
@@ -207,12 +254,19 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
     for r in pending {
         match r.recv().map(|r| r.into_result()) {
             Ok(Ok(_)) => ok += 1,
-            Ok(Err(e)) if String::from_utf8_lossy(&e.payload().to_bytes()).contains("rate limit") => limited += 1,
+            Ok(Err(e))
+                if String::from_utf8_lossy(&e.payload().to_bytes()).contains("rate limit") =>
+            {
+                limited += 1
+            }
             _ => other += 1,
         }
     }
     println!("flood: {ok} accepted, {limited} rate-limited, {other} other");
-    assert!(limited > 800 && ok + limited + other == 1000, "{ok} {limited} {other}");
+    assert!(
+        limited > 800 && ok + limited + other == 1000,
+        "{ok} {limited} {other}"
+    );
 
     // The forwarded estimates: count what arrived, what was lost, and how late.
     let got = received.lock().unwrap().clone();
@@ -236,21 +290,44 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
 
     let done_a = launcher_a.wait_with_output().unwrap();
     let done_b = launcher_b.wait_with_output().unwrap();
-    assert!(done_a.status.success(), "A: {}", String::from_utf8_lossy(&done_a.stderr));
-    assert!(done_b.status.success(), "B: {}", String::from_utf8_lossy(&done_b.stderr));
+    assert!(
+        done_a.status.success(),
+        "A: {}",
+        String::from_utf8_lossy(&done_a.stderr)
+    );
+    assert!(
+        done_b.status.success(),
+        "B: {}",
+        String::from_utf8_lossy(&done_b.stderr)
+    );
 
     // The effect on A, once each; nothing on B.
     let rec_a = read_recording(&a.out.join("host-a/recording.mcap")).unwrap();
     let rec_b = read_recording(&b.out.join("host-b/recording.mcap")).unwrap();
     assert_eq!(rec_a.motion.len(), 1, "A's motions");
-    assert!(rec_b.motion.is_empty() && rec_b.disturbance.is_empty(), "B was commanded");
-    let pushes_80: Vec<_> = rec_a.disturbance.iter().filter(|d| d.force[0] == 80.0).collect();
+    assert!(
+        rec_b.motion.is_empty() && rec_b.disturbance.is_empty(),
+        "B was commanded"
+    );
+    let pushes_80: Vec<_> = rec_a
+        .disturbance
+        .iter()
+        .filter(|d| d.force[0] == 80.0)
+        .collect();
     assert_eq!(pushes_80.len(), 1, "the 80 N push, once");
-    assert!(rec_a.sensor.iter().any(|s| s.disturbance.force[0] == 80.0), "push not applied");
+    assert!(
+        rec_a.sensor.iter().any(|s| s.disturbance.force[0] == 80.0),
+        "push not applied"
+    );
     let first = &rec_a.sensor[1].q;
     let last = &rec_a.sensor.last().unwrap().q;
-    let moved = (3..9).map(|j| (last[j] - first[j]).abs()).fold(0.0, f64::max);
-    assert!(moved > 0.2, "A did not stand up: largest joint change {moved} rad");
+    let moved = (3..9)
+        .map(|j| (last[j] - first[j]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        moved > 0.2,
+        "A did not stand up: largest joint change {moved} rad"
+    );
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(a.out.join("host-a/logs/bridge.summary.json")).unwrap(),
     )
@@ -258,9 +335,15 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
     println!("bridge A: {summary}");
     assert_eq!(summary["rejected"]["malformed"], 1, "{summary}");
     assert_eq!(summary["rejected"]["duplicate"], 1, "{summary}");
-    assert!(summary["rejected"]["rate_limited"].as_u64().unwrap() >= limited, "{summary}");
+    assert!(
+        summary["rejected"]["rate_limited"].as_u64().unwrap() >= limited,
+        "{summary}"
+    );
     let log = std::fs::read_to_string(a.out.join("host-a/logs/bridge.log")).unwrap();
-    assert!(log.contains("remote motion applied") && log.contains("origin"), "{log}");
+    assert!(
+        log.contains("remote motion applied") && log.contains("origin"),
+        "{log}"
+    );
 
     // Nothing left of either instance.
     for (host, name, pid) in [(&a, "host-a", pid_a), (&b, "host-b", pid_b)] {
@@ -270,4 +353,3 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
     }
     std::fs::remove_dir_all(&base).ok();
 }
-

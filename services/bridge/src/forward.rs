@@ -102,13 +102,14 @@ fn topic<T: WireMessage + JsonField>(
     key: String,
 ) -> Result<Box<dyn Forward>, ForwardError> {
     let sub = transport.polled_subscriber::<T>(stack_topic, &PubSubQos::stack())?;
-    let publisher = session
-        .declare_publisher(key.clone())
-        .wait()
-        .map_err(|e| ForwardError::Publisher {
-            key: key.clone(),
-            reason: e.to_string(),
-        })?;
+    let publisher =
+        session
+            .declare_publisher(key.clone())
+            .wait()
+            .map_err(|e| ForwardError::Publisher {
+                key: key.clone(),
+                reason: e.to_string(),
+            })?;
     Ok(Box::new(Topic {
         sub,
         publisher,

@@ -333,10 +333,16 @@ mod tests {
         let mut g = gate(Clock::Realtime);
         let t = Instant::now();
         let over = br#"{"origin":"b","seq":1,"request":{"link":"torso","point":"hip","fx":5000,"duration":0.2}}"#;
-        let e = g.check(Kind::Disturbance, over, t, 0).unwrap_err().to_string();
+        let e = g
+            .check(Kind::Disturbance, over, t, 0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("interlock") || e.contains("1000"), "{e}");
         let nose = br#"{"origin":"b","seq":2,"request":{"link":"nose","point":"hip","fx":50,"duration":0.2}}"#;
-        let e = g.check(Kind::Disturbance, nose, t, 0).unwrap_err().to_string();
+        let e = g
+            .check(Kind::Disturbance, nose, t, 0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("nose"), "{e}");
         let e = g.check(Kind::Disturbance, b"\xff\x00", t, 0).unwrap_err();
         assert_eq!(e.counter(), "malformed");
@@ -350,14 +356,26 @@ mod tests {
     fn lockstep_needs_an_absolute_future_time() {
         let mut g = gate(Clock::Lockstep);
         let t = Instant::now();
-        let e = g.check(Kind::Disturbance, &push(1, ""), t, 2_000_000_000).unwrap_err();
+        let e = g
+            .check(Kind::Disturbance, &push(1, ""), t, 2_000_000_000)
+            .unwrap_err();
         assert_eq!(e.counter(), "lockstep");
         let e = g
-            .check(Kind::Disturbance, &push(2, r#","at":1.5"#), t, 2_000_000_000)
+            .check(
+                Kind::Disturbance,
+                &push(2, r#","at":1.5"#),
+                t,
+                2_000_000_000,
+            )
             .unwrap_err();
         assert!(e.to_string().contains("at = 1.5"), "{e}");
-        g.check(Kind::Disturbance, &push(3, r#","at":2.5"#), t, 2_000_000_000)
-            .unwrap();
+        g.check(
+            Kind::Disturbance,
+            &push(3, r#","at":2.5"#),
+            t,
+            2_000_000_000,
+        )
+        .unwrap();
     }
 
     #[test]

@@ -55,7 +55,11 @@ pub struct Args {
     #[arg(long)]
     pub connect: Vec<String>,
     /// Topics to forward, comma-separated (estimate, controller_status, heartbeat, sensor).
-    #[arg(long, value_delimiter = ',', default_value = "estimate,controller_status,heartbeat")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "estimate,controller_status,heartbeat"
+    )]
     pub topics: Vec<String>,
     /// Forwarding rate, Hz (the newest sample each 1/rate s; >= 1000: every sample).
     #[arg(long, default_value_t = 100.0)]
@@ -258,10 +262,8 @@ pub fn run(args: &Args) -> Result<String, BridgeError> {
                         sample,
                     }) => match disturbance.as_mut().map(|p| p.publish(&sample)) {
                         Some(Ok(())) => {
-                            let text = format!(
-                                "accepted: push id {} from {origin} seq {seq}",
-                                sample.id
-                            );
+                            let text =
+                                format!("accepted: push id {} from {origin} seq {seq}", sample.id);
                             tracing::info!(%origin, seq, id = sample.id, "remote push applied");
                             Ok(text)
                         }

@@ -186,8 +186,12 @@ pub fn execute(cli: &Cli, out: &mut dyn Write) -> Result<SendOutcome, CliError> 
             endpoint,
             connect_timeout.max(Duration::from_millis(500)),
         )?;
-        writeln!(out, "{{\"remote\": {:?}, \"answer\": {:?}}}", endpoint, answer)
-            .map_err(CliError::Stdout)?;
+        writeln!(
+            out,
+            "{{\"remote\": {:?}, \"answer\": {:?}}}",
+            endpoint, answer
+        )
+        .map_err(CliError::Stdout)?;
         return Ok(SendOutcome::Sent(1));
     }
     let mut config = TransportConfig::new(NODE_NAME);

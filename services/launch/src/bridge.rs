@@ -96,7 +96,11 @@ impl BridgeOptions {
         };
         for t in &self.topics {
             if !FORWARDABLE_TOPICS.contains(&t.as_str()) {
-                return Err(err("topics", format!("{t:?}"), "estimate, controller_status, heartbeat or sensor"));
+                return Err(err(
+                    "topics",
+                    format!("{t:?}"),
+                    "estimate, controller_status, heartbeat or sensor",
+                ));
             }
         }
         for a in &self.accept {
@@ -105,7 +109,11 @@ impl BridgeOptions {
             }
         }
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 1000.0) {
-            return Err(err("rate_hz", self.rate_hz.to_string(), "a rate in (0, 1000] Hz"));
+            return Err(err(
+                "rate_hz",
+                self.rate_hz.to_string(),
+                "a rate in (0, 1000] Hz",
+            ));
         }
         if !(self.max_requests_per_s.is_finite() && self.max_requests_per_s >= 1.0) {
             return Err(err(
@@ -146,7 +154,15 @@ impl BridgeOptions {
 
     /// The bridge's command line for the run of scenario `name` (`scenario_dir`: where the
     /// scenario file is, for `zenoh_config`).
-    pub fn args(&self, name: &str, clock: Clock, urdf: &str, scenario_dir: &Path, ready: &Path, summary: &Path) -> Vec<String> {
+    pub fn args(
+        &self,
+        name: &str,
+        clock: Clock,
+        urdf: &str,
+        scenario_dir: &Path,
+        ready: &Path,
+        summary: &Path,
+    ) -> Vec<String> {
         let mut a = vec![
             "--instance".to_string(),
             self.instance.clone().unwrap_or_else(|| name.to_string()),
@@ -179,7 +195,10 @@ impl BridgeOptions {
             a.extend(["--interlock-n".into(), f.to_string()]);
         }
         if let Some(f) = &self.zenoh_config {
-            a.extend(["--zenoh-config".into(), scenario_dir.join(f).display().to_string()]);
+            a.extend([
+                "--zenoh-config".into(),
+                scenario_dir.join(f).display().to_string(),
+            ]);
         }
         if let Some(m) = &self.mode {
             a.extend(["--mode".into(), m.clone()]);
@@ -230,7 +249,14 @@ pub(crate) fn start(run: &Run<'_>, events: &mut Events) -> Result<Option<BridgeP
     let ready = run.paths.ready.join("bridge");
     let summary = run.paths.logs.join("bridge.summary.json");
     let scenario_dir = run.opts.scenario.parent().unwrap_or(Path::new("."));
-    let args = b.args(&run.scenario.name, run.scenario.clock, &run.urdf, scenario_dir, &ready, &summary);
+    let args = b.args(
+        &run.scenario.name,
+        run.scenario.clock,
+        &run.urdf,
+        scenario_dir,
+        &ready,
+        &summary,
+    );
     let log = run.paths.logs.join("bridge.log");
     let file = std::fs::File::create(&log).map_err(io(&log))?;
     let err = file.try_clone().map_err(io(&log))?;

@@ -97,7 +97,10 @@ mod tests {
         let err = decode::<PushSpec>(unknown).unwrap_err().to_string();
         assert!(err.contains("force"), "{err}");
         let zero = br#"{"origin":"b","seq":0,"request":{"goal":"stand","method":"to","profile":"slow","id":1}}"#;
-        assert_eq!(decode::<MotionSpec>(zero).unwrap_err(), EnvelopeError::ZeroSeq);
+        assert_eq!(
+            decode::<MotionSpec>(zero).unwrap_err(),
+            EnvelopeError::ZeroSeq
+        );
         assert!(matches!(
             decode::<MotionSpec>(&vec![b' '; MAX_PAYLOAD + 1]),
             Err(EnvelopeError::TooLong { .. })
