@@ -429,6 +429,9 @@ pub struct Scenario {
     /// [`crate::plant`]). Default: none, the ideal plant.
     #[serde(default)]
     pub plant: Option<crate::plant::PlantRef>,
+    /// `[bridge]`: start `aerobot-bridge` (Zenoh) with the stack (`crate::bridge`).
+    #[serde(default)]
+    pub bridge: Option<crate::bridge::BridgeOptions>,
 }
 
 /// `[controller]`.
@@ -600,6 +603,9 @@ impl Scenario {
     }
 
     fn validate(&self, path: &Path) -> Result<(), ScenarioError> {
+        if let Some(b) = &self.bridge {
+            b.validate(path)?;
+        }
         let err = |field: String, value: String, expected: &str| ScenarioError::Field {
             path: path.to_path_buf(),
             field,

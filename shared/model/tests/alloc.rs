@@ -6,35 +6,7 @@ mod common;
 use aerobot_model::aerobot::sitting_pose;
 use aerobot_model::spatial::Force;
 use aerobot_model::*;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-thread_local!(static COUNTING: Cell<bool> = const { Cell::new(false) });
-
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use aerobot_test_support::alloc::{Counting, allocations};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -50,8 +22,7 @@ fn algorithms_do_not_allocate_after_data_is_built() {
     let fext = vec![Force::new(0.0, 300.0, 0.0); model.nv()];
     let mut jac = nalgebra::DMatrix::zeros(3, model.nv());
 
-    COUNTING.with(|c| c.set(true));
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations();
     for _ in 0..100 {
         forward_kinematics(&model, &mut data, &q);
         forward_kinematics_with_velocity(&model, &mut data, &q, &v);
@@ -78,8 +49,7 @@ fn algorithms_do_not_allocate_after_data_is_built() {
         let mut l = data.m.clone_owned();
         std::hint::black_box(&mut l);
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    COUNTING.with(|c| c.set(false));
+    let after = allocations();
     // The deliberate clone above allocates once per iteration: proves the counter works.
     assert_eq!(
         after - before,
