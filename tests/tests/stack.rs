@@ -90,8 +90,9 @@ fn assert_contiguous(name: &str, seqs: impl Iterator<Item = u64>) {
 #[test]
 fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinematics() {
     use aerobot_recording::{
-        ROBOT_DESCRIPTION_TOPIC, SCENE_TOPIC, TF_TOPIC, TRUTH_FRAME, WORLD_FRAME, compose_to_root,
-        decode_frame_transforms, decode_scene_update, read_channel, read_run_record,
+        ROBOT_DESCRIPTION_TOPIC, SCENE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC, TRUTH_FRAME, WORLD_FRAME,
+        compose_to_root, decode_frame_transforms, decode_scene_update, read_channel,
+        read_run_record,
     };
     let out = std::env::temp_dir().join(format!("aerobot-tf-test-{}", std::process::id()));
     let status = launch_run("launch/scenarios/to.toml", &out)
@@ -134,6 +135,11 @@ fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinem
     let mut data = aerobot_model::Data::new(&model);
     let tf = read_channel(&path, TF_TOPIC).expect("/tf");
     assert_eq!(tf.len(), rec.estimate.len(), "one /tf per estimate");
+    // The fixed transforms (world → truth, the fixed joints) once on /tf_static, as a viewer
+    // merges them with every /tf.
+    let tf_static = read_channel(&path, TF_STATIC_TOPIC).expect("/tf_static");
+    assert_eq!(tf_static.len(), 1, "one /tf_static");
+    let statics = decode_frame_transforms(&tf_static[0].1).expect("FrameTransforms");
     let sensor_by_time: std::collections::HashMap<u64, &aerobot_msgs::SensorSample> = rec
         .sensor
         .iter()
@@ -145,7 +151,9 @@ fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinem
         let e = &rec.estimate[i];
         assert_eq!(*log_time, e.header.sim_time_ns);
         let msg = decode_frame_transforms(body).expect("FrameTransforms");
-        let poses = compose_to_root(&msg.transforms, WORLD_FRAME);
+        let mut all = msg.transforms.clone();
+        all.extend(statics.transforms.iter().cloned());
+        let poses = compose_to_root(&all, WORLD_FRAME);
         let mut check = |q: &[f64], prefix: &str| {
             aerobot_model::forward_kinematics(&model, &mut data, q);
             for (k, f) in model.frames.iter().enumerate() {

@@ -13,7 +13,8 @@ use foxglove::{Context, WebSocketServer, WebSocketServerHandle};
 pub const DEFAULT_LIVE_ADDR: &str = "127.0.0.1:8765";
 /// Default rate of the 1 kHz topics and of `/tf`, `/scene` in the live view, Hz (sim time).
 pub const DEFAULT_LIVE_RATE_HZ: f64 = 50.0;
-/// How often `/robot_description` is sent again, so a client that connects later gets it.
+/// How often `/robot_description` and `/tf_static` are sent again, so a client that connects
+/// later gets them.
 pub const ROBOT_DESCRIPTION_PERIOD: Duration = Duration::from_secs(1);
 
 /// Where and how fast to serve the live view.
@@ -134,6 +135,9 @@ impl Live {
             self.next_description = now + ROBOT_DESCRIPTION_PERIOD;
             if let Some(u) = &self.urdf {
                 self.outlet.log_robot_description(u, self.last_sim_ns);
+            }
+            if let Some(v) = &self.visuals {
+                self.outlet.log_tf_static(v, self.last_sim_ns);
             }
         }
         let topic = sample.topic();

@@ -13,7 +13,7 @@ use aerobot_msgs::{
 use aerobot_transport::{
     PubSubQos, Publisher, PublisherError, ReceiveError, Subscriber, SubscriberError, Transport,
 };
-use crossbeam_channel::{Receiver, Sender, TrySendError};
+use crossbeam_channel::{Receiver, Sender, TryRecvError, TrySendError};
 
 use aerobot_recording::{
     GapCounter, RecordingWriter, RunDescription, Sample, TOPIC_COUNT, Topic, TopicMessage,
@@ -26,11 +26,20 @@ use crate::log_layer::{LogLines, LogTail};
 /// Default capacity of the queue between the receiving loop and the writer thread, samples
 /// (≈ 12 MB, 8 s of the four 1 kHz topics).
 pub const CHANNEL_CAPACITY: usize = 32_768;
-/// Sleep of the receiving loop when nothing is queued, then it drains every topic (its
-/// subscribers are polled: nobody wakes it). 5 ms fill at most 5 samples of a 1 kHz topic
-/// into queues of ≥ [`DEEP_QUEUE`].
-pub const IDLE_WAIT: Duration = Duration::from_millis(5);
-/// [`IDLE_WAIT`] when some topic only has a queue shallower than [`DEEP_QUEUE`] (it existed
+/// Longest sleep of the receiving loop and of the writer thread when nothing is queued (their
+/// queues are polled: nobody wakes them). Every wake-up costs CPU beyond the samples it handles
+/// (the caches refilled with the recorder's queues, encoder and compressor state, measured
+/// with the recorder's own `cpu_us_per_tick`: 5 ms cost ~25 µs per 1 kHz tick more than 20 ms,
+/// and 20 ms ~10 µs more than 100 ms), so the recorder wakes seldom: 100 ms fill a 2048-sample
+/// queue to 5 % at 1 kHz. A faster stream (lockstep) shortens the receiving loop's sleep to
+/// keep its queues under a quarter full ([`adaptive_wait`]).
+pub const IDLE_WAIT: Duration = Duration::from_millis(100);
+/// [`IDLE_WAIT`] while serving the live view, so that it shows the run as it happens (a client
+/// gets the live rate's messages in bursts of at most this long).
+pub const LIVE_IDLE_WAIT: Duration = Duration::from_millis(20);
+/// Shortest sleep of [`adaptive_wait`].
+pub const MIN_WAIT: Duration = Duration::from_millis(1);
+/// The sleep when some topic only has a queue shallower than [`DEEP_QUEUE`] (it existed
 /// before the recorder with a small limit, e.g. 4): drain every millisecond.
 pub const IDLE_WAIT_SHALLOW: Duration = Duration::from_millis(1);
 /// Queue depth from which [`IDLE_WAIT`] is safe, samples.
@@ -104,6 +113,16 @@ pub struct RecordOptions {
 }
 
 impl RecordOptions {
+    /// The longest sleep of the receiving loop and the writer thread: [`IDLE_WAIT`], or
+    /// [`LIVE_IDLE_WAIT`] with the live view.
+    pub fn idle_wait(&self) -> Duration {
+        if self.live.is_some() {
+            LIVE_IDLE_WAIT
+        } else {
+            IDLE_WAIT
+        }
+    }
+
     /// Record into `out` until stopped, no ready file, [`CHANNEL_CAPACITY`].
     pub fn new(out: impl Into<PathBuf>) -> Self {
         RecordOptions {
@@ -134,6 +153,9 @@ pub struct RecordSummary {
     pub written: WriteSummary,
     /// Subscriber queue obtained per topic, samples (indexed by [`Topic::index`]).
     pub queues: [usize; TOPIC_COUNT],
+    /// CPU time of the whole process (every thread) from the first sensor sample received to
+    /// the file finished, ns: what recording the run cost ([`RecordSummary::cpu_us_per_tick`]).
+    pub cpu_ns: u64,
 }
 
 impl RecordSummary {
@@ -147,9 +169,16 @@ impl RecordSummary {
             .collect()
     }
 
+    /// [`Self::cpu_ns`] per sensor sample received (one per 1 kHz tick), µs; `None` before the
+    /// first one.
+    pub fn cpu_us_per_tick(&self) -> Option<f64> {
+        let ticks = self.topics[Topic::Sensor.index()].received;
+        (ticks > 0).then(|| self.cpu_ns as f64 * 1e-3 / ticks as f64)
+    }
+
     /// The one-line summary: `{"topics": {"aerobot/sensor": {"received": N, "gaps": G,
     /// "missing": M, "restarts": R, "dropped": D, "written": W, "queue": Q}, ...}, "file": ...,
-    /// "written": total, "shallow_topics": [...]}`.
+    /// "written": total, "shallow_topics": [...], "cpu_s": S, "cpu_us_per_tick": U}`.
     pub fn to_json(&self) -> serde_json::Value {
         let mut topics = serde_json::Map::new();
         for t in Topic::ALL {
@@ -172,6 +201,8 @@ impl RecordSummary {
             "file": self.file.display().to_string(),
             "written": self.written.total(),
             "shallow_topics": self.shallow_topics(),
+            "cpu_s": self.cpu_ns as f64 * 1e-9,
+            "cpu_us_per_tick": self.cpu_us_per_tick(),
         })
     }
 }
@@ -312,6 +343,8 @@ struct Sink {
     counter: GapCounter,
     writer_gone: bool,
     last_sim_time_ns: u64,
+    /// [`aerobot_runtime::process_cpu_ns`] when the first sensor sample arrived.
+    cpu_at_first_tick: Option<u64>,
 }
 
 impl Sink {
@@ -321,6 +354,9 @@ impl Sink {
         self.counter.observe(topic, sample.stream_key(), h.seq);
         if topic == Topic::Sensor {
             self.last_sim_time_ns = h.sim_time_ns;
+            if self.cpu_at_first_tick.is_none() {
+                self.cpu_at_first_tick = Some(aerobot_runtime::process_cpu_ns());
+            }
         }
         match self.tx.try_send(wrap(sample)) {
             Ok(()) => {}
@@ -423,13 +459,30 @@ impl Outputs {
     }
 }
 
-fn writer_loop(mut out: Outputs, rx: Receiver<Sample>) -> Result<WriteSummary, WriteError> {
-    let mut n = 0u32;
-    while let Ok(sample) = rx.recv() {
-        out.write(&sample)?;
-        n = n.wrapping_add(1);
-        if n.is_multiple_of(256) {
+/// How often the writer thread moves the `/log` lines (this process's, the other processes'
+/// log files) to the outputs.
+pub const LOG_PERIOD: Duration = Duration::from_millis(100);
+
+/// The writer thread: writes what the receiving loop queued, sleeping `wait` whenever the
+/// queue is empty. It polls instead of blocking on the queue, so the receiving loop's sends
+/// never wake it (a wake-up per sample cost more CPU than writing the sample), and it ends once
+/// the loop has dropped its end of the queue and the queue is empty.
+fn writer_loop(
+    mut out: Outputs,
+    rx: Receiver<Sample>,
+    wait: Duration,
+) -> Result<WriteSummary, WriteError> {
+    let mut next_logs = Instant::now();
+    loop {
+        match rx.try_recv() {
+            Ok(sample) => out.write(&sample)?,
+            Err(TryRecvError::Empty) => std::thread::sleep(wait),
+            Err(TryRecvError::Disconnected) => break,
+        }
+        let now = Instant::now();
+        if now >= next_logs {
             out.logs();
+            next_logs = now + LOG_PERIOD;
         }
     }
     out.finish()
@@ -474,7 +527,7 @@ impl HeartbeatTx {
 /// [`RecordSummary::to_json`] to [`summary_path`] and returns the summary.
 ///
 /// The receiving loop never touches the disk: it copies each sample into a bounded queue read
-/// by a writer thread (protobuf + MCAP + zstd through the Foxglove SDK, and the live view); a full queue drops the sample and counts it. It
+/// by a writer thread (protobuf + MCAP + lz4 through the Foxglove SDK, and the live view); a full queue drops the sample and counts it. It
 /// also publishes the recorder's [`Heartbeat`] every [`HEARTBEAT_PERIOD`].
 ///
 /// Errors: the output file cannot be created or written ([`RecordError::Write`], naming the
@@ -514,9 +567,10 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
         written: WriteSummary::default(),
     };
     let (tx, rx) = crossbeam_channel::bounded(opts.channel_capacity);
+    let wait = opts.idle_wait();
     let handle = std::thread::Builder::new()
         .name("mcap-writer".to_owned())
-        .spawn(move || writer_loop(outputs, rx))
+        .spawn(move || writer_loop(outputs, rx, wait))
         .map_err(RecordError::Spawn)?;
 
     let mut sink = Sink {
@@ -524,12 +578,19 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
         counter: GapCounter::new(),
         writer_gone: false,
         last_sim_time_ns: 0,
+        cpu_at_first_tick: None,
     };
     // From here on, errors must still stop the writer thread (drop `sink.tx`) and join it.
     let outcome = record_loop(transport, opts, &mut sink);
-    let Sink { tx, counter, .. } = sink;
+    let Sink {
+        tx,
+        counter,
+        cpu_at_first_tick,
+        ..
+    } = sink;
     drop(tx);
     let written = join_writer(handle, &opts.out);
+    let cpu_ns = cpu_at_first_tick.map_or(0, |t0| aerobot_runtime::process_cpu_ns() - t0);
     let queues = outcome?;
     let written = written?;
 
@@ -539,6 +600,7 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
         topics: *counter.stats(),
         written,
         queues,
+        cpu_ns,
     };
     if !opts.live_only {
         let mut text = summary.to_json().to_string();
@@ -549,6 +611,18 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
         })?;
     }
     Ok(summary)
+}
+
+/// The receiving loop's next sleep: `longest`, shortened so that at the rate of the last
+/// `samples` received over `elapsed` a `queue`-sample queue fills to at most a quarter
+/// (lockstep runs stream samples ~10 times faster than 1 kHz), and at least [`MIN_WAIT`].
+pub fn adaptive_wait(longest: Duration, samples: u64, elapsed: Duration, queue: usize) -> Duration {
+    if samples == 0 || longest <= MIN_WAIT {
+        return longest;
+    }
+    let rate = samples as f64 / elapsed.as_secs_f64().max(1e-6);
+    let quarter = Duration::from_secs_f64(queue as f64 / 4.0 / rate);
+    quarter.clamp(MIN_WAIT, longest)
 }
 
 fn record_loop(
@@ -583,8 +657,13 @@ fn record_loop(
     {
         IDLE_WAIT_SHALLOW
     } else {
-        IDLE_WAIT
+        opts.idle_wait()
     };
+    // The sensor topic paces the 1 kHz streams: its samples since the last sleep began and its
+    // queue size set the next sleep.
+    let sensor_queue = subs.qos[Topic::Sensor.index()].subscriber_max_buffer_size;
+    let mut slept_at = Instant::now();
+    let mut sensor_seen = sink.counter.stats()[Topic::Sensor.index()].received;
     let external_stop = || {
         opts.stop
             .as_ref()
@@ -613,10 +692,19 @@ fn record_loop(
             }
             continue;
         }
-        // Nothing queued: sleep `idle_wait`, then drain every topic. The queues hold seconds
-        // of samples; waking on every physics tick (as this loop used to, on the sensor
-        // topic's listener) cost more CPU in context switches than the recording itself.
-        if transport.wait(idle_wait).is_err() {
+        // Nothing queued: sleep, then drain every topic. The queues hold seconds of samples;
+        // waking on every physics tick (as this loop used to, on the sensor topic's listener)
+        // cost more CPU in context switches than the recording itself.
+        let received = sink.counter.stats()[Topic::Sensor.index()].received;
+        let wait = adaptive_wait(
+            idle_wait,
+            received - sensor_seen,
+            now.saturating_duration_since(slept_at),
+            sensor_queue,
+        );
+        slept_at = now;
+        sensor_seen = received;
+        if transport.wait(wait).is_err() {
             break;
         }
     }
@@ -629,4 +717,26 @@ fn record_loop(
     }
     tracing::info!(file = %opts.out.display(), "recording stopped");
     Ok(subs.queues())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_receiving_loop_sleeps_long_at_1_khz_and_shorter_when_lockstep_streams_faster() {
+        let ms = Duration::from_millis;
+        // Idle, or 100 samples in 100 ms (1 kHz): a 2048 queue fills in 2 s, sleep the longest.
+        assert_eq!(adaptive_wait(IDLE_WAIT, 0, ms(100), 2048), IDLE_WAIT);
+        assert_eq!(adaptive_wait(IDLE_WAIT, 100, ms(100), 2048), IDLE_WAIT);
+        // 12 kHz (a fast lockstep run): a quarter of 2048 in ~43 ms.
+        let w = adaptive_wait(IDLE_WAIT, 1200, ms(100), 2048);
+        assert!(w > ms(40) && w < ms(45), "{w:?}");
+        // Absurd rates stop at the floor; a live view's shorter longest sleep is kept.
+        assert_eq!(adaptive_wait(IDLE_WAIT, 1_000_000, ms(1), 2048), MIN_WAIT);
+        assert_eq!(
+            adaptive_wait(LIVE_IDLE_WAIT, 100, ms(100), 2048),
+            LIVE_IDLE_WAIT
+        );
+    }
 }

@@ -1,5 +1,5 @@
 //! Writer-thread throughput: how many samples per second `RecordingWriter` turns into
-//! protobuf and zstd MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command,
+//! protobuf and lz4 MCAP, for the mix of the four 1 kHz topics (sensor, estimate, command,
 //! controller status) plus, with a URDF, `/tf` and `/scene`; the wall time per 1 kHz tick and
 //! the file size per simulated second.
 //!
@@ -28,6 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut w = RecordingWriter::create_with(&path, &run)?;
     let start = Instant::now();
+    let cpu0 = thread_cpu_ns();
     for seq in 1..=ticks {
         let t = seq as f64 * 1e-3;
         let header = aerobot_msgs::Header {
@@ -83,6 +84,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let summary = w.finish()?;
     let elapsed = start.elapsed().as_secs_f64();
+    let cpu_s = (thread_cpu_ns() - cpu0) as f64 * 1e-9;
     let bytes = std::fs::metadata(&path)?.len();
     let n = summary.total();
     let read_start = Instant::now();
@@ -90,14 +92,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let read_s = read_start.elapsed().as_secs_f64();
     println!(
         "{{\"samples\": {n}, \"write_s\": {elapsed:.3}, \"samples_per_s\": {:.0}, \
-         \"us_per_tick\": {:.2}, \"realtime_factor\": {:.1}, \"file_bytes\": {bytes}, \
+         \"us_per_tick\": {:.2}, \"cpu_us_per_tick\": {:.2}, \"realtime_factor\": {:.1}, \"file_bytes\": {bytes}, \
          \"bytes_per_sim_s\": {:.0}, \"read_s\": {read_s:.3}, \"read_samples\": {}}}",
         n as f64 / elapsed,
         elapsed / ticks as f64 * 1e6,
+        cpu_s / ticks as f64 * 1e6,
         ticks as f64 * 1e-3 / elapsed,
         bytes as f64 / (ticks as f64 * 1e-3),
         rec.total(),
     );
     std::fs::remove_file(&path)?;
     Ok(())
+}
+
+/// CPU time of this thread, ns (`/proc/thread-self/schedstat`'s first field: robust to the
+/// machine's load, unlike the wall time); 0 where it is not available.
+fn thread_cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
+        .unwrap_or(0)
 }

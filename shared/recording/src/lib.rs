@@ -5,7 +5,7 @@
 //!
 //! # File format (layout `aerobot-protobuf-1`, [`LAYOUT`])
 //!
-//! Written through the Foxglove SDK (`foxglove` crate): its MCAP sink, zstd-compressed chunks
+//! Written through the Foxglove SDK (`foxglove` crate): its MCAP sink, lz4-compressed chunks ([`CHUNK_COMPRESSION`])
 //! with message indexes.
 //!
 //! * One channel per stack topic, named like the iceoryx2 service with a leading slash
@@ -15,7 +15,8 @@
 //!   `sim_time_ns`, `source_seq`, `wall_ns`), padding left out. `f64` values round-trip bit
 //!   for bit. Channel metadata `aerobot.type_name` and `aerobot.layout_hash`.
 //! * `/tf` (`foxglove.FrameTransforms`, one per estimate: the estimate's link tree under
-//!   `world` and the true pose's under `truth`), `/scene` (`foxglove.SceneUpdate`: COM, ZMP,
+//!   `world` and the true pose's under `truth`, moving joints), `/tf_static` (once, stamped 0:
+//!   `world` → `truth` and the fixed joints), `/scene` (`foxglove.SceneUpdate`: COM, ZMP,
 //!   support segment, contact forces, push; at 100 Hz, [`SCENE_PERIOD_NS`]), `/robot_description` (`std_msgs/String` JSON,
 //!   also the attachment [`URDF_ATTACHMENT`]) when the writer is given the URDF
 //!   ([`visual`]); `/log` (`foxglove.Log`).
@@ -48,7 +49,7 @@ pub use export::{CsvFile, ExportError, export_csv, write_topic_csv};
 pub use messages::{Sample, TOPIC_COUNT, Topic, TopicMessage, joint_coeffs};
 pub use outlet::{
     LOG_TOPIC, MESSAGE_ENCODING, META_LAYOUT_HASH, META_TYPE_NAME, Outlet, ROBOT_DESCRIPTION_TOPIC,
-    SCENE_TOPIC, TF_TOPIC, decode_log,
+    SCENE_TOPIC, TF_STATIC_TOPIC, TF_TOPIC, decode_log,
 };
 pub use reader::{ReadError, Recording, RunRecord, read_channel, read_recording, read_run_record};
 pub use seq::{GapCounter, HEARTBEAT_STREAMS, SeqEvent, SeqTracker, TopicStats};
@@ -57,6 +58,6 @@ pub use visual::{
     decode_frame_transforms, decode_scene_update,
 };
 pub use writer::{
-    LAYOUT, LAYOUT_KEY, META_RECORDING, RecordingWriter, RunDescription, SCENE_PERIOD_NS,
-    URDF_ATTACHMENT, WriteError, WriteSummary, ZSTD_LEVEL,
+    CHUNK_COMPRESSION, CHUNK_COMPRESSION_NAME, LAYOUT, LAYOUT_KEY, META_RECORDING, RecordingWriter,
+    RunDescription, SCENE_PERIOD_NS, URDF_ATTACHMENT, WriteError, WriteSummary,
 };

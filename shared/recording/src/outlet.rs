@@ -2,6 +2,10 @@
 //! that logs a sample to them. The MCAP file and the live view are two contexts with an outlet
 //! each (the file at the full rate, the live view decimated); whatever sinks a context has
 //! (an MCAP writer, a WebSocket server) receive the same messages.
+//!
+//! The stack's topics and `/tf` are raw channels with the schema of their SDK type (the
+//! derived record's, `foxglove.FrameTransforms`): the outlet encodes each message itself into
+//! one reused buffer ([`crate::proto::ProtoEncode`], [`Visuals::encode_tf`]) and logs the bytes.
 
 use std::sync::Arc;
 
@@ -9,11 +13,15 @@ use foxglove::messages::{FrameTransforms, Log, SceneUpdate, Timestamp};
 use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
 
 use crate::messages::{Sample, Topic};
-use crate::proto::records;
+use crate::proto::{ProtoEncode, records};
 use crate::visual::Visuals;
 
 /// Channel of the robot's transforms (`foxglove.FrameTransforms`).
 pub const TF_TOPIC: &str = "/tf";
+/// Channel of the transforms that never change (`foxglove.FrameTransforms`, stamped 0):
+/// `world` → `truth` and the URDF's fixed joints; logged once at the start of a recording and
+/// with the robot description in the live view.
+pub const TF_STATIC_TOPIC: &str = "/tf_static";
 /// Channel of the markers (`foxglove.SceneUpdate`).
 pub const SCENE_TOPIC: &str = "/scene";
 /// Channel of the URDF text (`std_msgs/String`, JSON `{"data": URDF}`, which Foxglove's URDF
@@ -31,19 +39,17 @@ pub const META_LAYOUT_HASH: &str = "aerobot.layout_hash";
 
 /// Every channel of a recording on one context.
 pub struct Outlet {
-    sensor: Channel<records::SensorSample>,
-    estimate: Channel<records::StateEstimate>,
-    command: Channel<records::ActuatorCommand>,
-    disturbance: Channel<records::Disturbance>,
-    controller_status: Channel<records::ControllerStatus>,
-    heartbeat: Channel<records::Heartbeat>,
-    plan_request: Channel<records::PlanRequest>,
-    plan: Channel<records::Plan>,
-    motion: Channel<records::MotionCommand>,
-    tf: Channel<FrameTransforms>,
+    /// The stack's topics, indexed by [`Topic::index`] (schema: the derived record's).
+    stack: [Arc<RawChannel>; crate::TOPIC_COUNT],
+    /// `foxglove.FrameTransforms`.
+    tf: Arc<RawChannel>,
+    /// `foxglove.FrameTransforms`, the fixed ones.
+    tf_static: Arc<RawChannel>,
     scene: Channel<SceneUpdate>,
     robot_description: Arc<RawChannel>,
     log: Channel<Log>,
+    /// The message being encoded (reused: no allocation once it has grown to the largest).
+    buf: Vec<u8>,
 }
 
 impl core::fmt::Debug for Outlet {
@@ -56,12 +62,13 @@ fn at(ns: u64) -> PartialMetadata {
     PartialMetadata::with_log_time(ns)
 }
 
-fn stack_channel<T: foxglove::Encode>(ctx: &Arc<Context>, topic: Topic) -> Channel<T> {
+fn stack_channel<T: foxglove::Encode>(ctx: &Arc<Context>, topic: Topic) -> Arc<RawChannel> {
     let layout = format!("{:016x}", aerobot_msgs::layout_hash());
     ctx.channel_builder(topic.channel())
         .add_metadata(META_TYPE_NAME, topic.type_name())
         .add_metadata(META_LAYOUT_HASH, &layout)
         .build::<T>()
+        .into_inner()
 }
 
 /// The JSON Schema of `/robot_description`'s `{"data": "<URDF>"}`.
@@ -77,52 +84,82 @@ impl Outlet {
             .message_encoding("json")
             .schema(Schema::new("std_msgs/String", "jsonschema", STRING_SCHEMA))
             .build_raw();
+        let stack = Topic::ALL.map(|t| match t {
+            Topic::Sensor => stack_channel::<records::SensorSample>(ctx, t),
+            Topic::Estimate => stack_channel::<records::StateEstimate>(ctx, t),
+            Topic::Command => stack_channel::<records::ActuatorCommand>(ctx, t),
+            Topic::Disturbance => stack_channel::<records::Disturbance>(ctx, t),
+            Topic::ControllerStatus => stack_channel::<records::ControllerStatus>(ctx, t),
+            Topic::Heartbeat => stack_channel::<records::Heartbeat>(ctx, t),
+            Topic::PlanRequest => stack_channel::<records::PlanRequest>(ctx, t),
+            Topic::Plan => stack_channel::<records::Plan>(ctx, t),
+            Topic::Motion => stack_channel::<records::MotionCommand>(ctx, t),
+        });
         Outlet {
-            sensor: stack_channel(ctx, Topic::Sensor),
-            estimate: stack_channel(ctx, Topic::Estimate),
-            command: stack_channel(ctx, Topic::Command),
-            disturbance: stack_channel(ctx, Topic::Disturbance),
-            controller_status: stack_channel(ctx, Topic::ControllerStatus),
-            heartbeat: stack_channel(ctx, Topic::Heartbeat),
-            plan_request: stack_channel(ctx, Topic::PlanRequest),
-            plan: stack_channel(ctx, Topic::Plan),
-            motion: stack_channel(ctx, Topic::Motion),
-            tf: ctx.channel_builder(TF_TOPIC).build(),
+            stack,
+            tf: ctx
+                .channel_builder(TF_TOPIC)
+                .build::<FrameTransforms>()
+                .into_inner(),
+            tf_static: ctx
+                .channel_builder(TF_STATIC_TOPIC)
+                .build::<FrameTransforms>()
+                .into_inner(),
             scene: ctx.channel_builder(SCENE_TOPIC).build(),
             robot_description: robot_description
                 .unwrap_or_else(|_| unreachable!("the message encoding is set")),
             log: ctx.channel_builder(LOG_TOPIC).build(),
+            buf: Vec::with_capacity(4096),
         }
     }
 
     /// Logs `sample` on its topic at its sim time; with `visuals`, a sensor sample updates the
     /// true pose and an estimate also logs `/tf` (both trees) and, if `scene` is due, `/scene`.
-    pub fn log_sample(&self, sample: &Sample, visuals: Option<&mut Visuals>, scene: bool) {
-        let t = at(sample.header().sim_time_ns);
-        match sample {
-            Sample::Sensor(s) => {
-                self.sensor.log_with_meta(&s.into(), t);
-                if let Some(v) = visuals {
-                    v.truth(s);
-                }
+    /// A channel nobody takes (a live view without clients) costs no encoding.
+    pub fn log_sample(&mut self, sample: &Sample, visuals: Option<&mut Visuals>, scene: bool) {
+        let t = sample.header().sim_time_ns;
+        let channel = &self.stack[sample.topic().index()];
+        if channel.has_sinks() {
+            self.buf.clear();
+            match sample {
+                Sample::Sensor(s) => s.encode_proto(&mut self.buf),
+                Sample::Estimate(s) => s.encode_proto(&mut self.buf),
+                Sample::Command(s) => s.encode_proto(&mut self.buf),
+                Sample::Disturbance(s) => s.encode_proto(&mut self.buf),
+                Sample::ControllerStatus(s) => s.encode_proto(&mut self.buf),
+                Sample::Heartbeat(s) => s.encode_proto(&mut self.buf),
+                Sample::PlanRequest(s) => s.encode_proto(&mut self.buf),
+                Sample::Plan(s) => s.encode_proto(&mut self.buf),
+                Sample::Motion(s) => s.encode_proto(&mut self.buf),
             }
-            Sample::Estimate(e) => {
-                self.estimate.log_with_meta(&e.into(), t);
-                if let Some(v) = visuals {
-                    self.tf.log_with_meta(v.estimate(e), t);
-                    if scene {
-                        self.scene.log_with_meta(v.scene(e), t);
-                    }
-                }
-            }
-            Sample::Command(s) => self.command.log_with_meta(&s.into(), t),
-            Sample::Disturbance(s) => self.disturbance.log_with_meta(&s.into(), t),
-            Sample::ControllerStatus(s) => self.controller_status.log_with_meta(&s.into(), t),
-            Sample::Heartbeat(s) => self.heartbeat.log_with_meta(&s.into(), t),
-            Sample::PlanRequest(s) => self.plan_request.log_with_meta(&s.into(), t),
-            Sample::Plan(s) => self.plan.log_with_meta(&(&**s).into(), t),
-            Sample::Motion(s) => self.motion.log_with_meta(&s.into(), t),
+            channel.log_with_meta(&self.buf, at(t));
         }
+        let Some(v) = visuals else { return };
+        match sample {
+            Sample::Sensor(s) => v.truth(s),
+            Sample::Estimate(e) => {
+                if !(self.tf.has_sinks() || (scene && self.scene.has_sinks())) {
+                    return;
+                }
+                v.estimate(e);
+                if self.tf.has_sinks() {
+                    self.buf.clear();
+                    v.encode_tf(&mut self.buf);
+                    self.tf.log_with_meta(&self.buf, at(t));
+                }
+                if scene {
+                    self.scene.log_with_meta(v.scene(e), at(t));
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Logs the fixed transforms of `visuals` on `/tf_static` at `t_ns`.
+    pub fn log_tf_static(&mut self, visuals: &Visuals, t_ns: u64) {
+        self.buf.clear();
+        visuals.encode_tf_static(&mut self.buf);
+        self.tf_static.log_with_meta(&self.buf, at(t_ns));
     }
 
     /// Logs the URDF text on `/robot_description` at `t_ns`.
@@ -139,7 +176,7 @@ impl Outlet {
 
     /// Whether any sink (an MCAP file, a connected live client) takes `/tf`.
     pub fn has_sinks(&self) -> bool {
-        self.tf.has_sinks() || self.sensor.has_sinks()
+        self.tf.has_sinks() || self.stack[Topic::Sensor.index()].has_sinks()
     }
 }
 

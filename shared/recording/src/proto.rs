@@ -95,6 +95,51 @@ fn take<'a>(buf: &mut &'a [u8], n: usize) -> Result<&'a [u8], ProtoError> {
     Ok(head)
 }
 
+/// Appends `value` as a protobuf varint.
+#[inline]
+pub fn put_varint(buf: &mut Vec<u8>, mut value: u64) {
+    while value >= 0x80 {
+        buf.push(value as u8 | 0x80);
+        value >>= 7;
+    }
+    buf.push(value as u8);
+}
+
+/// Appends the key of field `number` with wire type `wire` (0 varint, 1 fixed64, 2 bytes).
+#[inline]
+pub fn put_key(buf: &mut Vec<u8>, number: u32, wire: u32) {
+    put_varint(buf, u64::from(number << 3 | wire));
+}
+
+/// Appends field `number` as a fixed64 `double`.
+#[inline]
+pub fn put_f64(buf: &mut Vec<u8>, number: u32, value: f64) {
+    put_key(buf, number, 1);
+    buf.extend_from_slice(&value.to_le_bytes());
+}
+
+/// Appends field `number` as a packed `repeated double`.
+#[inline]
+pub fn put_packed_f64<'a>(
+    buf: &mut Vec<u8>,
+    number: u32,
+    values: impl ExactSizeIterator<Item = &'a f64>,
+) {
+    put_key(buf, number, 2);
+    put_varint(buf, 8 * values.len() as u64);
+    for v in values {
+        buf.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// Appends field `number` as length-delimited bytes (a `string` or an embedded message).
+#[inline]
+pub fn put_bytes(buf: &mut Vec<u8>, number: u32, bytes: &[u8]) {
+    put_key(buf, number, 2);
+    put_varint(buf, bytes.len() as u64);
+    buf.extend_from_slice(bytes);
+}
+
 /// Reads the next `(field number, value)` of a message body; `None` at its end.
 pub fn next_field<'a>(buf: &mut &'a [u8]) -> Result<Option<(u32, Wire<'a>)>, ProtoError> {
     if buf.is_empty() {
@@ -125,18 +170,22 @@ pub fn next_field<'a>(buf: &mut &'a [u8]) -> Result<Option<(u32, Wire<'a>)>, Pro
     Ok(Some((number, wire)))
 }
 
-/// A record field type: how a wire field `Src` is written (`Self`, a [`ProtobufField`]) and
-/// read back (`put`, called once per occurrence, `count` = occurrences before this one).
+/// A record field type: its schema (`Self`, a [`ProtobufField`]), how a wire field `Src` is
+/// written ([`ProtoField::encode`]) and read back ([`ProtoField::put`], called once per
+/// occurrence with `count` = elements stored before it).
 pub trait ProtoField<Src>: ProtobufField + Sized {
     /// The record value of the wire field.
     fn from_src(src: &Src) -> Self;
-    /// Stores one occurrence of the field into the wire sample's field.
+    /// Appends the wire field as field `number`.
+    fn encode(src: &Src, number: u32, buf: &mut Vec<u8>);
+    /// Stores one occurrence of the field into the wire sample's field; returns the number of
+    /// elements it held (a packed array: all of them).
     fn put(
         dst: &mut Src,
         count: usize,
         wire: Wire<'_>,
         field: &'static str,
-    ) -> Result<(), ProtoError>;
+    ) -> Result<usize, ProtoError>;
 }
 
 fn mismatch(field: &'static str, expected: &'static str, wire: Wire<'_>) -> ProtoError {
@@ -151,11 +200,20 @@ impl ProtoField<u64> for u64 {
     fn from_src(src: &u64) -> Self {
         *src
     }
-    fn put(dst: &mut u64, _: usize, wire: Wire<'_>, field: &'static str) -> Result<(), ProtoError> {
+    fn encode(src: &u64, number: u32, buf: &mut Vec<u8>) {
+        put_key(buf, number, 0);
+        put_varint(buf, *src);
+    }
+    fn put(
+        dst: &mut u64,
+        _: usize,
+        wire: Wire<'_>,
+        field: &'static str,
+    ) -> Result<usize, ProtoError> {
         match wire {
             Wire::Varint(v) => {
                 *dst = v;
-                Ok(())
+                Ok(1)
             }
             w => Err(mismatch(field, "varint", w)),
         }
@@ -166,11 +224,20 @@ impl ProtoField<u32> for u32 {
     fn from_src(src: &u32) -> Self {
         *src
     }
-    fn put(dst: &mut u32, _: usize, wire: Wire<'_>, field: &'static str) -> Result<(), ProtoError> {
+    fn encode(src: &u32, number: u32, buf: &mut Vec<u8>) {
+        put_key(buf, number, 0);
+        put_varint(buf, u64::from(*src));
+    }
+    fn put(
+        dst: &mut u32,
+        _: usize,
+        wire: Wire<'_>,
+        field: &'static str,
+    ) -> Result<usize, ProtoError> {
         match wire {
             Wire::Varint(v) => {
                 *dst = u32::try_from(v).map_err(|_| ProtoError::Range { field, value: v })?;
-                Ok(())
+                Ok(1)
             }
             w => Err(mismatch(field, "varint", w)),
         }
@@ -181,14 +248,52 @@ impl ProtoField<f64> for f64 {
     fn from_src(src: &f64) -> Self {
         *src
     }
-    fn put(dst: &mut f64, _: usize, wire: Wire<'_>, field: &'static str) -> Result<(), ProtoError> {
+    fn encode(src: &f64, number: u32, buf: &mut Vec<u8>) {
+        put_f64(buf, number, *src);
+    }
+    fn put(
+        dst: &mut f64,
+        _: usize,
+        wire: Wire<'_>,
+        field: &'static str,
+    ) -> Result<usize, ProtoError> {
         match wire {
             Wire::Fixed64(bits) => {
                 *dst = f64::from_bits(bits);
-                Ok(())
+                Ok(1)
             }
             w => Err(mismatch(field, "double", w)),
         }
+    }
+}
+
+/// Stores the doubles of one occurrence of a repeated `double` field (one element, or a packed
+/// run of them) into `dst[count..]`; returns how many.
+fn put_doubles(
+    dst: &mut [f64],
+    count: usize,
+    wire: Wire<'_>,
+    field: &'static str,
+) -> Result<usize, ProtoError> {
+    let too_many = ProtoError::TooMany {
+        field,
+        len: dst.len(),
+    };
+    match wire {
+        Wire::Bytes(b) => {
+            if b.len() % 8 != 0 {
+                return Err(ProtoError::Truncated);
+            }
+            let n = b.len() / 8;
+            let slots = dst.get_mut(count..count + n).ok_or(too_many)?;
+            for (slot, bytes) in slots.iter_mut().zip(b.chunks_exact(8)) {
+                let mut a = [0u8; 8];
+                a.copy_from_slice(bytes);
+                *slot = f64::from_le_bytes(a);
+            }
+            Ok(n)
+        }
+        w => f64::put(dst.get_mut(count).ok_or(too_many)?, 0, w, field),
     }
 }
 
@@ -196,16 +301,16 @@ impl<const N: usize> ProtoField<[f64; N]> for [f64; N] {
     fn from_src(src: &[f64; N]) -> Self {
         *src
     }
+    fn encode(src: &[f64; N], number: u32, buf: &mut Vec<u8>) {
+        put_packed_f64(buf, number, src.iter());
+    }
     fn put(
         dst: &mut [f64; N],
         count: usize,
         wire: Wire<'_>,
         field: &'static str,
-    ) -> Result<(), ProtoError> {
-        let slot = dst
-            .get_mut(count)
-            .ok_or(ProtoError::TooMany { field, len: N })?;
-        f64::put(slot, 0, wire, field)
+    ) -> Result<usize, ProtoError> {
+        put_doubles(dst, count, wire, field)
     }
 }
 
@@ -243,17 +348,20 @@ impl<const N: usize> ProtoField<[u8; N]> for Text<N> {
     fn from_src(src: &[u8; N]) -> Self {
         Text(*src)
     }
+    fn encode(src: &[u8; N], number: u32, buf: &mut Vec<u8>) {
+        put_bytes(buf, number, Text(*src).bytes());
+    }
     fn put(
         dst: &mut [u8; N],
         _: usize,
         wire: Wire<'_>,
         field: &'static str,
-    ) -> Result<(), ProtoError> {
+    ) -> Result<usize, ProtoError> {
         match wire {
             Wire::Bytes(b) if b.len() <= N => {
                 *dst = [0; N];
                 dst[..b.len()].copy_from_slice(b);
-                Ok(())
+                Ok(1)
             }
             Wire::Bytes(_) => Err(ProtoError::TooMany { field, len: N }),
             w => Err(mismatch(field, "string", w)),
@@ -299,17 +407,16 @@ impl<const R: usize, const C: usize> ProtoField<[[f64; C]; R]> for RowMajor<R, C
     fn from_src(src: &[[f64; C]; R]) -> Self {
         RowMajor(*src)
     }
+    fn encode(src: &[[f64; C]; R], number: u32, buf: &mut Vec<u8>) {
+        put_packed_f64(buf, number, src.as_flattened().iter());
+    }
     fn put(
         dst: &mut [[f64; C]; R],
         count: usize,
         wire: Wire<'_>,
         field: &'static str,
-    ) -> Result<(), ProtoError> {
-        let slot = dst
-            .get_mut(count / C.max(1))
-            .and_then(|row| row.get_mut(count % C.max(1)))
-            .ok_or(ProtoError::TooMany { field, len: R * C })?;
-        f64::put(slot, 0, wire, field)
+    ) -> Result<usize, ProtoError> {
+        put_doubles(dst.as_flattened_mut(), count, wire, field)
     }
 }
 
@@ -318,6 +425,12 @@ pub trait ProtoDecode: Sized {
     /// Decodes a body written by the record's `foxglove::Encode` (unknown field numbers are
     /// skipped, so a newer writer's added fields do not break an older reader).
     fn decode_proto(body: &[u8]) -> Result<Self, ProtoError>;
+}
+
+/// A wire sample written as its record's protobuf message (see the module documentation).
+pub trait ProtoEncode {
+    /// Appends the message body to `buf`.
+    fn encode_proto(&self, buf: &mut Vec<u8>);
 }
 
 /// A record of a wire sample: its `foxglove::Encode` body is the recorded message.
@@ -345,6 +458,17 @@ macro_rules! record {
 
         impl $crate::proto::Record<$src> for $rec {}
 
+        impl $crate::proto::ProtoEncode for $src {
+            #[allow(unused_assignments)]
+            fn encode_proto(&self, buf: &mut Vec<u8>) {
+                let mut n = 0u32;
+                $(
+                    n += 1;
+                    <$fty as $crate::proto::ProtoField<_>>::encode(&self.$($p).+, n, buf);
+                )*
+            }
+        }
+
         impl $crate::proto::ProtoDecode for $src {
             #[allow(unused_assignments)]
             fn decode_proto(mut body: &[u8]) -> Result<Self, $crate::proto::ProtoError> {
@@ -356,9 +480,8 @@ macro_rules! record {
                         n += 1;
                         if number == n {
                             let c = &mut counts[(n - 1) as usize];
-                            <$fty as $crate::proto::ProtoField<_>>::put(
+                            *c += <$fty as $crate::proto::ProtoField<_>>::put(
                                 &mut out.$($p).+, *c, wire, stringify!($field))?;
-                            *c += 1;
                             continue;
                         }
                     )*

@@ -15,6 +15,13 @@
 //! `oMf(parent)⁻¹ · oMf(child)` in the sagittal plane, plus the URDF origin's lateral offset
 //! (`y`, which the planar model projects away), so composing the chain from `world` gives back
 //! each link's `oMf` exactly (a test checks it to 1e-9).
+//!
+//! `/tf` is written by [`Visuals::encode_tf`] straight into a reused buffer: the frame names
+//! are encoded once in [`Visuals::new`], each message only adds the numbers (every field, so
+//! every transform has the same length). That is the same `foxglove.FrameTransforms` message
+//! prost would write, less the zero fields prost leaves out, at a sixth of prost's cost
+//! (re-encoding 19 frame-name pairs and nested lengths per message was most of the recorder's
+//! encoding time); a test decodes it with prost.
 
 use std::collections::{BTreeMap, VecDeque};
 
@@ -25,6 +32,8 @@ use foxglove::messages::{
     Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
     line_primitive::Type as LineType,
 };
+
+use crate::proto::{put_bytes, put_f64, put_key, put_varint};
 
 /// Frame of the world (the estimate's root).
 pub const WORLD_FRAME: &str = "world";
@@ -54,6 +63,128 @@ struct JointTf {
     y: f64,
 }
 
+/// One transform of the `/tf` message: its frame names, already encoded, and its numbers.
+struct TfSlot {
+    /// `parent_frame_id` (field 2) and `child_frame_id` (field 3), encoded.
+    names: Vec<u8>,
+    parent: String,
+    child: String,
+    /// The transform's timestamp, ns.
+    stamp_ns: u64,
+    /// Translation of the child in the parent, m.
+    translation: [f64; 3],
+    /// Rotation about y of the child in the parent, rad.
+    angle: f64,
+}
+
+impl TfSlot {
+    fn new(parent: &str, child: &str) -> Self {
+        let mut names = Vec::with_capacity(4 + parent.len() + child.len());
+        put_bytes(&mut names, 2, parent.as_bytes());
+        put_bytes(&mut names, 3, child.as_bytes());
+        TfSlot {
+            names,
+            parent: parent.to_owned(),
+            child: child.to_owned(),
+            stamp_ns: 0,
+            translation: [0.0; 3],
+            angle: 0.0,
+        }
+    }
+
+    /// The joint's transform, parent link → child link, from the forward kinematics in `data`:
+    /// `oMp⁻¹ · oMc` (the world offset rotated back by the parent's angle) plus the lateral
+    /// offset.
+    fn set_joint(&mut self, data: &Data, j: &JointTf) {
+        let (p, c) = (&data.o_m_f[j.parent], &data.o_m_f[j.child]);
+        let w = c.translation - p.translation;
+        let d = nalgebra::Vector2::new(p.cos * w.x - p.sin * w.y, p.sin * w.x + p.cos * w.y);
+        self.translation = [d.x, j.y, d.y];
+        self.angle = c.angle - p.angle;
+    }
+
+    /// Seconds and nanoseconds of the timestamp (sim time from 0: u32 seconds last 136 years).
+    fn stamp(&self) -> (u64, u64) {
+        (self.stamp_ns / 1_000_000_000, self.stamp_ns % 1_000_000_000)
+    }
+
+    /// Length of the encoded `foxglove.Timestamp` body.
+    fn stamp_len(&self) -> usize {
+        let (sec, nsec) = self.stamp();
+        2 + varint_len(sec) + varint_len(nsec)
+    }
+
+    /// The rotation as the quaternion's `[x, y, z, w]`.
+    fn quaternion(&self) -> [f64; 4] {
+        let q = quat_y(self.angle);
+        [q.x, q.y, q.z, q.w]
+    }
+
+    /// Length of the encoded `foxglove.FrameTransform` body.
+    fn body_len(&self, q: &[f64; 4]) -> usize {
+        2 + self.stamp_len()
+            + self.names.len()
+            + 2
+            + doubles_len(&self.translation)
+            + 2
+            + doubles_len(q)
+    }
+
+    /// Appends the transform as field 1 of a `FrameTransforms`.
+    fn encode(&self, buf: &mut Vec<u8>) {
+        let q = self.quaternion();
+        put_key(buf, 1, 2);
+        put_varint(buf, self.body_len(&q) as u64);
+        let (sec, nsec) = self.stamp();
+        put_key(buf, 1, 2);
+        put_varint(buf, self.stamp_len() as u64);
+        put_key(buf, 1, 0);
+        put_varint(buf, sec);
+        put_key(buf, 2, 0);
+        put_varint(buf, nsec);
+        buf.extend_from_slice(&self.names);
+        put_key(buf, 4, 2);
+        put_doubles(buf, &self.translation);
+        put_key(buf, 5, 2);
+        put_doubles(buf, &q);
+    }
+
+    /// The transform as the SDK's message type.
+    fn message(&self) -> FrameTransform {
+        FrameTransform {
+            timestamp: Some(stamp(self.stamp_ns)),
+            parent_frame_id: self.parent.clone(),
+            child_frame_id: self.child.clone(),
+            translation: Some(Vector3 {
+                x: self.translation[0],
+                y: self.translation[1],
+                z: self.translation[2],
+            }),
+            rotation: Some(quat_y(self.angle)),
+        }
+    }
+}
+
+/// Length of a message of `double` fields 1, 2, … holding `values`, the zeros left out as
+/// prost leaves them out (`+0.0` only: `-0.0` is written, so its sign survives).
+fn doubles_len(values: &[f64]) -> usize {
+    9 * values.iter().filter(|v| v.to_bits() != 0).count()
+}
+
+/// Appends the length and the body of a message of `double` fields 1, 2, … ([`doubles_len`]).
+fn put_doubles(buf: &mut Vec<u8>, values: &[f64]) {
+    put_varint(buf, doubles_len(values) as u64);
+    for (k, v) in values.iter().enumerate() {
+        if v.to_bits() != 0 {
+            put_f64(buf, k as u32 + 1, *v);
+        }
+    }
+}
+
+fn varint_len(v: u64) -> usize {
+    (64 - (v | 1).leading_zeros() as usize).div_ceil(7)
+}
+
 /// Builds the `/tf` and `/scene` messages of every sample; sized once from the URDF (the
 /// messages' frame names and entity ids are allocated in [`Visuals::new`] and reused).
 pub struct Visuals {
@@ -63,7 +194,10 @@ pub struct Visuals {
     joints: Vec<JointTf>,
     wheel: Option<usize>,
     castor: Option<usize>,
-    tf: FrameTransforms,
+    /// The `/tf` transforms: the estimate's tree, then the truth's, moving joints only.
+    tf: Vec<TfSlot>,
+    /// The `/tf_static` transforms: `world` → `truth`, the fixed joints of both trees.
+    tf_static: Vec<TfSlot>,
     scene: SceneUpdate,
     /// The push of the estimate being drawn (from its tick's sensor sample): force and point,
     /// or none.
@@ -91,7 +225,7 @@ impl core::fmt::Debug for Visuals {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Visuals")
             .field("model", &self.model.name)
-            .field("transforms", &self.tf.transforms.len())
+            .field("transforms", &self.tf.len())
             .finish_non_exhaustive()
     }
 }
@@ -188,35 +322,51 @@ impl Visuals {
             .find(|l| !children.contains(l))
             .ok_or_else(|| VisualError::Parse("no root link".to_owned()))?;
         let root = frame(root_name)?;
+        // The moving joints go on `/tf` with every estimate, the fixed ones on `/tf_static`.
         let mut joints = Vec::with_capacity(robot.joints.len());
+        let mut fixed = Vec::new();
         let mut names = vec![(WORLD_FRAME.to_owned(), root_name.to_owned())];
         for j in &robot.joints {
-            joints.push(JointTf {
+            let tf = JointTf {
                 parent: frame(&j.parent.link)?,
                 child: frame(&j.child.link)?,
                 y: j.origin.xyz[1],
-            });
-            names.push((j.parent.link.clone(), j.child.link.clone()));
+            };
+            let pair = (j.parent.link.clone(), j.child.link.clone());
+            if matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                fixed.push((tf, pair));
+            } else {
+                joints.push(tf);
+                names.push(pair);
+            }
         }
-        let mut transforms = Vec::with_capacity(2 * names.len() + 1);
-        let blank = |parent: String, child: String| FrameTransform {
-            timestamp: Some(stamp(0)),
-            parent_frame_id: parent,
-            child_frame_id: child,
-            translation: Some(Vector3::default()),
-            rotation: Some(quat_y(0.0)),
-        };
-        for (p, c) in &names {
-            transforms.push(blank(p.clone(), c.clone()));
-        }
-        transforms.push(blank(WORLD_FRAME.to_owned(), TRUTH_FRAME.to_owned()));
-        for (i, (p, c)) in names.iter().enumerate() {
+        let truth_names = |i: usize, (p, c): &(String, String)| {
             let parent = if i == 0 {
                 TRUTH_FRAME.to_owned()
             } else {
                 format!("{TRUTH_FRAME}/{p}")
             };
-            transforms.push(blank(parent, format!("{TRUTH_FRAME}/{c}")));
+            (parent, format!("{TRUTH_FRAME}/{c}"))
+        };
+        let mut transforms = Vec::with_capacity(2 * names.len());
+        for (p, c) in &names {
+            transforms.push(TfSlot::new(p, c));
+        }
+        for (i, pair) in names.iter().enumerate() {
+            let (p, c) = truth_names(i, pair);
+            transforms.push(TfSlot::new(&p, &c));
+        }
+        // The fixed joints' transforms, from any configuration (they do not depend on q).
+        let mut data = Data::new(&model);
+        forward_kinematics(&model, &mut data, &vec![0.0; model.nq()]);
+        let mut statics = vec![TfSlot::new(WORLD_FRAME, TRUTH_FRAME)];
+        for (j, (p, c)) in &fixed {
+            let (parent, child) = truth_names(1, &(p.clone(), c.clone()));
+            for (p, c) in [(p.clone(), c.clone()), (parent, child)] {
+                let mut slot = TfSlot::new(&p, &c);
+                slot.set_joint(&data, j);
+                statics.push(slot);
+            }
         }
         let mut com = entity("com");
         com.spheres.push(sphere(0.06, color(0.1, 0.35, 0.95)));
@@ -238,7 +388,6 @@ impl Visuals {
         contacts.arrows.push(arrow(color(0.95, 0.6, 0.1)));
         let mut push = entity("push");
         push.arrows.push(arrow(color(0.85, 0.1, 0.75)));
-        let data = Data::new(&model);
         Ok(Visuals {
             wheel: model.frame_id("drive_wheel"),
             castor: model.frame_id("castor"),
@@ -246,7 +395,8 @@ impl Visuals {
             data,
             root,
             joints,
-            tf: FrameTransforms { transforms },
+            tf: transforms,
+            tf_static: statics,
             scene: SceneUpdate {
                 deletions: Vec::new(),
                 entities: vec![com, zmp, support, contacts, push],
@@ -261,7 +411,8 @@ impl Visuals {
         &self.model
     }
 
-    /// Number of transforms of one tree (the root's plus one per URDF joint).
+    /// Number of `/tf` transforms of one tree (the root's plus one per moving URDF joint; the
+    /// fixed joints are on `/tf_static`).
     pub fn tree_len(&self) -> usize {
         self.joints.len() + 1
     }
@@ -272,37 +423,24 @@ impl Visuals {
             return;
         }
         forward_kinematics(&self.model, &mut self.data, q);
-        let ts = Some(stamp(t_ns));
         let o_m_f = &self.data.o_m_f;
         let root = &o_m_f[self.root];
-        let t = &mut self.tf.transforms[offset];
-        t.timestamp = ts;
-        t.translation = Some(Vector3 {
-            x: root.translation.x,
-            y: 0.0,
-            z: root.translation.y,
-        });
-        t.rotation = Some(quat_y(root.angle));
+        let t = &mut self.tf[offset];
+        t.stamp_ns = t_ns;
+        t.translation = [root.translation.x, 0.0, root.translation.y];
+        t.angle = root.angle;
         for (k, j) in self.joints.iter().enumerate() {
-            let (p, c) = (&o_m_f[j.parent], &o_m_f[j.child]);
-            // oMp⁻¹ · oMc: rotate the world offset back by the parent's angle.
-            let w = c.translation - p.translation;
-            let d = nalgebra::Vector2::new(p.cos * w.x - p.sin * w.y, p.sin * w.x + p.cos * w.y);
-            let t = &mut self.tf.transforms[offset + 1 + k];
-            t.timestamp = ts;
-            t.translation = Some(Vector3 {
-                x: d.x,
-                y: j.y,
-                z: d.y,
-            });
-            t.rotation = Some(quat_y(c.angle - p.angle));
+            let t = &mut self.tf[offset + 1 + k];
+            t.stamp_ns = t_ns;
+            t.set_joint(&self.data, j);
         }
     }
 
     /// Both trees: the estimate's for `e.q` (the first [`Self::tree_len`] transforms), the
     /// truth's (the rest) from the sensor sample of the estimate's tick (the latest one at or
-    /// before its sim time; the truth tree is kept as it was if none has arrived yet).
-    pub fn estimate(&mut self, e: &StateEstimate) -> &FrameTransforms {
+    /// before its sim time; the truth tree is kept as it was if none has arrived yet). Then
+    /// [`Self::encode_tf`] writes them, [`Self::frame_transforms`] gives them as a message.
+    pub fn estimate(&mut self, e: &StateEstimate) {
         let t = e.header.sim_time_ns;
         // Drop what is older than this tick's sample; keep later ones for later estimates.
         while self.truth_queue.len() > 1 && self.truth_queue[1].sim_time_ns <= t {
@@ -316,13 +454,41 @@ impl Visuals {
         {
             self.truth_queue.pop_front();
             let n = self.tree_len();
-            self.tf.transforms[n].timestamp = Some(stamp(truth.sim_time_ns));
-            self.fill_tree(n + 1, &truth.q, truth.sim_time_ns);
+            self.fill_tree(n, &truth.q, truth.sim_time_ns);
             self.push = truth.push;
         }
         // Last, so `data` holds the estimate's kinematics for [`Self::scene`].
         self.fill_tree(0, &e.q, t);
-        &self.tf
+    }
+
+    /// Appends the `foxglove.FrameTransforms` message of the last [`Self::estimate`] to `buf`.
+    pub fn encode_tf(&self, buf: &mut Vec<u8>) {
+        for t in &self.tf {
+            t.encode(buf);
+        }
+    }
+
+    /// The transforms of the last [`Self::estimate`] as the SDK's message (what
+    /// [`Self::encode_tf`] encodes; allocates).
+    pub fn frame_transforms(&self) -> FrameTransforms {
+        FrameTransforms {
+            transforms: self.tf.iter().map(TfSlot::message).collect(),
+        }
+    }
+
+    /// Appends the `/tf_static` message: `world` → `truth` (the identity) and the fixed joints
+    /// of both trees, stamped 0 (valid from the start of the run).
+    pub fn encode_tf_static(&self, buf: &mut Vec<u8>) {
+        for t in &self.tf_static {
+            t.encode(buf);
+        }
+    }
+
+    /// The `/tf_static` transforms as the SDK's message.
+    pub fn static_transforms(&self) -> FrameTransforms {
+        FrameTransforms {
+            transforms: self.tf_static.iter().map(TfSlot::message).collect(),
+        }
     }
 
     /// Queues the sensor sample's true pose and the push it applies, for the estimate of the
@@ -448,7 +614,8 @@ mod tests {
         for k in 1..=10u64 {
             let mut e = StateEstimate::default();
             e.header.sim_time_ns = k * ms;
-            let tf = v.estimate(&e);
+            v.estimate(&e);
+            let tf = v.frame_transforms();
             assert_eq!(tf.transforms[n].timestamp, Some(stamp(k * ms)), "tick {k}");
             let shaft = v.scene(&e).entities[SCENE_PUSH].arrows[0].shaft_length;
             assert_eq!(shaft > 0.0, k == 5, "tick {k}: push shaft {shaft}");
@@ -456,6 +623,70 @@ mod tests {
         // An estimate ahead of every sensor sample keeps the last truth drawn.
         let mut e = StateEstimate::default();
         e.header.sim_time_ns = 20 * ms;
-        assert_eq!(v.estimate(&e).transforms[n].timestamp, Some(stamp(10 * ms)));
+        v.estimate(&e);
+        assert_eq!(
+            v.frame_transforms().transforms[n].timestamp,
+            Some(stamp(10 * ms))
+        );
+    }
+
+    /// What `encode_tf` writes is the message `frame_transforms` holds, as prost decodes it,
+    /// and the same as prost's own encoding of it decodes to.
+    #[test]
+    fn the_hand_encoded_tf_is_the_prost_message() {
+        use foxglove::Encode;
+        let mut v = Visuals::new(include_str!("../../../launch/aerobot.urdf")).unwrap();
+        let mut s = SensorSample::default();
+        s.header.sim_time_ns = 2_999_999_999;
+        s.q_true = [0.0, 0.1, 0.52, 0.0, -0.82, -2.09, 1.57, 0.0, 0.0];
+        s.q_true[BASE_PITCH] = -0.25;
+        v.truth(&s);
+        let mut e = StateEstimate::default();
+        e.header.sim_time_ns = 3_000_000_000 + 17;
+        e.q = s.q_true;
+        e.q[0] = 1.5;
+        v.estimate(&e);
+        let mut buf = Vec::new();
+        v.encode_tf(&mut buf);
+        let ours = decode_frame_transforms(&buf).unwrap();
+        let expected = v.frame_transforms();
+        assert_eq!(ours, expected);
+        assert_eq!(ours.transforms.len(), 2 * v.tree_len());
+        assert_eq!(ours.transforms[0].parent_frame_id, WORLD_FRAME);
+        assert_eq!(ours.transforms[v.tree_len()].parent_frame_id, TRUTH_FRAME);
+        let mut prost = Vec::new();
+        expected.encode(&mut prost).unwrap();
+        assert_eq!(decode_frame_transforms(&prost).unwrap(), ours);
+        // The zeros prost leaves out are left out here too: the same bytes.
+        assert_eq!(prost, buf);
+
+        // /tf with /tf_static gives every link of both trees where the forward kinematics
+        // puts it.
+        let mut st = Vec::new();
+        v.encode_tf_static(&mut st);
+        let statics = decode_frame_transforms(&st).unwrap();
+        assert_eq!(statics, v.static_transforms());
+        assert_eq!(statics.transforms[0].child_frame_id, TRUTH_FRAME);
+        let mut all = ours.transforms.clone();
+        all.extend(statics.transforms);
+        let poses = compose_to_root(&all, WORLD_FRAME);
+        let model = v.model().clone();
+        let mut data = Data::new(&model);
+        for (q, prefix) in [(e.q, ""), (s.q_true, "truth/")] {
+            forward_kinematics(&model, &mut data, &q);
+            for (k, f) in model.frames.iter().enumerate() {
+                let p = poses[&format!("{prefix}{}", f.name)];
+                let m = &data.o_m_f[k];
+                let d = (p[0] - m.translation.x)
+                    .abs()
+                    .max((p[2] - m.translation.y).abs())
+                    .max((p[3] - m.angle).abs());
+                assert!(d < 1e-9, "{prefix}{}: {d}", f.name);
+            }
+        }
+        assert_eq!(varint_len(0), 1);
+        assert_eq!(varint_len(127), 1);
+        assert_eq!(varint_len(128), 2);
+        assert_eq!(varint_len(999_999_999), 5);
     }
 }

@@ -27,8 +27,13 @@ pub const LAYOUT: &str = "aerobot-protobuf-1";
 /// writer's CPU at 1 kHz; `/tf` and the stack topics have every sample).
 pub const SCENE_PERIOD_NS: u64 = 10_000_000;
 
-/// zstd level of the chunks.
-pub const ZSTD_LEVEL: u32 = 1;
+/// Compression of the chunks: lz4. Measured with the recorder's own `cpu_us_per_tick` on
+/// realtime `tsid-slow` runs (2026-12-17, 2-vCPU VM, load 6–7 from other builds): lz4 23–28 µs
+/// per 1 kHz tick, zstd level 1 32–39 µs, none ~20 µs; a 6.5 s run takes 9.1, 7.2 and 15.8 MB.
+/// Foxglove, the `mcap` CLI and Python's `mcap` reader (with the `lz4` package) read all three.
+pub const CHUNK_COMPRESSION: McapCompression = McapCompression::Lz4;
+/// [`CHUNK_COMPRESSION`]'s name in the [`META_RECORDING`] metadata record.
+pub const CHUNK_COMPRESSION_NAME: &str = "lz4";
 
 /// Failure of [`RecordingWriter`].
 #[derive(Debug, thiserror::Error)]
@@ -92,7 +97,7 @@ pub struct RunDescription {
 
 /// Writes samples to an MCAP file through the Foxglove SDK: every stack topic as protobuf
 /// with the derived schema, `/tf` and `/scene` (with a [`RunDescription::urdf`]),
-/// `/robot_description` (also an attachment), metadata records; zstd-compressed chunks with
+/// `/robot_description` (also an attachment), metadata records; lz4-compressed chunks with
 /// message indexes. Log time = `header.sim_time_ns`.
 ///
 /// Call [`Self::finish`]: dropping the writer closes the file but cannot report a failure.
@@ -147,10 +152,9 @@ impl RecordingWriter {
             source,
         };
         let options = McapWriteOptions::new()
-            .compression(Some(McapCompression::Zstd))
-            // zstd level 1 (`fast`): measured with the `writer_throughput` example, 20 % less
-            // writer CPU than the default level 3 for 8 % more bytes.
-            .compression_level(ZSTD_LEVEL)
+            .compression(Some(CHUNK_COMPRESSION))
+            // lz4's default (fast) level; the chunk size is the SDK's 1 MiB (256 KiB and 4 MiB
+            // changed nothing measurable).
             .profile("")
             // Compress in the writer thread itself: the machine's cores belong to the 1 kHz
             // processes.
@@ -170,6 +174,7 @@ impl RecordingWriter {
             "layout_version".to_owned(),
             aerobot_msgs::LAYOUT_VERSION.to_string(),
         );
+        layout.insert("compression".to_owned(), CHUNK_COMPRESSION_NAME.to_owned());
         layout.insert(
             "writer".to_owned(),
             concat!("aerobot-recording ", env!("CARGO_PKG_VERSION")).to_owned(),
@@ -179,7 +184,10 @@ impl RecordingWriter {
         for (name, map) in &run.metadata {
             mcap.write_metadata(name, map.clone()).map_err(mcap_err)?;
         }
-        let outlet = Outlet::new(&ctx);
+        let mut outlet = Outlet::new(&ctx);
+        if let Some(v) = &visuals {
+            outlet.log_tf_static(v, 0);
+        }
         if let Some(urdf) = &run.urdf {
             mcap.attach(&McapAttachment {
                 log_time: 0,

@@ -89,6 +89,19 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// CPU time this process has used so far (every thread, user + system), ns
+/// (`CLOCK_PROCESS_CPUTIME_ID`): what a process costs, independent of how loaded the machine is.
+pub fn process_cpu_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec and CLOCK_PROCESS_CPUTIME_ID is always
+    // available on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
 /// Sleeps until the absolute `CLOCK_MONOTONIC` time `deadline_ns` (no drift accumulates over a
 /// periodic loop, unlike relative sleeps).
 pub fn sleep_until_ns(deadline_ns: u64) {
