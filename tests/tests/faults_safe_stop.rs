@@ -121,7 +121,10 @@ fn scenario(name: &str, phase: Phase, kill: Option<(&str, f64)>, lock: bool) -> 
         Phase::Sitting => 1.5,
         Phase::StandUpPeak => 2.0,
         Phase::Standing => 2.4,
-        Phase::SitDownPeak | Phase::PushedBack | Phase::PushedFwd => 3.2,
+        Phase::SitDownPeak => 3.2,
+        // The balancing wheel brakes the roll a push leaves at the deceleration the castor's
+        // load allows (about 1.5 s): the robot is at rest by the end.
+        Phase::PushedBack | Phase::PushedFwd => 4.0,
     };
     let mut s = format!(
         "name = \"{name}\"\nduration = {duration}\nclock = \"lockstep\"\n\n[outputs]\ncsv = false\n\n\
@@ -393,16 +396,8 @@ fn all_phases(phases: &[Phase], lock: bool, assert: bool) {
 }
 
 #[test]
-fn the_safe_stop_keeps_both_contacts_without_a_push() {
-    all_phases(&PHASES[..4], false, true);
-}
-
-/// The pushed phases with the ramp stop: reported, not asserted (a contact opens, see
-/// docs/FAULTS.md). `-- --ignored --nocapture`.
-#[test]
-#[ignore = "reports the pushed phases (docs/FAULTS.md): they do not meet the goal yet"]
-fn the_safe_stop_under_a_push() {
-    all_phases(&PHASES[4..], false, false);
+fn the_safe_stop_keeps_both_contacts_in_every_phase() {
+    all_phases(&PHASES, false, true);
 }
 
 /// The lock brake before 2026-12-17, for docs/FAULTS.md's comparison (reports only: it opens

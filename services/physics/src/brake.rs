@@ -35,6 +35,7 @@
 //!
 //! Allocation-free: a [`BrakePlan`] is a few fixed arrays, latched once per safe-mode entry.
 
+use crate::support::WheelBounds;
 use aerobot_sim::NU;
 
 /// Which braking law safe mode applies (`aerobot-physics --safe-stop`).
@@ -69,6 +70,28 @@ pub struct RampStop {
     /// (docs/FAULTS.md): with 1 the base rolled back under a stop 0.45 s into the stand-up and
     /// the castor lifted; with the joints' 30 the wheel lifted under the push toward the castor.
     pub wheel_damping: f64,
+    /// The damped wheel's torque is kept within the bounds that keep each contact's normal
+    /// force at or above [`Self::min_normal_force`] ([`crate::support`]): braking a roll at
+    /// the deceleration the ZMP allows, driving with a push that unloads a contact. Default
+    /// true; false is the stop before 2026-12-17 (the wheel damped only, which lifted the
+    /// castor for 0.98 s under a push toward the wheel, docs/FAULTS.md).
+    pub balance_wheel: bool,
+    /// The normal force [`Self::balance_wheel`] keeps at each contact (N). Default 25 N, as the
+    /// controller's push response (`BalanceSettings::min_normal_force`): standing, the castor
+    /// carries 80 N, so the braking may use about two thirds of its load.
+    pub min_normal_force: f64,
+    /// ... and at or below this multiple of its static load at the measured pose. Default 1.4,
+    /// inside issue 17's 1.5.
+    pub max_load_ratio: f64,
+    /// With [`Self::balance_wheel`], the stop is over only once the wheel has come to rest,
+    /// below this speed (rad/s; 0.1 rad/s is 1 cm/s at the 0.1 m radius), so that a command
+    /// takes over a robot at rest, not one still rolling (whose braking by a restarted
+    /// controller's hold lifted the castor, measured). Default 0.1.
+    pub wheel_rest_speed: f64,
+    /// ... or once this long has passed since the entry (s), whatever the wheel does (a robot
+    /// pushed on and on, a slope). Default 3 s: a 300 N × 0.1 s push leaves the standing robot
+    /// rolling at about 0.6 m/s, which the castor's load lets it brake in about 1.5 s.
+    pub max_roll_time_s: f64,
 }
 
 impl RampStop {
@@ -91,6 +114,11 @@ impl Default for RampStop {
             max_time_s: 0.3,
             damped_wheel: true,
             wheel_damping: 4.0,
+            balance_wheel: true,
+            min_normal_force: 25.0,
+            max_load_ratio: 1.4,
+            wheel_rest_speed: 0.1,
+            max_roll_time_s: 3.0,
         }
     }
 }
@@ -123,6 +151,9 @@ pub struct BrakePlan {
     /// [`RampStop::damped_wheel`]'s damping (N m s / rad); `None`: the wheel is braked like
     /// the other joints ([`SafeStop::Lock`]).
     pub wheel_damping: Option<f64>,
+    /// [`RampStop::balance_wheel`]: the wheel's rest speed (rad/s) and the longest stop (s)
+    /// that end the stop; `None`: the stop ends with its reference.
+    pub wheel_rest: Option<(f64, f64)>,
 }
 
 /// `φ(σ) = 1 − 3σ² + 2σ³` on `[0, 1]`, 0 beyond, and its integral `σ − σ³ + σ⁴/2` (½ beyond 1).
@@ -151,6 +182,7 @@ impl BrakePlan {
                 tau_held,
                 stop_time_s: 0.0,
                 wheel_damping: None,
+                wheel_rest: None,
             },
             SafeStop::Ramp => {
                 let mut t = ramp.min_time_s;
@@ -169,6 +201,8 @@ impl BrakePlan {
                     tau_held,
                     stop_time_s: t,
                     wheel_damping: ramp.damped_wheel.then_some(ramp.wheel_damping),
+                    wheel_rest: (ramp.damped_wheel && ramp.balance_wheel)
+                        .then_some((ramp.wheel_rest_speed, ramp.max_roll_time_s.max(t))),
                 }
             }
         }
@@ -191,18 +225,29 @@ impl BrakePlan {
         (q, v)
     }
 
-    /// Whether the stop is over after `steps` safe-mode steps of `dt_s`: the ramp's reference
-    /// has come to rest (`(steps − 1) dt ≥ T`); the lock brake is over at once (a command ends
-    /// it whenever it comes).
-    pub fn finished(&self, steps: u64, dt_s: f64) -> bool {
+    /// Whether the stop is over after `steps` safe-mode steps of `dt_s` with the wheel turning
+    /// at `wheel_v` (rad/s, measured): the ramp's reference has come to rest (`(steps − 1) dt
+    /// ≥ T`) and, with a balancing wheel, the wheel too (`|wheel_v|` below its rest speed, or
+    /// the longest stop is over); the lock brake is over at once (a command ends it whenever
+    /// it comes).
+    pub fn finished(&self, steps: u64, dt_s: f64, wheel_v: f64) -> bool {
+        let t = steps.saturating_sub(1) as f64 * dt_s;
         match self.stop {
             SafeStop::Lock => true,
-            SafeStop::Ramp => steps.saturating_sub(1) as f64 * dt_s >= self.stop_time_s,
+            SafeStop::Ramp => {
+                t >= self.stop_time_s
+                    && self
+                        .wheel_rest
+                        .is_none_or(|(rest, longest)| wheel_v.abs() < rest || t >= longest)
+            }
         }
     }
 
     /// The torque of safe-mode step `step` (1 at entry) of period `dt_s`, with the joints at
-    /// `q`, `v` (actuated order).
+    /// `q`, `v` (actuated order). `wheel`: the balancing wheel's torque bounds
+    /// ([`crate::support`]), applied to the damped wheel of a ramp stop with
+    /// [`RampStop::balance_wheel`] (`None`: no bounds, e.g. a contact is open).
+    #[allow(clippy::too_many_arguments)]
     pub fn torque(
         &self,
         step: u64,
@@ -211,6 +256,7 @@ impl BrakePlan {
         effort: &[f64; NU],
         q: &[f64; NU],
         v: &[f64; NU],
+        wheel: Option<WheelBounds>,
     ) -> [f64; NU] {
         let (w, t) = match self.stop {
             SafeStop::Lock => ((step as f64 / gains.ramp_ticks.max(1) as f64).min(1.0), 0.0),
@@ -221,7 +267,13 @@ impl BrakePlan {
         let mut tau = [0.0; NU];
         for k in 0..NU {
             tau[k] = match self.wheel_damping {
-                Some(d) if k == 0 => d * (v_ref[k] - v[k]),
+                Some(d) if k == 0 => {
+                    let damper = d * (v_ref[k] - v[k]);
+                    match wheel {
+                        Some(b) if self.wheel_rest.is_some() => damper.clamp(b.lower, b.upper),
+                        _ => damper,
+                    }
+                }
                 _ => {
                     let damper = gains.damping[k] * (v_ref[k] - v[k]);
                     self.tau_held[k] + w * (gains.stiffness[k] * (q_ref[k] - q[k]) + damper)
@@ -263,10 +315,10 @@ mod tests {
             "{}",
             plan.stop_time_s
         );
-        assert!(!plan.finished(90, 1e-3) && plan.finished(92, 1e-3));
+        assert!(!plan.finished(90, 1e-3, 0.0) && plan.finished(92, 1e-3, 0.0));
         let lock = BrakePlan::start(SafeStop::Lock, &ramp, q, v, tau);
         assert!(
-            lock.finished(1, 1e-3),
+            lock.finished(1, 1e-3, 5.0),
             "a command ends the lock brake at once"
         );
         // At rest the shortest time; a runaway joint at most the longest.
@@ -336,7 +388,7 @@ mod tests {
         let (q, v, tau) = moving();
         let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau);
         // Entry: on the reference, the held torque exactly (no step), the wheel damped only.
-        let entry = plan.torque(1, 1e-3, &GAINS, &EFFORT, &q, &v);
+        let entry = plan.torque(1, 1e-3, &GAINS, &EFFORT, &q, &v, None);
         assert_eq!(entry[0], 0.0);
         assert_eq!(entry[1..], tau[1..]);
         // A joint that lags the reference is pushed on, one that leads is held back.
@@ -345,7 +397,7 @@ mod tests {
         let step = 1 + (t / 1e-3).round() as u64;
         let mut q_lag = q_ref;
         q_lag[2] -= 0.01;
-        let tau_lag = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_ref);
+        let tau_lag = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_ref, None);
         assert!((tau_lag[2] - (tau[2] + GAINS.stiffness[2] * 0.01)).abs() < 1e-9);
         assert!(
             (tau_lag[1] - tau[1]).abs() < 1e-9,
@@ -354,7 +406,7 @@ mod tests {
         // The wheel: damping toward v_ref, no spring, no preload.
         let mut v_fast = v_ref;
         v_fast[0] += 1.0;
-        let tau_wheel = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_fast);
+        let tau_wheel = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_fast, None);
         assert!(
             (tau_wheel[0] + RampStop::default().wheel_damping).abs() < 1e-9,
             "{}",
@@ -362,10 +414,57 @@ mod tests {
         );
         // Never beyond the effort limit.
         let far = [10.0; NU];
-        let tau_far = plan.torque(step, 1e-3, &GAINS, &EFFORT, &far, &[0.0; NU]);
+        let tau_far = plan.torque(step, 1e-3, &GAINS, &EFFORT, &far, &[0.0; NU], None);
         for k in 1..NU {
             assert_eq!(tau_far[k], -EFFORT[k], "joint {k}");
         }
+    }
+
+    #[test]
+    fn the_balancing_wheel_stays_within_its_bounds_and_ends_the_stop_at_rest() {
+        let (q, v, tau) = moving();
+        let ramp = RampStop::default();
+        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
+        let bounds = WheelBounds {
+            lower: -1.5,
+            upper: 0.5,
+        };
+        // Rolling fast forward: the damper wants a large braking torque, the bound caps it.
+        let mut fast = v;
+        fast[0] = 6.0;
+        let got = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, Some(bounds));
+        assert_eq!(got[0], -1.5);
+        let unbounded = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, None);
+        assert!(unbounded[0] < -10.0, "{}", unbounded[0]);
+        // The other joints do not see the wheel's bounds.
+        assert_eq!(got[1..], unbounded[1..]);
+        // A bound above zero drives the wheel even where the damper would brake (a push
+        // that unloads the castor).
+        let push = WheelBounds {
+            lower: 2.0,
+            upper: 9.0,
+        };
+        assert_eq!(
+            plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, Some(push))[0],
+            2.0
+        );
+        // The stop is over when the reference is at rest *and* the wheel is.
+        let t_end = (plan.stop_time_s / 1e-3).ceil() as u64 + 2;
+        assert!(!plan.finished(t_end, 1e-3, 1.0));
+        assert!(plan.finished(t_end, 1e-3, 0.05));
+        assert!(!plan.finished(t_end / 2, 1e-3, 0.0));
+        // ... or when the longest stop has passed, rolling or not.
+        let longest = (ramp.max_roll_time_s / 1e-3) as u64 + 2;
+        assert!(plan.finished(longest, 1e-3, 1.0));
+        // Without the balance law: the reference alone, the damper unbounded.
+        let old = RampStop {
+            balance_wheel: false,
+            ..ramp
+        };
+        let plan = BrakePlan::start(SafeStop::Ramp, &old, q, v, tau);
+        assert!(plan.finished(t_end, 1e-3, 1.0));
+        let got = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, Some(bounds));
+        assert_eq!(got[0], unbounded[0]);
     }
 
     #[test]
@@ -374,7 +473,7 @@ mod tests {
         let plan = BrakePlan::start(SafeStop::Lock, &RampStop::default(), q, v, tau);
         let q1 = [0.11, -0.21, -0.98, 0.49, 0.0, 0.01];
         for step in [1, 10, 20, 500] {
-            let got = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q1, &v);
+            let got = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q1, &v, None);
             let w = (step as f64 / 20.0).min(1.0);
             for k in 0..NU {
                 let expected = (tau[k]

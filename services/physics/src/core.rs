@@ -4,6 +4,7 @@
 
 use crate::brake::{BrakeGains, BrakePlan, RampStop, SafeStop};
 use crate::disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
+use crate::support::{Measured, SupportModel};
 use aerobot_msgs::{
     ActuatorCommand, AppliedDisturbance, Disturbance, EnumValueError, Header, SensorSample,
     contact_flags, sensor_status,
@@ -239,6 +240,8 @@ pub struct PhysicsCore {
     /// The truth of the current state: COM `[x, z]` and centre of pressure (x).
     truth_com: [f64; 2],
     truth_cop: f64,
+    /// The drivers' model (the URDF's) for the balancing wheel of the safe stop.
+    support: SupportModel,
 }
 
 impl PhysicsCore {
@@ -261,7 +264,9 @@ impl PhysicsCore {
         let pitch0 = sim.q()[PITCH];
         let sensors = ideal_sensors(&sim);
         let (truth_com, truth_cop) = sim.com_and_cop();
+        let support = SupportModel::new(sim.model().clone(), sim.contact_model().clone());
         PhysicsCore {
+            support,
             sensors,
             truth_com,
             truth_cop,
@@ -298,6 +303,17 @@ impl PhysicsCore {
     /// drivers' torques (command or safe mode) and the simulator.
     pub fn set_actuators(&mut self, actuators: Actuators) {
         self.actuators = actuators;
+    }
+
+    /// The drivers' model of the robot, which the safe stop's balancing wheel evaluates at the
+    /// measured pose ([`crate::support`]): the URDF's model and contacts, not the plant's
+    /// (default: the simulated model, the URDF's on the ideal plant).
+    pub fn set_drivers_model(
+        &mut self,
+        model: aerobot_model::Model,
+        contacts: aerobot_model::ContactModel,
+    ) {
+        self.support = SupportModel::new(model, contacts);
     }
 
     /// Makes the sample's `q`, `v` the plant's sensor readings (encoders, noise, delay;
@@ -533,7 +549,10 @@ impl PhysicsCore {
         };
         // A ramp stop, once begun, runs to rest before a command takes over again.
         let dt_s = self.dt_ns as f64 * 1e-9;
-        let stopping = self.safe.is_some_and(|s| !s.plan.finished(s.steps, dt_s));
+        let wheel_v = self.sensors.v()[ACTUATED_Q[0]];
+        let stopping = self
+            .safe
+            .is_some_and(|s| !s.plan.finished(s.steps, dt_s, wheel_v));
         let safe = if missed_in_a_row > self.safe_config.timeout_ticks || stopping {
             Some(match self.safe {
                 Some(s) => SafeState {
@@ -541,7 +560,7 @@ impl PhysicsCore {
                     ..s
                 },
                 None => {
-                    let (q, v) = (self.sim.q(), self.sim.v());
+                    let (q, v) = (self.sensors.q(), self.sensors.v());
                     let c = &self.safe_config;
                     SafeState {
                         steps: 1,
@@ -559,7 +578,7 @@ impl PhysicsCore {
             None
         };
         let tau = match &safe {
-            Some(s) => self.safe_torque(s),
+            Some(s) => self.safe_torque(*s),
             None => self.tau,
         };
         let tau = self.actuators.apply(&tau);
@@ -589,10 +608,22 @@ impl PhysicsCore {
         Ok(())
     }
 
-    /// The safe-mode torque of the latched stop (see [`crate::brake`]).
-    fn safe_torque(&self, s: &SafeState) -> [f64; NU] {
+    /// The safe-mode torque of the latched stop (see [`crate::brake`]), from what the drivers
+    /// measure: the sensors' `q`, `v` and the last step's contact forces (the sensor sample's),
+    /// never the simulated truth.
+    fn safe_torque(&mut self, s: SafeState) -> [f64; NU] {
+        let out = self.sim.last_output();
+        let measured = Measured {
+            q: self.sensors.q(),
+            contact_force: out.contact_force,
+            both_closed: self.sim.step_count() > 0 && out.contact.wheel && out.contact.castor,
+        };
+        let ramp = &self.safe_config.ramp;
+        let wheel =
+            self.support
+                .wheel_bounds(&measured, ramp.min_normal_force, ramp.max_load_ratio);
         let c = &self.safe_config;
-        let (q, v) = (self.sim.q(), self.sim.v());
+        let (q, v) = (self.sensors.q(), self.sensors.v());
         let gains = BrakeGains {
             stiffness: c.stiffness,
             damping: c.damping,
@@ -605,6 +636,7 @@ impl PhysicsCore {
             &self.effort,
             &ACTUATED_Q.map(|j| q[j]),
             &ACTUATED_Q.map(|j| v[j]),
+            wheel,
         )
     }
 

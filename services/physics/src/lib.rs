@@ -44,6 +44,7 @@ pub mod disturbance;
 pub mod plant;
 pub mod pose;
 pub mod run;
+pub mod support;
 
 pub use brake::{BrakePlan, RampStop, SafeStop};
 pub use config::{Args, ClockMode, ConfigError, NODE_NAME, RunConfig};

@@ -224,6 +224,8 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
     let mut core = PhysicsCore::with_safe_mode(sim, config.period_ns, config.safe_mode);
     core.set_actuators(Actuators::new(plant.actuators, sim_config.dt));
     core.set_sensors(plant_sensors(&plant, config.plant.as_deref(), core.sim())?);
+    // The drivers' safe stop knows the URDF's robot, not the plant's.
+    core.set_drivers_model(model, contacts);
 
     let shell_config = ShellConfig {
         transport: config.transport.clone(),
