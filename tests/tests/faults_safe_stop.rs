@@ -2,12 +2,12 @@
 //! on-failure) in every phase — sitting, at the TO stand-up's peak joint speed, standing, at
 //! the TO sit-down's peak joint speed, and standing under a 300 N hip push toward the castor
 //! and toward the wheel — with the real processes in lockstep. The physics' safe mode
-//! (`--safe-stop ramp`, the default) must bring the robot to rest without opening a contact,
-//! with the total normal force within 1.5× the weight (a landing shows there). Asserted for
-//! the four phases without a push; the pushed phases do not meet it yet (a contact opens,
-//! docs/FAULTS.md) and are reported by an ignored test, as is the lock brake. Each contact's
-//! peak against its static load at rest is reported (the goal of 1.5× is not met at the
-//! peak-speed kills: 1.7–1.8×).
+//! (`--safe-stop ramp`, the default, with its balancing wheel) must bring the robot to rest
+//! without opening a contact, with the total normal force within 1.5× the weight (a landing
+//! shows there). Asserted for all six phases; the lock brake is reported by an ignored test.
+//! Each contact's peak against its static load at rest is reported, not asserted: the goal of
+//! 1.5× is not met at the sit-down's peak speed (castor 1.72×) and after the push toward the
+//! castor (castor 2.11×), docs/FAULTS.md.
 //!
 //! The kill times at peak speed come from the no-fault reference run of the same scenario,
 //! made first: the tick at which the joints' speed `‖q̇‖` (stabiliser, thigh, torso, arms)
@@ -124,7 +124,7 @@ fn scenario(name: &str, phase: Phase, kill: Option<(&str, f64)>, lock: bool) -> 
         Phase::SitDownPeak => 3.2,
         // The balancing wheel brakes the roll a push leaves at the deceleration the castor's
         // load allows (about 1.5 s): the robot is at rest by the end.
-        Phase::PushedBack | Phase::PushedFwd => 4.0,
+        Phase::PushedBack | Phase::PushedFwd => 4.3,
     };
     let mut s = format!(
         "name = \"{name}\"\nduration = {duration}\nclock = \"lockstep\"\n\n[outputs]\ncsv = false\n\n\

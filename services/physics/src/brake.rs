@@ -270,7 +270,8 @@ impl BrakePlan {
                 Some(d) if k == 0 => {
                     let damper = d * (v_ref[k] - v[k]);
                     match wheel {
-                        Some(b) if self.wheel_rest.is_some() => damper.clamp(b.lower, b.upper),
+                        // Never panics: a malformed pair yields its upper bound.
+                        Some(b) if self.wheel_rest.is_some() => damper.max(b.lower).min(b.upper),
                         _ => damper,
                     }
                 }
