@@ -80,8 +80,10 @@ pub struct RampStop {
     /// controller's push response (`BalanceSettings::min_normal_force`): standing, the castor
     /// carries 80 N, so the braking may use about two thirds of its load.
     pub min_normal_force: f64,
-    /// ... and at or below this multiple of its static load at the measured pose. Default 1.4,
-    /// inside issue 17's 1.5.
+    /// ... and at or below this multiple of its static load at the measured pose. Default 1.2:
+    /// issue 17's 1.5 is against the load at rest at the end, and after a stop at the
+    /// sit-down's peak speed the castor's static load falls by ~20 % while the robot settles
+    /// (measured: with 1.4 the castor peaked at 1.76× its load at the end).
     pub max_load_ratio: f64,
     /// With [`Self::balance_wheel`], the stop is over only once the wheel has come to rest,
     /// below this speed (rad/s; 0.1 rad/s is 1 cm/s at the 0.1 m radius), so that a command
@@ -92,6 +94,15 @@ pub struct RampStop {
     /// pushed on and on, a slope). Default 3 s: a 300 N × 0.1 s push leaves the standing robot
     /// rolling at about 0.6 m/s, which the castor's load lets it brake in about 1.5 s.
     pub max_roll_time_s: f64,
+    /// A robot whose COM sinks at entry (`ż < 0`, from the drivers' model at the measured
+    /// `q`, `v`) is stopped over at least `1.5 |ż| / max_sink_decel`: the stop's vertical
+    /// deceleration of the COM, peak `1.5 |ż| / T`, is what loads the contacts beyond the weight
+    /// (m/s²). Default 1.5 (0.15 g). Rising and level COMs keep the joints' time: stopping a rise
+    /// unloads the contacts, and a longer stop carries the robot further along (measured: the
+    /// stand-up stopped over 0.59 s lifted the castor).
+    pub max_sink_decel: f64,
+    /// The longest stop of a sinking COM (s). Default 0.5.
+    pub max_sink_time_s: f64,
 }
 
 impl RampStop {
@@ -116,9 +127,11 @@ impl Default for RampStop {
             wheel_damping: 4.0,
             balance_wheel: true,
             min_normal_force: 25.0,
-            max_load_ratio: 1.4,
+            max_load_ratio: 1.2,
             wheel_rest_speed: 0.1,
             max_roll_time_s: 3.0,
+            max_sink_decel: 1.5,
+            max_sink_time_s: 0.5,
         }
     }
 }
@@ -166,13 +179,16 @@ fn profile(sigma: f64) -> (f64, f64) {
 
 impl BrakePlan {
     /// Latches the stop at entry: joint positions `q`, velocities `v` (actuated order), the
-    /// held torques. The ramp's `T` comes from the fastest joint relative to its bound.
+    /// held torques, the COM's vertical velocity `com_vz` (m/s). The ramp's `T` comes from the
+    /// fastest joint relative to its bound, and for a sinking COM from its velocity
+    /// ([`RampStop::max_sink_decel`]).
     pub fn start(
         stop: SafeStop,
         ramp: &RampStop,
         q: [f64; NU],
         v: [f64; NU],
         tau_held: [f64; NU],
+        com_vz: f64,
     ) -> BrakePlan {
         match stop {
             SafeStop::Lock => BrakePlan {
@@ -193,7 +209,12 @@ impl BrakePlan {
                         t = t.max(need);
                     }
                 }
-                let t = t.min(ramp.max_time_s).max(f64::MIN_POSITIVE);
+                let mut t = t.min(ramp.max_time_s);
+                let sink = 1.5 * (-com_vz) / ramp.max_sink_decel;
+                if sink.is_finite() && sink > t {
+                    t = sink.min(ramp.max_sink_time_s.max(ramp.max_time_s));
+                }
+                let t = t.max(f64::MIN_POSITIVE);
                 BrakePlan {
                     stop,
                     q0: q,
@@ -309,7 +330,7 @@ mod tests {
     fn the_stop_time_is_set_by_the_joint_slowest_to_stop_within_its_bound() {
         let (q, v, tau) = moving();
         let ramp = RampStop::default();
-        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
+        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, 0.0);
         // The thigh: 1.5 · 1.2 / 20 = 0.09 s (the wheel needs 1.5 · 2 / 40 = 0.075 s).
         assert!(
             (plan.stop_time_s - 0.09).abs() < 1e-12,
@@ -317,7 +338,7 @@ mod tests {
             plan.stop_time_s
         );
         assert!(!plan.finished(90, 1e-3, 0.0) && plan.finished(92, 1e-3, 0.0));
-        let lock = BrakePlan::start(SafeStop::Lock, &ramp, q, v, tau);
+        let lock = BrakePlan::start(SafeStop::Lock, &ramp, q, v, tau, 0.0);
         assert!(
             lock.finished(1, 1e-3, 5.0),
             "a command ends the lock brake at once"
@@ -331,6 +352,7 @@ mod tests {
             q,
             [0.0, 0.0, 100.0, 0.0, 0.0, 0.0],
             tau,
+            0.0,
         );
         assert_eq!(fast.stop_time_s, ramp.max_time_s);
         let nan = BrakePlan::start(SafeStop::Ramp, &ramp, q, [f64::NAN; NU], tau);
@@ -342,7 +364,7 @@ mod tests {
     fn the_reference_decelerates_within_the_bound_and_ends_at_rest() {
         let (q, v, tau) = moving();
         let ramp = RampStop::default();
-        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
+        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, 0.0);
         let big_t = plan.stop_time_s;
         // Starts at the entry state.
         let (q_ref, v_ref) = plan.reference(0.0);
@@ -387,7 +409,7 @@ mod tests {
     #[test]
     fn the_ramp_torque_starts_at_the_held_torque_and_tracks_the_reference() {
         let (q, v, tau) = moving();
-        let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau);
+        let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau, 0.0);
         // Entry: on the reference, the held torque exactly (no step), the wheel damped only.
         let entry = plan.torque(1, 1e-3, &GAINS, &EFFORT, &q, &v, None);
         assert_eq!(entry[0], 0.0);
@@ -425,7 +447,7 @@ mod tests {
     fn the_balancing_wheel_stays_within_its_bounds_and_ends_the_stop_at_rest() {
         let (q, v, tau) = moving();
         let ramp = RampStop::default();
-        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau);
+        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, 0.0);
         let bounds = WheelBounds {
             lower: -1.5,
             upper: 0.5,
@@ -462,7 +484,7 @@ mod tests {
             balance_wheel: false,
             ..ramp
         };
-        let plan = BrakePlan::start(SafeStop::Ramp, &old, q, v, tau);
+        let plan = BrakePlan::start(SafeStop::Ramp, &old, q, v, tau, 0.0);
         assert!(plan.finished(t_end, 1e-3, 1.0));
         let got = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, Some(bounds));
         assert_eq!(got[0], unbounded[0]);
@@ -471,7 +493,7 @@ mod tests {
     #[test]
     fn the_lock_brake_is_the_old_law() {
         let (q, v, tau) = moving();
-        let plan = BrakePlan::start(SafeStop::Lock, &RampStop::default(), q, v, tau);
+        let plan = BrakePlan::start(SafeStop::Lock, &RampStop::default(), q, v, tau, 0.0);
         let q1 = [0.11, -0.21, -0.98, 0.49, 0.0, 0.01];
         for step in [1, 10, 20, 500] {
             let got = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q1, &v, None);

@@ -561,6 +561,7 @@ impl PhysicsCore {
                 },
                 None => {
                     let (q, v) = (self.sensors.q(), self.sensors.v());
+                    let com_vz = self.support.com_velocity(q, v)[1];
                     let c = &self.safe_config;
                     SafeState {
                         steps: 1,
@@ -570,6 +571,7 @@ impl PhysicsCore {
                             ACTUATED_Q.map(|j| q[j]),
                             ACTUATED_Q.map(|j| v[j]),
                             self.tau,
+                            com_vz,
                         ),
                     }
                 }

@@ -33,7 +33,10 @@
 //!
 //! Allocation-free: [`SupportModel`] owns its model workspace, sized once.
 
-use aerobot_model::{ContactModel, Data, Model, center_of_mass_position, contact_points};
+use aerobot_model::{
+    ContactModel, Data, Model, center_of_mass_from_kinematics, center_of_mass_position,
+    contact_points, forward_kinematics_with_velocity,
+};
 use aerobot_sim::NQ;
 
 /// Bounds of the drive wheel's torque (N m) that keep both normal forces at or above the
@@ -84,6 +87,14 @@ impl SupportModel {
         self.weight
     }
 
+    /// The COM velocity `[ẋ, ż]` (m/s) at the measured `q`, `v`.
+    pub fn com_velocity(&mut self, q: &[f64; NQ], v: &[f64; NQ]) -> [f64; 2] {
+        forward_kinematics_with_velocity(&self.model, &mut self.data, q, v);
+        center_of_mass_from_kinematics(&self.model, &mut self.data, true);
+        let c = self.data.com[1];
+        [c.x, c.y]
+    }
+
     /// `(z_c, L, r, x_c)` at the measured pose: the COM height above the ground, the signed
     /// distance `x_wheel − x_castor` between the contact points, the wheel radius and the COM's
     /// horizontal distance ahead of the castor (m).
@@ -102,10 +113,10 @@ impl SupportModel {
     /// The wheel torque bounds that keep each normal force within `[min_normal, max_ratio ×`
     /// its static load at the measured pose`]` (N; see the module docs); `None` when they are
     /// not defined: a contact is open, the pose is degenerate (the contacts on top of each
-    /// other, the COM at the ground), or a value is not finite. The minimum comes first: when
-    /// both bands cannot hold at once, the bounds keep the minimum only, and when the normal
-    /// forces sum to less than `2 min_normal`, both bounds are the torque that shares the
-    /// deficit equally.
+    /// other, the COM at the ground), or a value is not finite. When both ceilings cannot hold
+    /// at once, both bounds are the torque that shares the load as the static loads are shared
+    /// (within the minima); when the normal forces sum to less than `2 min_normal`, both
+    /// bounds are the torque that shares the deficit equally.
     pub fn wheel_bounds(
         &mut self,
         m: &Measured<'_>,
@@ -142,7 +153,22 @@ impl SupportModel {
             (max_ratio * static_wheel).max(min_normal),
         );
         if !(lo <= hi) {
-            (lo, hi) = band(min_normal, inf, min_normal, inf);
+            // The ceilings cannot both hold (the normal forces sum to more than `max_ratio`
+            // times the weight, e.g. while a sinking robot is stopped): share them as the
+            // static loads are shared, the ZMP under the COM, within the minima.
+            let (lo_min, hi_min) = band(min_normal, inf, min_normal, inf);
+            let total_static = static_castor + static_wheel;
+            let even = (n_wheel * static_castor - n_castor * static_wheel) / (gain * total_static);
+            let even = if lo_min <= hi_min {
+                even.max(lo_min).min(hi_min)
+            } else {
+                even
+            };
+            (lo, hi) = if even.is_finite() {
+                (even, even)
+            } else {
+                (lo_min, hi_min)
+            };
         }
         if lo > hi {
             let mid = 0.5 * (lo + hi);
