@@ -6,8 +6,8 @@
 //! without opening a contact, with the total normal force within 1.5× the weight (a landing
 //! shows there). Asserted for all six phases; the lock brake is reported by an ignored test.
 //! Each contact's peak against its static load at rest is reported, not asserted: the goal of
-//! 1.5× is not met at the sit-down's peak speed (castor 1.72×) and after the push toward the
-//! castor (castor 2.11×), docs/FAULTS.md.
+//! 1.5× is not met after the push toward the castor (castor 3.4× of its load in the leaning
+//! pose the robot rests in), docs/FAULTS.md.
 //!
 //! The kill times at peak speed come from the no-fault reference run of the same scenario,
 //! made first: the tick at which the joints' speed `‖q̇‖` (stabiliser, thigh, torso, arms)

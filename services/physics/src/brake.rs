@@ -26,7 +26,15 @@
 //!   speed throws the torso's momentum into the contacts: the robot hops). Each joint's
 //!   deceleration needs a torque well inside its effort limit with the defaults
 //!   ([`RampStop::MAX_DECEL`]); the drivers need only their own joint's state, no whole-body
-//!   model.
+//!   model. A robot whose COM sinks at entry is stopped over at least `1.5 |ż| /`
+//!   [`RampStop::max_sink_decel`] (the COM's vertical deceleration loads the contacts).
+//!
+//!   The drive wheel (actuated index 0) is damped toward its reference velocity only, and with
+//!   [`RampStop::balance_wheel`] its torque stays within the bounds of [`crate::support`]: each
+//!   contact's normal force between a minimum and a multiple of its static load, from the
+//!   measured pose and contact forces — braking a roll at the deceleration the ZMP margin
+//!   allows, rolling with a push that unloads a contact. The stop then lasts until the wheel is
+//!   at rest.
 //! - [`SafeStop::Lock`], the brake before 2026-12-17: every joint is braked at the position
 //!   `q_lock` it has at entry, `τ = clamp(τ_held + w (K (q_lock − q) − D q̇), ±effort)` with `w`
 //!   ramping 0 → 1 over the ramp ticks. It locks a moving robot at speed (measured: both
@@ -85,6 +93,11 @@ pub struct RampStop {
     /// sit-down's peak speed the castor's static load falls by ~20 % while the robot settles
     /// (measured: with 1.4 the castor peaked at 1.76× its load at the end).
     pub max_load_ratio: f64,
+    /// ... but the ceiling never keeps the wheel from braking a roll at this deceleration
+    /// (m/s²). Default 0.3: after a push toward the castor the robot stands on a deflected
+    /// castor arm, whose static load (45 N) left the ceiling no room to brake: it rolled back at
+    /// 0.4–0.5 m/s for 2 s (measured).
+    pub min_brake_decel: f64,
     /// With [`Self::balance_wheel`], the stop is over only once the wheel has come to rest,
     /// below this speed (rad/s; 0.1 rad/s is 1 cm/s at the 0.1 m radius), so that a command
     /// takes over a robot at rest, not one still rolling (whose braking by a restarted
@@ -128,6 +141,7 @@ impl Default for RampStop {
             balance_wheel: true,
             min_normal_force: 25.0,
             max_load_ratio: 1.2,
+            min_brake_decel: 0.3,
             wheel_rest_speed: 0.1,
             max_roll_time_s: 3.0,
             max_sink_decel: 1.5,
@@ -344,7 +358,7 @@ mod tests {
             "a command ends the lock brake at once"
         );
         // At rest the shortest time; a runaway joint at most the longest.
-        let rest = BrakePlan::start(SafeStop::Ramp, &ramp, q, [0.0; NU], tau);
+        let rest = BrakePlan::start(SafeStop::Ramp, &ramp, q, [0.0; NU], tau, 0.0);
         assert_eq!(rest.stop_time_s, ramp.min_time_s);
         let fast = BrakePlan::start(
             SafeStop::Ramp,
@@ -355,9 +369,31 @@ mod tests {
             0.0,
         );
         assert_eq!(fast.stop_time_s, ramp.max_time_s);
-        let nan = BrakePlan::start(SafeStop::Ramp, &ramp, q, [f64::NAN; NU], tau);
+        let nan = BrakePlan::start(SafeStop::Ramp, &ramp, q, [f64::NAN; NU], tau, 0.0);
         assert_eq!(nan.stop_time_s, ramp.min_time_s);
         assert_eq!(nan.v0, [0.0; NU]);
+    }
+
+    #[test]
+    fn a_sinking_com_is_stopped_over_a_longer_time_a_rising_one_is_not() {
+        let (q, v, tau) = moving();
+        let ramp = RampStop::default();
+        // The joints alone need 0.09 s (the thigh).
+        let rising = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, 0.45);
+        assert!((rising.stop_time_s - 0.09).abs() < 1e-12);
+        // Sinking at 0.45 m/s: 1.5 · 0.45 / 1.5 m/s² = 0.45 s, so the COM's deceleration stays
+        // within 1.5 m/s².
+        let sinking = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, -0.45);
+        assert!(
+            (sinking.stop_time_s - 0.45).abs() < 1e-12,
+            "{}",
+            sinking.stop_time_s
+        );
+        // At most the sinking stop's longest time; a NaN velocity changes nothing.
+        let fast = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, -5.0);
+        assert_eq!(fast.stop_time_s, ramp.max_sink_time_s);
+        let nan = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, f64::NAN);
+        assert_eq!(nan.stop_time_s, rising.stop_time_s);
     }
 
     #[test]

@@ -36,8 +36,10 @@ const PITCH: usize = aerobot_msgs::idx::BASE_PITCH;
 /// `τ_held` as preload plus the brake's spring and damper, never beyond the joint's effort
 /// limit; [`SafeStop::Lock`] brakes every joint at the position it has when safe mode starts
 /// (the brake before 2026-12-17, which locks a moving robot at speed). Before the first
-/// command `τ_held` is zero. A ramp stop runs to its end (the reference at rest) before the
-/// first fresh valid command ends safe mode; the lock brake ends at that command at once.
+/// command `τ_held` is zero. A ramp stop runs to its end (the reference at rest, and the balancing
+/// wheel at rest) before the first fresh valid command ends safe mode; the lock brake ends at
+/// that command at once. The drivers read the sensors (`q`, `v`, the last step's contact
+/// forces), never the simulated truth.
 /// While in safe mode the controller holds the pose the robot is in (the estimate's
 /// `PHYSICS_SAFE_MODE` flag), so that it takes over at rest.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -621,9 +623,12 @@ impl PhysicsCore {
             both_closed: self.sim.step_count() > 0 && out.contact.wheel && out.contact.castor,
         };
         let ramp = &self.safe_config.ramp;
-        let wheel =
-            self.support
-                .wheel_bounds(&measured, ramp.min_normal_force, ramp.max_load_ratio);
+        let wheel = self.support.wheel_bounds(
+            &measured,
+            ramp.min_normal_force,
+            ramp.max_load_ratio,
+            ramp.min_brake_decel,
+        );
         let c = &self.safe_config;
         let (q, v) = (self.sensors.q(), self.sensors.v());
         let gains = BrakeGains {

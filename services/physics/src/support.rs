@@ -67,14 +67,17 @@ pub struct SupportModel {
     contacts: ContactModel,
     data: Data,
     weight: f64,
+    mass: f64,
 }
 
 impl SupportModel {
     /// The drivers' model: `model` and `contacts` (the URDF's).
     pub fn new(model: Model, contacts: ContactModel) -> SupportModel {
         let data = Data::new(&model);
-        let weight = model.total_mass() * model.gravity;
+        let mass = model.total_mass();
+        let weight = mass * model.gravity;
         SupportModel {
+            mass,
             model,
             contacts,
             data,
@@ -111,7 +114,8 @@ impl SupportModel {
     }
 
     /// The wheel torque bounds that keep each normal force within `[min_normal, max_ratio ×`
-    /// its static load at the measured pose`]` (N; see the module docs); `None` when they are
+    /// its static load at the measured pose`]` (N; see the module docs), the ceiling raised
+    /// where needed so that a roll can be braked at `min_brake_decel` (m/s²); `None` when they are
     /// not defined: a contact is open, the pose is degenerate (the contacts on top of each
     /// other, the COM at the ground), or a value is not finite. When both ceilings cannot hold
     /// at once, both bounds are the torque that shares the load as the static loads are shared
@@ -122,6 +126,7 @@ impl SupportModel {
         m: &Measured<'_>,
         min_normal: f64,
         max_ratio: f64,
+        min_brake_decel: f64,
     ) -> Option<WheelBounds> {
         if !m.both_closed {
             return None;
@@ -146,13 +151,17 @@ impl SupportModel {
             (a.max(c), b.min(d))
         };
         let inf = f64::INFINITY;
+        // A ceiling never forbids braking a roll at `min_brake_decel`: it is at least the
+        // static load plus what that braking moves onto the contact.
+        let brake_load = gain.abs() * self.mass * min_brake_decel;
+        let ceiling = |load: f64| (max_ratio * load).max(load + brake_load).max(min_normal);
         let (mut lo, mut hi) = band(
             min_normal,
-            (max_ratio * static_castor).max(min_normal),
+            ceiling(static_castor),
             min_normal,
-            (max_ratio * static_wheel).max(min_normal),
+            ceiling(static_wheel),
         );
-        if !(lo <= hi) {
+        if lo > hi || lo.is_nan() || hi.is_nan() {
             // The ceilings cannot both hold (the normal forces sum to more than `max_ratio`
             // times the weight, e.g. while a sinking robot is stopped): share them as the
             // static loads are shared, the ZMP under the COM, within the minima.

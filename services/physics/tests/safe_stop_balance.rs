@@ -47,7 +47,7 @@ fn the_wheel_bounds_follow_the_drivers_geometry_of_the_measured_pose() {
     // Sitting, at rest: braking forward (a negative wheel torque) may spend the castor's load
     // down to the minimum, driving forward the wheel's: ΔN = (z_c / L) ΔF each.
     let b = support
-        .wheel_bounds(&measured, MIN_NORMAL, f64::INFINITY)
+        .wheel_bounds(&measured, MIN_NORMAL, f64::INFINITY, 0.0)
         .unwrap();
     let gain = z_c / l;
     assert!((b.lower - r * (f_x - (n_castor - MIN_NORMAL) / gain)).abs() < 1e-9);
@@ -55,7 +55,9 @@ fn the_wheel_bounds_follow_the_drivers_geometry_of_the_measured_pose() {
     assert!(b.lower < -1.0 && b.upper > 1.0, "{b:?}");
     // With a ceiling of 1.4× each static load, braking may load the wheel only to 1.4× its
     // load: a narrower band.
-    let c = support.wheel_bounds(&measured, MIN_NORMAL, 1.4).unwrap();
+    let c = support
+        .wheel_bounds(&measured, MIN_NORMAL, 1.4, 0.0)
+        .unwrap();
     assert!(
         (c.lower - r * (f_x - (1.4 * n_wheel - n_wheel) / gain)).abs() < 0.05 * r * n_wheel / gain
     );
@@ -63,12 +65,22 @@ fn the_wheel_bounds_follow_the_drivers_geometry_of_the_measured_pose() {
         b.lower < c.lower && c.lower < 0.0 && c.upper <= b.upper,
         "{b:?} {c:?}"
     );
+    // The ceiling never keeps a roll from being braked at the minimum deceleration: with a
+    // ceiling at the static loads themselves (ratio 1), braking forward at 0.3 m/s² remains.
+    let d = support
+        .wheel_bounds(&measured, MIN_NORMAL, 1.0, 0.3)
+        .unwrap();
+    let mass = weight / 9.81;
+    assert!(
+        d.lower < r * f_x - 0.5 * r * mass * 0.3,
+        "{d:?}: no room to brake"
+    );
     // An open contact gives no bounds.
     let open = Measured {
         both_closed: false,
         ..measured
     };
-    assert_eq!(support.wheel_bounds(&open, MIN_NORMAL, 1.4), None);
+    assert_eq!(support.wheel_bounds(&open, MIN_NORMAL, 1.4, 0.0), None);
 }
 
 /// Sits on the statics for 0.2 s, then the commands stop and a 300 N × 0.1 s push at the hip
