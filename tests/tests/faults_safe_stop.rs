@@ -2,12 +2,12 @@
 //! on-failure) in every phase — sitting, at the TO stand-up's peak joint speed, standing, at
 //! the TO sit-down's peak joint speed, and standing under a 300 N hip push toward the castor
 //! and toward the wheel — with the real processes in lockstep. The physics' safe mode
-//! (`--safe-stop ramp`, the default) must bring the robot to rest without opening a contact,
-//! with the total normal force within 1.5× the weight (a landing shows there). Asserted for
-//! the four phases without a push; the pushed phases do not meet it yet (a contact opens,
-//! docs/FAULTS.md) and are reported by an ignored test, as is the lock brake. Each contact's
-//! peak against its static load at rest is reported (the goal of 1.5× is not met at the
-//! peak-speed kills: 1.7–1.8×).
+//! (`--safe-stop ramp`, the default, with its balancing wheel) must bring the robot to rest
+//! without opening a contact, with the total normal force within 1.5× the weight (a landing
+//! shows there). Asserted for all six phases; the lock brake is reported by an ignored test.
+//! Each contact's peak against its static load at rest is reported, not asserted: the goal of
+//! 1.5× is not met after the push toward the castor (castor 3.4× of its load in the leaning
+//! pose the robot rests in), docs/FAULTS.md.
 //!
 //! The kill times at peak speed come from the no-fault reference run of the same scenario,
 //! made first: the tick at which the joints' speed `‖q̇‖` (stabiliser, thigh, torso, arms)
@@ -121,7 +121,10 @@ fn scenario(name: &str, phase: Phase, kill: Option<(&str, f64)>, lock: bool) -> 
         Phase::Sitting => 1.5,
         Phase::StandUpPeak => 2.0,
         Phase::Standing => 2.4,
-        Phase::SitDownPeak | Phase::PushedBack | Phase::PushedFwd => 3.2,
+        Phase::SitDownPeak => 3.2,
+        // The balancing wheel brakes the roll a push leaves at the deceleration the castor's
+        // load allows (about 1.5 s): the robot is at rest by the end.
+        Phase::PushedBack | Phase::PushedFwd => 4.3,
     };
     let mut s = format!(
         "name = \"{name}\"\nduration = {duration}\nclock = \"lockstep\"\n\n[outputs]\ncsv = false\n\n\
@@ -393,16 +396,8 @@ fn all_phases(phases: &[Phase], lock: bool, assert: bool) {
 }
 
 #[test]
-fn the_safe_stop_keeps_both_contacts_without_a_push() {
-    all_phases(&PHASES[..4], false, true);
-}
-
-/// The pushed phases with the ramp stop: reported, not asserted (a contact opens, see
-/// docs/FAULTS.md). `-- --ignored --nocapture`.
-#[test]
-#[ignore = "reports the pushed phases (docs/FAULTS.md): they do not meet the goal yet"]
-fn the_safe_stop_under_a_push() {
-    all_phases(&PHASES[4..], false, false);
+fn the_safe_stop_keeps_both_contacts_in_every_phase() {
+    all_phases(&PHASES, false, true);
 }
 
 /// The lock brake before 2026-12-17, for docs/FAULTS.md's comparison (reports only: it opens
