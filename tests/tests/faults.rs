@@ -82,7 +82,21 @@ impl Phase {
             Phase::Sitting => 2.0,
             Phase::StandUp => 2.5,
             Phase::Standing => 3.0,
-            Phase::Pushed => 3.5,
+            // The stop after a kill mid-push lasts until the wheel is at rest (at most
+            // `RampStop::max_roll_time_s`, 3 s), then the stack must be back within 1 s.
+            Phase::Pushed => 6.5,
+        }
+    }
+
+    /// Longest allowed recovery (kill → first tick after which no sample is COMMAND_MISSING
+    /// or SAFE_MODE), s. 1 s in every phase until 2026-12-17. Since then the safe stop of a
+    /// pushed, rolling robot lasts until the wheel is at rest, at most 3 s (issue 17: braking
+    /// the roll sooner lifts the castor, handing a rolling robot to the restarted `hold`
+    /// tips it), so the pushed phase allows those 3 s plus the same 1 s (docs/FAULTS.md).
+    fn max_recovery_s(self) -> f64 {
+        match self {
+            Phase::Pushed => 3.0 + 1.0,
+            _ => 1.0,
         }
     }
 }
@@ -322,11 +336,17 @@ fn kill_case(victim: &str, phase: Phase, baseline_tips: bool) {
     }
     let chain = matches!(victim, "estimator" | "controller");
     if chain {
-        // The loop broke, physics braked, and the stack is back (in hold) within 1 s.
+        // The loop broke, physics braked, and the stack is back (in hold) within 1 s (after a
+        // kill mid-push: within 1 s of the end of the stop, which waits for the wheel to rest).
         assert!(m.missed > 0, "no missed command after killing the {victim}");
         assert!(ps["safe_mode_entries"].as_u64().unwrap() >= 1, "{ps}");
         let r = m.recovery_s.expect("the stack never came back");
-        assert!(r <= 1.0, "{victim} in {}: recovery {r:.3} s", phase.name());
+        assert!(
+            r <= phase.max_recovery_s(),
+            "{victim} in {}: recovery {r:.3} s (allowed {} s)",
+            phase.name(),
+            phase.max_recovery_s()
+        );
         let back = at + r;
         let cmd = rec
             .command
