@@ -93,6 +93,12 @@ pub struct Args {
     /// afterwards; `off` runs the paper's controllers as they are.
     #[arg(long, value_enum, default_value_t = Balance::On)]
     pub balance: Balance,
+    /// How the push response's detector sets its thresholds (with `--balance on`): `noise`
+    /// (the fixed 10 N / 5 N raised to 8 / 4 × the RMS of the observer's estimate along the
+    /// ground over the first 0.3 s, [`BalanceSettings::ON`]) or `fixed` (10 N / 5 N, the
+    /// detector of issue 13, [`BalanceSettings::FIXED_THRESHOLD`]).
+    #[arg(long, value_enum, default_value_t = PushThreshold::Noise)]
+    pub push_threshold: PushThreshold,
     /// The formulation the `tsid` method runs: `paper` (the paper's COM tasks plus joint
     /// damping and the wheel task, [`TsidSettings::paper`]) or `strict` (the paper's eqs. 15–17
     /// exactly, [`TsidSettings::strict`]).
@@ -128,7 +134,7 @@ impl Args {
                 TsidFormulation::Strict => TsidSettings::strict(),
             },
             to_feedforward_period: period,
-            ..self.balance.settings()
+            ..self.balance.settings_with(self.push_threshold)
         })
     }
 }
@@ -142,13 +148,29 @@ pub enum Balance {
     Off,
 }
 
+/// `--push-threshold`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PushThreshold {
+    /// The thresholds raised to the measured noise floor ([`BalanceSettings::ON`]).
+    Noise,
+    /// The fixed thresholds ([`BalanceSettings::FIXED_THRESHOLD`]).
+    Fixed,
+}
+
 impl Balance {
-    /// The supervisor settings of this choice.
+    /// The supervisor settings of this choice with the default detector (`--push-threshold
+    /// noise`).
     pub fn settings(self) -> SupervisorSettings {
+        self.settings_with(PushThreshold::Noise)
+    }
+
+    /// The supervisor settings of this choice and the detector's `threshold`.
+    pub fn settings_with(self, threshold: PushThreshold) -> SupervisorSettings {
         SupervisorSettings {
-            balance: match self {
-                Balance::On => BalanceSettings::ON,
-                Balance::Off => BalanceSettings::OFF,
+            balance: match (self, threshold) {
+                (Balance::On, PushThreshold::Noise) => BalanceSettings::ON,
+                (Balance::On, PushThreshold::Fixed) => BalanceSettings::FIXED_THRESHOLD,
+                (Balance::Off, _) => BalanceSettings::OFF,
             },
             ..SupervisorSettings::default()
         }
@@ -220,7 +242,11 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
     }
     let (model, contacts) = load_aerobot(&args.service.urdf)?;
     let mut node = ControllerNode::new(model, contacts, args.settings()?);
-    tracing::info!("push response {:?}", args.balance);
+    tracing::info!(
+        "push response {:?}, detection thresholds {:?}",
+        args.balance,
+        args.push_threshold
+    );
     node.set_resync_gap_ns((args.resync_gap_ms * 1e6).round() as u64);
     let shell_config =
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Controller);

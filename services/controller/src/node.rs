@@ -36,6 +36,8 @@ pub struct ControllerNode {
     /// Motions re-planned after a push.
     pub replans: u64,
     last_phase: DisturbancePhase,
+    /// The push thresholds last logged (detect, release; N).
+    logged_thresholds: (f64, f64),
     next_request: u32,
     status_seq: u64,
     command_seq: u64,
@@ -68,6 +70,7 @@ impl ControllerNode {
             replan: None,
             replans: 0,
             last_phase: DisturbancePhase::Nominal,
+            logged_thresholds: (f64::NAN, f64::NAN),
             next_request: 1,
             status_seq: 1,
             command_seq: 1,
@@ -305,6 +308,14 @@ impl ControllerNode {
             [0.0; 9]
         };
         let out: SupervisorOutput = sup.update_with(t, &e.q, &e.v, &external);
+        let (detect, release, rms) = sup.push_thresholds();
+        if (detect, release) != self.logged_thresholds {
+            tracing::info!(
+                "push detection at {t:.3} s: above {detect:.1} N, released below {release:.1} N \
+                 (noise RMS along the ground {rms:.2} N)"
+            );
+            self.logged_thresholds = (detect, release);
+        }
         if out.disturbance != self.last_phase {
             // A few lines per push, not per tick.
             match out.disturbance {

@@ -15,6 +15,8 @@
 //! it and waits for a new physics (its filters restart on the new physics' first sample). A
 //! sensor seq that goes back (a new physics) also restarts the filters.
 
+pub mod imu_base;
+
 use aerobot_filters::{Discretisation, FilterConfigError, StateFilter, StateFilterConfig};
 use aerobot_model::{ContactModel, Data, Model, center_of_mass, contact_points, zmp};
 use aerobot_msgs::{NQ, ProcessId, SensorSample, StateEstimate, estimate_flags, topics};
@@ -26,6 +28,7 @@ use aerobot_service::{
 };
 use aerobot_transport::{PublishError, Publisher, PublisherError, Subscriber, SubscriberError};
 use clap::Parser;
+use imu_base::{ImuBase, ImuBaseSettings};
 
 pub use aerobot_service::PEER_CHECK;
 
@@ -141,6 +144,7 @@ pub struct Estimator {
     config: StateFilterConfig,
     filter: StateFilter<NQ>,
     observer: MomentumObserver,
+    imu: ImuBase,
     hip_frame: usize,
     seq: u64,
     last_sensor_seq: u64,
@@ -161,6 +165,14 @@ impl Estimator {
         Ok(Estimator {
             data: Data::new(&model),
             observer: MomentumObserver::new(&model, &contacts, observer)?,
+            imu: ImuBase::new(
+                &model,
+                &contacts,
+                ImuBaseSettings {
+                    dt: observer.dt,
+                    ..ImuBaseSettings::default()
+                },
+            ),
             hip_frame,
             model,
             contacts,
@@ -187,7 +199,15 @@ impl Estimator {
     /// Allocation-free.
     pub fn update(&mut self, s: &SensorSample) -> StateEstimate {
         self.restart_on_new_physics(s);
-        let (q, v, a) = self.filter(s);
+        let (mut qm, mut vm) = (s.q, s.v);
+        let mut base_ok = true;
+        if s.status_flags & aerobot_msgs::sensor_status::IMU_BASE != 0 {
+            // No measured base: from the IMU and the contact kinematics.
+            base_ok = self
+                .imu
+                .update(&self.model, &self.contacts, &mut qm, &mut vm);
+        }
+        let (q, v, a) = self.filter(&qm, &vm);
         let mut e = StateEstimate {
             q,
             v,
@@ -197,7 +217,10 @@ impl Estimator {
             ..StateEstimate::default()
         };
         self.com_and_zmp(&mut e);
-        self.external_force(s, &mut e);
+        if !base_ok {
+            e.flags &= !estimate_flags::VALID;
+        }
+        self.external_force(s, &qm, &vm, &mut e);
         if s.status_flags & aerobot_msgs::sensor_status::SAFE_MODE != 0 {
             e.flags |= estimate_flags::PHYSICS_SAFE_MODE;
         }
@@ -217,6 +240,7 @@ impl Estimator {
         {
             self.filter = fresh;
             self.observer.reset();
+            self.imu.reset();
             self.restarts += 1;
         }
         self.last_sensor_seq = s.header.seq;
@@ -225,17 +249,21 @@ impl Estimator {
     /// The observer's external generalized force, from the raw sample (the filters' lag would
     /// delay it), and its equivalent force at the hip (fills `external_force`,
     /// `push_estimate` and the `OBSERVER_VALID` flag).
-    fn external_force(&mut self, s: &SensorSample, e: &mut StateEstimate) {
-        let r = self
-            .observer
-            .update(&s.q, &s.v, &s.tau_applied, &s.contact_force);
+    fn external_force(
+        &mut self,
+        s: &SensorSample,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        e: &mut StateEstimate,
+    ) {
+        let r = self.observer.update(q, v, &s.tau_applied, &s.contact_force);
         if !r.valid {
             return;
         }
         e.external_force = r.generalized;
         if let Some(f) = self
             .observer
-            .point_force(&s.q, self.hip_frame, [0.0, 0.0], &r.generalized)
+            .point_force(q, self.hip_frame, [0.0, 0.0], &r.generalized)
         {
             e.push_estimate = f;
         }
@@ -243,8 +271,8 @@ impl Estimator {
     }
 
     /// The low-pass filtered `q`, `v` and `a` (from the filtered `v`).
-    fn filter(&mut self, s: &SensorSample) -> ([f64; NQ], [f64; NQ], [f64; NQ]) {
-        let (q, v, a) = self.filter.update(&s.q, &s.v);
+    fn filter(&mut self, q: &[f64; NQ], v: &[f64; NQ]) -> ([f64; NQ], [f64; NQ], [f64; NQ]) {
+        let (q, v, a) = self.filter.update(q, v);
         (*q, *v, *a)
     }
 

@@ -225,6 +225,9 @@ pub fn controller_args(
         s("--balance"),
         s(if balance { "on" } else { "off" }),
     ];
+    if options.push_threshold == crate::scenario::PushThreshold::Fixed {
+        args.extend([s("--push-threshold"), s("fixed")]);
+    }
     if options.tsid == TsidFormulation::Strict {
         args.extend([s("--tsid-formulation"), s("strict")]);
     }

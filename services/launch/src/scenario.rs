@@ -26,6 +26,8 @@
 //! [controller]
 //! balance = true           # the push response (observer feed-forward, yielding wheel); false:
 //!                          # the paper's controllers as they are
+//! push_threshold = "noise" # the push detector's thresholds: "noise" (10 N / 5 N raised to
+//!                          # 8 / 4 x the observer's noise RMS over the first 0.3 s) or "fixed"
 //! tsid = "paper"           # what method "tsid" runs: "paper" (eqs. 15-17 + joint damping +
 //!                          # wheel task) or "strict" (eqs. 15-17 exactly)
 //! to_feedforward_hz = 500  # the TO follower's feed-forward rate (default: every tick)
@@ -439,6 +441,10 @@ pub struct ControllerOptions {
     /// paper). Default true; false runs the paper's controllers as they are.
     #[serde(default = "yes")]
     pub balance: bool,
+    /// How the push detector sets its thresholds (`aerobot-controller --push-threshold`).
+    /// Default `noise`.
+    #[serde(default)]
+    pub push_threshold: PushThreshold,
     /// The formulation the `tsid` method runs. Default `paper`.
     #[serde(default)]
     pub tsid: TsidFormulation,
@@ -451,10 +457,22 @@ impl Default for ControllerOptions {
     fn default() -> Self {
         ControllerOptions {
             balance: true,
+            push_threshold: PushThreshold::default(),
             tsid: TsidFormulation::default(),
             to_feedforward_hz: None,
         }
     }
+}
+
+/// `[controller] push_threshold`: `aerobot-controller --push-threshold`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum PushThreshold {
+    /// The fixed thresholds raised to the observer's measured noise floor (the default).
+    #[default]
+    Noise,
+    /// The fixed 10 N / 5 N of issue 13.
+    Fixed,
 }
 
 /// `[controller] tsid`: `aerobot-controller --tsid-formulation`.

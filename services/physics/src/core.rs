@@ -405,6 +405,9 @@ impl PhysicsCore {
         if self.last_step_safe {
             status |= sensor_status::SAFE_MODE;
         }
+        if self.sensors.has_imu() {
+            status |= sensor_status::IMU_BASE;
+        }
         SensorSample {
             header: Header {
                 seq: self.seq(),

@@ -4,16 +4,27 @@
 use crate::Experiment;
 use std::fmt::Write as _;
 
-/// One cell: success, the smallest support margin and castor force, the estimator's RMS
-/// joint and COM errors against the truth.
+/// One cell: success, whether every motion reached its target height (within the analysis'
+/// reach tolerance: a run that keeps its contacts by never moving is not a completed cycle),
+/// the smallest support margin and castor force, the estimator's RMS joint and COM errors
+/// against the truth.
 fn cell(e: Option<&Experiment>) -> String {
     let Some(e) = e else {
         return "—".into();
     };
     let s = &e.summary;
     let ok = if s.success { "yes" } else { "**no**" };
+    let reached = s.motions.iter().all(|m| {
+        m.target_error_m
+            .is_some_and(|err| err.abs() <= s.reach_tolerance_m)
+    });
+    let motions = match (s.motions.len(), reached) {
+        (0, _) => "",
+        (_, true) => ", motions done",
+        (_, false) => ", **motions not done**",
+    };
     let mut out = format!(
-        "{ok}: margin {:.0} mm, castor ≥ {:.0} N",
+        "{ok}{motions}: margin {:.0} mm, castor ≥ {:.0} N",
         s.min_support_margin_m.value * 1e3,
         s.min_castor_normal_force_n.value
     );

@@ -16,6 +16,7 @@
 //! rolled, and the motion continues from where the robot came to rest. The planar dynamics are
 //! invariant under a translation along the ground, so a plan shifted along x is still a plan.
 
+use crate::noise_floor::NoiseFloor;
 use aerobot_model::aerobot::BASE_X;
 
 /// The disturbance response, with documented defaults (all off in [`BalanceSettings::OFF`]).
@@ -29,10 +30,33 @@ pub struct BalanceSettings {
     /// Let the wheel yield to a push and brake afterwards (see the module docs).
     pub compliance: bool,
     /// A push starts when `|f̂_x|` (the estimated external force along the ground, N) exceeds
-    /// this. Default 40 N: 3× the largest estimate seen on unpushed stand-ups and sit-downs.
+    /// this (or the noise floor's multiple, [`BalanceSettings::noise_window`]). Default 10 N.
     pub detect_force: f64,
-    /// The push has ended when `|f̂_x|` falls below this (N). Default 25.0 N.
+    /// The push has ended when `|f̂_x|` falls below this (N; or the noise floor's multiple).
+    /// Default 5 N.
     pub release_force: f64,
+    /// The thresholds from the noise (issue 19): the RMS of `f̂_x` over the first
+    /// `noise_window` seconds of the run (the robot at rest, sitting; no push is detected
+    /// inside the window) sets `detect = max(detect_force, detect_multiple × RMS)` and
+    /// `release = max(release_force, release_multiple × RMS)` (see [`crate::noise_floor`]).
+    /// 0 (the issue-13 response, `push_threshold = "fixed"`): the fixed thresholds. Default
+    /// 0.3 s: the experiments' first motion starts at 0.5 s.
+    pub noise_window: f64,
+    /// Multiple of the noise RMS under which no push is detected. Default 8: the residual's
+    /// noise is near Gaussian (white velocity noise through the momentum), so 8 RMS is not
+    /// reached by noise in a run, and the larger residual of the model's mass errors during a
+    /// motion stays below it (measured on the realistic plant, README); a 300 N push is still
+    /// detected within ~2 ms.
+    pub detect_multiple: f64,
+    /// Multiple of the noise RMS under which a push has ended. Default 4.
+    pub release_multiple: f64,
+    /// When the noise floor has raised the thresholds (noisy sensors), the feed-forward of the
+    /// observer's estimate outside a push is low-passed at this corner (Hz): the raw residual's
+    /// noise, fed into the dynamics, put ±35 N of noise on the castor's load of the sitting
+    /// robot on the realistic plant; its slow part (the model's mass errors, which the
+    /// observer sees as an external force) is kept. During a push (and its braking) the raw
+    /// estimate is fed forward. Default 5 Hz.
+    pub feed_forward_corner_hz: f64,
     /// Braking ends when the base speed relative to the reference stays below this (m/s)...
     pub settle_speed: f64,
     /// ... for this long (s). Default 0.05 s.
@@ -60,6 +84,10 @@ impl BalanceSettings {
         compliance: false,
         detect_force: 10.0,
         release_force: 5.0,
+        noise_window: 0.0,
+        detect_multiple: 8.0,
+        release_multiple: 4.0,
+        feed_forward_corner_hz: 5.0,
         settle_speed: 0.02,
         settle_time: 0.05,
         brake_gain: 8.0,
@@ -67,11 +95,20 @@ impl BalanceSettings {
         min_normal_force: 25.0,
     };
 
-    /// Observer feed-forward and wheel compliance.
+    /// Observer feed-forward and wheel compliance, the detection thresholds raised to the
+    /// measured noise floor (the default).
     pub const ON: BalanceSettings = BalanceSettings {
         feed_forward: true,
         compliance: true,
+        noise_window: 0.3,
         ..BalanceSettings::OFF
+    };
+
+    /// [`BalanceSettings::ON`] with the fixed 10 N / 5 N thresholds of issue 13 (no noise
+    /// window): what the push response was before the realistic plant.
+    pub const FIXED_THRESHOLD: BalanceSettings = BalanceSettings {
+        noise_window: 0.0,
+        ..BalanceSettings::ON
     };
 
     /// Checks the fields (NaN fails), naming the first bad one.
@@ -87,6 +124,22 @@ impl BalanceSettings {
             ("settle_time", self.settle_time, self.settle_time >= 0.0),
             ("brake_gain", self.brake_gain, self.brake_gain > 0.0),
             ("stop_time", self.stop_time, self.stop_time > 0.0),
+            ("noise_window", self.noise_window, self.noise_window >= 0.0),
+            (
+                "detect_multiple",
+                self.detect_multiple,
+                self.detect_multiple > 0.0,
+            ),
+            (
+                "feed_forward_corner_hz",
+                self.feed_forward_corner_hz,
+                self.feed_forward_corner_hz > 0.0,
+            ),
+            (
+                "release_multiple",
+                self.release_multiple,
+                self.release_multiple > 0.0 && self.release_multiple <= self.detect_multiple,
+            ),
             (
                 "min_normal_force",
                 self.min_normal_force,
@@ -110,7 +163,7 @@ impl Default for BalanceSettings {
 /// An invalid balance setting.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[error(
-    "balance setting `{field}` = {value}: expected a finite value > 0 (release_force <= detect_force, settle_time >= 0)"
+    "balance setting `{field}` = {value}: expected a finite value > 0 (release_force <= detect_force, release_multiple <= detect_multiple, settle_time and noise_window >= 0)"
 )]
 pub struct BalanceSettingsError {
     /// The field.
@@ -137,6 +190,12 @@ pub struct DisturbanceMonitor {
     settings: BalanceSettings,
     phase: DisturbancePhase,
     calm_since: f64,
+    noise: NoiseFloor,
+    detect: f64,
+    release: f64,
+    /// The low-passed external force and its last time (see `feed_forward_corner_hz`).
+    slow: [f64; 9],
+    slow_t: f64,
     /// Pushes detected since construction.
     pub pushes: u32,
 }
@@ -148,8 +207,50 @@ impl DisturbanceMonitor {
             settings,
             phase: DisturbancePhase::Nominal,
             calm_since: f64::INFINITY,
+            noise: NoiseFloor::new(settings.noise_window),
+            detect: settings.detect_force,
+            release: settings.release_force,
+            slow: [0.0; 9],
+            slow_t: f64::NAN,
             pushes: 0,
         }
+    }
+
+    /// The detection and release thresholds in force (N): the fixed ones until the noise
+    /// window has closed, then raised to the noise floor's multiples.
+    pub fn thresholds(&self) -> (f64, f64) {
+        (self.detect, self.release)
+    }
+
+    /// The external force to feed into the dynamics at time `t` for the estimate `external`
+    /// (after [`DisturbanceMonitor::update`]): `external` itself, unless the noise floor has
+    /// raised the thresholds and no push is acting, then its low-pass (see
+    /// [`BalanceSettings::feed_forward_corner_hz`]).
+    pub fn feed_forward(&mut self, t: f64, external: &[f64; 9]) -> [f64; 9] {
+        let dt = t - self.slow_t;
+        if self.slow_t.is_nan() {
+            self.slow = *external;
+        } else if dt > 0.0 {
+            let a =
+                1.0 - (-std::f64::consts::TAU * self.settings.feed_forward_corner_hz * dt).exp();
+            for (y, x) in self.slow.iter_mut().zip(external) {
+                *y += a * (x - *y);
+            }
+        }
+        if dt > 0.0 || self.slow_t.is_nan() {
+            self.slow_t = t;
+        }
+        let noisy = self.detect > self.settings.detect_force;
+        if noisy && self.phase == DisturbancePhase::Nominal {
+            self.slow
+        } else {
+            *external
+        }
+    }
+
+    /// The RMS of `f̂_x` over the noise window (N; 0 without one or before it).
+    pub fn noise_rms(&self) -> f64 {
+        self.noise.rms()
     }
 
     /// The settings.
@@ -169,18 +270,29 @@ impl DisturbanceMonitor {
         if !self.settings.compliance {
             return DisturbancePhase::Nominal;
         }
-        let f = external.get(BASE_X).copied().unwrap_or(0.0).abs();
+        let fx = external.get(BASE_X).copied().unwrap_or(0.0);
+        let f = fx.abs();
         let s = &self.settings;
+        if !self.noise.is_measured() {
+            if self.noise.add(t, fx) {
+                // Inside the window: measuring, no detection.
+                return self.phase;
+            }
+            let rms = self.noise.rms();
+            self.detect = s.detect_force.max(s.detect_multiple * rms);
+            self.release = s.release_force.max(s.release_multiple * rms);
+        }
+        let (detect, release) = (self.detect, self.release);
         self.phase = match self.phase {
-            DisturbancePhase::Nominal if f > s.detect_force => {
+            DisturbancePhase::Nominal if f > detect => {
                 self.pushes += 1;
                 DisturbancePhase::Pushed
             }
-            DisturbancePhase::Pushed if f < s.release_force => {
+            DisturbancePhase::Pushed if f < release => {
                 self.calm_since = f64::INFINITY;
                 DisturbancePhase::Braking
             }
-            DisturbancePhase::Braking if f > s.detect_force => {
+            DisturbancePhase::Braking if f > detect => {
                 self.pushes += 1;
                 DisturbancePhase::Pushed
             }

@@ -6,11 +6,13 @@
 //!   formulation, controller;
 //! - [`solvers`]: the dense QP solvers TSID uses (active set, clarabel);
 //! - [`supervisor`]: the modes with bumpless switching;
-//! - [`balance`]: the push response (observer feed-forward, a yielding and braking wheel).
+//! - [`balance`]: the push response (observer feed-forward, a yielding and braking wheel);
+//! - [`noise_floor`]: the observer's noise floor, which sets the push detector's thresholds.
 
 pub mod balance;
 pub mod inverse_dynamics;
 pub mod joint_control;
+pub mod noise_floor;
 pub mod solvers;
 pub mod supervisor;
 pub mod tsid;

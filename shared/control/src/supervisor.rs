@@ -209,6 +209,13 @@ impl Supervisor {
         self.monitor.pushes
     }
 
+    /// The push detector's detection and release thresholds in force (N) and the noise RMS
+    /// they were raised from (N; 0 until measured), see [`crate::noise_floor`].
+    pub fn push_thresholds(&self) -> (f64, f64, f64) {
+        let (d, r) = self.monitor.thresholds();
+        (d, r, self.monitor.noise_rms())
+    }
+
     /// The wheel command of a joint mode in the current phase, and the wheel-angle shift that
     /// re-anchors the reference `q_d_wheel` (rad) on the measured wheel angle while pushed.
     fn wheel_command(
@@ -332,14 +339,14 @@ impl Supervisor {
     ) -> SupervisorOutput {
         let b = self.settings.balance;
         let external_ok = external.iter().all(|x| x.is_finite());
-        let ext = if b.feed_forward && external_ok {
-            *external
-        } else {
-            [0.0; NQ]
-        };
         if external_ok {
             self.monitor.update(t, external, v[BASE_X] - self.ref_vx);
         }
+        let ext = if b.feed_forward && external_ok {
+            self.monitor.feed_forward(t, external)
+        } else {
+            [0.0; NQ]
+        };
         let phase = self.monitor.phase();
         let mut out = SupervisorOutput {
             tau: self.last_tau,

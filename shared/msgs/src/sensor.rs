@@ -20,6 +20,9 @@ pub mod sensor_status {
     pub const COMMAND_MISSING: u32 = 1 << 1;
     /// The latest command was rejected (non-finite, wrong mode, stale).
     pub const COMMAND_REJECTED: u32 = 1 << 2;
+    /// The base is measured by an IMU on the shank (issue 19): `q[2]`, `v[2]` are its pitch
+    /// and pitch rate (with its noise and bias), `q[0..2]`, `v[0..2]` are not measured (0).
+    pub const IMU_BASE: u32 = 1 << 3;
 }
 
 /// The external disturbance physics actually applied during the tick. 40 bytes.

@@ -3,8 +3,11 @@
 //! physics (the sensor sample's ground-truth fields); what the sensors return is what the
 //! estimator gets. Default: ideal sensors (the truth, undelayed).
 //!
-//! Only the six actuated joints have encoders; the base coordinates (x, z, pitch) pass
-//! unchanged (a perfect base state) until the stack has an IMU.
+//! The six actuated joints have encoders. Without an IMU the base coordinates (x, z, pitch)
+//! pass unchanged (a perfect, delayed base state). With `[sensors.imu]` (an IMU on the shank)
+//! the base is not measured: the sample's base pitch and pitch rate are the IMU's (truth +
+//! bias + seeded noise), its base x, z and their rates are 0, and the sample's status has
+//! `sensor_status::IMU_BASE`: the estimator finds the rest from the contact kinematics.
 
 use aerobot_sim::{NQ, NU};
 use rand::{Rng, SeedableRng};
@@ -14,6 +17,11 @@ use std::collections::BTreeMap;
 
 /// Longest accepted sensor delay (ticks).
 pub const MAX_SENSOR_DELAY_TICKS: usize = 50;
+
+/// Aerobot's base coordinates in `q`.
+const BASE_X: usize = 0;
+const BASE_Z: usize = 1;
+const BASE_PITCH: usize = 2;
 
 /// Aerobot's actuated coordinates in `q`, actuated order.
 const ACTUATED: [usize; NU] = [3, 4, 5, 6, 7, 8];
@@ -34,6 +42,24 @@ pub struct EncoderSpec {
     /// Standard deviation of the Gaussian noise on the joint velocity (rad/s). Default: none.
     #[serde(default)]
     pub v_noise: Option<f64>,
+}
+
+/// `[sensors.imu]`: an IMU on the shank (the base link) measuring its pitch and pitch rate.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImuSpec {
+    /// Standard deviation of the white noise on the pitch (rad). Default 0.
+    #[serde(default)]
+    pub pitch_noise: f64,
+    /// Standard deviation of the white noise on the pitch rate (rad/s). Default 0.
+    #[serde(default)]
+    pub rate_noise: f64,
+    /// Constant bias of the pitch (rad, e.g. a mounting error). Default 0.
+    #[serde(default)]
+    pub pitch_bias: f64,
+    /// Constant bias of the pitch rate (rad/s, the gyro's). Default 0.
+    #[serde(default)]
+    pub rate_bias: f64,
 }
 
 /// `[sensors]`: the joint sensors.
@@ -60,6 +86,10 @@ pub struct SensorSpec {
     /// Per actuated URDF joint, replacing the fields it sets. Default: none.
     #[serde(default)]
     pub joints: BTreeMap<String, EncoderSpec>,
+    /// An IMU on the shank instead of a measured base state (see the module docs). Default:
+    /// none.
+    #[serde(default)]
+    pub imu: Option<ImuSpec>,
 }
 
 impl SensorSpec {
@@ -79,7 +109,10 @@ impl SensorSpec {
                 && e.q_noise.is_none_or(|x| x == 0.0)
                 && e.v_noise.is_none_or(|x| x == 0.0)
         };
-        self.delay_ticks == 0 && ideal(&self.all()) && self.joints.values().all(ideal)
+        self.delay_ticks == 0
+            && ideal(&self.all())
+            && self.joints.values().all(ideal)
+            && self.imu.is_none()
     }
 
     /// `(field, value, expected)` of the first value out of range.
@@ -90,6 +123,27 @@ impl SensorSpec {
                 self.delay_ticks as f64,
                 "0..=50 ticks",
             ));
+        }
+        if let Some(imu) = &self.imu {
+            for (key, x, max) in [
+                ("pitch_noise", imu.pitch_noise, 1.0),
+                ("rate_noise", imu.rate_noise, 1.0),
+                ("pitch_bias", imu.pitch_bias, 0.5),
+                ("rate_bias", imu.rate_bias, 1.0),
+            ] {
+                let ok = if key.ends_with("noise") {
+                    (0.0..=max).contains(&x)
+                } else {
+                    (-max..=max).contains(&x)
+                };
+                if !(x.is_finite() && ok) {
+                    return Some((
+                        format!("sensors.imu.{key}"),
+                        x,
+                        "a noise σ in [0, 1], a pitch bias in [-0.5, 0.5] rad, a rate bias in [-1, 1] rad/s",
+                    ));
+                }
+            }
         }
         let all = self.all();
         let encoders = std::iter::once(("sensors".to_string(), &all)).chain(
@@ -152,6 +206,7 @@ pub struct Sensors {
     quantum: [f64; NU],
     q_sigma: [f64; NU],
     v_sigma: [f64; NU],
+    imu: Option<ImuSpec>,
     rng: ChaCha8Rng,
     /// The last `delay` measurements `(q, v)`, oldest at `head`.
     line: [([f64; NQ], [f64; NQ]); MAX_SENSOR_DELAY_TICKS],
@@ -182,6 +237,7 @@ impl Sensors {
             quantum: [0.0; NU],
             q_sigma: [0.0; NU],
             v_sigma: [0.0; NU],
+            imu: spec.imu,
             rng: ChaCha8Rng::seed_from_u64(spec.seed),
             line: [([0.0; NQ], [0.0; NQ]); MAX_SENSOR_DELAY_TICKS],
             head: 0,
@@ -212,6 +268,12 @@ impl Sensors {
     /// The measured velocities the sample publishes now (nv).
     pub fn v(&self) -> &[f64; NQ] {
         &self.v
+    }
+
+    /// Whether the base is measured by an IMU (the sample's `sensor_status::IMU_BASE`): the
+    /// base pitch and rate are the IMU's, base x, z and their rates 0.
+    pub fn has_imu(&self) -> bool {
+        self.imu.is_some()
     }
 
     /// One tick: measures the true state `(q, v)` after a step; [`Sensors::q`] and
@@ -248,6 +310,15 @@ impl Sensors {
             if self.v_sigma[k] > 0.0 {
                 vm[i] += self.v_sigma[k] * gaussian(&mut self.rng);
             }
+        }
+        if let Some(imu) = self.imu {
+            // Base x, z and their rates: not measured. Pitch, rate: the IMU's.
+            for i in [BASE_X, BASE_Z] {
+                qm[i] = 0.0;
+                vm[i] = 0.0;
+            }
+            qm[BASE_PITCH] += imu.pitch_bias + imu.pitch_noise * gaussian(&mut self.rng);
+            vm[BASE_PITCH] += imu.rate_bias + imu.rate_noise * gaussian(&mut self.rng);
         }
         (qm, vm)
     }
@@ -357,5 +428,35 @@ mod tests {
         let bad = spec("[joints.tail]\nq_noise = 0.1\n");
         let err = Sensors::new(&bad, JOINTS, &[0.0; NQ], &[0.0; NQ]).unwrap_err();
         assert!(err.to_string().contains("sensors.joints.tail"), "{err}");
+    }
+
+    #[test]
+    fn the_imu_measures_the_pitch_with_its_bias_and_noise_and_not_the_base_position() {
+        let spec = spec(
+            "seed = 5\n[imu]\npitch_noise = 0.002\nrate_noise = 0.01\npitch_bias = 0.01\nrate_bias = -0.02\n",
+        );
+        assert!(!spec.is_ideal());
+        assert!(spec.invalid().is_none());
+        let (mut q, mut v) = ([0.0; NQ], [0.0; NQ]);
+        (q[0], q[1], q[2]) = (1.0, 0.4, 0.3);
+        (v[0], v[1], v[2]) = (0.5, 0.1, -0.2);
+        let mut s = Sensors::new(&spec, JOINTS, &q, &v).unwrap();
+        assert!(s.has_imu());
+        let n = 4000;
+        let (mut sum_p, mut sum_pp, mut sum_r, mut sum_rr) = (0.0, 0.0, 0.0, 0.0);
+        for _ in 0..n {
+            s.measure(&q, &v);
+            assert_eq!([s.q()[0], s.q()[1], s.v()[0], s.v()[1]], [0.0; 4]);
+            let (p, r) = (s.q()[2] - 0.3, s.v()[2] + 0.2);
+            (sum_p, sum_pp, sum_r, sum_rr) = (sum_p + p, sum_pp + p * p, sum_r + r, sum_rr + r * r);
+        }
+        let n = n as f64;
+        let (mp, mr) = (sum_p / n, sum_r / n);
+        assert!((mp - 0.01).abs() < 2e-4, "pitch bias {mp}");
+        assert!((mr + 0.02).abs() < 1e-3, "rate bias {mr}");
+        assert!(((sum_pp / n - mp * mp).sqrt() - 0.002).abs() < 1e-4);
+        assert!(((sum_rr / n - mr * mr).sqrt() - 0.01).abs() < 5e-4);
+        let bad = self::spec("[imu]\nrate_noise = -1.0\n");
+        assert_eq!(bad.invalid().unwrap().0, "sensors.imu.rate_noise");
     }
 }
