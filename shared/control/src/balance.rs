@@ -54,9 +54,18 @@ pub struct BalanceSettings {
     /// observer's estimate outside a push is low-passed at this corner (Hz): the raw residual's
     /// noise, fed into the dynamics, put ±35 N of noise on the castor's load of the sitting
     /// robot on the realistic plant; its slow part (the model's mass errors, which the
-    /// observer sees as an external force) is kept. During a push (and its braking) the raw
-    /// estimate is fed forward. Default 5 Hz.
+    /// observer sees as an external force) is kept. While a push acts (`Pushed`) the raw
+    /// estimate is fed forward (its 40 Hz low-pass instead lost the castor on every 300 N push
+    /// toward it on the realistic plant); while braking after it, the 5 Hz one again (the raw
+    /// one fed forward through the plant's delays re-triggered the detector 40-80 times after
+    /// each push and the motions after it never started). Default 5 Hz.
     pub feed_forward_corner_hz: f64,
+    /// With a noise window, the detector watches `f̂_x` low-passed at this corner (Hz), and
+    /// the window measures the RMS of that: on the realistic plant it takes the observer's
+    /// white noise (from the velocity and gyro noise) from 24 N to ~9 N RMS, so that the
+    /// threshold (8 RMS) sits below a 100 N push, and a 300 N push reaches it sooner than the
+    /// raw signal reaches 8 × its own RMS. Default 40 Hz. Without a window: the raw `f̂_x`.
+    pub detect_corner_hz: f64,
     /// Braking ends when the base speed relative to the reference stays below this (m/s)...
     pub settle_speed: f64,
     /// ... for this long (s). Default 0.05 s.
@@ -88,6 +97,7 @@ impl BalanceSettings {
         detect_multiple: 8.0,
         release_multiple: 4.0,
         feed_forward_corner_hz: 5.0,
+        detect_corner_hz: 40.0,
         settle_speed: 0.02,
         settle_time: 0.05,
         brake_gain: 8.0,
@@ -129,6 +139,11 @@ impl BalanceSettings {
                 "detect_multiple",
                 self.detect_multiple,
                 self.detect_multiple > 0.0,
+            ),
+            (
+                "detect_corner_hz",
+                self.detect_corner_hz,
+                self.detect_corner_hz > 0.0,
             ),
             (
                 "feed_forward_corner_hz",
@@ -196,6 +211,9 @@ pub struct DisturbanceMonitor {
     /// The low-passed external force and its last time (see `feed_forward_corner_hz`).
     slow: [f64; 9],
     slow_t: f64,
+    /// The low-passed `f̂_x` the detector watches with a noise window, and its last time.
+    watched: f64,
+    watched_t: f64,
     /// Pushes detected since construction.
     pub pushes: u32,
 }
@@ -212,6 +230,8 @@ impl DisturbanceMonitor {
             release: settings.release_force,
             slow: [0.0; 9],
             slow_t: f64::NAN,
+            watched: 0.0,
+            watched_t: f64::NAN,
             pushes: 0,
         }
     }
@@ -222,9 +242,23 @@ impl DisturbanceMonitor {
         (self.detect, self.release)
     }
 
+    /// The low-pass of `f̂_x` at `detect_corner_hz` (a repeated `t` leaves it as it is).
+    fn watch(&mut self, t: f64, raw: f64) -> f64 {
+        if self.watched_t.is_nan() {
+            self.watched = raw;
+            self.watched_t = t;
+        } else if t > self.watched_t {
+            let dt = t - self.watched_t;
+            let a = 1.0 - (-std::f64::consts::TAU * self.settings.detect_corner_hz * dt).exp();
+            self.watched += a * (raw - self.watched);
+            self.watched_t = t;
+        }
+        self.watched
+    }
+
     /// The external force to feed into the dynamics at time `t` for the estimate `external`
     /// (after [`DisturbanceMonitor::update`]): `external` itself, unless the noise floor has
-    /// raised the thresholds and no push is acting, then its low-pass (see
+    /// raised the thresholds and no push is acting (`Nominal`, `Braking`), then its low-pass (see
     /// [`BalanceSettings::feed_forward_corner_hz`]).
     pub fn feed_forward(&mut self, t: f64, external: &[f64; 9]) -> [f64; 9] {
         let dt = t - self.slow_t;
@@ -241,10 +275,10 @@ impl DisturbanceMonitor {
             self.slow_t = t;
         }
         let noisy = self.detect > self.settings.detect_force;
-        if noisy && self.phase == DisturbancePhase::Nominal {
-            self.slow
-        } else {
-            *external
+        match (noisy, self.phase) {
+            (false, _) => *external,
+            (true, DisturbancePhase::Pushed) => *external,
+            (true, _) => self.slow,
         }
     }
 
@@ -270,7 +304,12 @@ impl DisturbanceMonitor {
         if !self.settings.compliance {
             return DisturbancePhase::Nominal;
         }
-        let fx = external.get(BASE_X).copied().unwrap_or(0.0);
+        let raw = external.get(BASE_X).copied().unwrap_or(0.0);
+        let fx = if self.settings.noise_window > 0.0 {
+            self.watch(t, raw)
+        } else {
+            raw
+        };
         let f = fx.abs();
         let s = &self.settings;
         if !self.noise.is_measured() {

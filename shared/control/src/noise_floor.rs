@@ -154,12 +154,12 @@ mod tests {
     }
 
     #[test]
-    fn a_300_n_push_is_still_detected_within_3_ms_both_ways() {
+    fn a_300_n_push_is_still_detected_within_5_ms_both_ways() {
         for force in [300.0, -300.0] {
             let (pushes, at) = run(BalanceSettings::ON, 20.0, Some((2.5, force)));
             let at = at.unwrap_or(f64::NAN);
             assert!(
-                pushes >= 1 && (2.5..=2.503).contains(&at),
+                pushes >= 1 && (2.5..=2.505).contains(&at),
                 "{force} N: detected at {at}"
             );
         }

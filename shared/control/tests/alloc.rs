@@ -313,6 +313,11 @@ fn push_response_ticks_allocate_nothing() {
     let mut checksum = 0.0;
     let mut t = 0.0;
     let mut v = [0.0; NQ];
+    // The detector's noise window (0.3 s at rest) first: no push is detected inside it.
+    for _ in 0..400 {
+        sup.update_with(t, &q0, &v, &[0.0; NQ]);
+        t += 1e-3;
+    }
     let before = allocs();
     for start in 0..3 {
         match start {
