@@ -209,12 +209,12 @@ mod tests {
     #[test]
     fn a_resting_robot_is_found_where_it_is_and_a_gyro_bias_is_learnt() {
         let (model, contacts) = model();
-        let q_true = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
+        let q_rest = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
         let mut imu = ImuBase::new(&model, &contacts, ImuBaseSettings::default());
         let (pitch_bias, rate_bias) = (0.02, 0.01);
         let mut last = ([0.0; NQ], [0.0; NQ]);
         for _ in 0..20_000 {
-            let mut q = q_true;
+            let mut q = q_rest;
             let mut v = [0.0; NQ];
             q[0] = 0.0;
             q[1] = 0.0;
@@ -227,10 +227,10 @@ mod tests {
         // The sitting pose has its wheel contact at x = 0, as the estimate's origin.
         for i in 0..3 {
             assert!(
-                (q[i] - q_true[i]).abs() < 1e-6,
+                (q[i] - q_rest[i]).abs() < 1e-6,
                 "q[{i}] {} vs {}",
                 q[i],
-                q_true[i]
+                q_rest[i]
             );
             assert!(v[i].abs() < 1e-6, "v[{i}] {}", v[i]);
         }
