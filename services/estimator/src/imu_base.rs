@@ -183,7 +183,7 @@ impl ImuBase {
     fn solve_wheel_base(&self, b: [f64; 2]) -> Option<[f64; 2]> {
         let j = |r, c| self.data.jc[(r, c)];
         let det = j(0, 0) * j(1, 1) - j(0, 1) * j(1, 0);
-        if !(det.abs() > 1e-12) {
+        if det.is_nan() || det.abs() <= 1e-12 {
             return None;
         }
         Some([
