@@ -64,7 +64,8 @@ pub struct BalanceSettings {
     /// the window measures the RMS of that: on the realistic plant it takes the observer's
     /// white noise (from the velocity and gyro noise) from 24 N to ~9 N RMS, so that the
     /// threshold (8 RMS) sits below a 100 N push, and a 300 N push reaches it sooner than the
-    /// raw signal reaches 8 × its own RMS. Default 40 Hz. Without a window: the raw `f̂_x`.
+    /// raw signal reaches 8 × its own RMS. Default 40 Hz. Without a window, or when the noise
+    /// did not raise the thresholds (noiseless sensors): the raw `f̂_x`.
     pub detect_corner_hz: f64,
     /// Braking ends when the base speed relative to the reference stays below this (m/s)...
     pub settle_speed: f64,
@@ -305,8 +306,16 @@ impl DisturbanceMonitor {
             return DisturbancePhase::Nominal;
         }
         let raw = external.get(BASE_X).copied().unwrap_or(0.0);
-        let fx = if self.settings.noise_window > 0.0 {
+        // The low-pass is measured in the window and watched after it only if the noise raised
+        // the thresholds: on noiseless sensors the raw estimate, as in issue 13.
+        let watched = if self.settings.noise_window > 0.0 {
             self.watch(t, raw)
+        } else {
+            raw
+        };
+        let noisy = self.detect > self.settings.detect_force;
+        let fx = if !self.noise.is_measured() || noisy {
+            watched
         } else {
             raw
         };
