@@ -7,12 +7,11 @@ mod common;
 
 use aerobot_msgs::{Disturbance, DisturbanceProfile, StartMode, sensor_status};
 use aerobot_physics::{CommandOutcome, CommandReject, SafeModeConfig, SafeStop};
-use common::*;
 use aerobot_test_support::alloc::{Counting, allocations};
+use common::*;
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
 
 fn push(id: u32, link: &str) -> Disturbance {
     let mut d = Disturbance {

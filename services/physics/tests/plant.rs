@@ -7,12 +7,11 @@ mod common;
 use aerobot_physics::PhysicsCore;
 use aerobot_plant::{ActuatorSpec, Actuators, Plant};
 use aerobot_sim::{SimConfig, Simulator};
-use common::*;
 use aerobot_test_support::alloc::{Counting, allocations};
+use common::*;
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
 
 const REALISTIC: &str = include_str!("../../../launch/plants/realistic.toml");
 

@@ -14,7 +14,6 @@ use aerobot_test_support::alloc::{Counting, allocations};
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-
 #[test]
 fn com_profile_resolve_does_not_allocate() {
     let mut solver = ComProfileSolver::new(ComProfileConfig::default()).unwrap();

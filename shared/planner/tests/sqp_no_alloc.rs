@@ -14,7 +14,6 @@ use aerobot_test_support::alloc::{Counting, allocations};
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-
 #[test]
 fn sqp_iterations_of_the_to_allocate_nothing() {
     let xml = include_str!("../../../launch/aerobot.urdf");

@@ -8,12 +8,11 @@ use aerobot_msgs::{Heartbeat, ProcessId, ProcessState, SensorSample, topics};
 use aerobot_service::{
     Next, OnPhysicsLoss, Peer, ServiceArgs, Shell, ShellConfig, ShellOpenError, qos,
 };
-use aerobot_transport::{PeerStatus, Transport, TransportConfig};
 use aerobot_test_support::alloc::{Counting, allocations};
+use aerobot_transport::{PeerStatus, Transport, TransportConfig};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
 
 fn prefix(tag: &str) -> String {
     format!("sh{tag}{}_", std::process::id())

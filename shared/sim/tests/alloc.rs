@@ -3,12 +3,11 @@
 #![allow(clippy::unwrap_used)] // tests may unwrap
 mod common;
 use aerobot_sim::{ExternalForce, SimConfig};
-use common::*;
 use aerobot_test_support::alloc::{Counting, allocations};
+use common::*;
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
-
 
 #[test]
 fn stepping_does_not_allocate() {
