@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Load an Aerobot recording (MCAP, layout aerobot-protobuf-1) into pandas.
+"""Load an Aerobot recording (MCAP, layout aerobot-protobuf-2) into pandas.
 
     python3 docs/load_recording.py results/to/recording.mcap [--csv OUT.csv]
 
@@ -46,8 +46,8 @@ def load(path, topics=("/aerobot/estimate",)):
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        if metadata.get("aerobot.recording", {}).get("layout") != "aerobot-protobuf-1":
-            sys.exit(f"{path}: not an aerobot-protobuf-1 recording (metadata {metadata.get('aerobot.recording')})")
+        if metadata.get("aerobot.recording", {}).get("layout") != "aerobot-protobuf-2":
+            sys.exit(f"{path}: not an aerobot-protobuf-2 recording (metadata {metadata.get('aerobot.recording')})")
         for _schema, channel, message, proto in reader.iter_decoded_messages(topics=list(topics)):
             row = flatten(proto)
             row["t"] = message.log_time * 1e-9

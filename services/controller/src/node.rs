@@ -6,10 +6,11 @@ use aerobot_control::supervisor::{
     Mode, Supervisor, SupervisorError, SupervisorOutput, SupervisorSettings,
 };
 use aerobot_control::tsid::controller::SolvePath;
-use aerobot_model::{ContactModel, Model};
+use aerobot_model::{ContactModel, Data, Model, center_of_mass};
 use aerobot_msgs::{
-    ActuatorCommand, ControlMode, ControllerStatus, MotionCommand, MotionMethod, Plan, PlanKind,
-    PlanRequest, PlanStatus, StateEstimate, controller_flags, estimate_flags,
+    ActuatorCommand, ControlMode, ControllerStatus, JOINT_ERROR_JOINTS, MotionCommand,
+    MotionMethod, Plan, PlanKind, PlanRequest, PlanStatus, StateEstimate, controller_flags,
+    estimate_flags,
 };
 
 /// While the physics is in safe mode, a joint this far (rad) from the hold pose moves the
@@ -23,6 +24,8 @@ pub const MOTION_QUEUE: usize = 32;
 #[derive(Debug)]
 pub struct ControllerNode {
     model: Model,
+    /// Kinematics of the desired configuration (the status's desired COM).
+    data: Data,
     contacts: ContactModel,
     settings: SupervisorSettings,
     supervisor: Option<Supervisor>,
@@ -60,6 +63,7 @@ impl ControllerNode {
     /// A node for the model; the supervisor is built on the first estimate (holding it).
     pub fn new(model: Model, contacts: ContactModel, settings: SupervisorSettings) -> Self {
         ControllerNode {
+            data: Data::new(&model),
             model,
             contacts,
             settings,
@@ -374,19 +378,33 @@ impl ControllerNode {
         status.header.sim_time_ns = e.header.sim_time_ns;
         status.header.source_seq = e.header.source_seq;
         self.status_seq += 1;
-        status.task_errors[4] = out.progress;
-        for (k, &j) in [4usize, 5, 6].iter().enumerate() {
-            status.task_errors[5 + k] = out.q_d[j] - e.q[j];
+        status.progress = out.progress;
+        status.q_desired = out.q_d;
+        for (k, &j) in JOINT_ERROR_JOINTS.iter().enumerate() {
+            status.joint_error[k] = out.q_d[j] - e.q[j];
+        }
+        match out.com_d {
+            Some(c) => {
+                status.com_desired = c.pos;
+                status.com_velocity_desired = c.vel;
+            }
+            None => {
+                let zero = [0.0; 9];
+                let c = center_of_mass(&self.model, &mut self.data, &out.q_d, &out.v_d, &zero);
+                status.com_desired = [c.x, c.y];
+                let cv = self.data.com[1];
+                status.com_velocity_desired = [cv.x, cv.y];
+            }
         }
         if let Some(ts) = out.tsid {
             status.qp_status = ts.path as u32;
             status.iterations = ts.iterations;
             status.active_constraints = ts.active;
             status.active_set_size = ts.active.count_ones();
-            status.task_errors[0] = ts.errors.com[0];
-            status.task_errors[1] = ts.errors.com[1];
-            status.task_errors[2] = ts.errors.torso;
-            status.task_errors[3] = ts.errors.posture;
+            status.com_error = ts.errors.com;
+            status.torso_error = ts.errors.torso;
+            status.posture_error = ts.errors.posture;
+            status.wheel_error = ts.errors.wheel;
             if ts.path == SolvePath::Fallback {
                 status.flags |= controller_flags::FALLBACK;
             }
@@ -452,6 +470,41 @@ mod tests {
         assert_eq!(node.resyncs, 1, "5 ms is within the gap");
         node.update(&estimate(4, 72, sagged)).unwrap();
         assert_eq!(node.resyncs, 2);
+    }
+
+    /// The status carries the references by name: holding, the desired configuration is the
+    /// hold pose, the desired COM its COM at rest, and the joint errors `q_desired − q`.
+    #[test]
+    fn the_status_publishes_the_references_it_tracks() {
+        let (mut node, q) = node();
+        node.update(&estimate(1, 0, q)).unwrap();
+        let mut moved = q;
+        moved[aerobot_msgs::idx::THIGH] += 0.01;
+        let (_, st) = node.update(&estimate(2, 1, moved)).unwrap();
+        assert_eq!(st.mode, ControlMode::Hold as u32);
+        assert_eq!(st.q_desired, q, "holds the first pose");
+        assert_eq!(st.progress, 1.0);
+        let mut data = Data::new(&node.model);
+        let com = aerobot_model::center_of_mass_position(&node.model, &mut data, &q);
+        assert!(
+            (st.com_desired[0] - com.x).abs() < 1e-12,
+            "{:?}",
+            st.com_desired
+        );
+        assert!(
+            (st.com_desired[1] - com.y).abs() < 1e-12,
+            "{:?}",
+            st.com_desired
+        );
+        assert_eq!(st.com_velocity_desired, [0.0, 0.0], "at rest");
+        assert!(
+            (st.joint_error[1] + 0.01).abs() < 1e-12,
+            "{:?}",
+            st.joint_error
+        );
+        assert_eq!(st.joint_error[0], 0.0);
+        assert_eq!(st.joint_error[2], 0.0);
+        assert_eq!(st.com_error, [0.0, 0.0], "no TSID tick");
     }
 }
 

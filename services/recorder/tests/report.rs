@@ -81,7 +81,7 @@ fn write_run(path: &Path, rise: f64, push_n: f64, castor_n: f64, zmp_offset: f64
             ..Default::default()
         };
         if tracking {
-            c.task_errors[6] = 0.03;
+            c.joint_error[1] = 0.03;
         }
         c.header.seq = k;
         c.header.sim_time_ns = t;

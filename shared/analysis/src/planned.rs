@@ -1,10 +1,9 @@
 //! [`PlannedCom`]: the COM the controller was asked to follow at each tick, for the figure's
 //! overlay of the planned COM on the measured one.
 //!
-//! * TSID ticks (`track-com`): the COM task's reference, `estimate.com + ControllerStatus::
-//!   task_errors[0..2]` (the controller's error is reference − the COM of that estimate).
+//! * TSID ticks (`track-com`): the COM task's reference, `ControllerStatus::com_desired`.
 //! * TO ticks (`track-to`): the COM of the joint plan's contact-consistent configuration at the
-//!   plan time `progress × duration` (`task_errors[4]` is the progress), the base from the closed
+//!   plan time `progress × duration` (`ControllerStatus::progress`), the base from the closed
 //!   chain anchored at the plan's start, shifted along the ground by the push response's
 //!   `shift_x`.
 //! * Other ticks (`hold`, a push response inside a motion): none (NaN).
@@ -51,7 +50,7 @@ impl<'a> PlannedCom<'a> {
         const NONE: [f64; 2] = [f64::NAN; 2];
         let Some(s) = status else { return NONE };
         if s.mode == ControlMode::TrackCom as u32 {
-            return [e.com[0] + s.task_errors[0], e.com[1] + s.task_errors[1]];
+            return s.com_desired;
         }
         if s.mode != ControlMode::TrackTo as u32 {
             return NONE;
@@ -75,7 +74,7 @@ impl<'a> PlannedCom<'a> {
             q0: p.q0,
             qn: p.qn,
         };
-        let tau = s.task_errors[4].clamp(0.0, 1.0) * p.duration;
+        let tau = s.progress.clamp(0.0, 1.0) * p.duration;
         let (mut v, mut a) = ([0.0; NQ], [0.0; NQ]);
         let mut q = self.q;
         if plan

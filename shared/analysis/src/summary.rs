@@ -698,11 +698,6 @@ struct ControllerMetrics {
     fallback: usize,
 }
 
-/// `ControllerStatus::task_errors` layout written by `aerobot-controller`: `[0..2]` COM error
-/// `[x, z]` (m) on TSID ticks, `[5..8]` `q_d − q` of stabiliser, thigh, torso (rad).
-const TASK_COM: [usize; 2] = [0, 1];
-const TASK_JOINTS: [usize; 3] = [5, 6, 7];
-
 fn controller_metrics(status: &[ControllerStatus]) -> Result<ControllerMetrics, AnalysisError> {
     const T: &str = "controller_status";
     let mut com_sq = Vec::new();
@@ -710,16 +705,16 @@ fn controller_metrics(status: &[ControllerStatus]) -> Result<ControllerMetrics, 
     let mut fallback = 0;
     for (i, s) in status.iter().enumerate() {
         let mode = status_mode(i, s)?;
-        let err = |k: usize| finite(T, i, || format!("task_errors[{k}]"), s.task_errors[k]);
         match mode {
             ControlMode::TrackCom => {
-                let (ex, ez) = (err(TASK_COM[0])?, err(TASK_COM[1])?);
+                let err = |k: usize| finite(T, i, || format!("com_error[{k}]"), s.com_error[k]);
+                let (ex, ez) = (err(0)?, err(1)?);
                 com_sq.push((ex * ex + ez * ez).sqrt());
             }
             ControlMode::TrackTo => {
                 let mut sum = 0.0;
-                for k in TASK_JOINTS {
-                    let e = err(k)?;
+                for (k, &x) in s.joint_error.iter().enumerate() {
+                    let e = finite(T, i, || format!("joint_error[{k}]"), x)?;
                     sum += e * e;
                 }
                 joint_sq.push(sum.sqrt());
@@ -1060,12 +1055,7 @@ fn push_summaries(
             .controller_status
             .iter()
             .find(|s| s.header.sim_time_ns >= check_ns)
-            .map(|s| {
-                TASK_JOINTS
-                    .iter()
-                    .map(|&k| s.task_errors[k].abs())
-                    .fold(0.0, f64::max)
-            })
+            .map(|s| s.joint_error.iter().map(|e| e.abs()).fold(0.0, f64::max))
             .filter(|e| e.is_finite());
         // The base at rest again: |ẋ| < 0.05 m/s for 0.1 s, inside the recovery window.
         let b_idx = first_at_or_after(ticks, end_s).min(last);

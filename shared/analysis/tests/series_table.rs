@@ -58,7 +58,7 @@ fn the_series_joins_estimates_with_their_sensor_samples() {
     );
 }
 
-/// The planned COM of TSID ticks is the COM task's reference (estimate + the status's error),
+/// The planned COM of TSID ticks is the COM task's reference (the status's `com_desired`),
 /// none while holding; the torque ratio is |τ_applied| over the URDF effort.
 #[test]
 fn the_series_carries_the_planned_com_and_the_torque_ratios() {
@@ -69,8 +69,8 @@ fn the_series_carries_the_planned_com_and_the_torque_ratios() {
         st.header.source_seq = k as u64 + 1;
         if (50..150).contains(&k) {
             st.mode = ControlMode::TrackCom.into();
-            st.task_errors[0] = 0.01;
-            st.task_errors[1] = 0.002 * (k - 50) as f64;
+            // The reference the controller published: the still robot's COM plus an offset.
+            st.com_desired = [-0.10 + 0.01, 0.53 + 0.002 * (k - 50) as f64];
         }
     }
     let ts = time_series(&model, &contacts, &run.view()).unwrap();

@@ -337,11 +337,10 @@ fn com_tracking_error_comes_from_the_tsid_ticks() {
     let mut run = Run::still(&model, 1000);
     for c in &mut run.status[200..400] {
         c.mode = ControlMode::TrackCom.into();
-        c.task_errors[0] = 0.003;
-        c.task_errors[1] = -0.004;
+        c.com_error = [0.003, -0.004];
     }
     // A hold tick's numbers are not tracking errors.
-    run.status[500].task_errors[0] = 1.0;
+    run.status[500].com_error[0] = 1.0;
     run.status[600].mode = ControlMode::Fallback.into();
     let s = summary(&run);
     assert!(close(s.rms_com_error_m.unwrap(), 0.005, 1e-12));

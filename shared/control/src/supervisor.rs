@@ -97,6 +97,10 @@ pub struct SupervisorOutput {
     /// Desired configuration this tick (hold pose, plan state, or posture reference), with
     /// the shift of the push response.
     pub q_d: [f64; NQ],
+    /// Desired velocity this tick (zero when holding).
+    pub v_d: [f64; NQ],
+    /// The COM reference TSID tracked this tick (`track-com` ticks only).
+    pub com_d: Option<ComReference>,
     /// Phase of the push response.
     pub disturbance: DisturbancePhase,
     /// How far the references have been shifted along the ground by pushes since the motion
@@ -355,6 +359,8 @@ impl Supervisor {
             fault: false,
             progress: 1.0,
             q_d: self.hold_pose,
+            v_d: [0.0; NQ],
+            com_d: None,
             disturbance: phase,
             shift_x: 0.0,
             replan: false,
@@ -391,6 +397,7 @@ impl Supervisor {
                         out.tau = c.tau;
                         out.q_d = c.q_d;
                         out.q_d[WHEEL] += self.wheel_shift;
+                        out.v_d = c.v_d;
                         self.ref_vx = c.v_d[BASE_X];
                     }
                     Err(_) => out.fault = true,
@@ -465,6 +472,7 @@ impl Supervisor {
                         out.tau = o.tau;
                         out.tsid = Some(o);
                         out.q_d = posture;
+                        out.com_d = Some(reference.com);
                     }
                     Err(_) => out.fault = true,
                 }
@@ -486,6 +494,7 @@ impl Supervisor {
                             a_d[j] = -v_i[j] / tc * e;
                         }
                         out.q_d = q_d;
+                        out.v_d = v_d;
                         self.joint.follow(&q_d, &v_d, &a_d, q, v, &ext, wheel)
                     }
                     None => self.joint.hold_with(&hold_pose, q, v, &ext, wheel),

@@ -10,7 +10,7 @@ use crate::{
 
 /// Version of the wire layout. Bump it on any change to a field, its type or its order in any
 /// sample of this crate (it enters [`layout_hash()`]).
-pub const LAYOUT_VERSION: u32 = 3;
+pub const LAYOUT_VERSION: u32 = 4;
 
 /// Implemented by every top-level sample type; lets generic code (the transport) reach the
 /// [`Header`] and print/compare layouts.

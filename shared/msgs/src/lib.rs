@@ -33,7 +33,9 @@ mod sensor;
 pub mod topics;
 
 pub use command::{ActuatorCommand, ControlMode};
-pub use controller_status::{ControllerStatus, controller_flags, disturbance_phase};
+pub use controller_status::{
+    ControllerStatus, JOINT_ERROR_JOINTS, controller_flags, disturbance_phase,
+};
 pub use disturbance::{
     Disturbance, DisturbanceProfile, IMPULSE_MAX_DURATION_NS, LINK_NAME_LEN, StartMode,
 };

@@ -35,7 +35,7 @@ fn sizes_and_alignments() {
     assert_eq!(size_of::<StateEstimate>(), 440);
     assert_eq!(size_of::<ActuatorCommand>(), 88);
     assert_eq!(size_of::<Disturbance>(), 136);
-    assert_eq!(size_of::<ControllerStatus>(), 152);
+    assert_eq!(size_of::<ControllerStatus>(), 264);
     assert_eq!(size_of::<Heartbeat>(), 40);
     for (name, align) in [
         ("Header", align_of::<Header>()),
@@ -65,8 +65,9 @@ fn no_implicit_padding() {
     assert_contiguous!(Disturbance; header, id, profile, link, point, force, start, _pad,
         start_ns, duration_ns, frequency_hz);
     assert_contiguous!(ControllerStatus; header, mode, qp_status, solve_time_ns, iterations,
-        active_set_size, task_errors, active_constraints, flags, _pad, disturbance, pushes,
-        shift_x);
+        active_set_size, com_desired, com_velocity_desired, com_error, torso_error,
+        posture_error, wheel_error, progress, q_desired, joint_error, active_constraints, flags,
+        _pad, disturbance, pushes, shift_x);
     assert_contiguous!(Heartbeat; header, process, state);
 }
 
@@ -132,7 +133,7 @@ fn layout_hash_is_a_compile_time_constant_and_nonzero() {
     const H: u64 = layout_hash();
     assert_eq!(H, layout_hash());
     assert_ne!(H, 0);
-    assert_eq!(LAYOUT_VERSION, 3);
+    assert_eq!(LAYOUT_VERSION, 4);
 }
 
 #[test]

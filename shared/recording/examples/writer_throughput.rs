@@ -74,7 +74,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             header,
             solve_time_ns: 120_000 + seq % 1000,
             iterations: 9,
-            task_errors: [1e-3 * t.sin(); 8],
+            com_error: [1e-3 * t.sin(); 2],
+            q_desired: [0.1 * t.cos(); 9],
             ..Default::default()
         };
         w.write(&Sample::Sensor(s))?;

@@ -3,7 +3,7 @@
 //! the recorder service (`aerobot-record run`) subscribes and hands samples to the writer;
 //! tests, benches and reports read recordings through this crate.
 //!
-//! # File format (layout `aerobot-protobuf-1`, [`LAYOUT`])
+//! # File format (layout `aerobot-protobuf-2`, [`LAYOUT`])
 //!
 //! Written through the Foxglove SDK (`foxglove` crate): its MCAP sink, lz4-compressed chunks ([`CHUNK_COMPRESSION`])
 //! with message indexes.

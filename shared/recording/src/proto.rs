@@ -658,8 +658,24 @@ pub mod records {
             iterations: u32 = iterations,
             /// Active inequality constraints.
             active_set_size: u32 = active_set_size,
-            /// Per-task error norms (controller-defined order).
-            task_errors: [f64; 8] = task_errors,
+            /// Desired COM [x, z], m (TSID's reference, or the COM of q_desired).
+            com_desired: [f64; 2] = com_desired,
+            /// Desired COM velocity [x, z], m/s.
+            com_velocity_desired: [f64; 2] = com_velocity_desired,
+            /// TSID's COM error [x, z], m (0 off track-com).
+            com_error: [f64; 2] = com_error,
+            /// TSID's torso-angle error, rad.
+            torso_error: f64 = torso_error,
+            /// TSID's largest posture error, rad.
+            posture_error: f64 = posture_error,
+            /// TSID's wheel-angle error, rad.
+            wheel_error: f64 = wheel_error,
+            /// Motion progress in [0, 1].
+            progress: f64 = progress,
+            /// Desired configuration (idx layout).
+            q_desired: [f64; NQ] = q_desired,
+            /// q_desired - q of stabiliser, thigh, torso, rad.
+            joint_error: [f64; 3] = joint_error,
             /// Bitmask of active constraints.
             active_constraints: u64 = active_constraints,
             /// Bits: 1 fallback, 2 non-finite rejected, 4 overrun, 8 re-planned.

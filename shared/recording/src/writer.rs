@@ -21,7 +21,7 @@ pub const META_RECORDING: &str = "aerobot.recording";
 pub const LAYOUT_KEY: &str = "layout";
 /// The layout this crate writes: protobuf stack topics (schemas from the derive), `/tf`,
 /// `/scene`, `/robot_description`, `/log`.
-pub const LAYOUT: &str = "aerobot-protobuf-1";
+pub const LAYOUT: &str = "aerobot-protobuf-2";
 
 /// Period of `/scene` in the file, ns of sim time (100 Hz: the markers cost a fifth of the
 /// writer's CPU at 1 kHz; `/tf` and the stack topics have every sample).

@@ -102,7 +102,7 @@ impl Run {
             self.sensor[k].q[BASE_Z] = q0[BASE_Z] + rise * frac;
             if k <= at + ramp {
                 self.status[k].mode = ControlMode::TrackTo.into();
-                self.status[k].task_errors[5] = joint_error;
+                self.status[k].joint_error[0] = joint_error;
             }
         }
         let t = at as u64 * MS;
