@@ -119,6 +119,25 @@ pub enum ReadError {
         /// The layout this build reads ([`crate::LAYOUT`]).
         layout: &'static str,
     },
+    /// A stack channel was written by a build with another wire layout (its channel metadata
+    /// `aerobot.layout_hash` differs from this build's): its fields would be misread.
+    #[error(
+        "{path}: channel {channel} was recorded with wire layout hash {found}; this build reads \
+         layout hash {expected} (recording layout {layout}). Record the run again, or read it with \
+         the build that wrote it."
+    )]
+    LayoutHash {
+        /// The file.
+        path: PathBuf,
+        /// The channel topic.
+        channel: String,
+        /// The channel's `aerobot.layout_hash`.
+        found: String,
+        /// This build's [`aerobot_msgs::layout_hash`] (16 hex digits).
+        expected: String,
+        /// The layout this build reads ([`crate::LAYOUT`]).
+        layout: &'static str,
+    },
     /// A known channel uses another message encoding than `protobuf`.
     #[error("{path}: channel {channel} has message encoding {encoding:?}; expected \"protobuf\"")]
     Encoding {
@@ -187,6 +206,8 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
         source,
     })?;
     let mut rec = Recording::default();
+    let expected = format!("{:016x}", aerobot_msgs::layout_hash());
+    let mut checked: Vec<u16> = Vec::new();
     for message in stream {
         let message = message.map_err(|source| ReadError::Mcap {
             path: path.to_path_buf(),
@@ -211,6 +232,20 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReadError> {
                 channel: message.channel.topic.clone(),
                 encoding: message.channel.message_encoding.clone(),
             });
+        }
+        if !checked.contains(&message.channel.id) {
+            if let Some(found) = message.channel.metadata.get(crate::META_LAYOUT_HASH)
+                && *found != expected
+            {
+                return Err(ReadError::LayoutHash {
+                    path: path.to_path_buf(),
+                    channel: message.channel.topic.clone(),
+                    found: found.clone(),
+                    expected,
+                    layout: crate::writer::LAYOUT,
+                });
+            }
+            checked.push(message.channel.id);
         }
         let value: &[u8] = &message.data;
         match topic {

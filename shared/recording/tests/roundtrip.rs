@@ -227,6 +227,36 @@ fn reading_bad_files_names_the_file() {
         "{err}"
     );
 
+    // A channel of a build with another wire layout (the controller status before its fields
+    // had names, say): refused, naming the channel and both layout hashes.
+    let other_layout = dir.join("other_layout.mcap");
+    {
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(
+            std::fs::File::create(&other_layout).unwrap(),
+        ))
+        .unwrap();
+        let meta = std::collections::BTreeMap::from([(
+            aerobot_recording::META_LAYOUT_HASH.to_owned(),
+            "00000000deadbeef".to_owned(),
+        )]);
+        let ch = w
+            .add_channel(0, "/aerobot/controller_status", "protobuf", &meta)
+            .unwrap();
+        w.write_to_known_channel(&header(ch), &[0x08, 0x01])
+            .unwrap();
+        w.finish().unwrap();
+    }
+    let err = read_recording(&other_layout).unwrap_err().to_string();
+    assert!(
+        err.starts_with(&format!(
+            "{}: channel /aerobot/controller_status was recorded with wire layout hash \
+             00000000deadbeef; this build reads layout hash {:016x}",
+            other_layout.display(),
+            aerobot_msgs::layout_hash()
+        )),
+        "{err}"
+    );
+
     // A protobuf body that is not the topic's record.
     let foreign = dir.join("foreign.mcap");
     {
