@@ -244,6 +244,22 @@ fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinem
         aerobot_recording::LAYOUT
     );
     assert!(run.metadata["processes"]["controller"].starts_with("aerobot-controller "));
+    // Every process's effective settings: gains, filter cut-offs, solver and plant settings.
+    let settings = &run.metadata["settings"];
+    for (process, needle) in [
+        ("controller", "supervisor: SupervisorSettings"),
+        ("controller", "kp"),
+        ("estimator", "q_corner_hz"),
+        ("physics", "simulator: SimConfig"),
+        ("physics", "plant: Plant"),
+        ("planner", "planner: PlannerSettings"),
+    ] {
+        assert!(
+            settings[process].contains(needle),
+            "{process}'s settings lack {needle:?}: {}",
+            settings[process]
+        );
+    }
     assert!(run.metadata["git"].contains_key("commit"));
     assert!(run.metadata["versions"].contains_key("layout_hash"));
     assert!(out.join("to/run.json").exists() && out.join("to/scenario.toml").exists());

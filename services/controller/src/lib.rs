@@ -241,7 +241,15 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
         return Err(ControllerError::ResyncGap(args.resync_gap_ms));
     }
     let (model, contacts) = load_aerobot(&args.service.urdf)?;
-    let mut node = ControllerNode::new(model, contacts, args.settings()?);
+    let settings = args.settings()?;
+    if args.service.print_settings {
+        print!(
+            "{}",
+            aerobot_service::settings_text(&[("args", args), ("supervisor", &settings)])
+        );
+        return Ok(());
+    }
+    let mut node = ControllerNode::new(model, contacts, settings);
     tracing::info!(
         "push response {:?}, detection thresholds {:?}",
         args.balance,

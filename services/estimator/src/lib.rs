@@ -308,6 +308,17 @@ pub fn run(args: &Args) -> Result<(), EstimatorError> {
         dt: 1.0 / args.rate_hz,
     };
     let mut estimator = Estimator::new(model, contacts, &config, observer)?;
+    if args.service.print_settings {
+        print!(
+            "{}",
+            aerobot_service::settings_text(&[
+                ("args", args),
+                ("filters", &config),
+                ("observer", &observer),
+            ])
+        );
+        return Ok(());
+    }
     let shell_config =
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Estimator);
     let mut shell = Shell::open(shell_config, [Peer::physics(args.loss.on_physics_loss)])?;

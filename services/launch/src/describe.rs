@@ -31,9 +31,54 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LaunchError + '_ {
     }
 }
 
+/// The processes that print their effective settings (`--print-settings`).
+const SETTINGS_OF: [Process; 4] = [
+    Process::Physics,
+    Process::Planner,
+    Process::Estimator,
+    Process::Controller,
+];
+
+/// Every [`SETTINGS_OF`] process's effective settings: its binary, run with its command line
+/// and `--print-settings`, prints the values its arguments select (gains, filter cut-offs,
+/// solver and model settings) and exits without opening a port. A process that cannot print
+/// them gets the reason instead (it will fail the same way when it starts).
+fn effective_settings(run: &Run<'_>) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    for p in SETTINGS_OF {
+        let spec = crate::start::spec(run, p);
+        let binary = run.opts.bin_dir.join(p.binary());
+        let text = match Command::new(&binary)
+            .args(&spec.args)
+            .arg("--print-settings")
+            .env_remove("AEROBOT_RT")
+            .output()
+        {
+            Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).into_owned(),
+            Ok(o) => {
+                let why = format!(
+                    "unavailable: `{} --print-settings` exited with {}: {}",
+                    binary.display(),
+                    o.status,
+                    String::from_utf8_lossy(&o.stderr).trim()
+                );
+                eprintln!("aerobot-launch: warning: {why}");
+                why
+            }
+            Err(e) => {
+                let why = format!("unavailable: cannot run {}: {e}", binary.display());
+                eprintln!("aerobot-launch: warning: {why}");
+                why
+            }
+        };
+        out.insert(p.name().to_owned(), text);
+    }
+    out
+}
+
 /// The metadata records of a run: `scenario` (path, text, clock), `robot_description` (path),
-/// `processes` (each process's command line: its effective settings as the launcher gives
-/// them, the rest being the binaries' documented defaults), `versions` (the launcher's
+/// `processes` (each process's command line), `settings` (each 1 kHz process's and the
+/// planner's effective settings, [`effective_settings`]), `versions` (the launcher's
 /// version, the wire layout), `git` (commit, `describe --dirty`).
 pub(crate) fn run_metadata(
     run: &Run<'_>,
@@ -76,6 +121,7 @@ pub(crate) fn run_metadata(
         }
     }
     m.insert("processes".to_owned(), procs);
+    m.insert("settings".to_owned(), effective_settings(run));
     m.insert(
         "versions".to_owned(),
         rec(&[

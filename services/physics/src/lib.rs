@@ -52,4 +52,4 @@ pub use core::{CommandOutcome, CommandReject, PhysicsCore, SafeModeConfig, Safet
 pub use disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
 pub use plant::{PlantLoadError, build_plant, load_plant, plant_sensors};
 pub use pose::{StartPose, StartPoseError, load_start_pose};
-pub use run::{RunEnd, RunError, RunSummary, run};
+pub use run::{RunEnd, RunError, RunSummary, run, settings};

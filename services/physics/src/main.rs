@@ -15,6 +15,18 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if args.service.print_settings {
+        return match aerobot_physics::settings(&config) {
+            Ok(text) => {
+                print!("{text}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                tracing::error!("aerobot-physics: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     match run(&config) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {

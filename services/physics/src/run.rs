@@ -206,6 +206,25 @@ struct Throttles {
     outage: Throttle,
 }
 
+/// The effective settings of a run with `config` (`--print-settings`): the validated
+/// configuration, the simulator's settings and the plant, without opening a port.
+pub fn settings(config: &RunConfig) -> Result<String, RunError> {
+    let (model, contacts) = load_aerobot(&config.urdf)?;
+    let plant = load_plant(config.plant.as_deref())?;
+    let p = build_plant(&plant, config.plant.as_deref(), &model, &contacts)?;
+    let sim_config = SimConfig {
+        dt: config.period_ns as f64 * 1e-9,
+        substeps: config.substeps,
+        dissipation: p.dissipation,
+        ..SimConfig::default()
+    };
+    Ok(aerobot_service::settings_text(&[
+        ("config", config),
+        ("simulator", &sim_config),
+        ("plant", &plant),
+    ]))
+}
+
 /// Runs the physics process until `config.ticks` steps are done or SIGINT/SIGTERM; see the
 /// crate docs for the protocol.
 pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {

@@ -78,6 +78,10 @@ pub struct ServeArgs {
     /// File created once the process is ready (subscribed and publishing).
     #[arg(long)]
     pub ready_file: Option<PathBuf>,
+    /// Print the effective settings (these arguments and the planner's settings: TO, SQP,
+    /// final pose, COM profiles) to stdout and exit without opening a port.
+    #[arg(long)]
+    pub print_settings: bool,
 }
 
 /// Motion method on the command line.
@@ -409,6 +413,11 @@ pub fn serve(args: &ServeArgs) -> Result<(), CliError> {
     settings.to.objective = args.objective.into();
     tracing::info!("TO objective: {}", settings.to.objective.name());
     let planner = Planner::new(model, contacts, settings)?;
+    if args.print_settings {
+        // The same `name: {value:#?}` sections as the 1 kHz services' `--print-settings`.
+        print!("args: {args:#?}\nplanner: {settings:#?}\n");
+        return Ok(());
+    }
     let mut server = PlanServer::new(planner);
     let strategy = WaitStrategy::Block;
     let transport = Transport::open(&TransportConfig::new("planner").with_wait(strategy))?;

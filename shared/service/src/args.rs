@@ -53,6 +53,15 @@ impl Wait {
     }
 }
 
+/// The text `--print-settings` prints: one `name: {value:#?}` section per entry, in order.
+pub fn settings_text(sections: &[(&str, &dyn std::fmt::Debug)]) -> String {
+    let mut text = String::new();
+    for (name, value) in sections {
+        text.push_str(&format!("{name}: {value:#?}\n"));
+    }
+    text
+}
+
 /// Arguments of every service process: `--urdf`, `--ready-file`, `--wait`.
 #[derive(Debug, Clone, PartialEq, Eq, clap::Args)]
 pub struct ServiceArgs {
@@ -76,6 +85,11 @@ pub struct ServiceArgs {
     /// `--wait prewake`: how long after a sample is due polling goes on before blocking, µs.
     #[arg(long, default_value_t = PREWAKE_POLL_US, value_parser = clap::value_parser!(u64).range(0..=10_000))]
     pub prewake_poll_us: u64,
+    /// Print the effective settings (the arguments after defaults and validation, and the
+    /// gains, filter, solver and model settings they select) to stdout and exit without
+    /// opening a port. The launcher stores them in the run's description.
+    #[arg(long)]
+    pub print_settings: bool,
 }
 
 impl ServiceArgs {
@@ -98,6 +112,7 @@ impl Default for ServiceArgs {
             prewake_period_us: PREWAKE_PERIOD_US,
             prewake_lead_us: PREWAKE_LEAD_US,
             prewake_poll_us: PREWAKE_POLL_US,
+            print_settings: false,
         }
     }
 }

@@ -19,7 +19,7 @@ mod args;
 mod error;
 mod shell;
 
-pub use args::{OnPhysicsLoss, PhysicsLossArgs, SPIN, ServiceArgs, Wait};
+pub use args::{OnPhysicsLoss, PhysicsLossArgs, SPIN, ServiceArgs, Wait, settings_text};
 pub use error::{NextError, ReadyFileError, ShellOpenError};
 pub use shell::{Next, PEER_CHECK, PHYSICS_NODE, Peer, Role, Shell, ShellConfig, qos};
 
