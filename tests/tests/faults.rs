@@ -299,6 +299,22 @@ fn kill_case(victim: &str, phase: Phase, baseline_tips: bool) {
                 .any(|e| e["event"] == "cleaned" && e["process"] == victim),
             "stale resources cleaned before the restart"
         );
+        if victim != "record" {
+            // Before that, the recorder was asked to take what the dead process had published,
+            // and answered (the recording's check is below).
+            let drained = ev
+                .iter()
+                .position(|e| e["event"] == "drained" && e["process"] == victim);
+            let cleaned = ev
+                .iter()
+                .position(|e| e["event"] == "cleaned" && e["process"] == victim);
+            assert!(
+                drained.is_some() && drained < cleaned,
+                "drained, then cleaned: {ev:?}"
+            );
+            let detail = ev[drained.unwrap_or(0)]["detail"].as_str().unwrap_or("");
+            assert!(detail.contains("took what it had published"), "{detail}");
+        }
     }
     // The recording: the dead recorder's file is cut, the restarted one's starts later.
     let recording = if victim == "record" {
@@ -372,11 +388,27 @@ fn kill_case(victim: &str, phase: Phase, baseline_tips: bool) {
             "every tick recorded"
         );
         if victim == "estimator" {
+            let restarts = sum["topics"]["aerobot/estimate"]["restarts"].as_u64();
+            assert!(restarts.unwrap() >= 1, "{text}");
+        }
+        if chain {
+            // The killed process's samples are in the recording (the launcher lets the recorder
+            // take them before the dead node's resources go), one per tick up to the kill.
+            let sim_s = |h: &aerobot_msgs::Header| h.sim_time_ns as f64 * 1e-9;
+            let before = if victim == "estimator" {
+                rec.estimate
+                    .iter()
+                    .filter(|e| sim_s(&e.header) < at - 0.01)
+                    .count()
+            } else {
+                rec.command
+                    .iter()
+                    .filter(|c| sim_s(&c.header) < at - 0.01)
+                    .count()
+            };
             assert!(
-                sum["topics"]["aerobot/estimate"]["restarts"]
-                    .as_u64()
-                    .unwrap()
-                    >= 1
+                before as f64 >= (at - 0.01) * 1000.0 - 1.0,
+                "{victim}: {before} samples recorded before the kill at {at} s: {text}"
             );
         }
         // The victim's heartbeats stop at the kill and start again after the restart.

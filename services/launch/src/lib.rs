@@ -9,8 +9,10 @@
 //!   every process's [`aerobot_msgs::Heartbeat`] (estimator, controller, recorder publish one at 10 Hz) so a
 //!   death is reported with the last sign of life (simulated and wall time, state).
 //! - A process that dies is restarted if its `[restart]` policy is `on-failure` (signal or
-//!   non-zero exit, at most `max_restarts` times): the stale iceoryx2 resources of the dead
-//!   process are removed first ([`aerobot_transport::Transport::cleanup_stale`]), then the same command line runs
+//!   non-zero exit, at most `max_restarts` times): the running recorder is first asked
+//!   (`SIGUSR1`) to take the samples the dead process published, and answers within ms
+//!   (a `drained` event; at most 300 ms are waited), the stale iceoryx2 resources of the dead
+//!   process are removed ([`aerobot_transport::Transport::cleanup_stale`]), then the same command line runs
 //!   again (a recorder writes `recording.r<N>.mcap`). Otherwise the run ends, non-zero, naming
 //!   the process.
 //! - When the physics dies, the launcher gives the others [`PHYSICS_LOSS_GRACE`] to notice and

@@ -18,6 +18,10 @@ use crate::{FAILURE_GRACE, LaunchError, PHYSICS_LOSS_GRACE, Run, interrupted, io
 
 /// Period of the supervision loop.
 const POLL: Duration = Duration::from_millis(2);
+/// Longest wait, after a process died, for the recorder to take what the dead process
+/// published before its iceoryx2 resources are removed ([`Supervisor::let_the_recorder_drain`];
+/// it answers within a few ms; 300 ms is three of its longest sleeps).
+const RECORDER_DRAIN_WAIT: Duration = Duration::from_millis(300);
 /// After a live injector has sent, how long before it is killed (the paused physics takes
 /// disturbance requests every 2 ms, so the request is in before its publisher dies).
 const INJECTOR_SETTLE: Duration = Duration::from_millis(30);
@@ -52,6 +56,11 @@ impl Watch {
     /// The newest simulated time (s).
     pub fn sim_s(&self) -> f64 {
         self.sim_ns as f64 * 1e-9
+    }
+
+    /// `process`'s newest heartbeat.
+    pub fn last_heartbeat(&self, process: Process) -> Option<&Heartbeat> {
+        self.last[process.id() as usize].as_ref().map(|(hb, _)| hb)
     }
 
     /// [`describe_heartbeat`] of `process`'s newest heartbeat, or "".
@@ -412,6 +421,9 @@ impl Supervisor<'_, '_> {
                 log,
             });
         }
+        if process != Process::Record {
+            self.let_the_recorder_drain(sim_s, process);
+        }
         let report = self.node.transport.cleanup_stale();
         self.events.log(
             Some(sim_s),
@@ -422,6 +434,7 @@ impl Supervisor<'_, '_> {
                 report.cleaned, report.failed
             ),
         );
+        let p = &mut self.set.procs[i];
         p.restarts += 1;
         self.restarts += 1;
         let mut args = process.restart_args(run.scenario, &run.paths, &run.urdf, p.restarts);
@@ -446,6 +459,67 @@ impl Supervisor<'_, '_> {
         p.log = log;
         p.ready = Some(ready_file);
         Ok(())
+    }
+}
+
+impl Supervisor<'_, '_> {
+    /// Before the dead `process`'s iceoryx2 resources are removed, lets the running recorder
+    /// take the samples it published that nobody has read yet: a sample of a removed publisher
+    /// that the recorder never took is lost, and the recorder sleeps 20–100 ms between passes,
+    /// so a killed process's last samples would be missing from the recording, silently.
+    /// Sends the recorder a drain request (`SIGUSR1`, see
+    /// `aerobot_recorder::block_drain_requests`) and waits until a recorder heartbeat
+    /// counts it as answered (`header.source_seq`: requests answered by a pass that began
+    /// after them), at most [`RECORDER_DRAIN_WAIT`]; logs a `drained` event either way.
+    fn let_the_recorder_drain(&mut self, sim_s: f64, process: Process) {
+        let recorder = self
+            .set
+            .procs
+            .iter_mut()
+            .find(|p| p.spec.process == Process::Record && p.ready.is_none());
+        let Some(p) = recorder else { return };
+        if !matches!(p.child.try_wait(), Ok(None)) {
+            return;
+        }
+        let pid = p.child.id();
+        self.node.watch.drain();
+        // No heartbeat yet: the recorder is still starting (its handler is set before that).
+        let Some(answered) = self
+            .node
+            .watch
+            .last_heartbeat(Process::Record)
+            .map(|hb| hb.header.source_seq)
+        else {
+            return;
+        };
+        let start = Instant::now();
+        // SAFETY: kill(2) on our own child's pid; the recorder handles SIGUSR1.
+        unsafe { libc::kill(pid as libc::pid_t, libc::SIGUSR1) };
+        let confirmed = loop {
+            self.node.watch.drain();
+            let now = self
+                .node
+                .watch
+                .last_heartbeat(Process::Record)
+                .map_or(answered, |hb| hb.header.source_seq);
+            if now > answered {
+                break true;
+            }
+            if start.elapsed() >= RECORDER_DRAIN_WAIT {
+                break false;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        };
+        let waited_ms = start.elapsed().as_secs_f64() * 1e3;
+        let detail = if confirmed {
+            format!("the recorder took what it had published ({waited_ms:.1} ms)")
+        } else {
+            format!(
+                "the recorder did not answer within {waited_ms:.0} ms: the last samples may be missing from the recording"
+            )
+        };
+        self.events
+            .log(Some(sim_s), "drained", process.name(), &detail);
     }
 }
 

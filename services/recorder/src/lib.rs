@@ -21,5 +21,6 @@ mod recorder;
 pub use recorder::{
     CHANNEL_CAPACITY, DEEP_QUEUE, FALLBACK_BUFFERS, FINAL_DRAIN_PASSES, HEARTBEAT_PERIOD,
     IDLE_WAIT, IDLE_WAIT_SHALLOW, LIVE_IDLE_WAIT, LOG_PERIOD, MAX_BATCH, MIN_WAIT, RecordError,
-    RecordOptions, RecordSummary, adaptive_wait, recorder_buffer, recorder_qos, run, summary_path,
+    RecordOptions, RecordSummary, adaptive_wait, block_drain_requests, recorder_buffer,
+    recorder_qos, run, summary_path,
 };

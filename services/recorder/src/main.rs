@@ -17,6 +17,12 @@ use aerobot_recorder::log_layer::init_tracing_with_log;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // Before any thread starts (see the function): SIGUSR1 asks the running recorder to take
+    // what is queued now (the launcher does, before it removes a dead process's resources).
+    if let Err(e) = aerobot_recorder::block_drain_requests() {
+        eprintln!("aerobot-record: error: cannot block SIGUSR1 on the main thread: {e}");
+        return ExitCode::FAILURE;
+    }
     let cli = Cli::parse();
     // `run` puts its own tracing output on /log; the offline commands only print it.
     let log_lines = match cli.command {

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -500,18 +500,83 @@ fn join_writer(
     }
 }
 
+/// Drain requests received (`SIGUSR1`, [`install_drain_request_handler`]).
+static DRAIN_REQUESTS: AtomicU64 = AtomicU64::new(0);
+
+extern "C" fn on_drain_request(_signal: libc::c_int) {
+    DRAIN_REQUESTS.fetch_add(1, Ordering::Relaxed);
+}
+
+/// `SIGUSR1` is a *drain request*: the receiving loop wakes at once, takes every queued
+/// sample, and publishes a heartbeat whose `header.source_seq` is the number of requests
+/// answered by a pass that began after them. `aerobot-launch` sends it when a process died,
+/// before the dead process's iceoryx2 resources are removed (samples the recorder has not
+/// taken from a removed publisher are lost), and waits for the answer.
+///
+/// This blocks the signal on the calling thread, so that every thread started afterwards (the
+/// writer, the live server's) has it blocked; the receiving loop installs the handler (after
+/// iceoryx2's own signal handler, which would replace it) and unblocks the signal on its own
+/// thread, so the signal interrupts the sleep of the thread that must wake. Call it first
+/// thing in `main`, before any thread starts.
+pub fn block_drain_requests() -> std::io::Result<()> {
+    // SAFETY: see `set_drain_request_mask`.
+    match unsafe { set_drain_request_mask(libc::SIG_BLOCK) } {
+        0 => Ok(()),
+        rc => Err(std::io::Error::from_raw_os_error(rc)),
+    }
+}
+
+/// Installs the drain-request handler (see [`block_drain_requests`]) and unblocks `SIGUSR1` on
+/// the calling thread. The handler only increments an atomic (async-signal-safe) and is
+/// installed without `SA_RESTART`, so it interrupts the loop's sleep.
+fn listen_for_drain_requests() -> std::io::Result<()> {
+    // iceoryx2 registers its handlers for every non-fatal signal (SIGUSR1 too) when its signal
+    // handler is first used: make that happen before ours is set.
+    let _ = aerobot_transport::stop_requested();
+    // SAFETY: `sigaction` with a zeroed, then filled `struct sigaction`.
+    let rc = unsafe {
+        let mut action: libc::sigaction = std::mem::zeroed();
+        action.sa_sigaction = on_drain_request as extern "C" fn(libc::c_int) as usize;
+        libc::sigemptyset(&mut action.sa_mask);
+        action.sa_flags = 0;
+        libc::sigaction(libc::SIGUSR1, &action, std::ptr::null_mut())
+    };
+    if rc != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    // SAFETY: see `set_drain_request_mask`.
+    match unsafe { set_drain_request_mask(libc::SIG_UNBLOCK) } {
+        0 => Ok(()),
+        rc => Err(std::io::Error::from_raw_os_error(rc)),
+    }
+}
+
+/// `pthread_sigmask(how, {SIGUSR1})` on the calling thread; 0 or the error number.
+unsafe fn set_drain_request_mask(how: libc::c_int) -> libc::c_int {
+    // SAFETY: the set is initialised by `sigemptyset` before use.
+    unsafe {
+        let mut set: libc::sigset_t = std::mem::zeroed();
+        libc::sigemptyset(&mut set);
+        libc::sigaddset(&mut set, libc::SIGUSR1);
+        libc::pthread_sigmask(how, &set, std::ptr::null_mut())
+    }
+}
+
 struct HeartbeatTx {
     publisher: Publisher<Heartbeat>,
     seq: u64,
     next: Instant,
+    /// Drain requests answered, sent as `header.source_seq`.
+    drained: u64,
 }
 
 impl HeartbeatTx {
     fn beat(&mut self, sim_time_ns: u64, state: ProcessState) {
         self.seq += 1;
-        let seq = self.seq;
+        let (seq, drained) = (self.seq, self.drained);
         let result = self.publisher.publish_with(|hb| {
             hb.header.seq = seq;
+            hb.header.source_seq = drained;
             hb.header.sim_time_ns = sim_time_ns;
             hb.process = ProcessId::Recorder.into();
             hb.state = state.into();
@@ -637,6 +702,7 @@ fn record_loop(
         publisher: transport.publisher::<Heartbeat>(Topic::Heartbeat.name(), &hb_qos)?,
         seq: 0,
         next: start,
+        drained: 0,
     };
     if let Some(ready) = &opts.ready_file {
         std::fs::write(ready, b"").map_err(|source| RecordError::ReadyFile {
@@ -670,13 +736,21 @@ fn record_loop(
             .is_some_and(|s| s.load(Ordering::Relaxed))
     };
 
+    if let Err(e) = listen_for_drain_requests() {
+        tracing::warn!(error = %e, "no SIGUSR1 drain requests: a launcher waits for them in vain");
+    }
     loop {
+        // Read before the pass: the requests counted here were made before it began.
+        let requests = DRAIN_REQUESTS.load(Ordering::Relaxed);
         let n = sink.drain_all(&mut subs)?;
         if sink.writer_gone {
             break;
         }
         let now = Instant::now();
-        if now >= heartbeat.next {
+        if requests != heartbeat.drained {
+            heartbeat.drained = requests;
+            heartbeat.beat(sink.last_sim_time_ns, ProcessState::Running);
+        } else if now >= heartbeat.next {
             heartbeat.beat(sink.last_sim_time_ns, ProcessState::Running);
             heartbeat.next += HEARTBEAT_PERIOD;
             if heartbeat.next < now {
