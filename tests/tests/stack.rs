@@ -262,6 +262,11 @@ fn a_lockstep_recording_has_every_seq_and_the_robot_in_3d_matching_forward_kinem
     }
     assert!(run.metadata["git"].contains_key("commit"));
     assert!(run.metadata["versions"].contains_key("layout_hash"));
+    assert!(
+        run.metadata["versions"]["aerobot-controller"].starts_with("aerobot-controller "),
+        "{:?}",
+        run.metadata["versions"]
+    );
     assert!(out.join("to/run.json").exists() && out.join("to/scenario.toml").exists());
     std::fs::remove_dir_all(&out).ok();
 }

@@ -76,10 +76,26 @@ fn effective_settings(run: &Run<'_>) -> BTreeMap<String, String> {
     out
 }
 
+/// `binary --version` of every process's binary ("aerobot-physics 0.1.0"), or why not.
+fn binary_versions(run: &Run<'_>) -> Vec<(String, String)> {
+    Process::ALL
+        .iter()
+        .map(|p| {
+            let binary = run.opts.bin_dir.join(p.binary());
+            let version = match Command::new(&binary).arg("--version").output() {
+                Ok(o) if o.status.success() => String::from_utf8_lossy(&o.stdout).trim().to_owned(),
+                Ok(o) => format!("unavailable: `--version` exited with {}", o.status),
+                Err(e) => format!("unavailable: cannot run {}: {e}", binary.display()),
+            };
+            (p.binary(), version)
+        })
+        .collect()
+}
+
 /// The metadata records of a run: `scenario` (path, text, clock), `robot_description` (path),
 /// `processes` (each process's command line), `settings` (each 1 kHz process's and the
-/// planner's effective settings, [`effective_settings`]), `versions` (the launcher's
-/// version, the wire layout), `git` (commit, `describe --dirty`).
+/// planner's effective settings, [`effective_settings`]), `versions` (the launcher's, every
+/// process binary's `--version`, the wire layout), `git` (commit, `describe --dirty`).
 pub(crate) fn run_metadata(
     run: &Run<'_>,
     scenario_text: &str,
@@ -122,17 +138,16 @@ pub(crate) fn run_metadata(
     }
     m.insert("processes".to_owned(), procs);
     m.insert("settings".to_owned(), effective_settings(run));
-    m.insert(
-        "versions".to_owned(),
-        rec(&[
-            ("aerobot-launch", env!("CARGO_PKG_VERSION").to_owned()),
-            ("layout_version", aerobot_msgs::LAYOUT_VERSION.to_string()),
-            (
-                "layout_hash",
-                format!("{:016x}", aerobot_msgs::layout_hash()),
-            ),
-        ]),
-    );
+    let mut versions = rec(&[
+        ("aerobot-launch", env!("CARGO_PKG_VERSION").to_owned()),
+        ("layout_version", aerobot_msgs::LAYOUT_VERSION.to_string()),
+        (
+            "layout_hash",
+            format!("{:016x}", aerobot_msgs::layout_hash()),
+        ),
+    ]);
+    versions.extend(binary_versions(run));
+    m.insert("versions".to_owned(), versions);
     m.insert(
         "git".to_owned(),
         rec(&[
