@@ -353,3 +353,89 @@ fn host_b_commands_host_a_through_zenoh_and_receives_its_estimates() {
     }
     std::fs::remove_dir_all(&base).ok();
 }
+
+/// The topic `events` (a launcher's `events.jsonl`): every line appended, in order, once, on
+/// `aerobot/<instance>/events`, to a Zenoh subscriber on another session. The bridge runs by
+/// hand here, following a file the test writes.
+#[test]
+fn the_bridge_forwards_every_new_line_of_the_events_file() {
+    let base = std::env::temp_dir().join(format!("aerobot-2h-ev-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    std::fs::create_dir_all(&base).unwrap();
+    let events = base.join("events.jsonl");
+    std::fs::write(&events, "{\"event\":\"started\",\"process\":\"record\"}\n").unwrap();
+    let ready = base.join("bridge.ready");
+    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let mut bridge = Command::new(bin_dir().join("aerobot-bridge"))
+        .current_dir(repo_root())
+        .env(ENV_ROOT, base.join("iox"))
+        .args([
+            "--instance",
+            "ev",
+            "--listen",
+            &endpoint,
+            "--topics",
+            "events",
+        ])
+        .args(["--accept", "none", "--rate-hz", "200"])
+        .arg("--events")
+        .arg(&events)
+        .arg("--ready-file")
+        .arg(&ready)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("bridge runs");
+    let end = Instant::now() + Duration::from_secs(30);
+    while !ready.exists() {
+        assert!(Instant::now() < end, "the bridge did not come up");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let session = ZenohSettings::connect_to(&endpoint).open().unwrap();
+    let got = std::sync::Arc::new(std::sync::Mutex::new(Vec::<serde_json::Value>::new()));
+    let sink = got.clone();
+    let _sub = session
+        .declare_subscriber("aerobot/ev/events")
+        .callback(move |s| {
+            let v = serde_json::from_slice(&s.payload().to_bytes()).unwrap_or_default();
+            sink.lock().unwrap().push(v);
+        })
+        .wait()
+        .unwrap();
+    // Let the subscription reach the bridge, then append: two whole lines, one in two writes.
+    std::thread::sleep(Duration::from_millis(500));
+    let append = |text: &str| {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&events)
+            .unwrap();
+        f.write_all(text.as_bytes()).unwrap();
+    };
+    append("{\"event\":\"killed\",\"process\":\"estimator\",\"sim_s\":0.5}\n{\"event\":\"dr");
+    std::thread::sleep(Duration::from_millis(100));
+    append("ained\",\"process\":\"estimator\"}\n");
+    let end = Instant::now() + Duration::from_secs(10);
+    while got.lock().unwrap().len() < 2 && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    unsafe { libc::kill(bridge.id() as libc::pid_t, libc::SIGTERM) };
+    let status = bridge.wait().unwrap();
+    // The line written before the subscription went out at the bridge's first poll, most
+    // likely before the subscription (Zenoh keeps no history); the two after arrive whole, in
+    // order, numbered after it.
+    let got: Vec<_> = got
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|v| v["event"]["event"] != "started")
+        .cloned()
+        .collect();
+    let names: Vec<_> = got.iter().map(|v| v["event"]["event"].clone()).collect();
+    assert_eq!(names, ["killed", "drained"], "{got:?}");
+    let seqs: Vec<_> = got.iter().map(|v| v["bridge_seq"].as_u64()).collect();
+    assert_eq!(seqs, [Some(2), Some(3)], "{got:?}");
+    assert_eq!(got[0]["event"]["sim_s"], 0.5);
+    assert!(status.success(), "bridge exit {status}");
+    std::fs::remove_dir_all(&base).ok();
+}

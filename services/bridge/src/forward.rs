@@ -3,10 +3,15 @@
 //! sample (or, at full rate, every sample) goes to `aerobot/<instance>/<topic>` as JSON
 //! `{"bridge_seq": n, "sample": {…}}`. `bridge_seq` counts the puts of that key, so a
 //! receiver counts what it lost; the sample's own `header.seq` says what the bridge skipped
-//! by decimation.
+//! by decimation. The topic `events` is the launcher's run events (`<run>/events.jsonl`:
+//! start, ready, kill, death, drain, cleanup, restart, physics loss), every line as
+//! `{"bridge_seq": n, "event": {…}}`.
+
+use std::path::Path;
 
 use aerobot_msgs::{ControllerStatus, Heartbeat, SensorSample, StateEstimate, WireMessage, topics};
 use aerobot_recording::codec::JsonField;
+use aerobot_runtime::tail::FileTail;
 use aerobot_transport::{PubSubQos, Subscriber, SubscriberError, Transport};
 use zenoh::Wait;
 
@@ -18,6 +23,9 @@ pub enum ForwardError {
     /// Not one of [`FORWARDABLE`].
     #[error("--topics: unknown topic {0:?}; expected one of {FORWARDABLE:?}")]
     Unknown(String),
+    /// `events` without the file to follow.
+    #[error("--topics events needs --events FILE (the launcher's <run>/events.jsonl)")]
+    NoEventsFile,
     /// Its subscriber could not be created.
     #[error(transparent)]
     Subscriber(#[from] SubscriberError),
@@ -95,6 +103,54 @@ impl<T: WireMessage + JsonField> Forward for Topic<T> {
     }
 }
 
+/// The launcher's events file, every new line put on the key.
+struct Events {
+    tail: FileTail,
+    publisher: zenoh::pubsub::Publisher<'static>,
+    key: String,
+    seq: u64,
+    failed: u64,
+}
+
+impl Forward for Events {
+    fn pump(&mut self, _every: bool) -> Option<u64> {
+        let (publisher, seq, failed) = (&self.publisher, &mut self.seq, &mut self.failed);
+        self.tail.poll(|line| {
+            *seq += 1;
+            // A line that is not JSON (a foreign file) goes as a string.
+            let event = serde_json::from_str::<serde_json::Value>(line)
+                .unwrap_or_else(|_| serde_json::Value::String(line.to_owned()));
+            let v = serde_json::json!({"bridge_seq": *seq, "event": event});
+            if publisher.put(v.to_string()).wait().is_err() {
+                *failed += 1;
+            }
+        });
+        None
+    }
+    fn key(&self) -> &str {
+        &self.key
+    }
+    fn forwarded(&self) -> u64 {
+        self.seq - self.failed
+    }
+    fn failed(&self) -> u64 {
+        self.failed
+    }
+}
+
+fn declare(
+    session: &zenoh::Session,
+    key: &str,
+) -> Result<zenoh::pubsub::Publisher<'static>, ForwardError> {
+    session
+        .declare_publisher(key.to_owned())
+        .wait()
+        .map_err(|e| ForwardError::Publisher {
+            key: key.to_owned(),
+            reason: e.to_string(),
+        })
+}
+
 fn topic<T: WireMessage + JsonField>(
     transport: &Transport,
     session: &zenoh::Session,
@@ -102,14 +158,7 @@ fn topic<T: WireMessage + JsonField>(
     key: String,
 ) -> Result<Box<dyn Forward>, ForwardError> {
     let sub = transport.polled_subscriber::<T>(stack_topic, &PubSubQos::stack())?;
-    let publisher =
-        session
-            .declare_publisher(key.clone())
-            .wait()
-            .map_err(|e| ForwardError::Publisher {
-                key: key.clone(),
-                reason: e.to_string(),
-            })?;
+    let publisher = declare(session, &key)?;
     Ok(Box::new(Topic {
         sub,
         publisher,
@@ -120,12 +169,14 @@ fn topic<T: WireMessage + JsonField>(
     }))
 }
 
-/// The forwarder of topic `name` ([`FORWARDABLE`]) for `instance`.
+/// The forwarder of topic `name` ([`FORWARDABLE`]) for `instance`; `events` follows the file
+/// `events`.
 pub fn open(
     transport: &Transport,
     session: &zenoh::Session,
     instance: &str,
     name: &str,
+    events: Option<&Path>,
 ) -> Result<Box<dyn Forward>, ForwardError> {
     let key = aerobot_remote::key(instance, name);
     match name {
@@ -135,6 +186,16 @@ pub fn open(
         }
         "heartbeat" => topic::<Heartbeat>(transport, session, topics::HEARTBEAT, key),
         "sensor" => topic::<SensorSample>(transport, session, topics::SENSOR, key),
+        "events" => {
+            let path = events.ok_or(ForwardError::NoEventsFile)?;
+            Ok(Box::new(Events {
+                tail: FileTail::new(path),
+                publisher: declare(session, &key)?,
+                key,
+                seq: 0,
+                failed: 0,
+            }))
+        }
         other => Err(ForwardError::Unknown(other.to_string())),
     }
 }

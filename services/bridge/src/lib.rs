@@ -1,9 +1,9 @@
 //! `aerobot-bridge`: the stack seen and commanded from other hosts, over Zenoh.
 //!
 //! * Out: chosen topics ([`forward::FORWARDABLE`]; default estimate, controller status,
-//!   heartbeat) to `aerobot/<instance>/<topic>` at `--rate-hz` (default 100; ≥ 1000 forwards
-//!   every sample), from polled subscribers: the bridge is its own process, and the 1 kHz
-//!   loop's publishers do not notify it.
+//!   heartbeat; `aerobot-launch` adds the run's events) to `aerobot/<instance>/<topic>` at
+//!   `--rate-hz` (default 100; ≥ 1000 forwards every sample), from polled subscribers: the
+//!   bridge is its own process, and the 1 kHz loop's publishers do not notify it.
 //! * In: remote requests, as Zenoh queries on `aerobot/<instance>/cmd/disturbance` and
 //!   `…/cmd/motion` (the JSON of `aerobot_requests::remote::Envelope`, sent by `aerobot-disturb
 //!   --remote` / `aerobot-ctl --remote`), checked by the [`gate::Gate`] (the local tools'
@@ -54,7 +54,8 @@ pub struct Args {
     /// Endpoint to connect to (repeatable).
     #[arg(long)]
     pub connect: Vec<String>,
-    /// Topics to forward, comma-separated (estimate, controller_status, heartbeat, sensor).
+    /// Topics to forward, comma-separated (estimate, controller_status, heartbeat, sensor,
+    /// events: the lines of `--events`).
     #[arg(
         long,
         value_delimiter = ',',
@@ -79,6 +80,9 @@ pub struct Args {
     /// Robot description (the links a push may name).
     #[arg(long, default_value = aerobot_runtime::DEFAULT_URDF)]
     pub urdf: PathBuf,
+    /// The launcher's events file (`<run>/events.jsonl`), forwarded as topic `events`.
+    #[arg(long, value_name = "FILE")]
+    pub events: Option<PathBuf>,
     /// File created once the bridge is ready (the launcher waits for it).
     #[arg(long)]
     pub ready_file: Option<PathBuf>,
@@ -191,7 +195,13 @@ pub fn run(args: &Args) -> Result<String, BridgeError> {
     let transport = Transport::open(&TransportConfig::new(NODE_NAME))?;
     let mut out: Vec<Box<dyn Forward>> = Vec::new();
     for t in &args.topics {
-        out.push(forward::open(&transport, &session, &args.instance, t)?);
+        out.push(forward::open(
+            &transport,
+            &session,
+            &args.instance,
+            t,
+            args.events.as_deref(),
+        )?);
     }
     let mut disturbance = if accept_disturbance {
         Some(transport.publisher::<Disturbance>(topics::DISTURBANCE, &PubSubQos::stack())?)

@@ -4,7 +4,7 @@
 //! ```toml
 //! [bridge]
 //! instance = "lab-robot"        # the <instance> of aerobot/<instance>/<topic>; default: name
-//! topics = ["estimate", "controller_status", "heartbeat"]   # the default
+//! topics = ["estimate", "controller_status", "heartbeat", "events"]   # the default (events: the run's events.jsonl lines)
 //! rate_hz = 100.0               # newest sample each 10 ms; 1000 = every sample
 //! accept = ["disturbance", "motion"]                        # the default; [] = none
 //! max_requests_per_s = 20.0
@@ -35,7 +35,7 @@ use crate::{ENV_PREFIX, LaunchError, Run, io};
 pub const BRIDGE_READY_TIMEOUT: Duration = Duration::from_secs(30);
 
 fn default_topics() -> Vec<String> {
-    ["estimate", "controller_status", "heartbeat"]
+    ["estimate", "controller_status", "heartbeat", "events"]
         .map(String::from)
         .to_vec()
 }
@@ -153,7 +153,8 @@ impl BridgeOptions {
     }
 
     /// The bridge's command line for the run of scenario `name` (`scenario_dir`: where the
-    /// scenario file is, for `zenoh_config`).
+    /// scenario file is, for `zenoh_config`; `events`: the run's `events.jsonl`, followed for
+    /// the topic `events`).
     pub fn args(
         &self,
         name: &str,
@@ -162,6 +163,7 @@ impl BridgeOptions {
         scenario_dir: &Path,
         ready: &Path,
         summary: &Path,
+        events: &Path,
     ) -> Vec<String> {
         let mut a = vec![
             "--instance".to_string(),
@@ -191,6 +193,9 @@ impl BridgeOptions {
             "--summary".into(),
             summary.display().to_string(),
         ];
+        if self.topics.iter().any(|t| t == "events") {
+            a.extend(["--events".into(), events.display().to_string()]);
+        }
         if let Some(f) = self.interlock_n {
             a.extend(["--interlock-n".into(), f.to_string()]);
         }
@@ -256,6 +261,7 @@ pub(crate) fn start(run: &Run<'_>, events: &mut Events) -> Result<Option<BridgeP
         scenario_dir,
         &ready,
         &summary,
+        &run.paths.events,
     );
     let log = run.paths.logs.join("bridge.log");
     let file = std::fs::File::create(&log).map_err(io(&log))?;

@@ -1,6 +1,7 @@
 //! `/log`: a `tracing` layer that turns this process's events into `foxglove.Log` lines for
 //! the writer thread (a bounded queue: a full queue drops lines, never blocks the caller).
 
+use aerobot_runtime::tail::FileTail;
 use std::fmt::Write as _;
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
@@ -129,7 +130,7 @@ pub fn init_tracing_with_log(name: &str) -> Option<LogLines> {
 pub struct LogTail {
     dir: std::path::PathBuf,
     skip: String,
-    files: std::collections::BTreeMap<std::path::PathBuf, (u64, String)>,
+    files: std::collections::BTreeMap<std::path::PathBuf, FileTail>,
 }
 
 fn strip_ansi(s: &str) -> String {
@@ -177,7 +178,6 @@ impl LogTail {
 
     /// Calls `f` with every complete line written since the last poll.
     pub fn poll(&mut self, mut f: impl FnMut(Log)) {
-        use std::io::{Read, Seek, SeekFrom};
         let Ok(entries) = std::fs::read_dir(&self.dir) else {
             return;
         };
@@ -187,44 +187,25 @@ impl LogTail {
             if !name.ends_with(".log") || name == self.skip {
                 continue;
             }
-            let (offset, partial) = self
+            let process = name.trim_end_matches(".log");
+            let tail = self
                 .files
                 .entry(path.clone())
-                .or_insert_with(|| (0, String::new()));
-            let Ok(mut file) = std::fs::File::open(&path) else {
-                continue;
-            };
-            let len = file.metadata().map_or(0, |m| m.len());
-            if len < *offset {
-                // Truncated (a restart): start over.
-                *offset = 0;
-                partial.clear();
-            }
-            if len == *offset || file.seek(SeekFrom::Start(*offset)).is_err() {
-                continue;
-            }
-            let mut buf = Vec::new();
-            if file.read_to_end(&mut buf).is_err() {
-                continue;
-            }
-            *offset += buf.len() as u64;
-            partial.push_str(&String::from_utf8_lossy(&buf));
-            let process = name.trim_end_matches(".log").to_owned();
-            while let Some(end) = partial.find('\n') {
-                let line = strip_ansi(partial[..end].trim_end());
-                partial.drain(..=end);
-                if line.is_empty() {
-                    continue;
+                .or_insert_with(|| FileTail::new(&path));
+            tail.poll(|line| {
+                let line = strip_ansi(line);
+                if line.trim().is_empty() {
+                    return;
                 }
                 f(Log {
                     timestamp: Some(foxglove::messages::Timestamp::now()),
                     level: line_level(&line) as i32,
                     message: line,
-                    name: process.clone(),
+                    name: process.to_owned(),
                     file: path.display().to_string(),
                     line: 0,
                 });
-            }
+            });
         }
     }
 }

@@ -13,7 +13,13 @@ pub const PUSH_KEY: &str = "cmd/disturbance";
 /// Key (below `aerobot/<instance>/`) on which the bridge takes motion requests.
 pub const MOTION_KEY: &str = "cmd/motion";
 /// The stack topics a bridge can forward, as named below `aerobot/<instance>/`.
-pub const FORWARDABLE_TOPICS: [&str; 4] = ["estimate", "controller_status", "heartbeat", "sensor"];
+pub const FORWARDABLE_TOPICS: [&str; 5] = [
+    "estimate",
+    "controller_status",
+    "heartbeat",
+    "sensor",
+    "events",
+];
 /// The request types a bridge can take (`[bridge] accept`, `--accept`).
 pub const REQUEST_KINDS: [&str; 2] = ["disturbance", "motion"];
 

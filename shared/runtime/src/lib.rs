@@ -9,6 +9,7 @@ use aerobot_model::{
 use std::path::{Path, PathBuf};
 
 mod rt_env;
+pub mod tail;
 pub use rt_env::{
     CPU_SET_CAPACITY, ENV_RT, RtEnvError, apply_rt_from_env, parse_rt, process_rt_var, rt_from_env,
 };
