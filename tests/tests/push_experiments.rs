@@ -13,9 +13,9 @@
 //! * The paper's TSID without the push response tips on both standing pushes.
 //!
 //! Needs the release binaries next to this test's executable.
-use aerobot_analysis::{AnalysisSettings, RecordingView, Summary, summarize};
-use aerobot_recording::{Recording, read_recording};
-use aerobot_tests::launch_run;
+use aerobot_analysis::Summary;
+mod common;
+use common::run_experiment;
 
 /// Runs `launch/scenarios/<name>.toml`; returns its summary and the hip heights at 3.95 s
 /// (standing, before the sit-down) and at the end.
@@ -25,23 +25,8 @@ fn run(name: &str) -> (Summary, f64, f64) {
     let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let out =
         std::env::temp_dir().join(format!("aerobot-push-{name}-{}-{call}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let status = launch_run(format!("launch/scenarios/{name}.toml"), &out)
-        .status()
-        .expect("aerobot-launch runs (build the workspace binaries first)");
-    assert!(status.success(), "{name}: launcher failed: {status}");
-    let rec: Recording = read_recording(&out.join(name).join("recording.mcap")).expect("recording");
-    let _ = std::fs::remove_dir_all(&out);
+    let (rec, summary) = run_experiment(name, &[], &out);
     let (model, _, _) = aerobot_tests::aerobot();
-    let view = RecordingView {
-        sensor: &rec.sensor,
-        estimate: &rec.estimate,
-        controller_status: &rec.controller_status,
-        motion: &rec.motion,
-        plan_request: &rec.plan_request,
-        plan: &rec.plan,
-    };
-    let summary = summarize(&model, &view, &AnalysisSettings::default()).expect("summary");
     let mut data = aerobot_model::Data::new(&model);
     let hip_frame = model.frame_id("torso").expect("hip frame");
     let mut hip_at = |t: f64| {

@@ -11,33 +11,15 @@
 //!   plant"), so the test asserts the detection only.
 //!
 //! Needs the release binaries next to this test's executable.
-use aerobot_analysis::{AnalysisSettings, RecordingView, Summary, summarize};
-use aerobot_recording::{Recording, read_recording};
-use aerobot_tests::launch_run;
+use aerobot_analysis::Summary;
+mod common;
+use common::run_experiment;
 
 /// Runs `launch/scenarios/<name>.toml` on the realistic plant; its summary, the controller's
 /// push detections and the time of the first (s).
 fn run(name: &str) -> (Summary, u32, Option<f64>) {
     let out = std::env::temp_dir().join(format!("aerobot-realistic-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let status = launch_run(format!("launch/scenarios/{name}.toml"), &out)
-        .arg("--plant")
-        .arg("launch/plants/realistic.toml")
-        .status()
-        .expect("aerobot-launch runs (build the workspace binaries first)");
-    assert!(status.success(), "{name}: launcher failed: {status}");
-    let rec: Recording = read_recording(&out.join(name).join("recording.mcap")).expect("recording");
-    let _ = std::fs::remove_dir_all(&out);
-    let (model, _, _) = aerobot_tests::aerobot();
-    let view = RecordingView {
-        sensor: &rec.sensor,
-        estimate: &rec.estimate,
-        controller_status: &rec.controller_status,
-        motion: &rec.motion,
-        plan_request: &rec.plan_request,
-        plan: &rec.plan,
-    };
-    let summary = summarize(&model, &view, &AnalysisSettings::default()).expect("summary");
+    let (rec, summary) = run_experiment(name, &["--plant", "launch/plants/realistic.toml"], &out);
     let detections = rec.controller_status.last().map_or(0, |s| s.pushes);
     let first = rec
         .controller_status

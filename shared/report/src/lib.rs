@@ -21,6 +21,6 @@ mod table;
 
 pub use report::{
     FIGURE_PNG, FIGURE_SVG, ReportError, ReportFiles, ReportOptions, ReportOutput, SUMMARY_FILE,
-    TIMESERIES_FILE, analyse, report, timeseries_csv,
+    TIMESERIES_FILE, analyse, recording_view, report, timeseries_csv,
 };
 pub use table::{TABLE_FILE, TableError, TableOutput, table};

@@ -133,7 +133,8 @@ pub enum ReportError {
     Figure(#[from] FigureError),
 }
 
-fn view(rec: &Recording) -> RecordingView<'_> {
+/// The analysis view of every stream of `rec`.
+pub fn recording_view(rec: &Recording) -> RecordingView<'_> {
     RecordingView {
         sensor: &rec.sensor,
         estimate: &rec.estimate,
@@ -185,7 +186,7 @@ pub fn analyse(
         path: path.to_path_buf(),
         source,
     };
-    let v = view(rec);
+    let v = recording_view(rec);
     let summary = summarize(model, &v, settings).map_err(wrap)?;
     let series = time_series(model, contacts, &v).map_err(wrap)?;
     Ok((Experiment { name, summary }, series))

@@ -1,0 +1,30 @@
+//! What several integration tests share (each includes it with `mod common;`).
+#![allow(dead_code)] // each test uses what it needs
+
+/// Runs the shipped scenario `launch/scenarios/<name>.toml` to completion into `out` (removed
+/// afterwards) with the launcher arguments `extra`, and returns its recording and the analysis
+/// summary of it. Panics if the launcher fails.
+pub fn run_experiment(
+    name: &str,
+    extra: &[&str],
+    out: &std::path::Path,
+) -> (aerobot_recording::Recording, aerobot_analysis::Summary) {
+    let _ = std::fs::remove_dir_all(out);
+    let status = aerobot_tests::launch_run(format!("launch/scenarios/{name}.toml"), out)
+        .args(extra)
+        .status()
+        .expect("aerobot-launch runs (build the workspace binaries first)");
+    assert!(status.success(), "{name}: launcher failed: {status}");
+    let rec = aerobot_recording::read_recording(&out.join(name).join("recording.mcap"))
+        .expect("recording");
+    let _ = std::fs::remove_dir_all(out);
+    let (model, _, _) = aerobot_tests::aerobot();
+    let view = aerobot_report::recording_view(&rec);
+    let summary = aerobot_analysis::summarize(
+        &model,
+        &view,
+        &aerobot_analysis::AnalysisSettings::default(),
+    )
+    .expect("summary");
+    (rec, summary)
+}
