@@ -500,7 +500,7 @@ fn join_writer(
     }
 }
 
-/// Drain requests received (`SIGUSR1`, [`install_drain_request_handler`]).
+/// Drain requests received (`SIGUSR1`, see [`block_drain_requests`]).
 static DRAIN_REQUESTS: AtomicU64 = AtomicU64::new(0);
 
 extern "C" fn on_drain_request(_signal: libc::c_int) {

@@ -91,7 +91,8 @@ impl TryFrom<u32> for ProcessState {
 }
 
 /// Periodic liveness message for the watchdog. 40 bytes (two `u32` fill the 8-byte alignment,
-/// so no padding field is needed).
+/// so no padding field is needed). `header.source_seq` is 0, except in the recorder's: the
+/// number of drain requests (`SIGUSR1` from the launcher) it has answered.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
 #[type_name("aerobot::Heartbeat")]

@@ -696,7 +696,7 @@ pub mod records {
             seq: u64 = header.seq,
             /// Simulation time, ns.
             sim_time_ns: u64 = header.sim_time_ns,
-            /// Answered seq (0).
+            /// The recorder's: drain requests answered (SIGUSR1); others 0.
             source_seq: u64 = header.source_seq,
             /// CLOCK_MONOTONIC at publication, ns.
             wall_ns: u64 = header.wall_ns,
