@@ -1,6 +1,7 @@
 //! Start-up plumbing shared by the Aerobot processes (the service adapters, never the pure
 //! algorithm crates): loading the URDF model, logging, real-time scheduling (also from the
-//! `AEROBOT_RT` environment variable, see [`apply_rt_from_env`]), the wall clock.
+//! `AEROBOT_RT` environment variable, see [`apply_rt_from_env`]), the wall clock, and following
+//! another process's output file line by line ([`tail::FileTail`]).
 
 use aerobot_model::aerobot::{LayoutError, check_layout};
 use aerobot_model::{
