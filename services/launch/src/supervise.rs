@@ -464,62 +464,58 @@ impl Supervisor<'_, '_> {
 
 impl Supervisor<'_, '_> {
     /// Before the dead `process`'s iceoryx2 resources are removed, lets the running recorder
-    /// take the samples it published that nobody has read yet: a sample of a removed publisher
-    /// that the recorder never took is lost, and the recorder sleeps 20–100 ms between passes,
-    /// so a killed process's last samples would be missing from the recording, silently.
-    /// Sends the recorder a drain request (`SIGUSR1`, see
-    /// `aerobot_recorder::block_drain_requests`) and waits until a recorder heartbeat
-    /// counts it as answered (`header.source_seq`: requests answered by a pass that began
-    /// after them), at most [`RECORDER_DRAIN_WAIT`]; logs a `drained` event either way.
+    /// take the samples it published that nobody has read yet ([`drain_recorder`]): a sample of
+    /// a removed publisher that the recorder never took is lost, and the recorder sleeps
+    /// 20–100 ms between passes, so a killed process's last samples would be missing from the
+    /// recording, silently. Logs a `drained` event.
     fn let_the_recorder_drain(&mut self, sim_s: f64, process: Process) {
-        let recorder = self
-            .set
-            .procs
-            .iter_mut()
-            .find(|p| p.spec.process == Process::Record && p.ready.is_none());
-        let Some(p) = recorder else { return };
-        if !matches!(p.child.try_wait(), Ok(None)) {
-            return;
-        }
-        let pid = p.child.id();
-        self.node.watch.drain();
-        // No heartbeat yet: the recorder is still starting (its handler is set before that).
-        let Some(answered) = self
-            .node
-            .watch
-            .last_heartbeat(Process::Record)
-            .map(|hb| hb.header.source_seq)
-        else {
-            return;
-        };
-        let start = Instant::now();
-        // SAFETY: kill(2) on our own child's pid; the recorder handles SIGUSR1.
-        unsafe { libc::kill(pid as libc::pid_t, libc::SIGUSR1) };
-        let confirmed = loop {
-            self.node.watch.drain();
-            let now = self
-                .node
-                .watch
-                .last_heartbeat(Process::Record)
-                .map_or(answered, |hb| hb.header.source_seq);
-            if now > answered {
-                break true;
-            }
-            if start.elapsed() >= RECORDER_DRAIN_WAIT {
-                break false;
-            }
-            std::thread::sleep(Duration::from_micros(200));
-        };
-        let waited_ms = start.elapsed().as_secs_f64() * 1e3;
-        let detail = if confirmed {
-            format!("the recorder took what it had published ({waited_ms:.1} ms)")
-        } else {
-            format!(
-                "the recorder did not answer within {waited_ms:.0} ms: the last samples may be missing from the recording"
-            )
+        let detail = match drain_recorder(&mut self.set, &mut self.node.watch) {
+            None => return,
+            Some(Ok(ms)) => format!("the recorder took what it had published ({ms:.1} ms)"),
+            Some(Err(ms)) => format!(
+                "the recorder did not answer within {ms:.0} ms: the last samples may be missing from the recording"
+            ),
         };
         self.events
             .log(Some(sim_s), "drained", process.name(), &detail);
+    }
+}
+
+/// Asks the running recorder to take every sample queued for it now, and waits for its answer:
+/// a drain request (`SIGUSR1`, see `aerobot_recorder::block_drain_requests`), answered by a
+/// recorder heartbeat whose `header.source_seq` (requests answered by a pass that began after
+/// them) goes up; at most [`RECORDER_DRAIN_WAIT`]. Once the recorder has taken a publisher's
+/// samples it can read the rest of them after that publisher is gone (killed, or exited at the
+/// end of the run); before, they are lost with it. `None`: no recorder running (or it has not
+/// beaten yet); `Ok(ms)` answered after `ms`, `Err(ms)` not within the wait.
+pub(crate) fn drain_recorder(set: &mut ProcessSet, watch: &mut Watch) -> Option<Result<f64, f64>> {
+    let p = set
+        .procs
+        .iter_mut()
+        .find(|p| p.spec.process == Process::Record && p.ready.is_none())?;
+    if !matches!(p.child.try_wait(), Ok(None)) {
+        return None;
+    }
+    let pid = p.child.id();
+    watch.drain();
+    // No heartbeat yet: the recorder is still starting (its handler is set before that).
+    let answered = watch.last_heartbeat(Process::Record)?.header.source_seq;
+    let start = Instant::now();
+    // SAFETY: kill(2) on our own child's pid; the recorder handles SIGUSR1.
+    unsafe { libc::kill(pid as libc::pid_t, libc::SIGUSR1) };
+    loop {
+        watch.drain();
+        let now = watch
+            .last_heartbeat(Process::Record)
+            .map_or(answered, |hb| hb.header.source_seq);
+        let ms = start.elapsed().as_secs_f64() * 1e3;
+        if now > answered {
+            return Some(Ok(ms));
+        }
+        if start.elapsed() >= RECORDER_DRAIN_WAIT {
+            return Some(Err(ms));
+        }
+        std::thread::sleep(Duration::from_micros(200));
     }
 }
 

@@ -10,19 +10,23 @@ use aerobot_transport::{Transport, TransportConfig};
 use crate::events::Events;
 use crate::process::{Process, export_args};
 use crate::start::{Injector, LauncherNode, ProcessSet, inject};
-use crate::supervise::Supervised;
+use crate::supervise::{Supervised, drain_recorder};
 use crate::{LaunchError, Run, RunReport};
 
 /// How long each group gets to exit after SIGTERM before it is SIGKILLed.
 const SHUTDOWN_GRACE: Duration = Duration::from_secs(5);
 
-/// Stops the set in order: SIGTERM to every process but the recorder, then the launcher's node
-/// goes, then SIGTERM to the recorder; finally the live injectors still there are killed.
+/// Stops the set in order: the recorder takes what is queued for it ([`drain_recorder`]: a
+/// process restarted shortly before the end may have published only since the recorder's last
+/// pass, and its samples would go with it), SIGTERM to every process but the recorder, then the
+/// launcher's node goes, then SIGTERM to the recorder; finally the live injectors still there
+/// are killed.
 pub(crate) fn shutdown_in_order(
     set: &mut ProcessSet,
-    node: LauncherNode,
+    mut node: LauncherNode,
     injectors: Vec<Injector>,
 ) {
+    let _ = drain_recorder(set, &mut node.watch);
     let (rec, others): (Vec<_>, Vec<_>) = std::mem::take(&mut set.procs)
         .into_iter()
         .partition(|p| p.spec.process == Process::Record);

@@ -527,8 +527,9 @@ pub fn block_drain_requests() -> std::io::Result<()> {
 }
 
 /// Installs the drain-request handler (see [`block_drain_requests`]) and unblocks `SIGUSR1` on
-/// the calling thread. The handler only increments an atomic (async-signal-safe) and is
-/// installed without `SA_RESTART`, so it interrupts the loop's sleep.
+/// the calling thread. The handler only increments an atomic (async-signal-safe). It is
+/// installed with `SA_RESTART`, so an interrupted system call of the loop's other work is
+/// restarted, while its sleep (`nanosleep`, never restarted) ends at once.
 fn listen_for_drain_requests() -> std::io::Result<()> {
     // iceoryx2 registers its handlers for every non-fatal signal (SIGUSR1 too) when its signal
     // handler is first used: make that happen before ours is set.
@@ -538,7 +539,7 @@ fn listen_for_drain_requests() -> std::io::Result<()> {
         let mut action: libc::sigaction = std::mem::zeroed();
         action.sa_sigaction = on_drain_request as extern "C" fn(libc::c_int) as usize;
         libc::sigemptyset(&mut action.sa_mask);
-        action.sa_flags = 0;
+        action.sa_flags = libc::SA_RESTART;
         libc::sigaction(libc::SIGUSR1, &action, std::ptr::null_mut())
     };
     if rc != 0 {
