@@ -44,34 +44,73 @@ pub trait Forward {
     /// Drains the topic; puts the newest sample (`every`: each sample). Returns the newest
     /// simulated time seen (ns), if any sample came.
     fn pump(&mut self, every: bool) -> Option<u64>;
+    /// Its Zenoh key and counters.
+    fn outlet(&self) -> &Outlet;
     /// The key.
-    fn key(&self) -> &str;
+    fn key(&self) -> &str {
+        &self.outlet().key
+    }
     /// Samples put so far.
-    fn forwarded(&self) -> u64;
+    fn forwarded(&self) -> u64 {
+        self.outlet().seq - self.outlet().failed
+    }
     /// Puts that failed.
-    fn failed(&self) -> u64;
+    fn failed(&self) -> u64 {
+        self.outlet().failed
+    }
 }
 
-struct Topic<T: WireMessage> {
-    sub: Subscriber<T>,
+/// One Zenoh key: its publisher, the puts numbered (`bridge_seq`) and the failed ones counted.
+#[derive(Debug)]
+pub struct Outlet {
     publisher: zenoh::pubsub::Publisher<'static>,
     key: String,
     seq: u64,
     failed: u64,
+}
+
+impl Outlet {
+    fn declare(session: &zenoh::Session, key: String) -> Result<Outlet, ForwardError> {
+        let publisher =
+            session
+                .declare_publisher(key.clone())
+                .wait()
+                .map_err(|e| ForwardError::Publisher {
+                    key: key.clone(),
+                    reason: e.to_string(),
+                })?;
+        Ok(Outlet {
+            publisher,
+            key,
+            seq: 0,
+            failed: 0,
+        })
+    }
+
+    /// Puts `{"bridge_seq": n, <field>: value}` with the next `n`.
+    fn put(&mut self, field: &str, value: serde_json::Value, buf: &mut Vec<u8>) {
+        self.seq += 1;
+        let mut v = serde_json::json!({"bridge_seq": self.seq});
+        v[field] = value;
+        buf.clear();
+        if serde_json::to_writer(&mut *buf, &v).is_err()
+            || self.publisher.put(buf.clone()).wait().is_err()
+        {
+            self.failed += 1;
+        }
+    }
+}
+
+struct Topic<T: WireMessage> {
+    sub: Subscriber<T>,
+    outlet: Outlet,
     /// Reused between puts.
     buf: Vec<u8>,
 }
 
 impl<T: WireMessage + JsonField> Topic<T> {
     fn put(&mut self, s: &T) {
-        self.seq += 1;
-        let v = serde_json::json!({"bridge_seq": self.seq, "sample": s.to_json()});
-        self.buf.clear();
-        if serde_json::to_writer(&mut self.buf, &v).is_err()
-            || self.publisher.put(self.buf.clone()).wait().is_err()
-        {
-            self.failed += 1;
-        }
+        self.outlet.put("sample", s.to_json(), &mut self.buf);
     }
 }
 
@@ -92,63 +131,32 @@ impl<T: WireMessage + JsonField> Forward for Topic<T> {
         }
         Some(s.header().sim_time_ns)
     }
-    fn key(&self) -> &str {
-        &self.key
-    }
-    fn forwarded(&self) -> u64 {
-        self.seq - self.failed
-    }
-    fn failed(&self) -> u64 {
-        self.failed
+    fn outlet(&self) -> &Outlet {
+        &self.outlet
     }
 }
 
 /// The launcher's events file, every new line put on the key.
 struct Events {
     tail: FileTail,
-    publisher: zenoh::pubsub::Publisher<'static>,
-    key: String,
-    seq: u64,
-    failed: u64,
+    outlet: Outlet,
+    buf: Vec<u8>,
 }
 
 impl Forward for Events {
     fn pump(&mut self, _every: bool) -> Option<u64> {
-        let (publisher, seq, failed) = (&self.publisher, &mut self.seq, &mut self.failed);
+        let (outlet, buf) = (&mut self.outlet, &mut self.buf);
         self.tail.poll(|line| {
-            *seq += 1;
             // A line that is not JSON (a foreign file) goes as a string.
             let event = serde_json::from_str::<serde_json::Value>(line)
                 .unwrap_or_else(|_| serde_json::Value::String(line.to_owned()));
-            let v = serde_json::json!({"bridge_seq": *seq, "event": event});
-            if publisher.put(v.to_string()).wait().is_err() {
-                *failed += 1;
-            }
+            outlet.put("event", event, buf);
         });
         None
     }
-    fn key(&self) -> &str {
-        &self.key
+    fn outlet(&self) -> &Outlet {
+        &self.outlet
     }
-    fn forwarded(&self) -> u64 {
-        self.seq - self.failed
-    }
-    fn failed(&self) -> u64 {
-        self.failed
-    }
-}
-
-fn declare(
-    session: &zenoh::Session,
-    key: &str,
-) -> Result<zenoh::pubsub::Publisher<'static>, ForwardError> {
-    session
-        .declare_publisher(key.to_owned())
-        .wait()
-        .map_err(|e| ForwardError::Publisher {
-            key: key.to_owned(),
-            reason: e.to_string(),
-        })
 }
 
 fn topic<T: WireMessage + JsonField>(
@@ -158,13 +166,9 @@ fn topic<T: WireMessage + JsonField>(
     key: String,
 ) -> Result<Box<dyn Forward>, ForwardError> {
     let sub = transport.polled_subscriber::<T>(stack_topic, &PubSubQos::stack())?;
-    let publisher = declare(session, &key)?;
     Ok(Box::new(Topic {
         sub,
-        publisher,
-        key,
-        seq: 0,
-        failed: 0,
+        outlet: Outlet::declare(session, key)?,
         buf: Vec::with_capacity(4096),
     }))
 }
@@ -190,10 +194,8 @@ pub fn open(
             let path = events.ok_or(ForwardError::NoEventsFile)?;
             Ok(Box::new(Events {
                 tail: FileTail::new(path),
-                publisher: declare(session, &key)?,
-                key,
-                seq: 0,
-                failed: 0,
+                outlet: Outlet::declare(session, key)?,
+                buf: Vec::with_capacity(1024),
             }))
         }
         other => Err(ForwardError::Unknown(other.to_string())),
