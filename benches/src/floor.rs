@@ -17,19 +17,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use aerobot_controller::ControllerNode;
-use aerobot_estimator::Estimator;
 use aerobot_msgs::{
     ActuatorCommand, ControllerStatus, Header, MotionCommand, MotionMethod, MotionTarget, Plan,
     PlanRequest, ProfileName, SensorSample, StateEstimate, topics,
 };
-use aerobot_physics::PhysicsCore;
-use aerobot_planner_service::{Planner, PlannerSettings};
+use aerobot_nodes::controller::ControllerNode;
+use aerobot_nodes::estimator::Estimator;
+use aerobot_nodes::physics::PhysicsCore;
+use aerobot_nodes::planner::{Planner, PlannerSettings};
 use aerobot_runtime::{RtConfig, load_aerobot, monotonic_ns, sleep_until_ns};
 use aerobot_transport::{
     PubSubQos, Publisher, Subscriber, Transport, TransportConfig, WaitError, WaitStrategy,
 };
-use clap::Parser;
 use serde::{Deserialize, Serialize};
 
 use crate::full_loop::{COMMAND_TIMEOUT_NS, LoopConfig, PERIOD_NS, RtSpec};
@@ -247,31 +246,29 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
     let stop = args.dir.join("stop");
     match role {
         Role::Physics => {
-            let model_q = model.clone();
-            let cfg = aerobot_physics::RunConfig::from_args(&aerobot_physics::Args::parse_from([
-                "aerobot-physics",
-                "--clock",
-                "realtime",
-                "--start-pose",
-                "sitting",
-                "--urdf",
-                &args.urdf.display().to_string(),
-            ]))
+            // The physics' defaults (`aerobot-physics --start-pose sitting`).
+            let period_ns = aerobot_nodes::physics::DEFAULT_PERIOD_NS;
+            let q0 = aerobot_model::aerobot::sitting_pose(
+                &model,
+                &contacts,
+                &mut aerobot_model::Data::new(&model),
+            )
             .map_err(|e| setup(role)(e.to_string()))?;
-            let q0 = aerobot_physics::load_start_pose(&cfg.start_pose, &model_q, &contacts)
-                .map_err(|e| setup(role)(e.to_string()))?;
             let sim = aerobot_sim::Simulator::new(
                 model,
                 contacts,
                 aerobot_sim::SimConfig {
-                    dt: cfg.period_ns as f64 * 1e-9,
-                    substeps: cfg.substeps,
+                    dt: period_ns as f64 * 1e-9,
                     ..aerobot_sim::SimConfig::default()
                 },
                 &q0,
             )
             .map_err(|e| setup(role)(e.to_string()))?;
-            let mut core = PhysicsCore::with_safe_mode(sim, cfg.period_ns, cfg.safe_mode);
+            let mut core = PhysicsCore::with_safe_mode(
+                sim,
+                period_ns,
+                aerobot_nodes::physics::SafeModeConfig::default(),
+            );
             let mut sensor: Publisher<SensorSample> = transport
                 .publisher(topics::SENSOR, &qos)
                 .map_err(|e| transport_err(role)(e.to_string()))?;
@@ -291,12 +288,8 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
             .map_err(transport_err(role))?;
         }
         Role::Estimator => {
-            let est_args = aerobot_estimator::Args::parse_from(["aerobot-estimator"]);
-            let observer = aerobot_observer::ObserverSettings {
-                gain: est_args.observer_gain,
-                dt: 1.0 / est_args.rate_hz,
-            };
-            let mut est = Estimator::new(model, contacts, &est_args.filter_config(), observer)
+            let (filters, observer) = aerobot_nodes::estimator::default_settings();
+            let mut est = Estimator::new(model, contacts, &filters, observer)
                 .map_err(|e| setup(role)(e.to_string()))?;
             let mut sensor: Subscriber<SensorSample> =
                 transport
@@ -325,8 +318,8 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
             }
         }
         Role::Controller => {
-            let ctl_args = aerobot_controller::Args::parse_from(["aerobot-controller"]);
-            let mut node = ControllerNode::new(model, contacts, ctl_args.balance.settings());
+            let settings = aerobot_nodes::controller::default_settings();
+            let mut node = ControllerNode::new(model, contacts, settings);
             for m in motions(args.scenario.as_deref())? {
                 node.queue_motion(m);
             }

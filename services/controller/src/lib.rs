@@ -36,9 +36,8 @@ use aerobot_transport::{
 use clap::{Parser, ValueEnum};
 use std::time::{Duration, Instant};
 
-mod node;
+pub use aerobot_nodes::controller::{ControllerNode, MOTION_QUEUE, RESYNC_GAP_NS};
 pub use aerobot_service::{OnPhysicsLoss, PEER_CHECK};
-pub use node::{ControllerNode, MOTION_QUEUE, RESYNC_GAP_NS};
 
 /// iceoryx2 node name of this process.
 pub const NODE_NAME: &str = "controller";
@@ -411,5 +410,17 @@ fn await_plan(
             }
             Next::Stop => return Ok(false),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_command_line_runs_the_nodes_default_settings() {
+        let args = Args::parse_from(["aerobot-controller"]);
+        let settings = args.settings().expect("the default command line is valid");
+        assert_eq!(settings, aerobot_nodes::controller::default_settings());
     }
 }

@@ -10,6 +10,25 @@ use clap::{Parser, ValueEnum};
 use std::path::PathBuf;
 use std::time::Duration;
 
+/// `--safe-stop`: the command-line names of [`SafeStop`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SafeStopArg {
+    /// Decelerate every joint from its current velocity along one smooth reference, then hold
+    /// (the default).
+    Ramp,
+    /// Brake every joint at the position of the safe-mode entry (the brake before 2026-12-17).
+    Lock,
+}
+
+impl From<SafeStopArg> for SafeStop {
+    fn from(s: SafeStopArg) -> Self {
+        match s {
+            SafeStopArg::Ramp => SafeStop::Ramp,
+            SafeStopArg::Lock => SafeStop::Lock,
+        }
+    }
+}
+
 /// iceoryx2 node name of the physics process.
 pub const NODE_NAME: &str = PHYSICS_NODE;
 
@@ -75,8 +94,8 @@ pub struct Args {
     /// Safe mode: the braking law. `ramp`: decelerate every joint from its current velocity
     /// along one smooth reference, then hold; `lock`: brake every joint at the position of the
     /// safe-mode entry (the brake before 2026-12-17, which stops a moving robot at speed).
-    #[arg(long, value_enum, default_value_t = SafeStop::Ramp)]
-    pub safe_stop: SafeStop,
+    #[arg(long, value_enum, default_value_t = SafeStopArg::Ramp)]
+    pub safe_stop: SafeStopArg,
     /// Lockstep: pause before publishing the sample of this simulated time (s; repeatable) —
     /// a barrier for a launcher that injects faults at exact simulated times. Needs
     /// `--pause-dir`.
@@ -264,7 +283,7 @@ impl RunConfig {
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
             lockstep_wait: Duration::from_millis(args.lockstep_wait_ms),
             safe_mode: SafeModeConfig {
-                stop: args.safe_stop,
+                stop: args.safe_stop.into(),
                 ..SafeModeConfig::from_ms(args.safe_timeout_ms, args.safe_ramp_ms, period_ns)
             },
             pause_at_ns,
@@ -305,6 +324,10 @@ mod tests {
         assert_eq!(c.safe_mode.stop, SafeStop::Ramp);
         assert_eq!(c.lockstep_wait, Duration::from_secs(35));
         assert!(c.pause_at_ns.is_empty());
+        // The node's defaults, which the latency floor runs with, are the command line's.
+        assert_eq!(c.period_ns, aerobot_nodes::physics::DEFAULT_PERIOD_NS);
+        assert_eq!(c.substeps, aerobot_sim::SimConfig::default().substeps);
+        assert_eq!(c.safe_mode, SafeModeConfig::default());
     }
 
     #[test]

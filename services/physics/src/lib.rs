@@ -37,18 +37,15 @@
 //! simulator, the disturbance table and the transport ports are sized once); only the
 //! throttled warnings about rejected inputs format a log line.
 
-pub mod brake;
 pub mod config;
-pub mod core;
-pub mod disturbance;
 pub mod plant;
 pub mod pose;
 pub mod run;
-pub mod support;
 
+pub use self::core::{CommandOutcome, CommandReject, PhysicsCore, SafeModeConfig, SafetyStats};
+pub use aerobot_nodes::physics::{brake, core, disturbance, support};
 pub use brake::{BrakePlan, RampStop, SafeStop};
 pub use config::{Args, ClockMode, ConfigError, NODE_NAME, RunConfig};
-pub use core::{CommandOutcome, CommandReject, PhysicsCore, SafeModeConfig, SafetyStats};
 pub use disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
 pub use plant::{PlantLoadError, build_plant, load_plant, plant_sensors};
 pub use pose::{StartPose, StartPoseError, load_start_pose};

@@ -14,17 +14,16 @@
 
 mod bench;
 mod file;
-mod planner;
 mod serve;
 
+pub use aerobot_nodes::planner::{
+    PlanDetails, PlanError, Planner, PlannerError, PlannerSettings, RequestError, accel_integral,
+    validate_request,
+};
 pub use bench::{BenchArgs, bench};
 pub use file::{
     EncodeFileError, FileError, FileFormat, PLAN_FILE_VERSION, PlanFile, PlanFileError, StartFile,
     decode_plan_file, encode_plan_file, read_plan, read_plan_file, read_start, write_plan,
-};
-pub use planner::{
-    PlanDetails, PlanError, Planner, PlannerError, PlannerSettings, RequestError, accel_integral,
-    validate_request,
 };
 pub use serve::{PlanServer, ServeError, ServeOutcome, describe_request, qos, summary};
 

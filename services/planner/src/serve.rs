@@ -1,7 +1,7 @@
 //! The iceoryx2 adapter: plan requests in, plans out, one at a time.
 
-use crate::planner::{PlanDetails, Planner};
 use aerobot_msgs::{Plan, PlanRequest, PlanStatus, WireMessage};
+use aerobot_nodes::planner::{PlanDetails, Planner};
 use aerobot_runtime::monotonic_ns;
 use aerobot_transport::{PubSubQos, PublishError, Publisher, Subscriber, WaitError, WaitStrategy};
 use std::time::Duration;

@@ -6,40 +6,11 @@ use crate::data::Data;
 use crate::model::Model;
 use std::f64::consts::FRAC_PI_2;
 
-/// Coordinate names in `q` order (nq = nv = 9; the first 3 are the unactuated planar base).
-pub const JOINT_NAMES: [&str; NQ] = [
-    "base_x",
-    "base_z",
-    "base_pitch",
-    "wheel_joint",
-    "stabiliser_joint",
-    "thigh_joint",
-    "torso_joint",
-    "left_shoulder_joint",
-    "right_shoulder_joint",
-];
-/// Configuration dimension.
-pub const NQ: usize = 9;
-/// Number of actuated joints.
-pub const NU: usize = 6;
-/// Index of `base_x` in `q`.
-pub const BASE_X: usize = 0;
-/// Index of `base_z` in `q`.
-pub const BASE_Z: usize = 1;
-/// Index of `base_pitch` in `q`.
-pub const BASE_PITCH: usize = 2;
-/// Index of the drive wheel in `q`.
-pub const WHEEL: usize = 3;
-/// Index of the stabiliser in `q`.
-pub const STABILISER: usize = 4;
-/// Index of the thigh in `q`.
-pub const THIGH: usize = 5;
-/// Index of the torso in `q`.
-pub const TORSO: usize = 6;
-/// Index of the left shoulder in `q`.
-pub const LEFT_SHOULDER: usize = 7;
-/// Index of the right shoulder in `q`.
-pub const RIGHT_SHOULDER: usize = 8;
+// The coordinate layout is [`aerobot_joints`]'s one table (the wire samples re-export it too).
+pub use aerobot_joints::idx::{
+    BASE_PITCH, BASE_X, BASE_Z, LEFT_SHOULDER, RIGHT_SHOULDER, STABILISER, THIGH, TORSO, WHEEL,
+};
+pub use aerobot_joints::{ACTUATED, BODY_JOINTS, JOINT_NAMES, NQ, NU};
 /// The frame of the "hip": the torso joint's origin (the torso link frame).
 pub const HIP_FRAME: &str = "torso";
 

@@ -1,8 +1,14 @@
-//! Small dense linear algebra that works in place (no allocation), for the 1 kHz paths.
+//! Small dense linear algebra on `DMatrix` that works in place (no allocation): the project's
+//! Cholesky factorisation of a dense `DMatrix` (the SQP's active-set QP factorises its Hessian
+//! with it). The other matrix types have one each: fixed-size arrays in `aerobot_sim`'s
+//! `linalg` (the contact solve, plain loops that stay fast in unoptimised test builds), and
+//! the flat row-major workspaces of `aerobot_control`'s QP solvers (a relative pivot
+//! tolerance, the factor stored for the Goldfarb–Idnani updates).
 
 use nalgebra::{DMatrix, DVector};
 
-/// The matrix handed to [`cholesky_in_place`] is not symmetric positive definite.
+/// The matrix handed to [`cholesky_in_place`] is not symmetric positive definite (or holds a
+/// non-finite number).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("matrix is not positive definite (pivot {pivot} <= 0)")]
 pub struct NotPositiveDefinite {
@@ -20,9 +26,8 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), NotPositiveDefinite
         for k in 0..j {
             d -= a[(j, k)] * a[(j, k)];
         }
-        // Written so that a NaN pivot fails too.
-        #[allow(clippy::neg_cmp_op_on_partial_ord)]
-        if !(d > 0.0) {
+        // Written so that a NaN or infinite pivot fails too.
+        if !(d > 0.0 && d.is_finite()) {
             return Err(NotPositiveDefinite { pivot: j });
         }
         let d = d.sqrt();

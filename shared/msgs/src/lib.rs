@@ -50,42 +50,6 @@ pub use plan::{
 };
 pub use sensor::{AppliedDisturbance, SensorSample, contact_flags, sensor_status};
 
-/// Number of generalised position coordinates (`q`).
-pub const NQ: usize = 9;
-/// Number of generalised velocity coordinates (`v`, `a`).
-pub const NV: usize = 9;
-/// Number of actuated joints (`tau`): wheel, stabiliser, thigh, torso, left/right shoulder.
-pub const NU: usize = 6;
-/// Number of contact force components: `[wheel f_z, wheel f_x, castor f_z]`.
-pub const NC: usize = 3;
-/// Index of the first actuated coordinate in `q`/`v` (the first 3 are the floating base).
-pub const ACTUATED_OFFSET: usize = NV - NU;
-
-/// Indices into `q`, `v`, `a` (generalised coordinates) and into contact-force arrays.
-pub mod idx {
-    /// Floating-base x position (m) / velocity (m/s).
-    pub const BASE_X: usize = 0;
-    /// Floating-base z position (m) / velocity (m/s).
-    pub const BASE_Z: usize = 1;
-    /// Floating-base pitch about +y (rad) / rate (rad/s).
-    pub const BASE_PITCH: usize = 2;
-    /// Drive wheel joint.
-    pub const WHEEL: usize = 3;
-    /// Stabiliser arm (carries the castor).
-    pub const STABILISER: usize = 4;
-    /// Thigh joint.
-    pub const THIGH: usize = 5;
-    /// Torso joint.
-    pub const TORSO: usize = 6;
-    /// Left shoulder joint.
-    pub const LEFT_SHOULDER: usize = 7;
-    /// Right shoulder joint.
-    pub const RIGHT_SHOULDER: usize = 8;
-
-    /// Index into a `[f64; NC]` contact-force array: wheel normal force (N).
-    pub const WHEEL_FZ: usize = 0;
-    /// Index into a `[f64; NC]` contact-force array: wheel tangential (friction) force (N).
-    pub const WHEEL_FX: usize = 1;
-    /// Index into a `[f64; NC]` contact-force array: castor normal force (N).
-    pub const CASTOR_FZ: usize = 2;
-}
+/// The coordinate layout ([`aerobot_joints`], the one table shared with the model):
+/// `NQ`, `NV`, `NU`, `NC`, `ACTUATED_OFFSET` and the indices [`idx`].
+pub use aerobot_joints::{ACTUATED_OFFSET, NC, NQ, NU, NV, idx};

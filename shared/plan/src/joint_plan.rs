@@ -4,11 +4,11 @@
 //! coefficients is `aerobot_planner::to`.
 
 use crate::poly::{N_COEFF, PolyBasis, PolyError, dot};
-use aerobot_model::aerobot::{LEFT_SHOULDER, NQ, RIGHT_SHOULDER, STABILISER, THIGH, TORSO, WHEEL};
+use aerobot_model::aerobot::{BODY_JOINTS, NQ, WHEEL};
 use aerobot_model::{ClosedChain, ClosureError, ContactModel, Model};
 
 /// The joints the trajectory optimisation moves, in the layout `x = [a; b; c; d; e]`.
-pub const TO_JOINTS: [usize; NJ] = [STABILISER, THIGH, TORSO, LEFT_SHOULDER, RIGHT_SHOULDER];
+pub const TO_JOINTS: [usize; NJ] = BODY_JOINTS;
 /// Number of TO joints.
 pub const NJ: usize = 5;
 /// Length of a joint state `y = (q_j, q̇_j, q̈_j)` of the TO joints.

@@ -19,12 +19,10 @@ use std::collections::BTreeMap;
 pub const MAX_SENSOR_DELAY_TICKS: usize = 50;
 
 /// Aerobot's base coordinates in `q`.
-const BASE_X: usize = 0;
-const BASE_Z: usize = 1;
-const BASE_PITCH: usize = 2;
+use aerobot_model::aerobot::{BASE_PITCH, BASE_X, BASE_Z};
 
 /// Aerobot's actuated coordinates in `q`, actuated order.
-const ACTUATED: [usize; NU] = [3, 4, 5, 6, 7, 8];
+const ACTUATED: [usize; NU] = aerobot_model::aerobot::ACTUATED;
 
 /// One joint's encoder and noise (`[sensors]` for every joint, `[sensors.joints.<joint>]` for
 /// one).

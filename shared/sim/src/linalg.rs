@@ -1,5 +1,6 @@
 //! Dense Cholesky on fixed-size arrays: plain loops, no allocation, no generic machinery (fast
-//! even in unoptimised test builds).
+//! even in unoptimised test builds). The project's Cholesky for `[[f64; N]; N]`; a `DMatrix`
+//! has `aerobot_model::linalg`'s, the QP solvers' flat workspaces `aerobot_control`'s.
 
 // Index loops read like the textbook triangular recurrences they implement.
 #![allow(clippy::needless_range_loop)]

@@ -20,14 +20,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 const SLIDING_SPEED: f64 = 1e-9;
 
 /// Aerobot's actuated coordinates, in actuated order.
-const ACTUATED: [usize; NU] = [
-    aerobot::WHEEL,
-    aerobot::STABILISER,
-    aerobot::THIGH,
-    aerobot::TORSO,
-    aerobot::LEFT_SHOULDER,
-    aerobot::RIGHT_SHOULDER,
-];
+const ACTUATED: [usize; NU] = aerobot::ACTUATED;
 
 /// Planar physics of Aerobot on flat ground; see the crate docs for the scheme.
 ///

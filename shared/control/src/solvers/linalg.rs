@@ -104,7 +104,9 @@ pub(crate) fn apply_q(w: &[f64], rows: usize, cols: usize, tau: &[f64], y: &mut 
 }
 
 /// In-place Cholesky `A = L L^T` of the symmetric `n x n` matrix `a` (lower triangle read
-/// and overwritten with `L`; the strict upper triangle is zeroed).
+/// and overwritten with `L`; the strict upper triangle is zeroed): the project's Cholesky for
+/// flat row-major workspaces (a `DMatrix` has `aerobot_model::linalg`'s, fixed-size arrays
+/// `aerobot_sim`'s).
 ///
 /// Fails with the pivot index when a pivot is not above `rel_tol * max_i A_ii` (so the
 /// matrix is not numerically positive definite).

@@ -140,7 +140,7 @@ impl Default for PostureTask {
 }
 
 /// Joints the posture task acts on (stabiliser, thigh, torso, shoulders).
-pub const POSTURE_JOINTS: [usize; 5] = [4, 5, 6, 7, 8];
+pub const POSTURE_JOINTS: [usize; 5] = aerobot_model::aerobot::BODY_JOINTS;
 
 impl PostureTask {
     /// Fills the rows (one per posture joint). Returns the largest absolute error.

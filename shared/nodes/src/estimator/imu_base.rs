@@ -20,10 +20,7 @@ use aerobot_model::{
     ClosedChain, ContactModel, Data, Model, contact_jacobian, contact_points, forward_kinematics,
 };
 use aerobot_msgs::NQ;
-
-const BASE_X: usize = 0;
-const BASE_Z: usize = 1;
-const BASE_PITCH: usize = 2;
+use aerobot_msgs::idx::{BASE_PITCH, BASE_X, BASE_Z};
 
 /// Settings of the fusion, with documented defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]

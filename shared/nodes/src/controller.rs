@@ -1,7 +1,7 @@
 //! [`ControllerNode`]: the pure controller — motion commands in, plan requests out, plans in,
 //! one actuator command and one status per state estimate. No transport, no clock.
 
-use aerobot_control::balance::DisturbancePhase;
+use aerobot_control::balance::{BalanceSettings, DisturbancePhase};
 use aerobot_control::supervisor::{
     Mode, Supervisor, SupervisorError, SupervisorOutput, SupervisorSettings,
 };
@@ -54,6 +54,17 @@ pub struct ControllerNode {
     pub rejected_motions: u64,
     /// Resynchronisations (estimate seq went back or sim time jumped).
     pub resyncs: u64,
+}
+
+/// The supervisor settings `aerobot-controller` runs with by default: the paper's controllers
+/// with the push response on (its detector's thresholds raised to the noise floor). The
+/// controller's command line has these defaults (a test of `aerobot-controller` keeps them
+/// equal), so that a caller of the node (the latency floor) runs what the stack runs.
+pub fn default_settings() -> SupervisorSettings {
+    SupervisorSettings {
+        balance: BalanceSettings::ON,
+        ..SupervisorSettings::default()
+    }
 }
 
 /// Default `--resync-gap-ms`: the physics' default safe-mode timeout.

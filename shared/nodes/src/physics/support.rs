@@ -29,7 +29,7 @@
 //! that sinks the robot into its wheel shifts load onto the castor. The measured forces carry the push: a push toward the wheel that unloads
 //! the castor raises the lower bound above zero, and the wheel then *drives* with the push,
 //! under the COM, instead of braking against it. With the wheel otherwise damped toward its
-//! braking reference ([`crate::brake`]), the law is a deceleration bounded by the ZMP margin.
+//! braking reference ([`super::brake`]), the law is a deceleration bounded by the ZMP margin.
 //!
 //! Allocation-free: [`SupportModel`] owns its model workspace, sized once.
 

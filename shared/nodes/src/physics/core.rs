@@ -2,9 +2,9 @@
 //! disturbances, step the simulator, build the sensor sample. Allocation-free after
 //! construction, so the process loop around it is too.
 
-use crate::brake::{BrakeGains, BrakePlan, RampStop, SafeStop};
-use crate::disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
-use crate::support::{Measured, SupportModel};
+use super::brake::{BrakeGains, BrakePlan, RampStop, SafeStop};
+use super::disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
+use super::support::{Measured, SupportModel};
 use aerobot_msgs::{
     ActuatorCommand, AppliedDisturbance, Disturbance, EnumValueError, Header, SensorSample,
     contact_flags, sensor_status,
@@ -13,14 +13,7 @@ use aerobot_plant::{ActuatorSpec, Actuators, SensorSpec, Sensors};
 use aerobot_sim::{ExternalForce, NU, Simulator, StepError};
 
 /// Joint index (in `q`, and in the model's joint list) of each actuator, actuated order.
-const ACTUATED_Q: [usize; NU] = [
-    aerobot_msgs::idx::WHEEL,
-    aerobot_msgs::idx::STABILISER,
-    aerobot_msgs::idx::THIGH,
-    aerobot_msgs::idx::TORSO,
-    aerobot_msgs::idx::LEFT_SHOULDER,
-    aerobot_msgs::idx::RIGHT_SHOULDER,
-];
+const ACTUATED_Q: [usize; NU] = aerobot_model::aerobot::ACTUATED;
 /// Index of the base pitch in `q`.
 const PITCH: usize = aerobot_msgs::idx::BASE_PITCH;
 
@@ -30,7 +23,7 @@ const PITCH: usize = aerobot_msgs::idx::BASE_PITCH;
 /// A tick stepped without a *fresh* valid command (none arrived in time, or it was rejected)
 /// is a missed tick. For the first [`Self::timeout_ticks`] consecutive missed ticks the last
 /// valid command's torques `τ_held` are held. From the next one on the drivers are in safe
-/// mode and stop the robot with the law of [`Self::stop`] (see [`crate::brake`]): by default
+/// mode and stop the robot with the law of [`Self::stop`] (see [`super::brake`]): by default
 /// ([`SafeStop::Ramp`]) every joint, the drive wheel included, decelerates from its current
 /// velocity along one smooth braking reference and is then held at rest, tracked with
 /// `τ_held` as preload plus the brake's spring and damper, never beyond the joint's effort
@@ -308,7 +301,7 @@ impl PhysicsCore {
     }
 
     /// The drivers' model of the robot, which the safe stop's balancing wheel evaluates at the
-    /// measured pose ([`crate::support`]): the URDF's model and contacts, not the plant's
+    /// measured pose ([`super::support`]): the URDF's model and contacts, not the plant's
     /// (default: the simulated model, the URDF's on the ideal plant).
     pub fn set_drivers_model(
         &mut self,
@@ -615,7 +608,7 @@ impl PhysicsCore {
         Ok(())
     }
 
-    /// The safe-mode torque of the latched stop (see [`crate::brake`]), from what the drivers
+    /// The safe-mode torque of the latched stop (see [`super::brake`]), from what the drivers
     /// measure: the sensors' `q`, `v` and the last step's contact forces (the sensor sample's),
     /// never the simulated truth.
     fn safe_torque(&mut self, s: SafeState) -> [f64; NU] {

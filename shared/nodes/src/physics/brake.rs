@@ -30,7 +30,7 @@
 //!   [`RampStop::max_sink_decel`] (the COM's vertical deceleration loads the contacts).
 //!
 //!   The drive wheel (actuated index 0) is damped toward its reference velocity only, and with
-//!   [`RampStop::balance_wheel`] its torque stays within the bounds of [`crate::support`]: each
+//!   [`RampStop::balance_wheel`] its torque stays within the bounds of [`super::support`]: each
 //!   contact's normal force between a minimum and a multiple of its static load, from the
 //!   measured pose and contact forces — braking a roll at the deceleration the ZMP margin
 //!   allows, rolling with a push that unloads a contact. The stop then lasts until the wheel is
@@ -43,11 +43,11 @@
 //!
 //! Allocation-free: a [`BrakePlan`] is a few fixed arrays, latched once per safe-mode entry.
 
-use crate::support::WheelBounds;
+use super::support::WheelBounds;
 use aerobot_sim::NU;
 
 /// Which braking law safe mode applies (`aerobot-physics --safe-stop`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SafeStop {
     /// Decelerate every joint from its current velocity along one smooth reference, then hold
     /// (the default).
@@ -79,7 +79,7 @@ pub struct RampStop {
     /// the castor lifted; with the joints' 30 the wheel lifted under the push toward the castor.
     pub wheel_damping: f64,
     /// The damped wheel's torque is kept within the bounds that keep each contact's normal
-    /// force at or above [`Self::min_normal_force`] ([`crate::support`]): braking a roll at
+    /// force at or above [`Self::min_normal_force`] ([`super::support`]): braking a roll at
     /// the deceleration the ZMP allows, driving with a push that unloads a contact. Default
     /// true; false is the stop before 2026-12-17 (the wheel damped only, which lifted the
     /// castor for 0.98 s under a push toward the wheel, docs/FAULTS.md).
@@ -280,7 +280,7 @@ impl BrakePlan {
 
     /// The torque of safe-mode step `step` (1 at entry) of period `dt_s`, with the joints at
     /// `q`, `v` (actuated order). `wheel`: the balancing wheel's torque bounds
-    /// ([`crate::support`]), applied to the damped wheel of a ramp stop with
+    /// ([`super::support`]), applied to the damped wheel of a ramp stop with
     /// [`RampStop::balance_wheel`] (`None`: no bounds, e.g. a contact is open).
     #[allow(clippy::too_many_arguments)]
     pub fn torque(
