@@ -159,9 +159,8 @@ mod tests {
     use aerobot_msgs::StartMode;
 
     fn model() -> Model {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../launch/aerobot.urdf");
-        let xml = std::fs::read_to_string(path).unwrap();
-        model_from_str(&xml, path, &LoadOptions::default()).unwrap()
+        use aerobot_test_support::urdf;
+        model_from_str(urdf::TEXT, urdf::PATH, &LoadOptions::default()).unwrap()
     }
 
     fn parse(text: &str) -> Result<Vec<Disturbance>, ScheduleError> {

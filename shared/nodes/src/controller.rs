@@ -436,8 +436,7 @@ mod tests {
     use aerobot_runtime::load_aerobot;
 
     fn node() -> (ControllerNode, [f64; 9]) {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
+        let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
         let (model, contacts) = load_aerobot(&path).unwrap();
         let q = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
         (
@@ -543,8 +542,7 @@ mod safe_mode_tests {
 
     #[test]
     fn while_the_physics_stops_the_robot_the_hold_pose_follows_it() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
+        let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
         let (model, contacts) = load_aerobot(&path).unwrap();
         let q = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
         let mut node = ControllerNode::new(model, contacts, SupervisorSettings::default());

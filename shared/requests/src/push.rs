@@ -642,9 +642,8 @@ mod tests {
     use aerobot_model::{LoadOptions, model_from_str};
 
     fn model() -> Model {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../launch/aerobot.urdf");
-        let xml = std::fs::read_to_string(path).unwrap();
-        model_from_str(&xml, path, &LoadOptions::default()).unwrap()
+        use aerobot_test_support::urdf;
+        model_from_str(urdf::TEXT, urdf::PATH, &LoadOptions::default()).unwrap()
     }
 
     fn spec() -> PushSpec {

@@ -198,8 +198,7 @@ mod tests {
     use aerobot_runtime::load_aerobot;
 
     fn model() -> (Model, ContactModel) {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
+        let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
         load_aerobot(&path).unwrap()
     }
 

@@ -213,8 +213,7 @@ mod tests {
     use aerobot_model::aerobot::sitting_pose;
 
     fn estimator() -> (Estimator, [f64; NQ]) {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
+        let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
         let (model, contacts) = aerobot_runtime::load_aerobot(&path).unwrap();
         let q = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
         (

@@ -196,8 +196,7 @@ mod tests {
     use aerobot_sim::SimConfig;
 
     fn simulator() -> Simulator {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
+        let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
         let (model, contacts) = aerobot_runtime::load_aerobot(&path).unwrap();
         let mut data = aerobot_model::Data::new(&model);
         let q = aerobot_model::aerobot::sitting_pose(&model, &contacts, &mut data).unwrap();
