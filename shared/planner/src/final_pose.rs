@@ -15,8 +15,9 @@
 //! static torques within the efforts; joint limits; and reachability from the start pose
 //! within the motion's duration at the joints' speed limits.
 
+use crate::rows::{ContactTorqueRows, OutputRow, support_rows};
 use crate::sample::{
-    NJ, NY, OUT_COM_X, OUT_HIP_Z, OUT_LAMBDA, OUT_SUPPORT_MAX, OUT_SUPPORT_MIN, OUT_TAU, OUT_TORSO,
+    NJ, NY, OUT_COM_X, OUT_HIP_Z, OUT_LAMBDA, OUT_SUPPORT_MAX, OUT_SUPPORT_MIN, OUT_TORSO,
     SampleEvaluator, TO_JOINTS, n_outputs,
 };
 use crate::sqp::{
@@ -126,6 +127,9 @@ struct PoseProblem<'a> {
     start: [f64; NJ],
     bounds: [(f64, f64); NJ],
     cache: Option<(DVector<f64>, bool)>,
+    /// The COM inside the support, then the contact and torque rows (written contacts first).
+    support: [OutputRow; 2],
+    rows: ContactTorqueRows,
     out: Vec<f64>,
     jac: DMatrix<f64>,
 }
@@ -254,45 +258,13 @@ impl NlpProblem for PoseProblem<'_> {
         mut jac: Option<&mut DMatrix<f64>>,
     ) -> Result<(), EvalError> {
         self.ensure(x, jac.is_some())?;
-        let s = self.settings;
-        let model = self.ev.model();
-        let weight = model.total_mass() * model.gravity;
-        let mu = self.ev.contacts().mu;
-        let efforts: Vec<f64> = model
-            .actuated
+        let rows = self
+            .support
             .iter()
-            .map(|&j| s.effort_fraction * model.joints[j].limits.effort)
-            .collect();
-        let m = s.support_margin;
-        let rows: Vec<(Vec<(usize, f64)>, f64)> = {
-            let mut rows = vec![
-                (vec![(OUT_COM_X, 1.0), (OUT_SUPPORT_MAX, -1.0)], m),
-                (vec![(OUT_SUPPORT_MIN, 1.0), (OUT_COM_X, -1.0)], m),
-                (
-                    vec![(OUT_LAMBDA, -1.0 / weight)],
-                    s.min_wheel_force / weight,
-                ),
-                (
-                    vec![(OUT_LAMBDA + 2, -1.0 / weight)],
-                    s.min_castor_force / weight,
-                ),
-                (
-                    vec![(OUT_LAMBDA + 1, 1.0 / weight), (OUT_LAMBDA, -mu / weight)],
-                    0.0,
-                ),
-                (
-                    vec![(OUT_LAMBDA + 1, -1.0 / weight), (OUT_LAMBDA, -mu / weight)],
-                    0.0,
-                ),
-            ];
-            for (k, e) in efforts.iter().enumerate() {
-                rows.push((vec![(OUT_TAU + k, 1.0 / e)], -1.0));
-                rows.push((vec![(OUT_TAU + k, -1.0 / e)], -1.0));
-            }
-            rows
-        };
-        for (row, (terms, constant)) in rows.iter().enumerate() {
-            self.row(terms, *constant, row, g, &mut jac);
+            .chain(&self.rows.contact)
+            .chain(&self.rows.torque);
+        for (row, r) in rows.enumerate() {
+            r.write(&self.out, &self.jac, NJ, row, g, &mut jac);
         }
         Ok(())
     }
@@ -393,6 +365,14 @@ pub fn optimise_final_pose(
         start,
         bounds,
         cache: None,
+        support: support_rows(OUT_COM_X, s.support_margin),
+        rows: ContactTorqueRows::new(
+            model,
+            contacts,
+            s.min_wheel_force,
+            s.min_castor_force,
+            s.effort_fraction,
+        ),
         out: vec![0.0; n_outputs(model)],
         jac: DMatrix::zeros(n_outputs(model), NJ),
     };

@@ -21,6 +21,7 @@ pub mod final_pose;
 pub use aerobot_plan::poly;
 pub mod problems;
 mod qp;
+mod rows;
 pub mod sample;
 pub mod sqp;
 pub mod to;

@@ -39,6 +39,7 @@
 pub use aerobot_plan::joint_plan::{JointPlan, PlanEvalError};
 
 use crate::poly::{BoundaryState, FitKind, N_COEFF, PolyBasis, dot, fit_boundary};
+use crate::rows::{ContactTorqueRows, OutputRow, support_rows};
 use crate::sample::{
     NJ, NY, OUT_COM_X, OUT_LAMBDA, OUT_LINK_ACC, OUT_SUPPORT_MAX, OUT_SUPPORT_MIN, OUT_TAU,
     OUT_TORSO, OUT_ZMP, SampleEvaluator, TO_JOINTS, n_outputs,
@@ -490,8 +491,9 @@ struct ToProblem<'a> {
     cache_z: DVector<f64>,
     cache_valid: bool,
     cache_jac: bool,
-    /// The actuators' effort limits (N m), in `model.actuated` order.
-    efforts: Vec<f64>,
+    /// The stability rows, then the contact and torque rows (written torques first).
+    support: [OutputRow; 2],
+    rows: ContactTorqueRows,
     outs: Vec<Vec<f64>>,
     jacs: Vec<DMatrix<f64>>,
 }
@@ -592,11 +594,20 @@ impl<'a> ToProblem<'a> {
             cache_z: DVector::zeros(NZ),
             cache_valid: false,
             cache_jac: false,
-            efforts: model
-                .actuated
-                .iter()
-                .map(|&j| model.joints[j].limits.effort)
-                .collect(),
+            support: support_rows(
+                match settings.stability {
+                    StabilityMeasure::ComX => OUT_COM_X,
+                    StabilityMeasure::Zmp => OUT_ZMP,
+                },
+                settings.support_margin,
+            ),
+            rows: ContactTorqueRows::new(
+                model,
+                contacts,
+                settings.min_normal_force,
+                settings.min_normal_force,
+                1.0,
+            ),
         })
     }
 
@@ -742,57 +753,22 @@ impl NlpProblem for ToProblem<'_> {
         mut jac: Option<&mut DMatrix<f64>>,
     ) -> Result<(), EvalError> {
         self.ensure(x, jac.is_some())?;
-        let s = self.settings;
-        let weight = self.ev.model().total_mass() * self.ev.model().gravity;
-        let mu = self.ev.contacts().mu;
-        let efforts = &self.efforts;
         let coeffs = self.coeffs(x.as_slice());
-        let xs_idx = match s.stability {
-            StabilityMeasure::ComX => OUT_COM_X,
-            StabilityMeasure::Zmp => OUT_ZMP,
-        };
         let mut row = 0;
         for (i, tp) in self.times.iter().enumerate() {
             if !tp.inequality {
                 continue;
             }
-            let out = &self.outs[i];
-            let oj = &self.jacs[i];
-            // A row as a linear combination of outputs: Σ coef·out[idx] + constant.
-            let mut lin = |terms: &[(usize, f64)],
-                           constant: f64,
-                           g: &mut DVector<f64>,
-                           jac: &mut Option<&mut DMatrix<f64>>| {
-                g[row] = constant + terms.iter().map(|&(k, c)| c * out[k]).sum::<f64>();
-                if let Some(j) = jac.as_deref_mut() {
-                    for col in 0..NZ {
-                        j[(row, col)] = terms.iter().map(|&(k, c)| c * oj[(k, col)]).sum();
-                    }
-                }
+            let (out, oj) = (&self.outs[i], &self.jacs[i]);
+            let rows = self
+                .support
+                .iter()
+                .chain(&self.rows.torque)
+                .chain(&self.rows.contact);
+            for r in rows {
+                r.write(out, oj, NZ, row, g, &mut jac);
                 row += 1;
-            };
-            let m = s.support_margin;
-            lin(&[(xs_idx, 1.0), (OUT_SUPPORT_MAX, -1.0)], m, g, &mut jac);
-            lin(&[(OUT_SUPPORT_MIN, 1.0), (xs_idx, -1.0)], m, g, &mut jac);
-            for (k, e) in efforts.iter().enumerate() {
-                lin(&[(OUT_TAU + k, 1.0 / e)], -1.0, g, &mut jac);
-                lin(&[(OUT_TAU + k, -1.0 / e)], -1.0, g, &mut jac);
             }
-            let f = s.min_normal_force / weight;
-            lin(&[(OUT_LAMBDA, -1.0 / weight)], f, g, &mut jac);
-            lin(&[(OUT_LAMBDA + 2, -1.0 / weight)], f, g, &mut jac);
-            lin(
-                &[(OUT_LAMBDA + 1, 1.0 / weight), (OUT_LAMBDA, -mu / weight)],
-                0.0,
-                g,
-                &mut jac,
-            );
-            lin(
-                &[(OUT_LAMBDA + 1, -1.0 / weight), (OUT_LAMBDA, -mu / weight)],
-                0.0,
-                g,
-                &mut jac,
-            );
             // Joint position and speed limits: linear in z, exact.
             let y = self.y_at(&coeffs, tp);
             for j in 0..NJ {
