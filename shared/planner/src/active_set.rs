@@ -62,6 +62,11 @@ pub(crate) struct ActiveSetQp {
     /// `(m − n_eq) ε tr(P) tr(P⁻¹) 100`, which grows with the conditioning of `P` (fine for the
     /// SQP's 10 variables, too loose for the COM profile's 64–256 snaps).
     pub violation_tol: Option<f64>,
+    /// Warm start ([`Self::set_warm_start`]): the inequality rows active at the last solved QP,
+    /// which the next solve adds first (while violated) before the most violated row overall.
+    warm_start: bool,
+    hint: Vec<usize>,
+    hint_len: usize,
 }
 
 impl ActiveSetQp {
@@ -89,7 +94,26 @@ impl ActiveSetQp {
             excluded: vec![false; m],
             iterations: 0,
             violation_tol: None,
+            warm_start: false,
+            hint: vec![0; n + 1],
+            hint_len: 0,
         }
+    }
+
+    /// Switches the warm start on or off (off by default) and forgets the last active set.
+    /// The dual method may add any violated row at each step and still ends at the QP's
+    /// unique optimum; trying the last solve's active rows first makes a sequence of similar
+    /// QPs (the SQP's) take a few additions each instead of adding and dropping rows that are
+    /// violated at the unconstrained minimum but not active at the optimum. The optimum is the
+    /// same up to rounding; the path and the work are not.
+    pub(crate) fn set_warm_start(&mut self, on: bool) {
+        self.warm_start = on;
+        self.hint_len = 0;
+    }
+
+    /// Forgets the last active set (the next solve starts cold).
+    pub(crate) fn clear_hint(&mut self) {
+        self.hint_len = 0;
     }
 
     /// Solves the QP; `x` (length `n`) and `z` (length `m`: the multipliers in clarabel's
@@ -240,10 +264,18 @@ impl ActiveSetQp {
             'l2: loop {
                 let mut ss = 0.0;
                 let mut ip = usize::MAX;
-                for i in n_eq..m {
-                    if self.s[i] < ss && !self.is_active[i] && !self.excluded[i] {
+                for &i in &self.hint[..self.hint_len] {
+                    if i < m && self.s[i] < ss && !self.is_active[i] && !self.excluded[i] {
                         ss = self.s[i];
                         ip = i;
+                    }
+                }
+                if ip == usize::MAX {
+                    for i in n_eq..m {
+                        if self.s[i] < ss && !self.is_active[i] && !self.excluded[i] {
+                            ss = self.s[i];
+                            ip = i;
+                        }
                     }
                 }
                 if ip == usize::MAX {
@@ -326,6 +358,10 @@ impl ActiveSetQp {
         }
         if !x.iter().all(|v| v.is_finite()) {
             return ActiveSetOutcome::Failed;
+        }
+        if self.warm_start {
+            self.hint_len = iq - n_eq;
+            self.hint[..self.hint_len].copy_from_slice(&self.active[n_eq..iq]);
         }
         z.fill(0.0);
         for k in 0..iq {

@@ -161,6 +161,18 @@ impl DenseQp {
     /// Drops the persistent solver so that the next solve rebuilds it (fresh equilibration).
     pub(crate) fn invalidate(&mut self) {
         self.solver = None;
+        if let Some(qp) = self.active_set.as_mut() {
+            qp.clear_hint();
+        }
+    }
+
+    /// Warm-starts the active-set solver from the last solve's active rows
+    /// ([`ActiveSetQp::set_warm_start`]); no effect without [`Self::with_active_set`].
+    pub(crate) fn with_warm_start(mut self, on: bool) -> Self {
+        if let Some(qp) = self.active_set.as_mut() {
+            qp.set_warm_start(on);
+        }
+        self
     }
 
     /// Whether the next solve would reuse an existing clarabel solver.

@@ -20,7 +20,10 @@
 //! with clarabel. `H` is the Gauss-Newton matrix `J_r^T J_r + mu I` ([`HessianApprox::GaussNewton`],
 //! the default; curvature of `f_extra` and of the constraints is ignored) or a Powell-damped
 //! BFGS approximation of the Hessian of the Lagrangian ([`HessianApprox::DampedBfgs`], for
-//! objectives that are not a pure sum of squares). The step box `max_step` only keeps every QP
+//! objectives that are not a pure sum of squares), or Gauss-Newton plus a structured secant
+//! correction for the residual and constraint curvature ([`HessianApprox::GaussNewtonSecant`]).
+//! With the active-set QP solver, each QP starts from the previous QP's active rows
+//! ([`SqpSettings::qp_warm_start`]). The step box `max_step` only keeps every QP
 //! bounded; it is not a trust region.
 //!
 //! # Globalisation

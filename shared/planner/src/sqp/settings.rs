@@ -14,6 +14,25 @@ pub enum HessianApprox {
     /// `y^T y / s^T y` after the first step; damping keeps it positive definite). For objectives
     /// that are not a pure sum of squares.
     DampedBfgs,
+    /// Gauss-Newton plus a structured secant correction: `H = J_r^T J_r + A + mu I`, where `A`
+    /// approximates the curvature Gauss-Newton leaves out, `sum_i r_i ∇²r_i + sum_j z_j
+    /// ∇²(c, g)_j` (residual and constraint curvature), from the change of the Jacobians along
+    /// each accepted step: `A s ≈ y# = (J_r⁺ − J_r)^T r⁺ + (J_c⁺ − J_c)^T lambda + (J_g⁺ −
+    /// J_g)^T mu` (the Dennis–Gay–Welsch update of NL2SOL, with its sizing; `A` starts at 0,
+    /// so the first step is the Gauss-Newton one). When `J_r^T J_r + A + mu I` is not positive
+    /// definite the step falls back to Gauss-Newton. Needs `n_res > 0`.
+    GaussNewtonSecant,
+}
+
+impl HessianApprox {
+    /// The name used on command lines: `gauss-newton`, `damped-bfgs`, `gauss-newton-secant`.
+    pub fn name(self) -> &'static str {
+        match self {
+            HessianApprox::GaussNewton => "gauss-newton",
+            HessianApprox::DampedBfgs => "damped-bfgs",
+            HessianApprox::GaussNewtonSecant => "gauss-newton-secant",
+        }
+    }
 }
 
 /// Solver of the normal (and second-order-correction) QP subproblems.
@@ -78,6 +97,12 @@ pub struct SqpSettings {
     pub qp_polish: bool,
     /// Solver of the normal QPs. Default [`QpSolverKind::ActiveSet`].
     pub qp_solver: QpSolverKind,
+    /// With [`QpSolverKind::ActiveSet`]: each normal QP of a solve first adds the rows active
+    /// in the previous one (while they are violated), then the most violated row, instead of
+    /// always the most violated row (`false`, the solver before 2026-12-17). The QP optimum
+    /// is the same (to rounding); the active-set work per QP falls (measured on the TO
+    /// stand-up: from 18–22 additions and drops per QP to a few). Default true.
+    pub qp_warm_start: bool,
     /// Clarabel iteration limit per QP. Default 200.
     pub qp_max_iter: u32,
     /// Clarabel gap and feasibility tolerance (`tol_gap_abs`, `tol_gap_rel`, `tol_feas`) in
@@ -106,6 +131,7 @@ impl Default for SqpSettings {
             reuse_qp_solver: true,
             qp_polish: true,
             qp_solver: QpSolverKind::ActiveSet,
+            qp_warm_start: true,
             qp_max_iter: 200,
             qp_tol: 1e-9,
         }

@@ -145,6 +145,12 @@ struct Workspace {
     hi_is_bound: Vec<bool>,
     normal: DenseQp,
     elastic: Option<DenseQp>,
+    /// [`HessianApprox::GaussNewtonSecant`]: the secant correction `A`, its secant `y#`, the
+    /// scratch of `A s`, and the Cholesky scratch of the positive-definiteness test.
+    corr: DMatrix<f64>,
+    y_sharp: DVector<f64>,
+    corr_s: DVector<f64>,
+    chol: DMatrix<f64>,
 }
 
 impl Workspace {
@@ -161,7 +167,9 @@ impl Workspace {
             settings.reuse_qp_solver,
         );
         if settings.qp_solver == QpSolverKind::ActiveSet {
-            normal = normal.with_active_set();
+            normal = normal
+                .with_active_set()
+                .with_warm_start(settings.qp_warm_start);
         }
         for i in 0..n {
             normal.a[(m_lin + 2 * i, i)] = -1.0;
@@ -193,6 +201,10 @@ impl Workspace {
             hi_is_bound: vec![false; n],
             normal,
             elastic: None,
+            corr: DMatrix::zeros(n, n),
+            y_sharp: DVector::zeros(n),
+            corr_s: DVector::zeros(n),
+            chol: DMatrix::zeros(n, n),
         }
     }
 
@@ -324,7 +336,11 @@ impl SqpSolver {
         if let Some((index, &value)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(SqpError::NonFiniteInitialGuess { index, value });
         }
-        if self.settings.hessian == HessianApprox::GaussNewton && dims.n_res == 0 {
+        if matches!(
+            self.settings.hessian,
+            HessianApprox::GaussNewton | HessianApprox::GaussNewtonSecant
+        ) && dims.n_res == 0
+        {
             return Err(SqpError::GaussNewtonWithoutResiduals);
         }
         let settings = self.settings;
@@ -447,19 +463,31 @@ fn run<P: NlpProblem + ?Sized>(
     }
     ws.h.fill_with_identity();
     ws.bfgs_scaled = false;
+    ws.corr.fill(0.0);
     let mut nu = st.penalty_initial;
     let polish = st.qp_polish.then_some(st.qp_tol.sqrt().min(1e-6));
 
     loop {
         let iteration = k.iterations;
         // ---- Hessian model.
-        if st.hessian == HessianApprox::GaussNewton {
+        if matches!(
+            st.hessian,
+            HessianApprox::GaussNewton | HessianApprox::GaussNewtonSecant
+        ) {
             ws.h.gemm_tr(1.0, &ws.cur.jr, &ws.cur.jr, 0.0);
             // (not `diagonal()`, which allocates a vector)
             let max_diag = (0..n).map(|i| ws.h[(i, i)].abs()).fold(0.0, f64::max);
             let reg = st.levenberg * max_diag.max(1.0);
             for i in 0..n {
                 ws.h[(i, i)] += reg;
+            }
+            if st.hessian == HessianApprox::GaussNewtonSecant {
+                ws.chol.copy_from(&ws.h);
+                ws.chol += &ws.corr;
+                // Not positive definite: this step is the Gauss-Newton one.
+                if cholesky_in_place(&mut ws.chol) {
+                    ws.h += &ws.corr;
+                }
             }
         }
         // ---- Step box (variable bounds and max_step).
@@ -614,6 +642,20 @@ fn run<P: NlpProblem + ?Sized>(
             ws.y.copy_from(&ws.grad_lag_new);
             ws.y -= &ws.grad_lag;
             damped_bfgs_update(ws);
+        }
+        if st.hessian == HessianApprox::GaussNewtonSecant {
+            // After the swap `trial` holds the previous point with its Jacobians.
+            lagrangian_gradient(ws, true);
+            ws.y.copy_from(&ws.grad_lag_new);
+            ws.y -= &ws.grad_lag;
+            let (cur, old) = (&ws.cur, &ws.trial);
+            ws.y_sharp.gemv_tr(1.0, &cur.jr, &cur.r, 0.0);
+            ws.y_sharp.gemv_tr(-1.0, &old.jr, &cur.r, 1.0);
+            ws.y_sharp.gemv_tr(1.0, &cur.jc, &ws.lambda, 1.0);
+            ws.y_sharp.gemv_tr(-1.0, &old.jc, &ws.lambda, 1.0);
+            ws.y_sharp.gemv_tr(1.0, &cur.jg, &ws.mu, 1.0);
+            ws.y_sharp.gemv_tr(-1.0, &old.jg, &ws.mu, 1.0);
+            secant_update(ws);
         }
     }
 }
@@ -816,6 +858,63 @@ fn solution(ws: &Workspace, k: &Counters, status: SqpStatus) -> SqpSolution {
         mu_ineq: ws.mu.clone(),
         nu_bounds: ws.nu_b.clone(),
         report: report(ws, k, status),
+    }
+}
+
+/// In-place Cholesky factorisation of the symmetric `m` (lower triangle); whether `m` is
+/// (numerically) positive definite.
+fn cholesky_in_place(m: &mut DMatrix<f64>) -> bool {
+    let n = m.nrows();
+    for j in 0..n {
+        let mut d = m[(j, j)];
+        for k in 0..j {
+            d -= m[(j, k)] * m[(j, k)];
+        }
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
+            return false;
+        }
+        let l = d.sqrt();
+        m[(j, j)] = l;
+        for i in (j + 1)..n {
+            let mut v = m[(i, j)];
+            for k in 0..j {
+                v -= m[(i, k)] * m[(j, k)];
+            }
+            m[(i, j)] = v / l;
+        }
+    }
+    true
+}
+
+/// The Dennis–Gay–Welsch update of the secant correction `ws.corr` (`A`) with the step
+/// `ws.s`, the structured secant `ws.y_sharp` (`y#`) and the Lagrangian-gradient change `ws.y`
+/// (`y`): first the sizing `A ← min(1, |sᵀy#| / |sᵀAs|) A`, then
+/// `A⁺ = A + (w yᵀ + y wᵀ)/(yᵀs) − (wᵀs) y yᵀ/(yᵀs)²` with `w = y# − A s`, which makes
+/// `A⁺ s = y#`. Skipped when `yᵀs` is not safely positive.
+fn secant_update(ws: &mut Workspace) {
+    let ys = ws.y.dot(&ws.s);
+    let ss = ws.s.norm_squared();
+    let yy = ws.y.norm_squared();
+    if !(ys.is_finite() && ys > 1e-12 * (ss * yy).sqrt() && all_finite(&ws.y_sharp)) {
+        return;
+    }
+    ws.corr_s.gemv(1.0, &ws.corr, &ws.s, 0.0);
+    let sas = ws.s.dot(&ws.corr_s);
+    let sys = ws.s.dot(&ws.y_sharp);
+    if sas != 0.0 && sas.is_finite() {
+        let tau = (sys.abs() / sas.abs()).min(1.0);
+        ws.corr *= tau;
+        ws.corr_s *= tau;
+    }
+    // w = y# − A s, kept in corr_s.
+    ws.corr_s *= -1.0;
+    ws.corr_s += &ws.y_sharp;
+    let ws_dot = ws.corr_s.dot(&ws.s);
+    ws.corr.ger(1.0 / ys, &ws.corr_s, &ws.y, 1.0);
+    ws.corr.ger(1.0 / ys, &ws.y, &ws.corr_s, 1.0);
+    ws.corr.ger(-ws_dot / (ys * ys), &ws.y, &ws.y, 1.0);
+    if !all_finite(&ws.corr) {
+        ws.corr.fill(0.0);
     }
 }
 

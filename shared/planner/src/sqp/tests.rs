@@ -199,7 +199,15 @@ fn rosenbrock_reference() -> (f64, f64, f64) {
 #[test]
 fn constrained_rosenbrock_matches_boundary_search() {
     let (xr, yr, fr) = rosenbrock_reference();
-    for settings in [SqpSettings::default(), bfgs()] {
+    let secant = SqpSettings {
+        hessian: HessianApprox::GaussNewtonSecant,
+        ..SqpSettings::default()
+    };
+    let cold = SqpSettings {
+        qp_warm_start: false,
+        ..SqpSettings::default()
+    };
+    for settings in [SqpSettings::default(), bfgs(), secant, cold] {
         let out = solver(settings)
             .solve(&mut Rosenbrock, &DVector::from_vec(vec![-1.2, 1.0]))
             .unwrap();
