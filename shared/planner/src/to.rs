@@ -45,7 +45,8 @@ use crate::sample::{
     OUT_TORSO, OUT_ZMP, SampleEvaluator, TO_JOINTS, n_outputs,
 };
 use crate::sqp::{
-    EvalError, NlpDims, NlpProblem, SqpError, SqpReport, SqpSettings, SqpSettingsError, SqpSolver,
+    EvalError, HessianApprox, NlpDims, NlpProblem, SqpError, SqpReport, SqpSettings,
+    SqpSettingsError, SqpSolver,
 };
 use aerobot_model::aerobot::NQ;
 use aerobot_model::{ClosedChain, ClosureError, ContactModel, Model};
@@ -129,7 +130,14 @@ pub struct ToSettings {
     pub check_dt: f64,
     /// See `check_dt`.
     pub check_tolerance: f64,
-    /// SQP settings.
+    /// SQP settings. Default: [`SqpSettings::default`] with `tol_kkt` 1e-5, `acceptable_kkt`
+    /// 1e-3, at most 60 iterations, and the Hessian [`HessianApprox::GaussNewtonSecant`] with
+    /// an adaptive Levenberg factor (`levenberg_decrease` 0.5 down to `levenberg_min` 1e-8,
+    /// from [`PAPER_LEVENBERG`] with the paper's objective). The same optimum as the plain
+    /// Gauss-Newton path (`hessian: HessianApprox::GaussNewton, levenberg_decrease: 1.0`,
+    /// the default before 2026-12-17, still selectable) in fewer iterations: measured on the
+    /// `replan` request with eq. 12, 11 SQP iterations instead of 29 (34 from the previous
+    /// default's stand-up state); on the stand-up, 7 either way.
     pub sqp: SqpSettings,
 }
 
@@ -150,6 +158,9 @@ impl Default for ToSettings {
                 tol_kkt: 1e-5,
                 acceptable_kkt: 1e-3,
                 max_iter: 60,
+                hessian: HessianApprox::GaussNewtonSecant,
+                levenberg_decrease: 0.5,
+                levenberg_min: 1e-8,
                 ..SqpSettings::default()
             },
         }
@@ -801,6 +812,10 @@ impl NlpProblem for ToProblem<'_> {
 /// measured on the stand-up, 60 iterations without converging at the SQP's default 1e-8,
 /// 7 at 1e-5 (same optimum as damped BFGS to 1e-10). The regularisation changes the steps,
 /// not the KKT conditions of the optimum. The per-link objective keeps the SQP's setting.
+/// With an adaptive factor ([`SqpSettings::levenberg_decrease`] < 1, the default) this is the
+/// factor of the first iteration, halved after every full step down to
+/// [`SqpSettings::levenberg_min`]: a fixed 1e-5 over-damps the directions the paper's
+/// objective barely sees, and the re-plan then converged linearly (34 iterations).
 pub const PAPER_LEVENBERG: f64 = 1e-5;
 
 /// Largest constraint violation (the SQP's max-norm, in the constraints' own units: N, rad,

@@ -20,7 +20,8 @@ pub enum HessianApprox {
     /// each accepted step: `A s ≈ y# = (J_r⁺ − J_r)^T r⁺ + (J_c⁺ − J_c)^T lambda + (J_g⁺ −
     /// J_g)^T mu` (the Dennis–Gay–Welsch update of NL2SOL, with its sizing; `A` starts at 0,
     /// so the first step is the Gauss-Newton one). When `J_r^T J_r + A + mu I` is not positive
-    /// definite the step falls back to Gauss-Newton. Needs `n_res > 0`.
+    /// definite the step falls back to Gauss-Newton. Needs `n_res > 0`. The TO's default
+    /// (with an adaptive Levenberg factor, see [`SqpSettings::levenberg_decrease`]).
     GaussNewtonSecant,
 }
 
@@ -68,6 +69,13 @@ pub struct SqpSettings {
     /// Relative Levenberg regularisation of the Gauss-Newton Hessian (see
     /// [`HessianApprox::GaussNewton`]); `>= 0`. Default 1e-8.
     pub levenberg: f64,
+    /// Adaptive Levenberg factor (Gauss-Newton Hessians): after each step accepted at full
+    /// length the factor is multiplied by `levenberg_decrease` (down to `levenberg_min`),
+    /// after a shortened step divided by it (up to `levenberg`). In `(0, 1]`; default 1 (the
+    /// factor stays `levenberg`, the solver before 2026-12-17).
+    pub levenberg_decrease: f64,
+    /// Smallest adapted Levenberg factor (`>= 0`; see `levenberg_decrease`). Default 1e-8.
+    pub levenberg_min: f64,
     /// Step box `||p||_inf <= max_step` (units of `x`); keeps QPs bounded. Default 10.
     pub max_step: f64,
     /// Armijo sufficient-decrease fraction in `(0, 0.5)`. Default 1e-4.
@@ -120,6 +128,8 @@ impl Default for SqpSettings {
             acceptable_kkt: 1e-4,
             hessian: HessianApprox::GaussNewton,
             levenberg: 1e-8,
+            levenberg_decrease: 1.0,
+            levenberg_min: 1e-8,
             max_step: 10.0,
             armijo: 1e-4,
             backtrack: 0.5,
@@ -198,6 +208,18 @@ impl SqpSettings {
             self.levenberg >= 0.0 && self.levenberg.is_finite(),
             "levenberg",
             self.levenberg,
+            "finite >= 0",
+        )?;
+        check(
+            self.levenberg_decrease > 0.0 && self.levenberg_decrease <= 1.0,
+            "levenberg_decrease",
+            self.levenberg_decrease,
+            "in (0, 1]",
+        )?;
+        check(
+            self.levenberg_min >= 0.0 && self.levenberg_min.is_finite(),
+            "levenberg_min",
+            self.levenberg_min,
             "finite >= 0",
         )?;
         check(pos(self.max_step), "max_step", self.max_step, "finite > 0")?;

@@ -465,6 +465,8 @@ fn run<P: NlpProblem + ?Sized>(
     ws.bfgs_scaled = false;
     ws.corr.fill(0.0);
     let mut nu = st.penalty_initial;
+    // The Levenberg factor of this iteration (adapted when `levenberg_decrease < 1`).
+    let mut lev = st.levenberg;
     let polish = st.qp_polish.then_some(st.qp_tol.sqrt().min(1e-6));
 
     loop {
@@ -477,7 +479,7 @@ fn run<P: NlpProblem + ?Sized>(
             ws.h.gemm_tr(1.0, &ws.cur.jr, &ws.cur.jr, 0.0);
             // (not `diagonal()`, which allocates a vector)
             let max_diag = (0..n).map(|i| ws.h[(i, i)].abs()).fold(0.0, f64::max);
-            let reg = st.levenberg * max_diag.max(1.0);
+            let reg = lev * max_diag.max(1.0);
             for i in 0..n {
                 ws.h[(i, i)] += reg;
             }
@@ -623,6 +625,13 @@ fn run<P: NlpProblem + ?Sized>(
         }
         if !accepted {
             return stalled(st, ws, &k);
+        }
+        if st.levenberg_decrease < 1.0 {
+            lev = if alpha == 1.0 {
+                (lev * st.levenberg_decrease).max(st.levenberg_min.min(st.levenberg))
+            } else {
+                (lev / st.levenberg_decrease).min(st.levenberg)
+            };
         }
 
         // ---- Accept: swap in the trial point and evaluate derivatives there.
