@@ -133,6 +133,21 @@ impl<const N: usize> SampleEvaluator<N> {
         (&self.q, &self.v, &self.a)
     }
 
+    /// Predicts the base of an evaluation `dt` seconds after the last one along the last
+    /// base velocity and acceleration, `q_b + dt v_b + dt²/2 a_b`, as the first guess of the
+    /// closed chain's Newton iteration (instead of the last base itself). For evaluations
+    /// that follow each other in time on a fine grid ([`crate::to::check_plan`]): the
+    /// guess is then within `O(dt³)` of the solution and Newton needs one step instead of
+    /// about three. The solution is the same to the chain's tolerance.
+    pub fn predict_base(&mut self, dt: f64) {
+        for k in 0..3 {
+            let guess = self.q[k] + dt * self.v[k] + 0.5 * dt * dt * self.a[k];
+            if guess.is_finite() {
+                self.base_guess[k] = guess;
+            }
+        }
+    }
+
     /// Sets `(q, v, a)` from `y` and closes the chain (base from the contacts), in `f64`.
     fn close(&mut self, y: &[f64; NY]) -> Result<(), ClosureError> {
         self.q[..3].copy_from_slice(&self.base_guess);

@@ -376,6 +376,7 @@ pub fn check_plan(
         }
         let res = chain.residual(model, contacts, q);
         c.max_contact_error = c.max_contact_error.max(res[0].abs()).max(res[2].abs());
+        ev.predict_base(((i + 1) as f64 * dt).min(plan.duration) - t);
     }
     Ok(c)
 }
