@@ -99,6 +99,12 @@ pub struct Args {
     /// detector of issue 13, [`BalanceSettings::FIXED_THRESHOLD`]).
     #[arg(long, value_enum, default_value_t = PushThreshold::Noise)]
     pub push_threshold: PushThreshold,
+    /// The contact limits of the yielding and braking wheel (with `--balance on`): `margin`
+    /// (60 N on each contact while a push acts, 0.7 of the model's μ; issue 19,
+    /// [`BalanceSettings::ON`]) or `model` (25 N and the model's μ, the response of issue 13,
+    /// [`BalanceSettings::MODEL_LIMITS`]).
+    #[arg(long, value_enum, default_value_t = PushLimits::Margin)]
+    pub push_limits: PushLimits,
     /// The formulation the `tsid` method runs: `paper` (the paper's COM tasks plus joint
     /// damping and the wheel task, [`TsidSettings::paper`]) or `strict` (the paper's eqs. 15–17
     /// exactly, [`TsidSettings::strict`]).
@@ -128,14 +134,20 @@ impl Args {
             Some(hz) if hz.is_finite() && hz > 0.0 => 1.0 / hz,
             Some(hz) => return Err(ControllerError::FeedForwardRate(hz)),
         };
-        Ok(SupervisorSettings {
+        let mut settings = SupervisorSettings {
             tsid_paper: match self.tsid_formulation {
                 TsidFormulation::Paper => TsidSettings::paper(),
                 TsidFormulation::Strict => TsidSettings::strict(),
             },
             to_feedforward_period: period,
             ..self.balance.settings_with(self.push_threshold)
-        })
+        };
+        if self.balance == Balance::On && self.push_limits == PushLimits::Model {
+            let model = BalanceSettings::MODEL_LIMITS;
+            settings.balance.push_min_normal_force = model.push_min_normal_force;
+            settings.balance.friction_margin = model.friction_margin;
+        }
+        Ok(settings)
     }
 }
 
@@ -146,6 +158,15 @@ pub enum Balance {
     On,
     /// The paper's controllers ([`BalanceSettings::OFF`]).
     Off,
+}
+
+/// `--push-limits`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PushLimits {
+    /// The margins of issue 19 ([`BalanceSettings::ON`]).
+    Margin,
+    /// The model's limits ([`BalanceSettings::MODEL_LIMITS`]).
+    Model,
 }
 
 /// `--push-threshold`.

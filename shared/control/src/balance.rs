@@ -85,6 +85,18 @@ pub struct BalanceSettings {
     /// push-recovery tests (the PD torques of the posture joints, which the model's clamp does
     /// not see, take the rest).
     pub min_normal_force: f64,
+    /// The normal force the wheel keeps at each contact in the model while a push acts
+    /// (`Pushed`; N); `min_normal_force` applies while braking after it. Default 60 N (issue
+    /// 19): on the realistic plant (torso 8 % heavier, its COM 15 mm forward, 2–3 ms of sensor
+    /// and actuator delay) the 300 N × 0.1 s push toward the wheel took the castor from ~75 N
+    /// to 0 within 8 ms of its onset with the 25 N of the model; with 60 N it kept ≥ 10 N
+    /// (`to-push-fwd`; README). 25 N: the response of issue 13.
+    pub push_min_normal_force: f64,
+    /// The fraction of the model's wheel friction coefficient the yielding and braking wheel
+    /// uses for its friction cone. Default 0.7 (issue 19): the ground's μ is not known (the
+    /// realistic plant's 0.6 against the model's 0.8), and braking at the model's μ slipped the
+    /// wheel and then lifted it in the 1 s push of `to-push-sustained`. 1: the model's μ.
+    pub friction_margin: f64,
 }
 
 impl BalanceSettings {
@@ -104,15 +116,29 @@ impl BalanceSettings {
         brake_gain: 8.0,
         stop_time: 0.15,
         min_normal_force: 25.0,
+        push_min_normal_force: 25.0,
+        friction_margin: 1.0,
     };
 
     /// Observer feed-forward and wheel compliance, the detection thresholds raised to the
-    /// measured noise floor (the default).
+    /// measured noise floor, 60 N on each contact while pushed and 0.7 of the model's μ (the
+    /// default).
     pub const ON: BalanceSettings = BalanceSettings {
         feed_forward: true,
         compliance: true,
         noise_window: 0.3,
+        push_min_normal_force: 60.0,
+        friction_margin: 0.7,
         ..BalanceSettings::OFF
+    };
+
+    /// [`BalanceSettings::ON`] with the contact limits of issue 13 (25 N on each contact
+    /// while pushed, as while braking, and the model's μ): the response before the realistic
+    /// plant's margins (issue 19).
+    pub const MODEL_LIMITS: BalanceSettings = BalanceSettings {
+        push_min_normal_force: 25.0,
+        friction_margin: 1.0,
+        ..BalanceSettings::ON
     };
 
     /// [`BalanceSettings::ON`] with the fixed 10 N / 5 N thresholds of issue 13 (no noise
@@ -161,6 +187,16 @@ impl BalanceSettings {
                 self.min_normal_force,
                 self.min_normal_force >= 0.0,
             ),
+            (
+                "push_min_normal_force",
+                self.push_min_normal_force,
+                self.push_min_normal_force >= 0.0,
+            ),
+            (
+                "friction_margin",
+                self.friction_margin,
+                self.friction_margin > 0.0 && self.friction_margin <= 1.0,
+            ),
         ] {
             if !(v.is_finite() && ok) {
                 return Err(BalanceSettingsError { field, value: v });
@@ -179,7 +215,7 @@ impl Default for BalanceSettings {
 /// An invalid balance setting.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[error(
-    "balance setting `{field}` = {value}: expected a finite value > 0 (release_force <= detect_force, release_multiple <= detect_multiple, settle_time and noise_window >= 0)"
+    "balance setting `{field}` = {value}: expected a finite value > 0 (release_force <= detect_force, release_multiple <= detect_multiple, friction_margin <= 1, settle_time, noise_window and the normal forces >= 0)"
 )]
 pub struct BalanceSettingsError {
     /// The field.
@@ -362,5 +398,50 @@ impl DisturbanceMonitor {
             p => p,
         };
         self.phase
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_contact_margins_are_validated_by_name() {
+        assert!(BalanceSettings::ON.validate().is_ok());
+        assert!(BalanceSettings::MODEL_LIMITS.validate().is_ok());
+        for (field, bad) in [
+            (
+                "friction_margin",
+                BalanceSettings {
+                    friction_margin: 1.5,
+                    ..BalanceSettings::ON
+                },
+            ),
+            (
+                "friction_margin",
+                BalanceSettings {
+                    friction_margin: 0.0,
+                    ..BalanceSettings::ON
+                },
+            ),
+            (
+                "push_min_normal_force",
+                BalanceSettings {
+                    push_min_normal_force: f64::NAN,
+                    ..BalanceSettings::ON
+                },
+            ),
+        ] {
+            assert_eq!(bad.validate().map_err(|e| e.field), Err(field));
+        }
+    }
+
+    #[test]
+    fn the_default_keeps_larger_margins_than_issue_13() {
+        let (on, model) = (BalanceSettings::ON, BalanceSettings::MODEL_LIMITS);
+        assert!(on.push_min_normal_force > model.push_min_normal_force);
+        assert!(on.friction_margin < model.friction_margin);
+        assert_eq!(model.push_min_normal_force, model.min_normal_force);
+        assert_eq!(BalanceSettings::default(), on);
     }
 }

@@ -194,7 +194,7 @@ impl Supervisor {
             monitor: DisturbanceMonitor::new(settings.balance),
             limits: ContactLimits {
                 min_normal_force: settings.balance.min_normal_force,
-                mu: contacts.mu,
+                mu: settings.balance.friction_margin * contacts.mu,
             },
             wheel_shift: 0.0,
             interrupted: false,
@@ -234,9 +234,15 @@ impl Supervisor {
         if phase != DisturbancePhase::Nominal {
             self.wheel_shift = q[WHEEL] - q_d_wheel;
         }
+        // While the push acts, the larger margin on both contacts: the plant's contact forces
+        // lag the model's by the sensor and actuator delays (issue 19).
+        let mut limits = self.limits;
+        if phase == DisturbancePhase::Pushed {
+            limits.min_normal_force = b.push_min_normal_force;
+        }
         let brake = WheelCommand::Accel {
             accel: b.brake_gain * (v_d_wheel - v[WHEEL]),
-            limits: self.limits,
+            limits,
         };
         match phase {
             DisturbancePhase::Nominal => WheelCommand::Pd {
