@@ -9,6 +9,10 @@
 #   launch/mc.sh --plants N       N plants; --seed S the first plant's seed (default 1)
 #   launch/mc.sh --out DIR        output folder (default results/mc)
 #   launch/mc.sh --bin-dir DIR    the binaries (default $CARGO_TARGET_DIR/release or target/release)
+#   launch/mc.sh --jobs N         N runs at a time (default: the number of CPUs, nproc; a
+#                                 lockstep run uses about one core). The runs are independent
+#                                 (each launcher its own iceoryx2 prefix), so the results do not
+#                                 depend on N, only the wall time does
 #
 # Plant i: every link's mass × U(0.9, 1.1), its COM moved by U(−2, 2) cm in x and z, the
 # realistic plant's actuators and sensors with sensor seed i (its shank IMU with a pitch bias of
@@ -23,6 +27,7 @@ plants=50
 seed=1
 out=results/mc
 bin=
+jobs=
 scenarios=(to tsid-slow improved-slow)
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -35,12 +40,16 @@ while [ $# -gt 0 ]; do
       seed="$2"; shift 2 ;;
     --out) [ $# -ge 2 ] || { echo "mc.sh: --out needs a folder" >&2; exit 2; }
       out="$2"; shift 2 ;;
-    -h|--help) sed -n 2,20p "$0"; exit 0 ;;
+    --jobs) [ $# -ge 2 ] || { echo "mc.sh: --jobs needs a number" >&2; exit 2; }
+      jobs="$2"; shift 2 ;;
+    -h|--help) sed -n 2,24p "$0"; exit 0 ;;
     *) echo "mc.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
 [[ "$plants" =~ ^[1-9][0-9]*$ ]] || { echo "mc.sh: --plants $plants: expected a count >= 1" >&2; exit 2; }
 [[ "$seed" =~ ^[0-9]+$ ]] || { echo "mc.sh: --seed $seed: expected a number >= 0" >&2; exit 2; }
+[ -n "$jobs" ] || jobs=$(nproc 2>/dev/null || echo 1)
+[[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "mc.sh: --jobs $jobs: expected a count >= 1" >&2; exit 2; }
 [ -n "$bin" ] || bin="${CARGO_TARGET_DIR:-target}/release"
 for b in aerobot-launch aerobot-record; do
   [ -x "$bin/$b" ] || { echo "mc.sh: $bin/$b missing: build first (cargo build --release --locked --bins)" >&2; exit 1; }
@@ -66,27 +75,23 @@ for i in range(first, first + n):
     (folder / f"plant-{i}.toml").write_text("\n".join(lines))
 PY
 
-failed=0
-for ((i = seed; i < seed + plants; i++)); do
-  for s in "${scenarios[@]}"; do
-    run="$out/$i/$s"
-    mkdir -p "$out/$i"
-    if ! "$bin/aerobot-launch" run "launch/scenarios/$s.toml" --plant "$out/plants/plant-$i.toml" \
-        --out "$out/$i" --bin-dir "$bin" >"$out/$i/$s.launch.log" 2>&1; then
-      echo "plant $i $s: FAILED TO RUN (see $out/$i/$s.launch.log)"
-      failed=1
-      continue
-    fi
-    if ! line=$("$bin/aerobot-record" report "$run/recording.mcap" --out "$run" --name "$s" 2>"$run/report.log"); then
-      echo "plant $i $s: REPORT FAILED"
-      failed=1
-      continue
-    fi
-    # The true ZMP margin: the centre of pressure of the measured contact forces (the plant's),
-    # for two point contacts L·min(F_wheel, F_castor)/(F_wheel + F_castor) from the nearer end
-    # of the support of length L (the estimate's ZMP, which the summary's margin uses, carries the
-    # differentiated, noisy accelerations: 40-100 mm RMS error on the realistic plant).
-    python3 - "$run/timeseries.csv" >"$run/true_margin.json" <<'PY'
+# One run: plant $1, experiment $2; prints one line; status 1 if it could not be run or reported.
+one_run() {
+  local i=$1 s=$2 line run="$out/$1/$2"
+  if ! "$bin/aerobot-launch" run "launch/scenarios/$s.toml" --plant "$out/plants/plant-$i.toml" \
+      --out "$out/$i" --bin-dir "$bin" >"$out/$i/$s.launch.log" 2>&1; then
+    echo "plant $i $s: FAILED TO RUN (see $out/$i/$s.launch.log)"
+    return 1
+  fi
+  if ! line=$("$bin/aerobot-record" report "$run/recording.mcap" --out "$run" --name "$s" 2>"$run/report.log"); then
+    echo "plant $i $s: REPORT FAILED"
+    return 1
+  fi
+  # The true ZMP margin: the centre of pressure of the measured contact forces (the plant's),
+  # for two point contacts L·min(F_wheel, F_castor)/(F_wheel + F_castor) from the nearer end
+  # of the support of length L (the estimate's ZMP, which the summary's margin uses, carries the
+  # differentiated, noisy accelerations: 40-100 mm RMS error on the realistic plant).
+  python3 - "$run/timeseries.csv" >"$run/true_margin.json" <<'PY'
 import csv, json, sys
 m = None
 for r in csv.DictReader(open(sys.argv[1])):
@@ -99,11 +104,35 @@ for r in csv.DictReader(open(sys.argv[1])):
         m = margin
 print(json.dumps({"min_true_zmp_margin_m": m}))
 PY
-    # Only the summary is kept: the recordings of 150 runs would fill the disk.
-    rm -f "$run/recording.mcap" "$run/timeseries.csv"
-    echo "plant $i $s: $(sed -n 's/.*"success":\([a-z]*\).*/success \1/p' <<<"$line")"
+  # Only the summary is kept: the recordings of 150 runs would fill the disk.
+  rm -f "$run/recording.mcap" "$run/timeseries.csv"
+  echo "plant $i $s: $(sed -n 's/.*"success":\([a-z]*\).*/success \1/p' <<<"$line")"
+}
+
+# The runs, `jobs` at a time; each writes its line and its status to files read in order after.
+status_dir="$out/.status"
+rm -rf "$status_dir"
+mkdir -p "$status_dir"
+start=$(date +%s)
+for ((i = seed; i < seed + plants; i++)); do
+  for s in "${scenarios[@]}"; do
+    mkdir -p "$out/$i"
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do
+      wait -n || true
+    done
+    ( if one_run "$i" "$s" >"$status_dir/$i.$s.line" 2>&1; then echo 0; else echo 1; fi \
+        >"$status_dir/$i.$s.rc"; cat "$status_dir/$i.$s.line" ) &
   done
 done
+wait
+failed=0
+for ((i = seed; i < seed + plants; i++)); do
+  for s in "${scenarios[@]}"; do
+    [ "$(cat "$status_dir/$i.$s.rc" 2>/dev/null)" = 0 ] || failed=1
+  done
+done
+rm -rf "$status_dir"
+echo "mc.sh: $((plants * ${#scenarios[@]})) runs, $jobs at a time, in $(( $(date +%s) - start )) s"
 
 python3 - "$out" "$seed" "$plants" "${scenarios[@]}" <<'PY'
 import json, sys, pathlib, statistics
