@@ -10,6 +10,8 @@
 //!   response's margins (60 N on each contact in the model while the push acts; without them
 //!   the castor lifted 9-10 ms into the push), survived by the three controllers standing:
 //!   both contacts kept (the castor ≥ 5 N), no tip, both motions done.
+//! * Ignored, because it fails: the physics' safe stop after an estimator kill while standing
+//!   keeps both contacts (it oscillates on this plant).
 //! * The 1 s push toward the castor (`to-push-sustained`): both contacts kept with the braking
 //!   wheel's friction cone at 0.7 of the model's μ (at the model's μ the wheel slipped on the
 //!   plant's 0.6 and lifted 0.4 s into the push).
@@ -152,4 +154,90 @@ fn a_sustained_push_toward_the_castor_keeps_both_contacts_on_the_realistic_plant
     );
     let wheel = s.min_wheel_normal_force_n.value;
     assert!(wheel >= 20.0, "{name}: the wheel down to {wheel} N");
+}
+
+/// Issue 19 × issue 17: the estimator killed while standing (TO stand-up at 0.2 s, kill at
+/// 2.0 s, restarted on failure) on the realistic plant with its IMU. Asserted: the physics'
+/// safe stop keeps both contacts (every sample, both normal forces > 0) from the kill until
+/// it hands the robot back to the restarted estimator and the controller; printed: the
+/// hand-back. It does not hold today, hence ignored: on this plant the ramp stop oscillates
+/// with a growing amplitude (the castor 58-70 N at the entry, 31-111 N 0.27 s later, a period
+/// of ~11 ms, the wheel torque ±2 N m; on the ideal plant the castor stays at 80 N). A stop of
+/// 0.27 s (the restart's wall time decides its length) kept both contacts, and the castor lifted
+/// 6 ms after the hand-back; one of 0.41 s lifted the wheel during the stop.
+/// `cargo test --release --test realistic_plant -- --ignored --nocapture`.
+#[test]
+#[ignore = "fails: the physics' safe stop oscillates on the realistic plant (issue 19; see the doc comment)"]
+fn the_safe_stop_keeps_both_contacts_after_an_estimator_kill_on_the_realistic_plant() {
+    use aerobot_msgs::{contact_flags, sensor_status};
+    let name = "realistic-kill-estimator";
+    let out = std::env::temp_dir().join(format!("aerobot-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).expect("out dir");
+    let file = out.join(format!("{name}.toml"));
+    let kill_at = 2.0;
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"{name}\"\nduration = 3.0\nclock = \"lockstep\"\n\n[outputs]\ncsv = false\n\n\
+             [restart]\nestimator = \"on-failure\"\ncontroller = \"on-failure\"\nmax_restarts = 2\n\n\
+             [[motion]]\nat = 0.2\ntarget = \"stand\"\nmethod = \"to\"\n\n\
+             [[kill]]\nat = {kill_at}\nprocess = \"estimator\"\n"
+        ),
+    )
+    .expect("scenario written");
+    let status = aerobot_tests::launch_run(&file, &out)
+        .args([
+            "--plant",
+            "launch/plants/realistic.toml",
+            "--timeout",
+            "120",
+        ])
+        .status()
+        .expect("aerobot-launch runs (build the workspace binaries first)");
+    assert!(status.success(), "{name}: launcher failed: {status}");
+    let rec = aerobot_recording::read_recording(&out.join(name).join("recording.mcap"))
+        .expect("recording");
+    let _ = std::fs::remove_dir_all(&out);
+    let t = |s: &aerobot_msgs::SensorSample| s.header.sim_time_ns as f64 * 1e-9;
+    let after: Vec<_> = rec.sensor.iter().filter(|s| t(s) >= kill_at).collect();
+    let entry = after
+        .iter()
+        .position(|s| s.status_flags & sensor_status::SAFE_MODE != 0)
+        .unwrap_or_else(|| panic!("{name}: no safe mode after the kill"));
+    let exit = after[entry..]
+        .iter()
+        .position(|s| s.status_flags & sensor_status::SAFE_MODE == 0)
+        .map_or(after.len(), |k| entry + k);
+    let both = contact_flags::WHEEL_IN_CONTACT | contact_flags::CASTOR_IN_CONTACT;
+    let stop = &after[..exit];
+    let open = stop
+        .iter()
+        .filter(|s| s.contact_flags & both != both)
+        .count();
+    let min = |k: usize| {
+        stop.iter()
+            .map(|s| s.contact_force[k])
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (wheel, castor) = (min(0), min(2));
+    let opened_after = after[exit..]
+        .iter()
+        .find(|s| s.contact_flags & both != both)
+        .map(|s| t(s));
+    println!(
+        "{name}: safe stop {:.3}-{:.3} s: min wheel {wheel:.1} N, castor {castor:.1} N, {open} samples open; after the hand-back a contact opened at {opened_after:?} s",
+        t(after[entry]),
+        t(after[exit.saturating_sub(1)])
+    );
+    assert!(
+        exit > entry + 100,
+        "{name}: the stop lasted {} ticks",
+        exit - entry
+    );
+    assert_eq!(open, 0, "{name}: a contact opened during the safe stop");
+    assert!(
+        wheel > 0.0 && castor > 0.0,
+        "{name}: a normal force reached zero during the safe stop: wheel {wheel}, castor {castor}"
+    );
 }
