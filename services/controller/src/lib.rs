@@ -100,7 +100,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = PushThreshold::Noise)]
     pub push_threshold: PushThreshold,
     /// The contact limits of the yielding and braking wheel (with `--balance on`): `margin`
-    /// (60 N on each contact while a push acts, 0.7 of the model's μ; issue 19,
+    /// (60 N on each contact over a push's first 50 ms, 0.7 of the model's μ; issue 19,
     /// [`BalanceSettings::ON`]) or `model` (25 N and the model's μ, the response of issue 13,
     /// [`BalanceSettings::MODEL_LIMITS`]).
     #[arg(long, value_enum, default_value_t = PushLimits::Margin)]

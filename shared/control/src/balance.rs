@@ -85,13 +85,19 @@ pub struct BalanceSettings {
     /// push-recovery tests (the PD torques of the posture joints, which the model's clamp does
     /// not see, take the rest).
     pub min_normal_force: f64,
-    /// The normal force the wheel keeps at each contact in the model while a push acts
-    /// (`Pushed`; N); `min_normal_force` applies while braking after it. Default 60 N (issue
+    /// The normal force the wheel keeps at each contact in the model when a push has been
+    /// detected (N); `min_normal_force` applies after `push_margin_time` and while braking. Default 60 N (issue
     /// 19): on the realistic plant (torso 8 % heavier, its COM 15 mm forward, 2–3 ms of sensor
     /// and actuator delay) the 300 N × 0.1 s push toward the wheel took the castor from ~75 N
     /// to 0 within 8 ms of its onset with the 25 N of the model; with 60 N it kept ≥ 10 N
     /// (`to-push-fwd`; README). 25 N: the response of issue 13.
     pub push_min_normal_force: f64,
+    /// ... for this long after the push's detection (s), then `min_normal_force` again: the
+    /// margin is for the onset, where the plant's contact forces lag the model's; held through
+    /// the whole push it cut the braking while pushed, and the base took longer to come to rest
+    /// (measured: `to-push-fwd` on the ideal plant, not at rest within 1.5 s with 60 N throughout
+    /// the push, 1.26 s with 25 N). Default 0.05 s.
+    pub push_margin_time: f64,
     /// The fraction of the model's wheel friction coefficient the yielding and braking wheel
     /// uses for its friction cone. Default 0.7 (issue 19): the ground's μ is not known (the
     /// realistic plant's 0.6 against the model's 0.8), and braking at the model's μ slipped the
@@ -117,12 +123,13 @@ impl BalanceSettings {
         stop_time: 0.15,
         min_normal_force: 25.0,
         push_min_normal_force: 25.0,
+        push_margin_time: 0.05,
         friction_margin: 1.0,
     };
 
     /// Observer feed-forward and wheel compliance, the detection thresholds raised to the
-    /// measured noise floor, 60 N on each contact while pushed and 0.7 of the model's μ (the
-    /// default).
+    /// measured noise floor, 60 N on each contact over a push's first 50 ms and 0.7 of the
+    /// model's μ (the default).
     pub const ON: BalanceSettings = BalanceSettings {
         feed_forward: true,
         compliance: true,
@@ -193,6 +200,11 @@ impl BalanceSettings {
                 self.push_min_normal_force >= 0.0,
             ),
             (
+                "push_margin_time",
+                self.push_margin_time,
+                self.push_margin_time >= 0.0,
+            ),
+            (
                 "friction_margin",
                 self.friction_margin,
                 self.friction_margin > 0.0 && self.friction_margin <= 1.0,
@@ -251,6 +263,9 @@ pub struct DisturbanceMonitor {
     /// The low-passed `f̂_x` the detector watches with a noise window, and its last time.
     watched: f64,
     watched_t: f64,
+    /// When the current push was detected, and the time of the last update (s).
+    pushed_at: f64,
+    last_t: f64,
     /// Pushes detected since construction.
     pub pushes: u32,
 }
@@ -269,6 +284,8 @@ impl DisturbanceMonitor {
             slow_t: f64::NAN,
             watched: 0.0,
             watched_t: f64::NAN,
+            pushed_at: f64::NEG_INFINITY,
+            last_t: f64::NEG_INFINITY,
             pushes: 0,
         }
     }
@@ -334,6 +351,13 @@ impl DisturbanceMonitor {
         self.phase
     }
 
+    /// Whether a push acts and was detected less than `push_margin_time` before the last
+    /// update: the contact limits are `push_min_normal_force`.
+    pub fn at_push_onset(&self) -> bool {
+        self.phase == DisturbancePhase::Pushed
+            && self.last_t - self.pushed_at < self.settings.push_margin_time
+    }
+
     /// One tick at time `t` (s) with the estimated external generalized force `external`
     /// (its base-x entry is the horizontal force, N) and the base speed relative to the
     /// reference `speed` (m/s). Always `Nominal` without compliance.
@@ -341,6 +365,7 @@ impl DisturbanceMonitor {
         if !self.settings.compliance {
             return DisturbancePhase::Nominal;
         }
+        self.last_t = t;
         let raw = external.get(BASE_X).copied().unwrap_or(0.0);
         // The low-pass is measured in the window and watched after it only if the noise raised
         // the thresholds: on noiseless sensors the raw estimate, as in issue 13.
@@ -370,6 +395,7 @@ impl DisturbanceMonitor {
         self.phase = match self.phase {
             DisturbancePhase::Nominal if f > detect => {
                 self.pushes += 1;
+                self.pushed_at = t;
                 DisturbancePhase::Pushed
             }
             DisturbancePhase::Pushed if f < release => {
@@ -378,6 +404,7 @@ impl DisturbanceMonitor {
             }
             DisturbancePhase::Braking if f > detect => {
                 self.pushes += 1;
+                self.pushed_at = t;
                 DisturbancePhase::Pushed
             }
             DisturbancePhase::Braking => {
@@ -434,6 +461,24 @@ mod tests {
         ] {
             assert_eq!(bad.validate().map_err(|e| e.field), Err(field));
         }
+    }
+
+    #[test]
+    fn the_push_margin_holds_over_the_onset_only() {
+        let mut m = DisturbanceMonitor::new(BalanceSettings::FIXED_THRESHOLD);
+        let mut ext = [0.0; 9];
+        assert!(!m.at_push_onset());
+        ext[BASE_X] = 300.0;
+        let mut onset = Vec::new();
+        for k in 0..100 {
+            let t = 1.0 + 1e-3 * f64::from(k);
+            m.update(t, &ext, 0.5);
+            onset.push(m.at_push_onset());
+        }
+        assert_eq!(m.phase(), DisturbancePhase::Pushed);
+        // Detected at the first tick: the margin for 50 ticks (0.05 s), then not.
+        assert!(onset[..50].iter().all(|&o| o), "{onset:?}");
+        assert!(onset[51..].iter().all(|&o| !o), "{onset:?}");
     }
 
     #[test]

@@ -237,7 +237,7 @@ impl Supervisor {
         // While the push acts, the larger margin on both contacts: the plant's contact forces
         // lag the model's by the sensor and actuator delays (issue 19).
         let mut limits = self.limits;
-        if phase == DisturbancePhase::Pushed {
+        if self.monitor.at_push_onset() {
             limits.min_normal_force = b.push_min_normal_force;
         }
         let brake = WheelCommand::Accel {
