@@ -11,8 +11,10 @@
 #   launch/mc.sh --bin-dir DIR    the binaries (default $CARGO_TARGET_DIR/release or target/release)
 #   launch/mc.sh --jobs N         N runs at a time (default: the number of CPUs, nproc; a
 #                                 lockstep run uses about one core). The runs are independent
-#                                 (each launcher its own iceoryx2 prefix), so the results do not
-#                                 depend on N, only the wall time does
+#                                 (each launcher its own iceoryx2 prefix) and lockstep, so the
+#                                 results do not depend on N, except where the TO planner's SQP
+#                                 outlasts the controller's 30 s plan timeout on a loaded machine
+#                                 (the run then fails to run, and is counted as not run)
 #
 # Plant i: every link's mass × U(0.9, 1.1), its COM moved by U(−2, 2) cm in x and z, the
 # realistic plant's actuators and sensors with sensor seed i (its shank IMU with a pitch bias of
