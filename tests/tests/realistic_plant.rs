@@ -7,8 +7,9 @@
 //! * A standing push of 300 N × 0.1 s toward the castor: detected, both contacts kept, no tip,
 //!   the push survived and both motions completed (within 2 cm of their target heights).
 //! * The same push toward the wheel: detected within 5 ms of its start, and, with the push
-//!   response's margins (60 N on each contact in the model while the push acts; without them
-//!   the castor lifted 9-10 ms into the push), survived by the three controllers standing:
+//!   response's margins (60 N on each contact in the model over the push's first 50 ms;
+//!   without them the castor lifted 9-10 ms into the push), survived by the three controllers
+//!   standing:
 //!   both contacts kept (the castor ≥ 5 N), no tip, both motions done.
 //! * Ignored, because it fails: the physics' safe stop after an estimator kill while standing
 //!   keeps both contacts (it oscillates on this plant).
