@@ -8,8 +8,6 @@
 //! posture back within 0.1 rad of its reference within 1.5 s of the push's end, the base at
 //! rest again within 1.5 s (the push response back to `Nominal`, |ẋ| < 0.05 m/s), and the
 //! scheduled motion completed (standing and sitting heights within 1 cm of an unpushed run).
-//! One case misses two of these and is checked against looser bounds, named below
-//! (`POSTURE_NOT_MET`, `HEIGHT_NOT_MET`): the paper's TSID pushed forward mid sit-down.
 //! The posture reference: the posture at the push's start for a standing push; the posture of
 //! the same controller's unpushed run at the end of the interrupted motion otherwise.
 use aerobot_control::balance::{BalanceSettings, DisturbancePhase};
@@ -58,7 +56,6 @@ fn survived(
     unpushed: &[Tick],
     push: &HipPush,
     posture_limit: f64,
-    hip_limit: f64,
 ) -> Result<String, String> {
     let push_end = push.at + push.duration;
     if let Some(k) = ticks.iter().find(|k| k.t > 0.01 && !k.in_contact) {
@@ -111,7 +108,7 @@ fn survived(
     }
     for t in [SIT_AT - 0.01, DURATION - 0.01] {
         let (h, h0) = (at(ticks, t).hip, at(unpushed, t).hip);
-        if (h - h0).abs() > hip_limit {
+        if (h - h0).abs() > 0.01 {
             return Err(format!("hip at {t} s is {h:.3} m, unpushed {h0:.3} m"));
         }
     }
@@ -127,12 +124,6 @@ fn survived(
 /// where the unpushed run sits (every other criterion is met). Checked against 0.2 rad so that
 /// a regression still fails.
 const POSTURE_NOT_MET: &[(&str, &str, f64)] = &[("Tsid(Slow)", "mid sit-down", 300.0)];
-
-/// The same case's height: with the push response's contact margin at the push's onset (60 N
-/// over 50 ms, issue 19) it sits 1.0-1.4 cm above its unpushed run (0.489 m against 0.475 m
-/// with the default; within 1 cm with 25 N), its unregulated torso joint ending elsewhere.
-/// Checked against 2 cm (every other case against 1 cm).
-const HEIGHT_NOT_MET: &[(&str, &str, f64)] = &[("Tsid(Slow)", "mid sit-down", 300.0)];
 
 fn check_method(method: Method) {
     let unpushed = run(method, None, BalanceSettings::ON);
@@ -154,15 +145,7 @@ fn check_method(method: Method) {
                 .iter()
                 .any(|&(m, p, f)| m == name && p == phase && f == fx);
             let limit = if exempt { 0.2 } else { 0.1 };
-            let hip_limit = if HEIGHT_NOT_MET
-                .iter()
-                .any(|&(m, p, f)| m == name && p == phase && f == fx)
-            {
-                0.02
-            } else {
-                0.01
-            };
-            match survived(&ticks, &unpushed, &push, limit, hip_limit) {
+            match survived(&ticks, &unpushed, &push, limit) {
                 Ok(s) => eprintln!("{method:?} {phase} {fx:+} N: {s}"),
                 Err(e) => failures.push(format!("{method:?} {phase} {fx:+} N: {e}")),
             }
