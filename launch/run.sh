@@ -12,6 +12,8 @@
 #   launch/run.sh --plant NAME    every experiment on the plant launch/plants/NAME.toml (or a
 #                                 plant file path) instead of the ideal one; default output
 #                                 results/plant-NAME/
+#   launch/run.sh --push-limits margin   the push response with margins for a plant that is
+#                                 not the model (aerobot-launch run --push-limits; default model)
 #
 # One progress line per experiment: name, success (both contacts kept, no tip), whether that is
 # the outcome the scenario documents (`expect`, default "survives"), hip height change of its
@@ -33,7 +35,11 @@ while [ $# -gt 0 ]; do
     --plant)
       [ $# -ge 2 ] || { echo "run.sh: --plant needs a plant name or file" >&2; exit 2; }
       plant="$2"; shift 2 ;;
-    -h|--help) sed -n 2,19p "$0"; exit 0 ;;
+    --push-limits)
+      [ $# -ge 2 ] || { echo "run.sh: --push-limits needs model or margin" >&2; exit 2; }
+      case "$2" in model|margin) ;; *) echo "run.sh: --push-limits $2: expected model or margin" >&2; exit 2 ;; esac
+      extra+=(--push-limits "$2"); shift 2 ;;
+    -h|--help) sed -n 2,21p "$0"; exit 0 ;;
     -*) echo "run.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac

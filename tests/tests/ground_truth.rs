@@ -7,11 +7,15 @@ use std::path::{Path, PathBuf};
 
 const TRUTH_FIELDS: [&str; 4] = ["q_true", "v_true", "com_true", "zmp_true"];
 
-/// Folders whose code works from what a real robot would have.
-const BLIND: [&str; 7] = [
+/// Folders and files whose code works from what a real robot would have (the processes' nodes
+/// are in `shared/nodes`; the physics' is the one that writes the truth).
+const BLIND: [&str; 10] = [
     "services/estimator",
     "services/controller",
     "services/planner",
+    "shared/nodes/src/estimator",
+    "shared/nodes/src/controller.rs",
+    "shared/nodes/src/planner.rs",
     "shared/control",
     "shared/filters",
     "shared/observer",
@@ -23,6 +27,10 @@ fn root() -> PathBuf {
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    if dir.is_file() {
+        out.push(dir.to_path_buf());
+        return;
+    }
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
         if path.is_dir() {
@@ -33,7 +41,8 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// `file:line: text` of every line of the Rust files under `dir` that names a truth field.
+/// `file:line: text` of every line of the Rust files under `dir` (or of the file `dir`) that
+/// names a truth field.
 fn truth_reads(dir: &Path) -> Vec<String> {
     let mut files = Vec::new();
     rust_files(dir, &mut files);
@@ -64,7 +73,9 @@ fn no_estimator_controller_or_planner_reads_the_ground_truth() {
 
 #[test]
 fn the_scan_finds_the_fields_where_they_are_written() {
-    // The physics writes them and the message defines them: the scan sees both.
-    assert!(!truth_reads(&root().join("services/physics/src")).is_empty());
+    // The physics writes them and the message defines them: the scan sees both, in a folder
+    // and in a single file.
+    assert!(!truth_reads(&root().join("shared/nodes/src/physics")).is_empty());
+    assert!(!truth_reads(&root().join("shared/nodes/src/physics/core.rs")).is_empty());
     assert!(!truth_reads(&root().join("shared/msgs/src")).is_empty());
 }

@@ -7,14 +7,14 @@
 //! * A standing push of 300 N × 0.1 s toward the castor: detected, both contacts kept, no tip,
 //!   the push survived and both motions completed (within 2 cm of their target heights).
 //! * The same push toward the wheel: detected within 5 ms of its start, and, with the push
-//!   response's margins (60 N on each contact in the model over the push's first 50 ms;
-//!   without them the castor lifted 9-10 ms into the push), survived by the three controllers
-//!   standing:
-//!   both contacts kept (the castor ≥ 5 N), no tip, both motions done.
+//!   response's margins (`--push-limits margin`: 60 N on each contact in the model over the
+//!   push's first 50 ms; with the default model limits the castor lifts 9-10 ms into the push),
+//!   survived by the three controllers standing: both contacts kept (the castor ≥ 5 N), no
+//!   tip, both motions done.
 //! * Ignored, because it fails: the physics' safe stop after an estimator kill while standing
 //!   keeps both contacts (it oscillates on this plant).
-//! * The 1 s push toward the castor (`to-push-sustained`): both contacts kept with the braking
-//!   wheel's friction cone at 0.7 of the model's μ (at the model's μ the wheel slipped on the
+//! * The 1 s push toward the castor (`to-push-sustained`, `--push-limits margin`): both
+//!   contacts kept with the braking wheel's friction cone at 0.7 of the model's μ (at the model's μ the wheel slipped on the
 //!   plant's 0.6 and lifted 0.4 s into the push).
 //!
 //! Needs the release binaries next to this test's executable.
@@ -22,11 +22,34 @@ use aerobot_analysis::Summary;
 mod common;
 use common::run_experiment;
 
-/// Runs `launch/scenarios/<name>.toml` on the realistic plant; its summary, the controller's
-/// push detections and the time of the first (s).
+/// Runs `launch/scenarios/<name>.toml` on the realistic plant with the controller's default
+/// push limits (the model's); its summary, the controller's push detections and the time of
+/// the first (s).
 fn run(name: &str) -> (Summary, u32, Option<f64>) {
-    let out = std::env::temp_dir().join(format!("aerobot-realistic-{name}-{}", std::process::id()));
-    let (rec, summary) = run_experiment(name, &["--plant", "launch/plants/realistic.toml"], &out);
+    run_with(name, "model")
+}
+
+/// [`run`] with the push response's margins for a plant that is not the model
+/// (`--push-limits margin`).
+fn run_with_margins(name: &str) -> (Summary, u32, Option<f64>) {
+    run_with(name, "margin")
+}
+
+fn run_with(name: &str, push_limits: &str) -> (Summary, u32, Option<f64>) {
+    let out = std::env::temp_dir().join(format!(
+        "aerobot-realistic-{name}-{push_limits}-{}",
+        std::process::id()
+    ));
+    let (rec, summary) = run_experiment(
+        name,
+        &[
+            "--plant",
+            "launch/plants/realistic.toml",
+            "--push-limits",
+            push_limits,
+        ],
+        &out,
+    );
     let detections = rec.controller_status.last().map_or(0, |s| s.pushes);
     let first = rec
         .controller_status
@@ -106,7 +129,7 @@ fn a_standing_push_toward_the_wheel_is_detected_on_the_realistic_plant() {
 /// not tip, survives the push and completes both motions (the sit within `sit_m` of its
 /// target).
 fn survived(name: &str, castor_n: f64, sit_m: f64) {
-    let (s, detections, _) = run(name);
+    let (s, detections, _) = run_with_margins(name);
     assert!(
         s.success,
         "{name}: contacts lost or tipped: {:?} {:?}",
@@ -147,7 +170,7 @@ fn the_improved_tsid_survives_a_standing_push_toward_the_wheel_on_the_realistic_
 #[test]
 fn a_sustained_push_toward_the_castor_keeps_both_contacts_on_the_realistic_plant() {
     let name = "to-push-sustained";
-    let (s, _, _) = run(name);
+    let (s, _, _) = run_with_margins(name);
     assert!(
         s.success,
         "{name}: contacts lost or tipped: {:?} {:?}",

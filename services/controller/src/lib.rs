@@ -98,11 +98,11 @@ pub struct Args {
     /// detector of issue 13, [`BalanceSettings::FIXED_THRESHOLD`]).
     #[arg(long, value_enum, default_value_t = PushThreshold::Noise)]
     pub push_threshold: PushThreshold,
-    /// The contact limits of the yielding and braking wheel (with `--balance on`): `margin`
-    /// (60 N on each contact over a push's first 50 ms, 0.7 of the model's μ; issue 19,
-    /// [`BalanceSettings::ON`]) or `model` (25 N and the model's μ, the response of issue 13,
-    /// [`BalanceSettings::MODEL_LIMITS`]).
-    #[arg(long, value_enum, default_value_t = PushLimits::Margin)]
+    /// The contact limits of the yielding and braking wheel (with `--balance on`): `model`
+    /// (25 N on each contact and the model's μ, the response of issue 13, [`BalanceSettings::ON`])
+    /// or `margin` (60 N on each contact over a push's first 50 ms, 0.7 of the model's μ; for a
+    /// plant that is not the model, issue 19, [`BalanceSettings::MARGINS`]).
+    #[arg(long, value_enum, default_value_t = PushLimits::Model)]
     pub push_limits: PushLimits,
     /// The formulation the `tsid` method runs: `paper` (the paper's COM tasks plus joint
     /// damping and the wheel task, [`TsidSettings::paper`]) or `strict` (the paper's eqs. 15–17
@@ -141,10 +141,11 @@ impl Args {
             to_feedforward_period: period,
             ..self.balance.settings_with(self.push_threshold)
         };
-        if self.balance == Balance::On && self.push_limits == PushLimits::Model {
-            let model = BalanceSettings::MODEL_LIMITS;
-            settings.balance.push_min_normal_force = model.push_min_normal_force;
-            settings.balance.friction_margin = model.friction_margin;
+        if self.balance == Balance::On && self.push_limits == PushLimits::Margin {
+            let margins = BalanceSettings::MARGINS;
+            settings.balance.push_min_normal_force = margins.push_min_normal_force;
+            settings.balance.push_margin_time = margins.push_margin_time;
+            settings.balance.friction_margin = margins.friction_margin;
         }
         Ok(settings)
     }
@@ -162,10 +163,10 @@ pub enum Balance {
 /// `--push-limits`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum PushLimits {
-    /// The margins of issue 19 ([`BalanceSettings::ON`]).
-    Margin,
-    /// The model's limits ([`BalanceSettings::MODEL_LIMITS`]).
+    /// The model's limits ([`BalanceSettings::ON`]; the default).
     Model,
+    /// The margins for a plant that is not the model ([`BalanceSettings::MARGINS`]).
+    Margin,
 }
 
 /// `--push-threshold`.

@@ -111,6 +111,9 @@ pub struct LaunchOptions {
     pub live_rate_hz: Option<f64>,
     /// A plant file replacing the scenario's plant (`aerobot-launch run --plant`).
     pub plant: Option<PathBuf>,
+    /// The controller's push limits replacing the scenario's `[controller] push_limits`
+    /// (`aerobot-launch run --push-limits`).
+    pub push_limits: Option<scenario::PushLimits>,
 }
 
 /// Why a run failed.
@@ -246,6 +249,9 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
     let mut scenario = validate::check(&opts.scenario, &opts.out, &opts.urdf)?;
     if opts.realtime {
         scenario.clock = Clock::Realtime;
+    }
+    if let Some(limits) = opts.push_limits {
+        scenario.controller.push_limits = limits;
     }
     if let Some(file) = &opts.plant {
         let plant = Some(plant::PlantRef::File(file.clone()));

@@ -1,4 +1,4 @@
-//! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime] [--live [ADDR]] [--live-rate-hz HZ] [--plant FILE]`:
+//! `aerobot-launch run SCENARIO.toml [--out DIR] [--realtime] [--live [ADDR]] [--live-rate-hz HZ] [--plant FILE] [--push-limits model|margin]`:
 //! one scenario, end to end (`--live`: watch it in Foxglove).
 //! `aerobot-launch check SCENARIO.toml [--out DIR] [--urdf URDF]`: validate only (the scenario,
 //! its links and points against the URDF, `--out`); `run` does the same checks first.
@@ -56,6 +56,11 @@ enum Cmd {
         /// plant (default: the scenario's, else the ideal plant, the URDF as it is).
         #[arg(long)]
         plant: Option<PathBuf>,
+        /// The push response's contact limits, replacing the scenario's `[controller]
+        /// push_limits`: `model` (25 N, the model's μ) or `margin` (60 N over a push's first
+        /// 50 ms, 0.7 μ: for a plant that is not the model).
+        #[arg(long, value_enum)]
+        push_limits: Option<aerobot_launch::scenario::PushLimits>,
     },
     /// List the running stacks: name, clock, simulated time, launcher pid, prefix,
     /// processes (address one with `aerobot-disturb --run NAME`, `aerobot-ctl --run NAME`).
@@ -119,6 +124,7 @@ fn main() -> ExitCode {
             live,
             live_rate_hz,
             plant,
+            push_limits,
         } => {
             install_signal_handlers();
             let bin_dir = bin_dir
@@ -139,6 +145,7 @@ fn main() -> ExitCode {
                 live: live.map(|a| a.to_string()),
                 live_rate_hz,
                 plant,
+                push_limits,
             };
             match run(&opts) {
                 Ok(report) => {

@@ -228,6 +228,9 @@ pub fn controller_args(
     if options.push_threshold == crate::scenario::PushThreshold::Fixed {
         args.extend([s("--push-threshold"), s("fixed")]);
     }
+    if options.push_limits == crate::scenario::PushLimits::Margin {
+        args.extend([s("--push-limits"), s("margin")]);
+    }
     if options.tsid == TsidFormulation::Strict {
         args.extend([s("--tsid-formulation"), s("strict")]);
     }

@@ -28,6 +28,9 @@
 //!                          # the paper's controllers as they are
 //! push_threshold = "noise" # the push detector's thresholds: "noise" (10 N / 5 N raised to
 //!                          # 8 / 4 x the observer's noise RMS over the first 0.3 s) or "fixed"
+//! push_limits = "model"    # the yielding wheel's contact limits: "model" (25 N, the model's
+//!                          # mu) or "margin" (60 N over a push's first 50 ms, 0.7 mu: for a
+//!                          # plant that is not the model; `aerobot-launch run --push-limits`)
 //! tsid = "paper"           # what method "tsid" runs: "paper" (eqs. 15-17 + joint damping +
 //!                          # wheel task) or "strict" (eqs. 15-17 exactly)
 //! to_feedforward_hz = 500  # the TO follower's feed-forward rate (default: every tick)
@@ -448,6 +451,10 @@ pub struct ControllerOptions {
     /// Default `noise`.
     #[serde(default)]
     pub push_threshold: PushThreshold,
+    /// The yielding and braking wheel's contact limits (`aerobot-controller --push-limits`).
+    /// Default `model`.
+    #[serde(default)]
+    pub push_limits: PushLimits,
     /// The formulation the `tsid` method runs. Default `paper`.
     #[serde(default)]
     pub tsid: TsidFormulation,
@@ -461,6 +468,7 @@ impl Default for ControllerOptions {
         ControllerOptions {
             balance: true,
             push_threshold: PushThreshold::default(),
+            push_limits: PushLimits::default(),
             tsid: TsidFormulation::default(),
             to_feedforward_hz: None,
         }
@@ -476,6 +484,18 @@ pub enum PushThreshold {
     Noise,
     /// The fixed 10 N / 5 N of issue 13.
     Fixed,
+}
+
+/// `[controller] push_limits`: `aerobot-controller --push-limits`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PushLimits {
+    /// The model's contact limits: 25 N on each contact, the model's μ (the default).
+    #[default]
+    Model,
+    /// Margins for a plant that is not the model: 60 N on each contact over a push's first
+    /// 50 ms, 0.7 of the model's μ.
+    Margin,
 }
 
 /// `[controller] tsid`: `aerobot-controller --tsid-formulation`.

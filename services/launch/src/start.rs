@@ -433,6 +433,7 @@ mod tests {
             live: None,
             live_rate_hz: None,
             plant: None,
+            push_limits: None,
         }
     }
 

@@ -356,6 +356,7 @@ mod tests {
             live: None,
             live_rate_hz: None,
             plant: None,
+            push_limits: None,
         };
         let out = dir.join("out");
         let e = crate::run(&opts(nose, out.clone()))

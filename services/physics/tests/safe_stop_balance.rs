@@ -1,4 +1,4 @@
-//! The safe stop's balancing wheel (`services/physics/src/support.rs`, issue 17): its geometry
+//! The safe stop's balancing wheel (`shared/nodes/src/physics/support.rs`, issue 17): its geometry
 //! shares the weight as the simulator does, its torque bounds follow the module's relation,
 //! and a robot pushed toward the wheel while the drivers stop it keeps the castor at its
 //! minimum load, where the merely damped wheel unloads it much further. On the core, no

@@ -86,11 +86,12 @@ pub struct BalanceSettings {
     /// not see, take the rest).
     pub min_normal_force: f64,
     /// The normal force the wheel keeps at each contact in the model when a push has been
-    /// detected (N); `min_normal_force` applies after `push_margin_time` and while braking. Default 60 N (issue
-    /// 19): on the realistic plant (torso 8 % heavier, its COM 15 mm forward, 2–3 ms of sensor
-    /// and actuator delay) the 300 N × 0.1 s push toward the wheel took the castor from ~75 N
-    /// to 0 within 8 ms of its onset with the 25 N of the model; with 60 N it kept ≥ 10 N
-    /// (`to-push-fwd`; README). 25 N: the response of issue 13.
+    /// detected (N); `min_normal_force` applies after `push_margin_time` and while braking.
+    /// Default 25 N, as `min_normal_force` (the response of issue 13); 60 N in
+    /// [`BalanceSettings::MARGINS`] (issue 19): on the realistic plant (torso 8 % heavier, its
+    /// COM 15 mm forward, 2–3 ms of sensor and actuator delay) the 300 N × 0.1 s push toward
+    /// the wheel took the castor from ~75 N to 0 within 8 ms of its onset with 25 N; with 60 N
+    /// it kept ≥ 10 N (`to-push-fwd`; README).
     pub push_min_normal_force: f64,
     /// ... for this long after the push's detection (s), then `min_normal_force` again: the
     /// margin is for the onset, where the plant's contact forces lag the model's; held through
@@ -99,9 +100,10 @@ pub struct BalanceSettings {
     /// the push, 1.26 s with 25 N). Default 0.05 s.
     pub push_margin_time: f64,
     /// The fraction of the model's wheel friction coefficient the yielding and braking wheel
-    /// uses for its friction cone. Default 0.7 (issue 19): the ground's μ is not known (the
-    /// realistic plant's 0.6 against the model's 0.8), and braking at the model's μ slipped the
-    /// wheel and then lifted it in the 1 s push of `to-push-sustained`. 1: the model's μ.
+    /// uses for its friction cone. Default 1: the model's μ; 0.7 in [`BalanceSettings::MARGINS`]
+    /// (issue 19): the ground's μ is not known (the realistic plant's 0.6 against the model's
+    /// 0.8), and braking at the model's μ slipped the wheel and then lifted it in the 1 s push
+    /// of `to-push-sustained`.
     pub friction_margin: f64,
 }
 
@@ -128,23 +130,25 @@ impl BalanceSettings {
     };
 
     /// Observer feed-forward and wheel compliance, the detection thresholds raised to the
-    /// measured noise floor, 60 N on each contact over a push's first 50 ms and 0.7 of the
-    /// model's μ (the default).
+    /// measured noise floor, the model's contact limits (25 N on each contact, its μ): the
+    /// default.
     pub const ON: BalanceSettings = BalanceSettings {
         feed_forward: true,
         compliance: true,
         noise_window: 0.3,
-        push_min_normal_force: 60.0,
-        friction_margin: 0.7,
         ..BalanceSettings::OFF
     };
 
-    /// [`BalanceSettings::ON`] with the contact limits of issue 13 (25 N on each contact
-    /// while pushed, as while braking, and the model's μ): the response before the realistic
-    /// plant's margins (issue 19).
-    pub const MODEL_LIMITS: BalanceSettings = BalanceSettings {
-        push_min_normal_force: 25.0,
-        friction_margin: 1.0,
+    /// [`BalanceSettings::ON`] with margins for a plant that is not the model (issue 19;
+    /// `aerobot-controller --push-limits margin`): 60 N on each contact over a push's first
+    /// 50 ms, and 0.7 of the model's μ for the braking wheel. Not the default: on the ideal
+    /// plant it rolls a sitting robot pushed with 100 N × 0.2 s 7.6 mm instead of 4.1 mm, which
+    /// then ends 10.85 mm from its start (`tests/tests/stack.rs` allows 10 mm), and the paper's
+    /// TSID pushed forward mid sit-down sits 1.4 cm above its unpushed run (`push_recovery.rs`
+    /// allows 1 cm); see the README's "Results on the realistic plant".
+    pub const MARGINS: BalanceSettings = BalanceSettings {
+        push_min_normal_force: 60.0,
+        friction_margin: 0.7,
         ..BalanceSettings::ON
     };
 
@@ -435,7 +439,7 @@ mod tests {
     #[test]
     fn the_contact_margins_are_validated_by_name() {
         assert!(BalanceSettings::ON.validate().is_ok());
-        assert!(BalanceSettings::MODEL_LIMITS.validate().is_ok());
+        assert!(BalanceSettings::MARGINS.validate().is_ok());
         for (field, bad) in [
             (
                 "friction_margin",
@@ -482,11 +486,12 @@ mod tests {
     }
 
     #[test]
-    fn the_default_keeps_larger_margins_than_issue_13() {
-        let (on, model) = (BalanceSettings::ON, BalanceSettings::MODEL_LIMITS);
-        assert!(on.push_min_normal_force > model.push_min_normal_force);
-        assert!(on.friction_margin < model.friction_margin);
-        assert_eq!(model.push_min_normal_force, model.min_normal_force);
+    fn the_margins_are_larger_than_the_models_limits_of_the_default() {
+        let (on, margins) = (BalanceSettings::ON, BalanceSettings::MARGINS);
+        assert!(margins.push_min_normal_force > on.push_min_normal_force);
+        assert!(margins.friction_margin < on.friction_margin);
+        assert_eq!(on.push_min_normal_force, on.min_normal_force);
+        assert_eq!(on.friction_margin, 1.0);
         assert_eq!(BalanceSettings::default(), on);
     }
 }
