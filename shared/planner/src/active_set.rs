@@ -141,25 +141,10 @@ impl ActiveSetQp {
     pub(crate) fn factor(&mut self, p: &DMatrix<f64>) -> bool {
         let n = self.n;
         debug_assert!(p.shape() == (n, n));
-        // Cholesky P = L Lᵀ (lower triangle of `l`).
+        // Cholesky P = L Lᵀ (lower triangle of `l`), the project's for a `DMatrix`.
         self.l.copy_from(p);
-        for c in 0..n {
-            let mut diag = self.l[(c, c)];
-            for k in 0..c {
-                diag -= self.l[(c, k)] * self.l[(c, k)];
-            }
-            if !(diag > 0.0 && diag.is_finite()) {
-                return false;
-            }
-            let diag = diag.sqrt();
-            self.l[(c, c)] = diag;
-            for rw in c + 1..n {
-                let mut v = self.l[(rw, c)];
-                for k in 0..c {
-                    v -= self.l[(rw, k)] * self.l[(c, k)];
-                }
-                self.l[(rw, c)] = v / diag;
-            }
+        if aerobot_model::linalg::cholesky_in_place(&mut self.l).is_err() {
+            return false;
         }
         self.c1 = p.trace();
         self.c2 = 0.0;
