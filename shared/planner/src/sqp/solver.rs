@@ -487,7 +487,7 @@ fn run<P: NlpProblem + ?Sized>(
                 ws.chol.copy_from(&ws.h);
                 ws.chol += &ws.corr;
                 // Not positive definite: this step is the Gauss-Newton one.
-                if cholesky_in_place(&mut ws.chol) {
+                if aerobot_model::linalg::cholesky_in_place(&mut ws.chol).is_ok() {
                     ws.h += &ws.corr;
                 }
             }
@@ -868,31 +868,6 @@ fn solution(ws: &Workspace, k: &Counters, status: SqpStatus) -> SqpSolution {
         nu_bounds: ws.nu_b.clone(),
         report: report(ws, k, status),
     }
-}
-
-/// In-place Cholesky factorisation of the symmetric `m` (lower triangle); whether `m` is
-/// (numerically) positive definite.
-fn cholesky_in_place(m: &mut DMatrix<f64>) -> bool {
-    let n = m.nrows();
-    for j in 0..n {
-        let mut d = m[(j, j)];
-        for k in 0..j {
-            d -= m[(j, k)] * m[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let l = d.sqrt();
-        m[(j, j)] = l;
-        for i in (j + 1)..n {
-            let mut v = m[(i, j)];
-            for k in 0..j {
-                v -= m[(i, k)] * m[(j, k)];
-            }
-            m[(i, j)] = v / l;
-        }
-    }
-    true
 }
 
 /// The Dennis–Gay–Welsch update of the secant correction `ws.corr` (`A`) with the step
