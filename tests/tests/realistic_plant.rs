@@ -59,6 +59,15 @@ fn run_with(name: &str, push_limits: &str) -> (Summary, u32, Option<f64>) {
     (summary, detections, first)
 }
 
+/// Both contacts kept and no tip over the whole run of `name`.
+fn kept_and_upright(name: &str, s: &Summary) {
+    assert!(
+        s.success,
+        "{name}: contacts lost or tipped: {:?} {:?}",
+        s.first_contact_loss, s.first_tip
+    );
+}
+
 fn motions_done(name: &str, s: &Summary) {
     motions_done_within(name, s, 0.02);
 }
@@ -81,11 +90,7 @@ fn motions_done_within(name: &str, s: &Summary, sit_m: f64) {
 #[test]
 fn no_push_is_detected_on_sensor_noise_and_the_motions_are_done() {
     let (s, detections, _) = run("improved-fast");
-    assert!(
-        s.success,
-        "contacts lost or tipped: {:?} {:?}",
-        s.first_contact_loss, s.first_tip
-    );
+    kept_and_upright("improved-fast", &s);
     assert_eq!(detections, 0, "noise taken for a push");
     motions_done("improved-fast", &s);
 }
@@ -94,11 +99,7 @@ fn no_push_is_detected_on_sensor_noise_and_the_motions_are_done() {
 fn a_standing_push_toward_the_castor_is_detected_and_survived_on_the_realistic_plant() {
     let name = "improved-fast-push";
     let (s, detections, _) = run(name);
-    assert!(
-        s.success,
-        "{name}: contacts lost or tipped: {:?} {:?}",
-        s.first_contact_loss, s.first_tip
-    );
+    kept_and_upright(name, &s);
     let p = s
         .pushes
         .first()
@@ -130,11 +131,7 @@ fn a_standing_push_toward_the_wheel_is_detected_on_the_realistic_plant() {
 /// target).
 fn survived(name: &str, castor_n: f64, sit_m: f64) {
     let (s, detections, _) = run_with_margins(name);
-    assert!(
-        s.success,
-        "{name}: contacts lost or tipped: {:?} {:?}",
-        s.first_contact_loss, s.first_tip
-    );
+    kept_and_upright(name, &s);
     assert!(detections >= 1, "{name}: the push was not detected");
     let p = s
         .pushes
@@ -171,11 +168,7 @@ fn the_improved_tsid_survives_a_standing_push_toward_the_wheel_on_the_realistic_
 fn a_sustained_push_toward_the_castor_keeps_both_contacts_on_the_realistic_plant() {
     let name = "to-push-sustained";
     let (s, _, _) = run_with_margins(name);
-    assert!(
-        s.success,
-        "{name}: contacts lost or tipped: {:?} {:?}",
-        s.first_contact_loss, s.first_tip
-    );
+    kept_and_upright(name, &s);
     let wheel = s.min_wheel_normal_force_n.value;
     assert!(wheel >= 20.0, "{name}: the wheel down to {wheel} N");
 }

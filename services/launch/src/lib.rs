@@ -320,7 +320,6 @@ fn run_stack(
         ),
     };
     let mut events = prepare(&run)?;
-    plant::write_plant_file(scenario, &run.paths).map_err(|e| LaunchError::Plant(e.to_string()))?;
     events.log(None, "rt", "launch", &run.placement.summary);
     for w in &run.placement.warnings {
         events.log(None, "warning", "launch", w);

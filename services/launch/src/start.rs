@@ -108,7 +108,7 @@ pub(crate) struct LauncherNode {
 }
 
 /// Creates the run folder and its `logs/`, recreates `.ready/` empty, removes a stale physics
-/// summary and opens `events.jsonl`.
+/// summary, writes the run's plant file, the run description, and opens `events.jsonl`.
 pub(crate) fn prepare(run: &Run<'_>) -> Result<Events, LaunchError> {
     let paths = &run.paths;
     for d in [&paths.dir, &paths.logs] {
@@ -121,6 +121,9 @@ pub(crate) fn prepare(run: &Run<'_>) -> Result<Events, LaunchError> {
     let start = Instant::now();
     let events = Events::create(&paths.events, start)?;
     let _ = std::fs::remove_file(&paths.physics_summary);
+    // Before the description: it runs the physics with `--plant <this file> --print-settings`.
+    crate::plant::write_plant_file(run.scenario, paths)
+        .map_err(|e| LaunchError::Plant(e.to_string()))?;
     crate::describe::write_run_description(run)?;
     Ok(events)
 }
