@@ -4,7 +4,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
 
-use aerobot_runtime::{RtConfig, RtOutcome, apply_rt};
+use aerobot_process::{RtConfig, RtOutcome, apply_rt};
 
 /// Number of CPUs this process may run on (`sched_getaffinity`), at least 1.
 pub fn online_cpus() -> usize {
@@ -12,7 +12,7 @@ pub fn online_cpus() -> usize {
 }
 
 /// Pins the calling thread to `cpu` and, with `fifo`, switches it to `SCHED_FIFO` at that
-/// priority. Failures are warnings in the outcome (see [`aerobot_runtime::apply_rt`]).
+/// priority. Failures are warnings in the outcome (see [`aerobot_process::apply_rt`]).
 pub fn place_thread(cpu: usize, fifo: Option<i32>) -> RtOutcome {
     apply_rt(&RtConfig {
         cpu: Some(cpu),

@@ -25,7 +25,7 @@ use aerobot_nodes::controller::ControllerNode;
 use aerobot_nodes::estimator::Estimator;
 use aerobot_nodes::physics::PhysicsCore;
 use aerobot_nodes::planner::{Planner, PlannerSettings};
-use aerobot_runtime::{RtConfig, load_aerobot, monotonic_ns, sleep_until_ns};
+use aerobot_process::{RtConfig, load_aerobot, monotonic_ns, sleep_until_ns};
 use aerobot_transport::{
     PubSubQos, Publisher, Subscriber, Transport, TransportConfig, WaitError, WaitStrategy,
 };
@@ -129,7 +129,7 @@ pub struct FloorNodeArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Robot description.
-    #[arg(long, default_value = aerobot_runtime::DEFAULT_URDF)]
+    #[arg(long, default_value = aerobot_process::DEFAULT_URDF)]
     pub urdf: PathBuf,
     /// Pin to this CPU.
     #[arg(long)]
@@ -225,7 +225,7 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
         )),
         _ => None,
     };
-    let rt = aerobot_runtime::apply_rt(&RtConfig {
+    let rt = aerobot_process::apply_rt(&RtConfig {
         cpu: args.cpu,
         fifo_priority: args.fifo,
         lock_memory: args.mlock,
@@ -629,7 +629,7 @@ impl FloorRun {
                 .args(node_rt_args(&spec))
                 .args(["--planner-cpu", &crate::full_loop::OTHER_CPU.to_string()])
                 .env(aerobot_transport::ENV_PREFIX, &prefix)
-                .env_remove(aerobot_runtime::ENV_RT)
+                .env_remove(aerobot_process::ENV_RT)
                 .stdin(Stdio::null())
                 .stdout(out)
                 .stderr(err);

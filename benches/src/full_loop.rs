@@ -6,7 +6,7 @@
 //! Per-process settings go through the scenario's `[rt.<process>]` table when the launcher
 //! accepts it (checked with `aerobot-launch check` on a probe scenario), else through the
 //! environment the launcher passes to its children (`AEROBOT_RT_<PROCESS>`, read by
-//! `aerobot_runtime::apply_rt_from_env`). While the run goes, the children of the launcher
+//! `aerobot_process::apply_rt_from_env`). While the run goes, the children of the launcher
 //! are found in `/proc` and their CPU time is sampled every [`SAMPLE_PERIOD`]; after it, the
 //! recording gives the latencies ([`crate::analysis`]).
 
@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use aerobot_runtime::{RtConfig, monotonic_ns, process_rt_var};
+use aerobot_process::{RtConfig, monotonic_ns, process_rt_var};
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::{LoopHistograms, LoopStats, analyze_loop};
@@ -1037,7 +1037,7 @@ pub fn run_loop_config(
         .stdin(Stdio::null())
         .stdout(log)
         .stderr(log_err)
-        .env_remove(aerobot_runtime::ENV_RT);
+        .env_remove(aerobot_process::ENV_RT);
     for p in PROCESSES {
         cmd.env_remove(process_rt_var(p));
     }
@@ -1181,7 +1181,7 @@ mod tests {
         };
         assert_eq!(s.env_value(), "cpu=1,fifo=80,mlock");
         assert_eq!(
-            aerobot_runtime::parse_rt("AEROBOT_RT", &s.env_value()).unwrap(),
+            aerobot_process::parse_rt("AEROBOT_RT", &s.env_value()).unwrap(),
             s.as_rt_config()
         );
         assert_eq!(RtSpec::default().env_value(), "");

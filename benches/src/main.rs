@@ -479,8 +479,8 @@ fn finish(common: &Common, mut report: BenchReport) -> ExitCode {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    aerobot_runtime::init_tracing();
-    let _rt = aerobot_runtime::apply_rt_from_env("bench");
+    aerobot_process::init_tracing();
+    let _rt = aerobot_process::apply_rt_from_env("bench");
     let mut report = BenchReport {
         machine: MachineInfo::now(),
         ..BenchReport::default()

@@ -17,7 +17,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use aerobot_msgs::{ActuatorCommand, ControllerStatus, SensorSample, StateEstimate};
-use aerobot_runtime::{monotonic_ns, sleep_until_ns};
+use aerobot_process::{monotonic_ns, sleep_until_ns};
 use aerobot_transport::{
     ENV_PREFIX, PubSubQos, Publisher, Subscriber, Transport, TransportConfig, WaitError,
     WaitStrategy,
@@ -697,7 +697,7 @@ impl EchoProcess {
             .arg("--socket-dir")
             .arg(&cfg.socket_dir)
             .env(ENV_PREFIX, &cfg.iox_prefix)
-            .env_remove(aerobot_runtime::ENV_RT)
+            .env_remove(aerobot_process::ENV_RT)
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit());

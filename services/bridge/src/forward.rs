@@ -11,7 +11,7 @@ use std::path::Path;
 
 use aerobot_msgs::{ControllerStatus, Heartbeat, SensorSample, StateEstimate, WireMessage, topics};
 use aerobot_recording::codec::JsonField;
-use aerobot_runtime::tail::FileTail;
+use aerobot_process::tail::FileTail;
 use aerobot_transport::{PubSubQos, Subscriber, SubscriberError, Transport};
 use zenoh::Wait;
 

@@ -292,7 +292,7 @@ mod tests {
 
     fn gate(clock: Clock) -> Gate {
         let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../launch/aerobot.urdf");
-        let (model, _) = aerobot_runtime::load_aerobot(std::path::Path::new(urdf)).unwrap();
+        let (model, _) = aerobot_process::load_aerobot(std::path::Path::new(urdf)).unwrap();
         Gate::new(
             GateSettings {
                 accept_disturbance: true,

@@ -78,7 +78,7 @@ pub struct Args {
     #[arg(long, default_value_t = aerobot_requests::DEFAULT_INTERLOCK_N)]
     pub interlock_n: f64,
     /// Robot description (the links a push may name).
-    #[arg(long, default_value = aerobot_runtime::DEFAULT_URDF)]
+    #[arg(long, default_value = aerobot_process::DEFAULT_URDF)]
     pub urdf: PathBuf,
     /// The launcher's events file (`<run>/events.jsonl`), forwarded as topic `events`.
     #[arg(long, value_name = "FILE")]
@@ -106,7 +106,7 @@ pub enum BridgeError {
     },
     /// The URDF.
     #[error(transparent)]
-    Model(#[from] aerobot_runtime::LoadModelError),
+    Model(#[from] aerobot_process::LoadModelError),
     /// The interlock.
     #[error(transparent)]
     Limits(#[from] aerobot_requests::PushError),
@@ -172,7 +172,7 @@ pub fn run(args: &Args) -> Result<String, BridgeError> {
     }
     let (accept_disturbance, accept_motion) = accept_flags(&args.accept)?;
     let limits = Limits::new(args.interlock_n)?;
-    let (model, _) = aerobot_runtime::load_aerobot(&args.urdf)?;
+    let (model, _) = aerobot_process::load_aerobot(&args.urdf)?;
     let mut gate = Gate::new(
         GateSettings {
             accept_disturbance,

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    aerobot_runtime::init_tracing();
+    aerobot_process::init_tracing();
     match run(&args) {
         Ok(summary) => {
             println!("{summary}");

@@ -24,7 +24,7 @@ use aerobot_msgs::{
     ActuatorCommand, ControllerStatus, MotionCommand, Plan, PlanRequest, ProcessId, StateEstimate,
     controller_flags, topics,
 };
-use aerobot_runtime::{LoadModelError, load_aerobot, monotonic_ns};
+use aerobot_process::{LoadModelError, load_aerobot, monotonic_ns};
 use aerobot_service::{
     Next, NextError, Peer, PhysicsLossArgs, ReadyFileError, ServiceArgs, Shell, ShellConfig,
     ShellOpenError,

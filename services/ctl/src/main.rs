@@ -4,7 +4,7 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    aerobot_runtime::init_tracing();
+    aerobot_process::init_tracing();
     match run(&Cli::parse()) {
         Ok(line) => {
             println!("{line}");

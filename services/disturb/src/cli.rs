@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use aerobot_model::Model;
 use aerobot_msgs::Disturbance;
-use aerobot_runtime::{DEFAULT_URDF, LoadModelError, load_aerobot};
+use aerobot_process::{DEFAULT_URDF, LoadModelError, load_aerobot};
 use aerobot_transport::{OpenError, Transport, TransportConfig};
 use clap::{Args, Parser, Subcommand};
 

@@ -17,7 +17,7 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    aerobot_runtime::init_tracing();
+    aerobot_process::init_tracing();
     match execute(&cli, &mut std::io::stdout().lock()) {
         Ok(SendOutcome::Sent(_)) => ExitCode::SUCCESS,
         Ok(SendOutcome::Interrupted { sent, total }) => {

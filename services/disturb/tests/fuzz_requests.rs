@@ -18,7 +18,7 @@ fn model() -> &'static Model {
     static MODEL: std::sync::OnceLock<Model> = std::sync::OnceLock::new();
     MODEL.get_or_init(|| {
         let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
-        aerobot_runtime::load_aerobot(&urdf).unwrap().0
+        aerobot_process::load_aerobot(&urdf).unwrap().0
     })
 }
 

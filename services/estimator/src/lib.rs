@@ -19,7 +19,7 @@
 use aerobot_filters::{Discretisation, StateFilterConfig};
 use aerobot_msgs::{ProcessId, SensorSample, StateEstimate, topics};
 use aerobot_observer::ObserverSettings;
-use aerobot_runtime::{LoadModelError, load_aerobot};
+use aerobot_process::{LoadModelError, load_aerobot};
 use aerobot_service::{
     NextError, Peer, PhysicsLossArgs, ReadyFileError, ServiceArgs, Shell, ShellConfig,
     ShellOpenError,

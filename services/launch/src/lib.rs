@@ -78,7 +78,7 @@ pub use teardown::{cleanup_run, with_leftovers};
 
 /// Environment variable that isolates a run's iceoryx2 resources (read by the transport).
 pub const ENV_PREFIX: &str = "AEROBOT_IOX_PREFIX";
-/// Environment variable with a child's real-time settings (parsed by `aerobot-runtime`).
+/// Environment variable with a child's real-time settings (parsed by `aerobot-process`).
 pub const ENV_RT: &str = "AEROBOT_RT";
 /// How long the others get to notice a dead physics and exit on their own.
 pub const PHYSICS_LOSS_GRACE: Duration = Duration::from_millis(500);

@@ -41,7 +41,7 @@ pub enum ValidateError {
     },
     /// The robot description (`--urdf`) cannot be loaded.
     #[error("--urdf: {0}")]
-    Urdf(#[from] aerobot_runtime::LoadModelError),
+    Urdf(#[from] aerobot_process::LoadModelError),
 }
 
 /// Reads `scenario` and checks it, `out` and the model loaded from `urdf`: what `aerobot-launch
@@ -49,7 +49,7 @@ pub enum ValidateError {
 pub fn check(scenario: &Path, out: &Path, urdf: &Path) -> Result<Scenario, ValidateError> {
     check_out(out)?;
     let s = Scenario::load(scenario)?;
-    let (model, _) = aerobot_runtime::load_aerobot(urdf)?;
+    let (model, _) = aerobot_process::load_aerobot(urdf)?;
     against_model(&s, scenario, &model)?;
     Ok(s)
 }
@@ -224,7 +224,7 @@ mod tests {
 
     fn model() -> Model {
         let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
-        aerobot_runtime::load_aerobot(&urdf).unwrap().0
+        aerobot_process::load_aerobot(&urdf).unwrap().0
     }
 
     fn with_push(push: &str) -> String {

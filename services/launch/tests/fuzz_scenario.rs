@@ -20,7 +20,7 @@ fn model() -> &'static aerobot_model::Model {
     static MODEL: std::sync::OnceLock<aerobot_model::Model> = std::sync::OnceLock::new();
     MODEL.get_or_init(|| {
         let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../launch/aerobot.urdf");
-        aerobot_runtime::load_aerobot(&urdf).unwrap().0
+        aerobot_process::load_aerobot(&urdf).unwrap().0
     })
 }
 

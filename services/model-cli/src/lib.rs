@@ -5,7 +5,7 @@ use aerobot_model::{
     ContactModel, Data, Model, center_of_mass, compute_all_terms, generalized_gravity, rnea,
     static_equilibrium, zmp,
 };
-use aerobot_runtime::{DEFAULT_URDF, LoadModelError, load_aerobot};
+use aerobot_process::{DEFAULT_URDF, LoadModelError, load_aerobot};
 use clap::{Args, Parser, Subcommand};
 use nalgebra::DMatrix;
 use serde_json::{Value, json};

@@ -33,7 +33,7 @@
 //! resistance, ground friction, castor radius ([`plant`]). Without it the plant is ideal.
 //!
 //! The URDF is checked against the sample layout at start-up
-//! ([`aerobot_runtime::load_aerobot`]). After start-up the loop allocates nothing (the
+//! ([`aerobot_process::load_aerobot`]). After start-up the loop allocates nothing (the
 //! simulator, the disturbance table and the transport ports are sized once); only the
 //! throttled warnings about rejected inputs format a log line.
 

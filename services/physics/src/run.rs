@@ -7,7 +7,7 @@ use crate::plant::{PlantLoadError, build_plant, load_plant, plant_sensors};
 use crate::pose::{StartPoseError, load_start_pose};
 use aerobot_msgs::{ActuatorCommand, Disturbance, SensorSample, topics};
 use aerobot_plant::Actuators;
-use aerobot_runtime::{LoadModelError, load_aerobot, monotonic_ns, sleep_until_ns};
+use aerobot_process::{LoadModelError, load_aerobot, monotonic_ns, sleep_until_ns};
 use aerobot_service::{Next, Peer, ReadyFileError, Shell, ShellConfig, ShellOpenError};
 use aerobot_sim::{SimConfig, SimConfigError, Simulator, StepError};
 use aerobot_transport::{

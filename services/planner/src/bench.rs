@@ -8,7 +8,7 @@ use crate::CliError;
 use aerobot_planner::com_profile::ComQpMethod;
 use aerobot_planner::problems::{CHECKS_EVERY_5MS, Problem, StandardProblems};
 use aerobot_planner::to::ToObjective;
-use aerobot_runtime::{DEFAULT_URDF, load_aerobot};
+use aerobot_process::{DEFAULT_URDF, load_aerobot};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;

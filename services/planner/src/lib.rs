@@ -29,7 +29,7 @@ pub use serve::{PlanServer, ServeError, ServeOutcome, describe_request, qos, sum
 
 use aerobot_msgs::{MotionMethod, MotionTarget, PlanRequest, PlanStatus, ProfileName, topics};
 use aerobot_planner::to::ToObjective;
-use aerobot_runtime::{DEFAULT_URDF, LoadModelError, load_aerobot};
+use aerobot_process::{DEFAULT_URDF, LoadModelError, load_aerobot};
 use aerobot_transport::{
     OpenError, PublisherError, SubscriberError, Transport, TransportConfig, WaitStrategy,
 };

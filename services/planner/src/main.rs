@@ -4,8 +4,8 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    aerobot_runtime::init_tracing();
-    let _rt = aerobot_runtime::apply_rt_from_env("planner");
+    aerobot_process::init_tracing();
+    let _rt = aerobot_process::apply_rt_from_env("planner");
     match run(&Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -2,7 +2,7 @@
 
 use aerobot_msgs::{Plan, PlanRequest, PlanStatus, WireMessage};
 use aerobot_nodes::planner::{PlanDetails, Planner};
-use aerobot_runtime::monotonic_ns;
+use aerobot_process::monotonic_ns;
 use aerobot_transport::{PubSubQos, PublishError, Publisher, Subscriber, WaitError, WaitStrategy};
 use std::time::Duration;
 

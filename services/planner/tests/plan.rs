@@ -14,7 +14,7 @@ use aerobot_msgs::{
 };
 use aerobot_planner::com_profile::{ComProfileConfig, ComProfileLimits};
 use aerobot_planner_service::{Planner, PlannerSettings, accel_integral};
-use aerobot_wire::{decode_com_profile, decode_joint_plan};
+use aerobot_plan_codec::{decode_com_profile, decode_joint_plan};
 use common::{planner, planner_with, request};
 
 /// A modification of a request under test.

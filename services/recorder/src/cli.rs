@@ -88,7 +88,7 @@ pub enum Command {
         #[arg(long, value_name = "NAME")]
         name: Option<String>,
         /// Aerobot's URDF (forward kinematics, effort limits).
-        #[arg(long, value_name = "PATH", default_value = aerobot_runtime::DEFAULT_URDF)]
+        #[arg(long, value_name = "PATH", default_value = aerobot_process::DEFAULT_URDF)]
         urdf: PathBuf,
     },
     /// Read every DIR/*/summary.json and write DIR/README.md: one table over all experiments
@@ -151,11 +151,11 @@ pub enum CliError {
     Stdout(std::io::Error),
 }
 
-/// The URDF text: `path`, else [`aerobot_runtime::DEFAULT_URDF`] if it exists, else none.
+/// The URDF text: `path`, else [`aerobot_process::DEFAULT_URDF`] if it exists, else none.
 fn read_urdf(path: Option<&Path>) -> Result<Option<String>, CliError> {
     let (path, required) = match path {
         Some(p) => (p.to_path_buf(), true),
-        None => (PathBuf::from(aerobot_runtime::DEFAULT_URDF), false),
+        None => (PathBuf::from(aerobot_process::DEFAULT_URDF), false),
     };
     match std::fs::read_to_string(&path) {
         Ok(t) => Ok(Some(t)),

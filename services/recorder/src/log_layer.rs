@@ -1,7 +1,7 @@
 //! `/log`: a `tracing` layer that turns this process's events into `foxglove.Log` lines for
 //! the writer thread (a bounded queue: a full queue drops lines, never blocks the caller).
 
-use aerobot_runtime::tail::FileTail;
+use aerobot_process::tail::FileTail;
 use std::fmt::Write as _;
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
@@ -100,7 +100,7 @@ impl<S: Subscriber> Layer<S> for LogLayer {
 }
 
 /// Installs the process's tracing: the usual stderr output (as
-/// [`aerobot_runtime::init_tracing`], `RUST_LOG`, default `info`) plus the `/log` layer.
+/// [`aerobot_process::init_tracing`], `RUST_LOG`, default `info`) plus the `/log` layer.
 /// Returns the lines, or `None` if a subscriber was already installed.
 pub fn init_tracing_with_log(name: &str) -> Option<LogLines> {
     use tracing_subscriber::layer::SubscriberExt;

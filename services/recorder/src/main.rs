@@ -28,11 +28,11 @@ fn main() -> ExitCode {
     let log_lines = match cli.command {
         Command::Run { .. } => init_tracing_with_log("recorder"),
         _ => {
-            aerobot_runtime::init_tracing();
+            aerobot_process::init_tracing();
             None
         }
     };
-    let _rt = aerobot_runtime::apply_rt_from_env("record");
+    let _rt = aerobot_process::apply_rt_from_env("record");
     match execute_with_log(&cli, &mut std::io::stdout().lock(), log_lines) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

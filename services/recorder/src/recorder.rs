@@ -343,7 +343,7 @@ struct Sink {
     counter: GapCounter,
     writer_gone: bool,
     last_sim_time_ns: u64,
-    /// [`aerobot_runtime::process_cpu_ns`] when the first sensor sample arrived.
+    /// [`aerobot_process::process_cpu_ns`] when the first sensor sample arrived.
     cpu_at_first_tick: Option<u64>,
 }
 
@@ -355,7 +355,7 @@ impl Sink {
         if topic == Topic::Sensor {
             self.last_sim_time_ns = h.sim_time_ns;
             if self.cpu_at_first_tick.is_none() {
-                self.cpu_at_first_tick = Some(aerobot_runtime::process_cpu_ns());
+                self.cpu_at_first_tick = Some(aerobot_process::process_cpu_ns());
             }
         }
         match self.tx.try_send(wrap(sample)) {
@@ -656,7 +656,7 @@ pub fn run(transport: &Transport, opts: &RecordOptions) -> Result<RecordSummary,
     } = sink;
     drop(tx);
     let written = join_writer(handle, &opts.out);
-    let cpu_ns = cpu_at_first_tick.map_or(0, |t0| aerobot_runtime::process_cpu_ns() - t0);
+    let cpu_ns = cpu_at_first_tick.map_or(0, |t0| aerobot_process::process_cpu_ns() - t0);
     let queues = outcome?;
     let written = written?;
 

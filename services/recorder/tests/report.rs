@@ -23,7 +23,7 @@ const MS: u64 = 1_000_000;
 /// `castor_n`; ZMP `zmp_offset` m in front of the COM x = −0.10 within the support
 /// [−0.40, 0.02]; solve times 1..=100 µs.
 fn write_run(path: &Path, rise: f64, push_n: f64, castor_n: f64, zmp_offset: f64) {
-    let (model, _) = aerobot_runtime::load_aerobot(Path::new(URDF)).unwrap();
+    let (model, _) = aerobot_process::load_aerobot(Path::new(URDF)).unwrap();
     let contacts = ContactModel::aerobot(&model).unwrap();
     let q0 = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
     let mut w = RecordingWriter::create(path).unwrap();

@@ -255,7 +255,7 @@ impl ControllerNode {
         };
         self.current = Some((motion, p.qn));
         match PlanKind::try_from(p.kind) {
-            Ok(PlanKind::Joint) => match aerobot_wire::decode_joint_plan(p) {
+            Ok(PlanKind::Joint) => match aerobot_plan_codec::decode_joint_plan(p) {
                 Ok(plan) => {
                     sup.start_joint_plan(plan, t);
                     true
@@ -266,7 +266,7 @@ impl ControllerNode {
                     false
                 }
             },
-            Ok(PlanKind::Com) => match aerobot_wire::decode_com_profile(p) {
+            Ok(PlanKind::Com) => match aerobot_plan_codec::decode_com_profile(p) {
                 Ok(profile) => {
                     let improved = p.method == u32::from(MotionMethod::TsidImproved);
                     sup.start_com_profile(profile, p.q0, p.qn, improved, t);
@@ -433,7 +433,7 @@ mod tests {
     use super::*;
     use aerobot_model::Data;
     use aerobot_model::aerobot::sitting_pose;
-    use aerobot_runtime::load_aerobot;
+    use aerobot_process::load_aerobot;
 
     fn node() -> (ControllerNode, [f64; 9]) {
         let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
@@ -524,7 +524,7 @@ mod safe_mode_tests {
     use super::*;
     use aerobot_model::Data;
     use aerobot_model::aerobot::sitting_pose;
-    use aerobot_runtime::load_aerobot;
+    use aerobot_process::load_aerobot;
 
     fn estimate(seq: u64, q: [f64; 9], safe: bool) -> StateEstimate {
         let mut e = StateEstimate {

@@ -33,7 +33,7 @@ fn motion(id: u32, target: MotionTarget, at_s: f64) -> MotionCommand {
 #[test]
 fn the_chain_of_nodes_allocates_nothing_per_tick() {
     let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
-    let (model, contacts) = aerobot_runtime::load_aerobot(&path).unwrap();
+    let (model, contacts) = aerobot_process::load_aerobot(&path).unwrap();
     let q0 = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
     let period_ns = physics::DEFAULT_PERIOD_NS;
     let sim = Simulator::new(

@@ -11,7 +11,7 @@ use aerobot_analysis::{
 };
 use aerobot_model::{ContactModel, Model};
 use aerobot_recording::{ReadError, Recording, read_recording};
-use aerobot_runtime::LoadModelError;
+use aerobot_process::LoadModelError;
 
 use crate::figure::{FigureError, write_figures};
 
@@ -47,7 +47,7 @@ impl ReportOptions {
             mcap,
             out,
             name: None,
-            urdf: PathBuf::from(aerobot_runtime::DEFAULT_URDF),
+            urdf: PathBuf::from(aerobot_process::DEFAULT_URDF),
             settings: AnalysisSettings::default(),
         }
     }
@@ -196,7 +196,7 @@ pub fn analyse(
 /// `summary.json`, `timeseries.csv`, `figure.svg` and `figure.png` into `opts.out`.
 pub fn report(opts: &ReportOptions) -> Result<ReportOutput, ReportError> {
     let rec = read_recording(&opts.mcap)?;
-    let (model, contacts) = aerobot_runtime::load_aerobot(&opts.urdf)?;
+    let (model, contacts) = aerobot_process::load_aerobot(&opts.urdf)?;
     let (experiment, series) = analyse(
         &model,
         &contacts,

@@ -1,7 +1,7 @@
 //! The command-line arguments every 1 kHz service shares, flattened into its own `Args` with
 //! `#[command(flatten)]`.
 
-use aerobot_runtime::DEFAULT_URDF;
+use aerobot_process::DEFAULT_URDF;
 use aerobot_transport::WaitStrategy;
 use clap::ValueEnum;
 use std::path::PathBuf;

@@ -12,7 +12,7 @@
 //!   `while let Some(s) = shell.next(&mut sub)? { publisher.publish(&node.update(&s))?; }`.
 //!
 //! The crate sits between `aerobot-transport` (the only iceoryx2 user) and the services;
-//! `aerobot-runtime` keeps the start-up pieces without iceoryx2 (URDF loading, logging, RT
+//! `aerobot-process` keeps the start-up pieces without iceoryx2 (URDF loading, logging, RT
 //! primitives, the wall clock) that CLIs and benchmarks use too.
 
 mod args;
@@ -25,10 +25,10 @@ pub use shell::{Next, PEER_CHECK, PHYSICS_NODE, Peer, Role, Shell, ShellConfig, 
 
 /// Sets up process `name` (e.g. `"physics"`): logging to stderr (`RUST_LOG`, default `info`),
 /// then the real-time settings of `AEROBOT_RT_<NAME>` or `AEROBOT_RT`
-/// ([`aerobot_runtime::apply_rt_from_env`]: settings the system refuses are warnings; a
+/// ([`aerobot_process::apply_rt_from_env`]: settings the system refuses are warnings; a
 /// malformed value is printed and the process exits with status 2). Call it first thing in
 /// `main`, before any thread is spawned, so every thread inherits the settings.
-pub fn init(name: &str) -> aerobot_runtime::RtOutcome {
-    aerobot_runtime::init_tracing();
-    aerobot_runtime::apply_rt_from_env(name)
+pub fn init(name: &str) -> aerobot_process::RtOutcome {
+    aerobot_process::init_tracing();
+    aerobot_process::apply_rt_from_env(name)
 }

@@ -16,7 +16,7 @@ pub fn urdf() -> PathBuf {
 }
 
 pub fn aerobot() -> (Model, ContactModel) {
-    aerobot_runtime::load_aerobot(&urdf()).unwrap()
+    aerobot_process::load_aerobot(&urdf()).unwrap()
 }
 
 /// Sitting pose and its static torques (actuated order).

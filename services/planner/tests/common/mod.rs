@@ -17,7 +17,7 @@ pub fn planner() -> Planner {
 
 /// A planner with `settings`.
 pub fn planner_with(settings: PlannerSettings) -> Planner {
-    let (model, contacts) = aerobot_runtime::load_aerobot(&urdf()).unwrap();
+    let (model, contacts) = aerobot_process::load_aerobot(&urdf()).unwrap();
     Planner::new(model, contacts, settings).unwrap()
 }
 

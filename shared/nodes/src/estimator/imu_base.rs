@@ -195,7 +195,7 @@ impl ImuBase {
 mod tests {
     use super::*;
     use aerobot_model::aerobot::sitting_pose;
-    use aerobot_runtime::load_aerobot;
+    use aerobot_process::load_aerobot;
 
     fn model() -> (Model, ContactModel) {
         let path = std::path::Path::new(aerobot_test_support::urdf::PATH);

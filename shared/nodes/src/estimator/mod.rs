@@ -214,7 +214,7 @@ mod tests {
 
     fn estimator() -> (Estimator, [f64; NQ]) {
         let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
-        let (model, contacts) = aerobot_runtime::load_aerobot(&path).unwrap();
+        let (model, contacts) = aerobot_process::load_aerobot(&path).unwrap();
         let q = sitting_pose(&model, &contacts, &mut Data::new(&model)).unwrap();
         (
             Estimator::new(

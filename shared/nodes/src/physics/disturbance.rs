@@ -197,7 +197,7 @@ mod tests {
 
     fn simulator() -> Simulator {
         let path = std::path::Path::new(aerobot_test_support::urdf::PATH);
-        let (model, contacts) = aerobot_runtime::load_aerobot(&path).unwrap();
+        let (model, contacts) = aerobot_process::load_aerobot(&path).unwrap();
         let mut data = aerobot_model::Data::new(&model);
         let q = aerobot_model::aerobot::sitting_pose(&model, &contacts, &mut data).unwrap();
         Simulator::new(model, contacts, SimConfig::default(), &q).unwrap()

@@ -82,7 +82,7 @@ pub enum RtEnvError {
 /// the environment.
 ///
 /// ```
-/// use aerobot_runtime::{RtConfig, parse_rt};
+/// use aerobot_process::{RtConfig, parse_rt};
 /// let c = parse_rt("AEROBOT_RT", "cpu=1,fifo=80,mlock").unwrap();
 /// assert_eq!(c, RtConfig { cpu: Some(1), fifo_priority: Some(80), lock_memory: true });
 /// assert_eq!(parse_rt("AEROBOT_RT", "").unwrap(), RtConfig::default());
@@ -170,7 +170,7 @@ pub fn parse_rt(var: &str, value: &str) -> Result<RtConfig, RtEnvError> {
 /// The process-specific variable of `process`: `AEROBOT_RT_` + upper case, `-` → `_`.
 ///
 /// ```
-/// assert_eq!(aerobot_runtime::process_rt_var("physics"), "AEROBOT_RT_PHYSICS");
+/// assert_eq!(aerobot_process::process_rt_var("physics"), "AEROBOT_RT_PHYSICS");
 /// ```
 pub fn process_rt_var(process: &str) -> String {
     let mut var = String::from(ENV_RT);
