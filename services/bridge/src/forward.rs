@@ -10,8 +10,8 @@
 use std::path::Path;
 
 use aerobot_msgs::{ControllerStatus, Heartbeat, SensorSample, StateEstimate, WireMessage, topics};
-use aerobot_recording::codec::JsonField;
 use aerobot_process::tail::FileTail;
+use aerobot_recording::codec::JsonField;
 use aerobot_transport::{PubSubQos, Subscriber, SubscriberError, Transport};
 use zenoh::Wait;
 

@@ -12,9 +12,9 @@ use aerobot_model::{Data, center_of_mass_position, forward_kinematics};
 use aerobot_msgs::{
     MotionMethod, MotionTarget, PLAN_MESSAGE_LEN, PlanKind, PlanStatus, ProfileName,
 };
+use aerobot_plan_codec::{decode_com_profile, decode_joint_plan};
 use aerobot_planner::com_profile::{ComProfileConfig, ComProfileLimits};
 use aerobot_planner_service::{Planner, PlannerSettings, accel_integral};
-use aerobot_plan_codec::{decode_com_profile, decode_joint_plan};
 use common::{planner, planner_with, request};
 
 /// A modification of a request under test.

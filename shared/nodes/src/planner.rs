@@ -9,6 +9,7 @@ use aerobot_model::{
 use aerobot_msgs::{
     EnumValueError, MotionMethod, MotionTarget, Plan, PlanRequest, PlanStatus, ProfileName,
 };
+use aerobot_plan_codec::{encode_com_profile, encode_joint_plan, profile_kind};
 use aerobot_planner::com_profile::{
     ComConfigError, ComProfile, ComProfileConfig, ComProfileSolver, ComSolveError,
 };
@@ -18,7 +19,6 @@ use aerobot_planner::final_pose::{
 use aerobot_planner::sample::TO_JOINTS;
 use aerobot_planner::sqp::SqpError;
 use aerobot_planner::to::{ToError, ToRequest, ToSettings, ToSettingsError, plan_trajectory};
-use aerobot_plan_codec::{encode_com_profile, encode_joint_plan, profile_kind};
 
 /// Settings of every solver the planner runs (defaults: each solver's documented defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

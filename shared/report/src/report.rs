@@ -10,8 +10,8 @@ use aerobot_analysis::{
     AnalysisError, AnalysisSettings, Experiment, RecordingView, TimeSeries, summarize, time_series,
 };
 use aerobot_model::{ContactModel, Model};
-use aerobot_recording::{ReadError, Recording, read_recording};
 use aerobot_process::LoadModelError;
+use aerobot_recording::{ReadError, Recording, read_recording};
 
 use crate::figure::{FigureError, write_figures};
 
