@@ -13,13 +13,14 @@
 //! * [`profile`] — `perf record`/`perf stat` of the loop processes: CPU per cycle by stage,
 //!   system calls per cycle.
 //! * [`lockstep`] — simulated seconds per wall second of deterministic runs.
-//! * [`report`] — `bench.json`, `report.md` and `latency.svg`.
+//! * [`report`] — `bench.json`, `report.md` and `latency.svg` (drawn by [`figure`]).
 //!
 //! Percentiles come from [`hdrhistogram`] histograms in ns ([`stats`]).
 
 pub mod analysis;
 pub mod codec;
 pub mod cpu;
+pub mod figure;
 pub mod floor;
 pub mod full_loop;
 pub mod lockstep;
