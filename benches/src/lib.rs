@@ -13,6 +13,7 @@
 //! * [`profile`] — `perf record`/`perf stat` of the loop processes: CPU per cycle by stage,
 //!   system calls per cycle.
 //! * [`lockstep`] — simulated seconds per wall second of deterministic runs.
+//! * [`cpu_samples`] — the CPU time of a run's processes from `/proc`, misses attributed.
 //! * [`report`] — `bench.json`, `report.md` and `latency.svg` (drawn by [`figure`]).
 //!
 //! Percentiles come from [`hdrhistogram`] histograms in ns ([`stats`]).
@@ -20,6 +21,7 @@
 pub mod analysis;
 pub mod codec;
 pub mod cpu;
+pub mod cpu_samples;
 pub mod figure;
 pub mod floor;
 pub mod full_loop;

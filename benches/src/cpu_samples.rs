@@ -1,0 +1,187 @@
+//! The CPU time of a benchmark run's processes, sampled from `/proc` every
+//! [`SAMPLE_PERIOD`](crate::full_loop::SAMPLE_PERIOD) while the run goes ([`CpuSamples`]):
+//! CPU per cycle per process over the stepping window ([`ProcessCpu`]), and each deadline miss
+//! attributed to a preemption or to the hypervisor's steal time seen in its window
+//! ([`MissAttribution`]).
+
+use std::collections::BTreeMap;
+
+use aerobot_process::monotonic_ns;
+use serde::{Deserialize, Serialize};
+
+use crate::cpu::{context_switches, process_cpu_ns};
+use crate::full_loop::{LOOP_PROCESSES, PERIOD_NS};
+
+/// CPU use of one process over the measured window.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ProcessCpu {
+    /// Process id.
+    pub pid: u32,
+    /// CPU time per 1 ms cycle, µs.
+    pub us_per_cycle: f64,
+    /// CPU time / wall time, % of one core.
+    pub percent_of_core: f64,
+    /// Involuntary context switches of the main thread per second (preemptions).
+    pub preemptions_per_s: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct CpuSample {
+    t_ns: u64,
+    cpu_ns: u64,
+    nonvoluntary: u64,
+}
+
+/// The CPU time of a run's processes, read every
+/// [`SAMPLE_PERIOD`](crate::full_loop::SAMPLE_PERIOD), and the machine's steal time (the
+/// hypervisor running something else on a virtual CPU).
+#[derive(Debug, Default)]
+pub(crate) struct CpuSamples {
+    by_name: BTreeMap<String, (u32, Vec<CpuSample>)>,
+    /// `(t_ns, steal ticks summed over CPUs)`.
+    steal: Vec<(u64, u64)>,
+}
+
+/// Steal time of every CPU so far, in `USER_HZ` ticks (`/proc/stat`, field 8 of the `cpu`
+/// line).
+fn steal_ticks() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let line = stat.lines().find(|l| l.starts_with("cpu "))?;
+    line.split_whitespace().nth(8)?.parse().ok()
+}
+
+/// Why the physics missed its deadline at some ticks.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct MissAttribution {
+    /// Misses in a [`SAMPLE_PERIOD`](crate::full_loop::SAMPLE_PERIOD) window where a loop
+    /// process was preempted (involuntary context switch): the host made it wait.
+    pub preempted: u64,
+    /// Misses in a window where the hypervisor stole CPU time (no preemption seen inside).
+    pub steal: u64,
+    /// Misses with neither.
+    pub unattributed: u64,
+    /// Misses outside the sampled windows (the first and last tenth of a second).
+    pub outside: u64,
+}
+
+impl CpuSamples {
+    /// Attributes each miss (the sensor samples at which `missed_commands` grew) to what the
+    /// samples saw in its window.
+    pub(crate) fn attribute_misses(
+        &self,
+        sensor: &[aerobot_msgs::SensorSample],
+    ) -> MissAttribution {
+        let mut sorted: Vec<&aerobot_msgs::SensorSample> = sensor.iter().collect();
+        sorted.sort_by_key(|s| s.header.seq);
+        let mut out = MissAttribution::default();
+        for w in sorted.windows(2) {
+            let n = w[1].missed_commands.saturating_sub(w[0].missed_commands);
+            if n == 0 {
+                continue;
+            }
+            let t = w[1].header.wall_ns;
+            let preempted = self.by_name.iter().any(|(name, (_, v))| {
+                LOOP_PROCESSES.contains(&name.as_str())
+                    && v.windows(2).any(|p| {
+                        p[0].t_ns <= t && t <= p[1].t_ns && p[1].nonvoluntary > p[0].nonvoluntary
+                    })
+            });
+            let window = self.steal.windows(2).find(|p| p[0].0 <= t && t <= p[1].0);
+            match window {
+                None if !preempted => out.outside += n,
+                _ if preempted => out.preempted += n,
+                Some(p) if p[1].1 > p[0].1 => out.steal += n,
+                _ => out.unattributed += n,
+            }
+        }
+        out
+    }
+
+    /// Reads the CPU time and preemptions of each `(name, pid)` now.
+    pub(crate) fn sample(&mut self, processes: &[(String, u32)]) {
+        let now = monotonic_ns();
+        if let Some(st) = steal_ticks() {
+            self.steal.push((now, st));
+        }
+        for (name, pid) in processes {
+            let (Some(cpu_ns), Some((_, nonvoluntary))) =
+                (process_cpu_ns(*pid), context_switches(*pid))
+            else {
+                continue;
+            };
+            let entry = self
+                .by_name
+                .entry(name.clone())
+                .or_insert_with(|| (*pid, Vec::new()));
+            if entry.0 != *pid {
+                // Restarted: keep the newest incarnation only.
+                *entry = (*pid, Vec::new());
+            }
+            entry.1.push(CpuSample {
+                t_ns: now,
+                cpu_ns,
+                nonvoluntary,
+            });
+        }
+    }
+
+    /// CPU per process over the stepping window (first to last sensor sample, 0.2 s inside
+    /// each end), the loop processes' sum (% of a core) and the window's length (s).
+    pub(crate) fn summary(
+        &self,
+        sensor: &[aerobot_msgs::SensorSample],
+    ) -> (BTreeMap<String, ProcessCpu>, f64, f64) {
+        let first = sensor.iter().map(|s| s.header.wall_ns).min().unwrap_or(0);
+        let last = sensor.iter().map(|s| s.header.wall_ns).max().unwrap_or(0);
+        let (from, to) = (first + 200_000_000, last.saturating_sub(200_000_000));
+        let mut cpu = BTreeMap::new();
+        let mut loop_cpu_percent = 0.0;
+        let mut cpu_window_s: f64 = 0.0;
+        for (name, (pid, s)) in &self.by_name {
+            let Some((a, b)) = window_cpu(s, from, to) else {
+                continue;
+            };
+            let dt = (b.t_ns - a.t_ns) as f64;
+            let used = b.cpu_ns.saturating_sub(a.cpu_ns) as f64;
+            let cycles = dt / PERIOD_NS as f64;
+            let pc = ProcessCpu {
+                pid: *pid,
+                us_per_cycle: used / cycles / 1e3,
+                percent_of_core: 100.0 * used / dt,
+                preemptions_per_s: b.nonvoluntary.saturating_sub(a.nonvoluntary) as f64
+                    / (dt * 1e-9),
+            };
+            if LOOP_PROCESSES.contains(&name.as_str()) {
+                loop_cpu_percent += pc.percent_of_core;
+            }
+            cpu_window_s = cpu_window_s.max(dt * 1e-9);
+            cpu.insert(name.clone(), pc);
+        }
+        (cpu, loop_cpu_percent, cpu_window_s)
+    }
+}
+
+fn window_cpu(samples: &[CpuSample], from_ns: u64, to_ns: u64) -> Option<(CpuSample, CpuSample)> {
+    let a = samples.iter().find(|s| s.t_ns >= from_ns)?;
+    let b = samples.iter().rev().find(|s| s.t_ns <= to_ns)?;
+    (b.t_ns > a.t_ns + 100_000_000).then_some((*a, *b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cpu_window_needs_two_samples_inside() {
+        let s: Vec<CpuSample> = (0..10)
+            .map(|i| CpuSample {
+                t_ns: i * 100_000_000,
+                cpu_ns: i * 10_000_000,
+                nonvoluntary: i,
+            })
+            .collect();
+        let (a, b) = window_cpu(&s, 150_000_000, 750_000_000).unwrap();
+        assert_eq!((a.t_ns, b.t_ns), (200_000_000, 700_000_000));
+        assert!(window_cpu(&s, 850_000_000, 900_000_000).is_none());
+    }
+}
