@@ -8,6 +8,7 @@
 //! * [`full_loop`] — the real process set under `aerobot-launch --realtime` with repeated
 //!   improved-TSID stand/sit motions, in several real-time configurations; [`analysis`] turns
 //!   the recording's time stamps into per-hop latencies, misses and tick lateness.
+//!   [`loop_configs`] lists the configurations.
 //! * [`floor`] — the same three-process chain with only each process's pure compute: the
 //!   floor every configuration is compared with, in the same run.
 //! * [`profile`] — `perf record`/`perf stat` of the loop processes: CPU per cycle by stage,
@@ -26,6 +27,7 @@ pub mod figure;
 pub mod floor;
 pub mod full_loop;
 pub mod lockstep;
+pub mod loop_configs;
 pub mod profile;
 pub mod report;
 pub mod stats;
