@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 
 use crate::AnalysisSettings;
-use crate::summary::{
+use crate::push::{
     OBSERVER_TAIL_S, POSTURE_RECOVERED_RAD, RECOVERY_S, SETTLE_HOLD_S, SETTLE_SPEED,
 };
 use crate::table::UPRIGHT_TILT_RAD;

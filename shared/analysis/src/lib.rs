@@ -27,6 +27,7 @@ mod estimation;
 mod kinematics;
 mod planned;
 mod plants;
+mod push;
 mod series;
 mod settings;
 mod stats;
@@ -40,12 +41,12 @@ pub use error::AnalysisError;
 pub use estimation::{EstimationError, estimation_error};
 pub use kinematics::HipKinematics;
 pub use plants::plants_table;
+pub use push::{ObserverAccuracy, PushResponse, PushSummary};
 pub use series::{TimeSeries, time_series};
 pub use settings::AnalysisSettings;
 pub use stats::{percentile_nearest_rank, rms};
 pub use summary::{
-    Contact, ContactLoss, ContactLossReason, Extremum, MotionSummary, ObserverAccuracy,
-    PushResponse, PushSummary, Summary, TipEvent, summarize,
+    Contact, ContactLoss, ContactLossReason, Extremum, MotionSummary, Summary, TipEvent, summarize,
 };
 pub use table::{Experiment, UPRIGHT_TILT_RAD, comparison, results_table};
 pub use truth::{q_true, v_true};
