@@ -337,6 +337,15 @@ impl Subscribers {
     }
 }
 
+/// What one pass over the subscribers did ([`Sink::drain_all`]).
+#[derive(Debug, Clone, Copy)]
+struct Pass {
+    /// Samples taken.
+    taken: usize,
+    /// A subscriber gave [`MAX_BATCH`] samples: its queue may not be empty yet.
+    more_left: bool,
+}
+
 /// The receiving side: counters, the queue to the writer, the newest sim time.
 struct Sink {
     tx: Sender<Sample>,
@@ -388,16 +397,24 @@ impl Sink {
         Ok(n)
     }
 
-    fn drain_all(&mut self, subs: &mut Subscribers) -> Result<usize, ReceiveError> {
-        Ok(self.drain(&mut subs.sensor, Sample::Sensor)?
-            + self.drain(&mut subs.estimate, Sample::Estimate)?
-            + self.drain(&mut subs.command, Sample::Command)?
-            + self.drain(&mut subs.disturbance, Sample::Disturbance)?
-            + self.drain(&mut subs.controller_status, Sample::ControllerStatus)?
-            + self.drain(&mut subs.heartbeat, Sample::Heartbeat)?
-            + self.drain(&mut subs.plan_request, Sample::PlanRequest)?
-            + self.drain(&mut subs.plan, |p| Sample::Plan(Box::new(p)))?
-            + self.drain(&mut subs.motion, Sample::Motion)?)
+    /// One pass over every subscriber: how many samples it took, and whether some queue may
+    /// still hold samples (a subscriber gave its [`MAX_BATCH`]).
+    fn drain_all(&mut self, subs: &mut Subscribers) -> Result<Pass, ReceiveError> {
+        let taken = [
+            self.drain(&mut subs.sensor, Sample::Sensor)?,
+            self.drain(&mut subs.estimate, Sample::Estimate)?,
+            self.drain(&mut subs.command, Sample::Command)?,
+            self.drain(&mut subs.disturbance, Sample::Disturbance)?,
+            self.drain(&mut subs.controller_status, Sample::ControllerStatus)?,
+            self.drain(&mut subs.heartbeat, Sample::Heartbeat)?,
+            self.drain(&mut subs.plan_request, Sample::PlanRequest)?,
+            self.drain(&mut subs.plan, |p| Sample::Plan(Box::new(p)))?,
+            self.drain(&mut subs.motion, Sample::Motion)?,
+        ];
+        Ok(Pass {
+            taken: taken.iter().sum(),
+            more_left: taken.contains(&MAX_BATCH),
+        })
     }
 }
 
@@ -743,12 +760,15 @@ fn record_loop(
     loop {
         // Read before the pass: the requests counted here were made before it began.
         let requests = DRAIN_REQUESTS.load(Ordering::Relaxed);
-        let n = sink.drain_all(&mut subs)?;
+        let pass = sink.drain_all(&mut subs)?;
         if sink.writer_gone {
             break;
         }
         let now = Instant::now();
-        if requests != heartbeat.drained {
+        // A drain request is answered after a pass that left every queue empty: what the
+        // requester's dead peer published before the request has then all been taken (a pass
+        // takes at most `MAX_BATCH` per topic, less than the deep queues hold).
+        if requests != heartbeat.drained && !pass.more_left {
             heartbeat.drained = requests;
             heartbeat.beat(sink.last_sim_time_ns, ProcessState::Running);
         } else if now >= heartbeat.next {
@@ -761,7 +781,7 @@ fn record_loop(
         if deadline.is_some_and(|d| now >= d) || external_stop() {
             break;
         }
-        if n > 0 {
+        if pass.taken > 0 {
             if transport.stop_requested() {
                 break;
             }
@@ -786,7 +806,7 @@ fn record_loop(
     // Whatever arrived before the stop is still written.
     heartbeat.beat(sink.last_sim_time_ns, ProcessState::Stopping);
     for _ in 0..FINAL_DRAIN_PASSES {
-        if sink.writer_gone || sink.drain_all(&mut subs)? == 0 {
+        if sink.writer_gone || sink.drain_all(&mut subs)?.taken == 0 {
             break;
         }
     }

@@ -254,3 +254,57 @@ fn a_full_writer_queue_counts_drops() {
     cleanup(&prefix);
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// A drain request (`SIGUSR1`, what the launcher sends before it removes a dead process's
+/// resources) is answered only after a pass that left no queue with samples in it: with 2000
+/// sensor samples queued (more than the [`MAX_BATCH`] one pass takes from a topic), the
+/// answering heartbeat carries the sim time of the last of them, not of the 1024th.
+#[test]
+fn a_drain_request_is_answered_after_every_queued_sample_is_taken() {
+    let prefix = prefix("dr");
+    let dir = temp_dir("dr");
+    let out = dir.join("run.mcap");
+    let recorder = start_recorder(&prefix, out.clone(), dir.join("ready"));
+    const N: u64 = 2000;
+    assert!(N as usize > MAX_BATCH && N as usize <= recorder_buffer(Topic::Sensor));
+    let t = Transport::open(&TransportConfig::new("physics").with_prefix(&prefix)).unwrap();
+    let mut sensor = t
+        .publisher::<SensorSample>(topics::SENSOR, &PubSubQos::default())
+        .unwrap();
+    let mut beats = t
+        .subscriber::<Heartbeat>(topics::HEARTBEAT, &PubSubQos::default())
+        .unwrap();
+    // Publish while the recorder sleeps (it just took nothing), then ask at once.
+    std::thread::sleep(Duration::from_millis(150));
+    for seq in 1..=N {
+        sensor
+            .publish_with(|s| {
+                s.header.seq = seq;
+                s.header.sim_time_ns = seq * 1_000_000;
+            })
+            .unwrap();
+    }
+    // SAFETY: the recorder installed its SIGUSR1 handler before its ready file appeared.
+    assert_eq!(unsafe { libc::kill(libc::getpid(), libc::SIGUSR1) }, 0);
+    let start = Instant::now();
+    let answer = loop {
+        assert!(start.elapsed() < Duration::from_secs(5), "no answer");
+        match beats.try_receive().unwrap() {
+            Some(h) if h.process == u32::from(ProcessId::Recorder) && h.header.source_seq >= 1 => {
+                break h;
+            }
+            Some(_) => {}
+            None => std::thread::sleep(Duration::from_millis(1)),
+        }
+    };
+    assert_eq!(
+        answer.header.sim_time_ns,
+        N * 1_000_000,
+        "the answer came before the recorder had taken every queued sample"
+    );
+    drop((sensor, beats, t));
+    let summary = recorder.finish();
+    assert_eq!(summary.topics[Topic::Sensor.index()].received, N);
+    cleanup(&prefix);
+    std::fs::remove_dir_all(dir).unwrap();
+}
