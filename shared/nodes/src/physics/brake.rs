@@ -10,9 +10,15 @@
 //!   `v_ref(t) = v₀ φ(t/T)`, `φ(σ) = 1 − 3σ² + 2σ³` (`φ(σ ≥ 1) = 0`),
 //!   `q_ref(t) = q₀ + v₀ T (σ − σ³ + σ⁴/2)` (so `q_ref(T) = q₀ + v₀ T / 2`),
 //!
-//!   tracked with the held torque as preload plus a spring-damper:
+//!   tracked with the held torque as preload plus a spring and a two-band damper:
 //!
-//!   `τ = clamp(τ_held + K (q_ref − q) + D (v_ref − q̇), ±effort)`.
+//!   `τ = clamp(τ_held + K (q_ref − q) + D (v_ref − q̇) + D_slow (v_ref − q̇_slow), ±effort)`,
+//!
+//!   `q̇_slow` the measured velocity low-passed at 3 Hz ([`LowPass`]): the slow motion of a stop
+//!   is damped by `D + D_slow`, the fast one by `D` alone, so that the loop keeps its phase
+//!   margin with a few milliseconds of sensor and actuator delay (the realistic plant's 3.3 ms
+//!   made the single-band damper oscillate, docs/FAULTS.md). Once the reference is at rest the
+//!   robot is held there for [`RampStop::standstill_s`] before a command may end the stop.
 //!
 //!   The reference starts at the joint's own state (no torque step at entry) and its
 //!   deceleration `v₀ φ'(σ)/T` rises from zero and falls back to zero (peak `1.5 |v₀| / T` at
@@ -116,6 +122,12 @@ pub struct RampStop {
     pub max_sink_decel: f64,
     /// The longest stop of a sinking COM (s). Default 0.5.
     pub max_sink_time_s: f64,
+    /// The stop holds the robot at standstill for at least this long after its reference has
+    /// come to rest (s) before a command may take over (SS2's standstill). Default 0.1: with
+    /// the brake's gains for a delayed plant ([`super::core::SafeModeConfig::STIFFNESS`]) a load
+    /// change settles over about 0.1 s, and the controller then takes over a robot at rest, not
+    /// one still swinging on the brake.
+    pub standstill_s: f64,
 }
 
 impl RampStop {
@@ -146,6 +158,7 @@ impl Default for RampStop {
             max_roll_time_s: 3.0,
             max_sink_decel: 1.5,
             max_sink_time_s: 0.5,
+            standstill_s: 0.1,
         }
     }
 }
@@ -155,8 +168,11 @@ impl Default for RampStop {
 pub struct BrakeGains {
     /// Stiffness `K` (N m / rad).
     pub stiffness: [f64; NU],
-    /// Damping `D` (N m s / rad).
+    /// Damping `D` (N m s / rad) on the measured velocity.
     pub damping: [f64; NU],
+    /// [`SafeStop::Ramp`]: damping `D_slow` (N m s / rad) on the low-passed velocity (see
+    /// [`BrakePlan::torque`]); the lock brake ignores it.
+    pub slow_damping: [f64; NU],
     /// [`SafeStop::Lock`]: ticks over which `K` and `D` engage (≥ 1).
     pub ramp_ticks: u64,
 }
@@ -175,6 +191,9 @@ pub struct BrakePlan {
     pub tau_held: [f64; NU],
     /// Common stop time `T` (s); 0 for [`SafeStop::Lock`].
     pub stop_time_s: f64,
+    /// [`RampStop::standstill_s`]: the hold at rest after `T` before the stop may end (s); 0
+    /// for [`SafeStop::Lock`].
+    pub standstill_s: f64,
     /// [`RampStop::damped_wheel`]'s damping (N m s / rad); `None`: the wheel is braked like
     /// the other joints ([`SafeStop::Lock`]).
     pub wheel_damping: Option<f64>,
@@ -189,6 +208,38 @@ fn profile(sigma: f64) -> (f64, f64) {
     let phi = 1.0 - s * s * (3.0 - 2.0 * s);
     let integral = s - s * s * s + 0.5 * s * s * s * s;
     (phi, integral)
+}
+
+/// The drivers' first-order low-pass of the joint velocities (actuated order), for the ramp's
+/// slow damping: `y ← y + a (v − y)`, `a = 1 − exp(−2π f_c dt)`. Allocation-free, `Copy`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowPass {
+    /// The filtered velocity (rad/s).
+    pub value: [f64; NU],
+}
+
+impl LowPass {
+    /// Starts at `v` (no step at the safe-mode entry); non-finite entries start at 0.
+    pub fn start(v: &[f64; NU]) -> LowPass {
+        LowPass {
+            value: v.map(|x| if x.is_finite() { x } else { 0.0 }),
+        }
+    }
+
+    /// One tick of `dt_s` with corner `cutoff_hz`: the filter moves toward `v` (a non-finite
+    /// sample leaves its entry unchanged; a non-positive or non-finite corner freezes it).
+    pub fn update(&mut self, v: &[f64; NU], cutoff_hz: f64, dt_s: f64) {
+        let a = 1.0 - (-std::f64::consts::TAU * cutoff_hz * dt_s).exp();
+        if !(a.is_finite() && a > 0.0) {
+            return;
+        }
+        let a = a.min(1.0);
+        for (y, x) in self.value.iter_mut().zip(v) {
+            if x.is_finite() {
+                *y += a * (x - *y);
+            }
+        }
+    }
 }
 
 impl BrakePlan {
@@ -211,6 +262,7 @@ impl BrakePlan {
                 v0: [0.0; NU],
                 tau_held,
                 stop_time_s: 0.0,
+                standstill_s: 0.0,
                 wheel_damping: None,
                 wheel_rest: None,
             },
@@ -229,15 +281,23 @@ impl BrakePlan {
                     t = sink.min(ramp.max_sink_time_s.max(ramp.max_time_s));
                 }
                 let t = t.max(f64::MIN_POSITIVE);
+                let standstill = if ramp.standstill_s.is_finite() {
+                    ramp.standstill_s.max(0.0)
+                } else {
+                    0.0
+                };
                 BrakePlan {
                     stop,
                     q0: q,
                     v0: v.map(|x| if x.is_finite() { x } else { 0.0 }),
                     tau_held,
                     stop_time_s: t,
+                    standstill_s: standstill,
                     wheel_damping: ramp.damped_wheel.then_some(ramp.wheel_damping),
-                    wheel_rest: (ramp.damped_wheel && ramp.balance_wheel)
-                        .then_some((ramp.wheel_rest_speed, ramp.max_roll_time_s.max(t))),
+                    wheel_rest: (ramp.damped_wheel && ramp.balance_wheel).then_some((
+                        ramp.wheel_rest_speed,
+                        ramp.max_roll_time_s.max(t + standstill),
+                    )),
                 }
             }
         }
@@ -261,8 +321,9 @@ impl BrakePlan {
     }
 
     /// Whether the stop is over after `steps` safe-mode steps of `dt_s` with the wheel turning
-    /// at `wheel_v` (rad/s, measured): the ramp's reference has come to rest (`(steps − 1) dt
-    /// ≥ T`) and, with a balancing wheel, the wheel too (`|wheel_v|` below its rest speed, or
+    /// at `wheel_v` (rad/s, measured): the ramp's reference has come to rest and been held
+    /// there for the standstill time (`(steps − 1) dt ≥ T + standstill`) and, with a balancing
+    /// wheel, the wheel too (`|wheel_v|` below its rest speed, or
     /// the longest stop is over); the lock brake is over at once (a command ends it whenever
     /// it comes).
     pub fn finished(&self, steps: u64, dt_s: f64, wheel_v: f64) -> bool {
@@ -270,7 +331,7 @@ impl BrakePlan {
         match self.stop {
             SafeStop::Lock => true,
             SafeStop::Ramp => {
-                t >= self.stop_time_s
+                t >= self.stop_time_s + self.standstill_s
                     && self
                         .wheel_rest
                         .is_none_or(|(rest, longest)| wheel_v.abs() < rest || t >= longest)
@@ -279,9 +340,16 @@ impl BrakePlan {
     }
 
     /// The torque of safe-mode step `step` (1 at entry) of period `dt_s`, with the joints at
-    /// `q`, `v` (actuated order). `wheel`: the balancing wheel's torque bounds
-    /// ([`super::support`]), applied to the damped wheel of a ramp stop with
-    /// [`RampStop::balance_wheel`] (`None`: no bounds, e.g. a contact is open).
+    /// `q`, `v` (actuated order) and `v_slow`, the velocity low-passed by the drivers
+    /// ([`LowPass`]). `wheel`: the balancing wheel's torque bounds ([`super::support`]),
+    /// applied to the damped wheel of a ramp stop with [`RampStop::balance_wheel`] (`None`: no
+    /// bounds, e.g. a contact is open).
+    ///
+    /// The ramp's joints: `τ = τ_held + K (q_ref − q) + D (v_ref − q̇) + D_slow (v_ref − q̇_slow)`.
+    /// Below the filter's corner the damping is `D + D_slow`; above it `D_slow` acts like a
+    /// spring (`D_slow ω_f`), and only `D` damps: the loop's crossover, `≈ D / J` on the
+    /// lightest joint load, stays low enough for the phase margin a few milliseconds of
+    /// sensor and actuator delay take ([`super::core::SafeModeConfig::DAMPING`]).
     #[allow(clippy::too_many_arguments)]
     pub fn torque(
         &self,
@@ -291,6 +359,7 @@ impl BrakePlan {
         effort: &[f64; NU],
         q: &[f64; NU],
         v: &[f64; NU],
+        v_slow: &[f64; NU],
         wheel: Option<WheelBounds>,
     ) -> [f64; NU] {
         let (w, t) = match self.stop {
@@ -311,7 +380,10 @@ impl BrakePlan {
                     }
                 }
                 _ => {
-                    let damper = gains.damping[k] * (v_ref[k] - v[k]);
+                    let mut damper = gains.damping[k] * (v_ref[k] - v[k]);
+                    if self.stop == SafeStop::Ramp {
+                        damper += gains.slow_damping[k] * (v_ref[k] - v_slow[k]);
+                    }
                     self.tau_held[k] + w * (gains.stiffness[k] * (q_ref[k] - q[k]) + damper)
                 }
             }
@@ -328,6 +400,7 @@ mod tests {
     const GAINS: BrakeGains = BrakeGains {
         stiffness: [600.0, 2500.0, 2500.0, 1200.0, 150.0, 150.0],
         damping: [30.0, 150.0, 150.0, 70.0, 6.0, 6.0],
+        slow_damping: [0.0; NU],
         ramp_ticks: 20,
     };
     const EFFORT: [f64; NU] = [60.0, 150.0, 250.0, 150.0, 30.0, 30.0];
@@ -351,7 +424,8 @@ mod tests {
             "{}",
             plan.stop_time_s
         );
-        assert!(!plan.finished(90, 1e-3, 0.0) && plan.finished(92, 1e-3, 0.0));
+        // Over after T and the standstill hold (0.1 s).
+        assert!(!plan.finished(190, 1e-3, 0.0) && plan.finished(192, 1e-3, 0.0));
         let lock = BrakePlan::start(SafeStop::Lock, &ramp, q, v, tau, 0.0);
         assert!(
             lock.finished(1, 1e-3, 5.0),
@@ -447,7 +521,7 @@ mod tests {
         let (q, v, tau) = moving();
         let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau, 0.0);
         // Entry: on the reference, the held torque exactly (no step), the wheel damped only.
-        let entry = plan.torque(1, 1e-3, &GAINS, &EFFORT, &q, &v, None);
+        let entry = plan.torque(1, 1e-3, &GAINS, &EFFORT, &q, &v, &v, None);
         assert_eq!(entry[0], 0.0);
         assert_eq!(entry[1..], tau[1..]);
         // A joint that lags the reference is pushed on, one that leads is held back.
@@ -456,7 +530,7 @@ mod tests {
         let step = 1 + (t / 1e-3).round() as u64;
         let mut q_lag = q_ref;
         q_lag[2] -= 0.01;
-        let tau_lag = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_ref, None);
+        let tau_lag = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_ref, &v_ref, None);
         assert!((tau_lag[2] - (tau[2] + GAINS.stiffness[2] * 0.01)).abs() < 1e-9);
         assert!(
             (tau_lag[1] - tau[1]).abs() < 1e-9,
@@ -465,7 +539,7 @@ mod tests {
         // The wheel: damping toward v_ref, no spring, no preload.
         let mut v_fast = v_ref;
         v_fast[0] += 1.0;
-        let tau_wheel = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_fast, None);
+        let tau_wheel = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q_lag, &v_fast, &v_fast, None);
         assert!(
             (tau_wheel[0] + RampStop::default().wheel_damping).abs() < 1e-9,
             "{}",
@@ -473,7 +547,9 @@ mod tests {
         );
         // Never beyond the effort limit.
         let far = [10.0; NU];
-        let tau_far = plan.torque(step, 1e-3, &GAINS, &EFFORT, &far, &[0.0; NU], None);
+        let tau_far = plan.torque(
+            step, 1e-3, &GAINS, &EFFORT, &far, &[0.0; NU], &[0.0; NU], None,
+        );
         for k in 1..NU {
             assert_eq!(tau_far[k], -EFFORT[k], "joint {k}");
         }
@@ -491,9 +567,9 @@ mod tests {
         // Rolling fast forward: the damper wants a large braking torque, the bound caps it.
         let mut fast = v;
         fast[0] = 6.0;
-        let got = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, Some(bounds));
+        let got = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, &fast, Some(bounds));
         assert_eq!(got[0], -1.5);
-        let unbounded = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, None);
+        let unbounded = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, &fast, None);
         assert!(unbounded[0] < -10.0, "{}", unbounded[0]);
         // The other joints do not see the wheel's bounds.
         assert_eq!(got[1..], unbounded[1..]);
@@ -504,11 +580,11 @@ mod tests {
             upper: 9.0,
         };
         assert_eq!(
-            plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, Some(push))[0],
+            plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, &fast, Some(push))[0],
             2.0
         );
         // The stop is over when the reference is at rest *and* the wheel is.
-        let t_end = (plan.stop_time_s / 1e-3).ceil() as u64 + 2;
+        let t_end = ((plan.stop_time_s + plan.standstill_s) / 1e-3).ceil() as u64 + 2;
         assert!(!plan.finished(t_end, 1e-3, 1.0));
         assert!(plan.finished(t_end, 1e-3, 0.05));
         assert!(!plan.finished(t_end / 2, 1e-3, 0.0));
@@ -522,8 +598,66 @@ mod tests {
         };
         let plan = BrakePlan::start(SafeStop::Ramp, &old, q, v, tau, 0.0);
         assert!(plan.finished(t_end, 1e-3, 1.0));
-        let got = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, Some(bounds));
+        let got = plan.torque(10, 1e-3, &GAINS, &EFFORT, &q, &fast, &fast, Some(bounds));
         assert_eq!(got[0], unbounded[0]);
+    }
+
+    #[test]
+    fn the_slow_damping_acts_on_the_low_passed_velocity() {
+        let (q, v, tau) = moving();
+        let plan = BrakePlan::start(SafeStop::Ramp, &RampStop::default(), q, v, tau, 0.0);
+        let gains = BrakeGains {
+            slow_damping: [0.0, 100.0, 100.0, 0.0, 0.0, 0.0],
+            ..GAINS
+        };
+        // On the reference at entry: the held torque, with or without the slow damper.
+        let entry = plan.torque(1, 1e-3, &gains, &EFFORT, &q, &v, &v, None);
+        assert_eq!(entry[1..], tau[1..]);
+        // A velocity step the filter has not followed yet is damped by D only; once it has
+        // followed it, by D + D_slow.
+        let (q_ref, v_ref) = plan.reference(0.0);
+        let mut v_fast = v_ref;
+        v_fast[2] += 0.1;
+        let fresh = plan.torque(1, 1e-3, &gains, &EFFORT, &q_ref, &v_fast, &v_ref, None);
+        assert!(
+            (fresh[2] - (tau[2] - 150.0 * 0.1)).abs() < 1e-9,
+            "{}",
+            fresh[2]
+        );
+        let settled = plan.torque(1, 1e-3, &gains, &EFFORT, &q_ref, &v_fast, &v_fast, None);
+        assert!(
+            (settled[2] - (tau[2] - 250.0 * 0.1)).abs() < 1e-9,
+            "{}",
+            settled[2]
+        );
+        // The lock brake ignores it.
+        let lock = BrakePlan::start(SafeStop::Lock, &RampStop::default(), q, v, tau, 0.0);
+        let a = lock.torque(30, 1e-3, &gains, &EFFORT, &q, &v_fast, &v_ref, None);
+        let b = lock.torque(30, 1e-3, &GAINS, &EFFORT, &q, &v_fast, &v_ref, None);
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn the_low_pass_follows_a_step_with_its_time_constant() {
+        let mut f = LowPass::start(&[0.0, 1.0, f64::NAN, 0.0, 0.0, 0.0]);
+        assert_eq!(f.value[2], 0.0, "a NaN entry starts at 0");
+        let step = [1.0; NU];
+        // 5 Hz: a time constant of 1 / (2π 5) = 31.8 ms; after it, 1 − 1/e of the step.
+        for _ in 0..32 {
+            f.update(&step, 5.0, 1e-3);
+        }
+        assert!(
+            (f.value[0] - (1.0 - (-32.0f64 / 31.83).exp())).abs() < 1e-3,
+            "{:?}",
+            f.value
+        );
+        assert_eq!(f.value[1], 1.0);
+        // A NaN sample or a bad corner changes nothing.
+        let before = f;
+        f.update(&[f64::NAN; NU], 5.0, 1e-3);
+        f.update(&step, f64::NAN, 1e-3);
+        f.update(&step, -1.0, 1e-3);
+        assert_eq!(f, before);
     }
 
     #[test]
@@ -532,7 +666,7 @@ mod tests {
         let plan = BrakePlan::start(SafeStop::Lock, &RampStop::default(), q, v, tau, 0.0);
         let q1 = [0.11, -0.21, -0.98, 0.49, 0.0, 0.01];
         for step in [1, 10, 20, 500] {
-            let got = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q1, &v, None);
+            let got = plan.torque(step, 1e-3, &GAINS, &EFFORT, &q1, &v, &v, None);
             let w = (step as f64 / 20.0).min(1.0);
             for k in 0..NU {
                 let expected = (tau[k]

@@ -2,7 +2,7 @@
 //! disturbances, step the simulator, build the sensor sample. Allocation-free after
 //! construction, so the process loop around it is too.
 
-use super::brake::{BrakeGains, BrakePlan, RampStop, SafeStop};
+use super::brake::{BrakeGains, BrakePlan, LowPass, RampStop, SafeStop};
 use super::disturbance::{DisturbanceReject, DisturbanceTable, MAX_DISTURBANCES};
 use super::support::{Measured, SupportModel};
 use aerobot_msgs::{
@@ -45,8 +45,13 @@ pub struct SafeModeConfig {
     pub ramp_ticks: u64,
     /// Brake stiffness `K`, actuated order (N m / rad).
     pub stiffness: [f64; NU],
-    /// Brake damping `D`, actuated order (N m s / rad).
+    /// Brake damping `D` on the measured velocity, actuated order (N m s / rad).
     pub damping: [f64; NU],
+    /// [`SafeStop::Ramp`]: brake damping `D_slow` on the velocity low-passed at
+    /// [`Self::slow_damping_hz`], actuated order (N m s / rad; see [`BrakePlan::torque`]).
+    pub slow_damping: [f64; NU],
+    /// The corner of [`Self::slow_damping`]'s low-pass (Hz).
+    pub slow_damping_hz: f64,
     /// The braking law. Default [`SafeStop::Ramp`].
     pub stop: SafeStop,
     /// The ramp stop's deceleration bounds and stop times.
@@ -58,8 +63,25 @@ impl SafeModeConfig {
     /// 0.04 rad) yet stable with the torque held over a 1 ms tick (damping · dt / inertia well
     /// below 2 on every joint's load, the castor arm's when the castor is off the ground).
     pub const STIFFNESS: [f64; NU] = [600.0, 2500.0, 2500.0, 1200.0, 150.0, 150.0];
-    /// See [`Self::STIFFNESS`].
-    pub const DAMPING: [f64; NU] = [30.0, 150.0, 150.0, 70.0, 6.0, 6.0];
+    /// Damping on the measured velocity (N m s / rad). Stabiliser and thigh: 80 and 50, with
+    /// [`Self::SLOW_DAMPING`] below 3 Hz the 140 and 150 they had before 2026-12-17. The
+    /// loop's crossover is about `D / J` on the lightest load (the castor arm's): with 150 on
+    /// both, the realistic plant's 1-tick sensor and actuator delays and 200 Hz torque lag
+    /// (about 3.3 ms in the loop) made the stop oscillate with a growing amplitude (period
+    /// ~11 ms, docs/FAULTS.md); with these gains the stop holds a standing robot at rest with
+    /// up to 5.3 ms of loop delay (`services/physics/tests/safe_stop_plant.rs`; 6.3 ms
+    /// oscillates).
+    pub const DAMPING: [f64; NU] = [30.0, 80.0, 50.0, 70.0, 6.0, 6.0];
+    /// Damping on the velocity low-passed at [`Self::SLOW_DAMPING_HZ`] (N m s / rad): it
+    /// damps the stop's slow motion (the torso's swing on the thigh, 0.2–0.5 s stops) as the
+    /// joints' 150 did, while above the corner it acts as a spring (`D_slow · 2π f_c`, 1130
+    /// and 1880 N m / rad) that adds little phase lag at the crossover (see
+    /// [`BrakePlan::torque`]). Measured on the ideal plant with the fast damping alone (50 on
+    /// both): the sit-down's castor peaked at 1.56× its static load and the robot pushed toward
+    /// the wheel was still moving at the end (docs/FAULTS.md).
+    pub const SLOW_DAMPING: [f64; NU] = [0.0, 60.0, 100.0, 0.0, 0.0, 0.0];
+    /// The corner of [`Self::SLOW_DAMPING`]'s low-pass (Hz).
+    pub const SLOW_DAMPING_HZ: f64 = 3.0;
 
     /// The timeout and ramp as ticks of `period_ns` (rounded up, ramp at least 1).
     pub fn from_ms(timeout_ms: f64, ramp_ms: f64, period_ns: u64) -> SafeModeConfig {
@@ -79,6 +101,8 @@ impl Default for SafeModeConfig {
             ramp_ticks: 20,
             stiffness: Self::STIFFNESS,
             damping: Self::DAMPING,
+            slow_damping: Self::SLOW_DAMPING,
+            slow_damping_hz: Self::SLOW_DAMPING_HZ,
             stop: SafeStop::default(),
             ramp: RampStop::default(),
         }
@@ -132,6 +156,8 @@ struct SafeState {
     steps: u64,
     /// The stop: entry state, the held torques (the preload), the stop time.
     plan: BrakePlan,
+    /// The measured joint velocities, low-passed for the slow damping.
+    v_slow: LowPass,
 }
 
 /// Why a command was refused (the previous torques stay in force; counted in
@@ -553,16 +579,27 @@ impl PhysicsCore {
             .is_some_and(|s| !s.plan.finished(s.steps, dt_s, wheel_v));
         let safe = if missed_in_a_row > self.safe_config.timeout_ticks || stopping {
             Some(match self.safe {
-                Some(s) => SafeState {
-                    steps: s.steps + 1,
-                    ..s
-                },
+                Some(s) => {
+                    let mut v_slow = s.v_slow;
+                    let v = self.sensors.v();
+                    v_slow.update(
+                        &ACTUATED_Q.map(|j| v[j]),
+                        self.safe_config.slow_damping_hz,
+                        dt_s,
+                    );
+                    SafeState {
+                        steps: s.steps + 1,
+                        v_slow,
+                        ..s
+                    }
+                }
                 None => {
                     let (q, v) = (self.sensors.q(), self.sensors.v());
                     let com_vz = self.support.com_velocity(q, v)[1];
                     let c = &self.safe_config;
                     SafeState {
                         steps: 1,
+                        v_slow: LowPass::start(&ACTUATED_Q.map(|j| v[j])),
                         plan: BrakePlan::start(
                             c.stop,
                             &c.ramp,
@@ -630,6 +667,7 @@ impl PhysicsCore {
         let gains = BrakeGains {
             stiffness: c.stiffness,
             damping: c.damping,
+            slow_damping: c.slow_damping,
             ramp_ticks: c.ramp_ticks,
         };
         s.plan.torque(
@@ -639,6 +677,7 @@ impl PhysicsCore {
             &self.effort,
             &ACTUATED_Q.map(|j| q[j]),
             &ACTUATED_Q.map(|j| v[j]),
+            &s.v_slow.value,
             wheel,
         )
     }
