@@ -177,14 +177,15 @@ fn a_sustained_push_toward_the_castor_keeps_both_contacts_on_the_realistic_plant
 /// 2.0 s, restarted on failure) on the realistic plant with its IMU. Asserted: the physics'
 /// safe stop keeps both contacts (every sample, both normal forces > 0) from the kill until
 /// it hands the robot back to the restarted estimator and the controller; printed: the
-/// hand-back. It does not hold today, hence ignored: on this plant the ramp stop oscillates
-/// with a growing amplitude (the castor 58-70 N at the entry, 31-111 N 0.27 s later, a period
-/// of ~11 ms, the wheel torque ±2 N m; on the ideal plant the castor stays at 80 N). A stop of
-/// 0.27 s (the restart's wall time decides its length) kept both contacts, and the castor lifted
-/// 6 ms after the hand-back; one of 0.41 s lifted the wheel during the stop.
-/// `cargo test --release --test realistic_plant -- --ignored --nocapture`.
+/// hand-back. Ignored until 2026-12-17: the ramp stop's damping (150 N m s/rad on stabiliser
+/// and thigh) oscillated with this plant's delays in its loop (the castor 31-111 N 0.27 s
+/// after the entry, a period of ~11 ms; one stop of 0.41 s lifted the wheel). With the
+/// two-band damper (`SafeModeConfig::DAMPING`, `SLOW_DAMPING`) the castor stays at 61-68 N in
+/// the 0.152 s stop (47-78 N under the controller before the kill). Not asserted, still open:
+/// the castor lifts 7 ms after the hand-back (the controller's commands on the restarted
+/// estimator's estimates swing the stabiliser's torque between -93 and +57 N m from tick to
+/// tick before the hand-back already, docs/FAULTS.md).
 #[test]
-#[ignore = "fails: the physics' safe stop oscillates on the realistic plant (issue 19; see the doc comment)"]
 fn the_safe_stop_keeps_both_contacts_after_an_estimator_kill_on_the_realistic_plant() {
     use aerobot_msgs::{contact_flags, sensor_status};
     let name = "realistic-kill-estimator";
