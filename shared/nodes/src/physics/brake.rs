@@ -123,10 +123,12 @@ pub struct RampStop {
     /// The longest stop of a sinking COM (s). Default 0.5.
     pub max_sink_time_s: f64,
     /// The stop holds the robot at standstill for at least this long after its reference has
-    /// come to rest (s) before a command may take over (SS2's standstill). Default 0.1: with
-    /// the brake's gains for a delayed plant ([`super::core::SafeModeConfig::STIFFNESS`]) a load
-    /// change settles over about 0.1 s, and the controller then takes over a robot at rest, not
-    /// one still swinging on the brake.
+    /// come to rest (s) before a command may take over (SS2's standstill). Default 0.1, about
+    /// two time constants (53 ms) of the slow damper's 3 Hz low-pass
+    /// ([`super::core::SafeModeConfig::SLOW_DAMPING_HZ`]): the controller takes over a robot the
+    /// brake has held at rest, and every stop lasts at least `min_time_s` + 0.1 s (before, a
+    /// stop at rest ended with the outage, 85 ticks after an estimator restart on a quiet
+    /// machine).
     pub standstill_s: f64,
 }
 
