@@ -10,7 +10,9 @@
 //! trajectory.
 
 use crate::algorithms::contact::{ContactModel, contact_jacobian, contact_points};
-use crate::algorithms::kinematics::{forward_kinematics, forward_kinematics_with_velocity};
+use crate::algorithms::kinematics::{
+    forward_kinematics, forward_kinematics_with_velocity, velocity_pass,
+};
 use crate::data::Data;
 use crate::model::Model;
 use nalgebra::{Matrix3, Vector3};
@@ -44,6 +46,8 @@ pub enum ClosureError {
 pub struct ClosedChain {
     data: Data,
     rolling_ref: f64,
+    /// `c(q)` at the last configuration [`Self::residual`] was evaluated at.
+    last_residual: Vector3<f64>,
     /// Max-norm tolerance of the position residual (m). Default 1e-12.
     pub tolerance: f64,
     /// Newton iteration limit. Default 20.
@@ -57,6 +61,7 @@ impl ClosedChain {
         let mut chain = ClosedChain {
             data: Data::new(model),
             rolling_ref: 0.0,
+            last_residual: Vector3::zeros(),
             tolerance: 1e-12,
             max_iterations: 20,
         };
@@ -80,11 +85,37 @@ impl ClosedChain {
     pub fn residual(&mut self, model: &Model, contacts: &ContactModel, q: &[f64]) -> Vector3<f64> {
         forward_kinematics(model, &mut self.data, q);
         let c = contact_points(contacts, &self.data);
-        Vector3::new(
+        self.last_residual = Vector3::new(
             c.wheel_gap,
             c.wheel_centre.x - contacts.wheel_radius * c.wheel_angle - self.rolling_ref,
             c.castor_gap,
-        )
+        );
+        self.last_residual
+    }
+
+    /// The residual `c(q)` (m) of the last configuration evaluated: after a successful
+    /// [`Self::solve_position`] or [`Self::complete`], that of the solved `q` (the same value
+    /// as [`Self::residual`] of it, without evaluating the kinematics again).
+    pub fn last_residual(&self) -> Vector3<f64> {
+        self.last_residual
+    }
+
+    /// The workspace after the last call. After a successful [`Self::complete`] it holds the
+    /// kinematics of the completed `(q, v)`: placements, world motion subspaces and inertias,
+    /// body velocities and velocity-product accelerations, `J_c` and `J̇_c q̇` (not the body
+    /// accelerations of `a`), so a caller can continue with
+    /// [`crate::acceleration_pass`] instead of evaluating them again. The next call of any
+    /// method overwrites it.
+    pub fn kinematics(&self) -> &Data {
+        &self.data
+    }
+
+    /// [`Self::kinematics`], mutable, for passes that continue from it (e.g.
+    /// [`crate::acceleration_pass`], [`crate::rnea_from_kinematics`]). The chain re-evaluates
+    /// everything it needs on its next call, so what is written here does not change its
+    /// results.
+    pub fn kinematics_mut(&mut self) -> &mut Data {
+        &mut self.data
     }
 
     fn base_block(&self) -> Matrix3<f64> {
@@ -147,6 +178,17 @@ impl ClosedChain {
             return Err(ClosureError::NonFinite("v"));
         }
         forward_kinematics(model, &mut self.data, q);
+        self.velocity_from_placements(model, contacts, v)
+    }
+
+    /// [`Self::solve_velocity`] for the placements already in the workspace (those of the
+    /// closed `q`).
+    fn velocity_from_placements(
+        &mut self,
+        model: &Model,
+        contacts: &ContactModel,
+        v: &mut [f64],
+    ) -> Result<(), ClosureError> {
         contact_jacobian(model, contacts, &mut self.data);
         let mut rhs = Vector3::zeros();
         for r in 0..3 {
@@ -177,6 +219,17 @@ impl ClosedChain {
             return Err(ClosureError::NonFinite("a"));
         }
         forward_kinematics_with_velocity(model, &mut self.data, q, v);
+        self.acceleration_from_velocities(model, contacts, a)
+    }
+
+    /// [`Self::solve_acceleration`] for the placements and velocities already in the
+    /// workspace (those of the consistent `q`, `v`).
+    fn acceleration_from_velocities(
+        &mut self,
+        model: &Model,
+        contacts: &ContactModel,
+        a: &mut [f64],
+    ) -> Result<(), ClosureError> {
         contact_jacobian(model, contacts, &mut self.data);
         let mut rhs = -self.data.jc_dot_v;
         for r in 0..3 {
@@ -193,7 +246,10 @@ impl ClosedChain {
         Ok(())
     }
 
-    /// [`Self::solve_position`], [`Self::solve_velocity`] and [`Self::solve_acceleration`].
+    /// [`Self::solve_position`], [`Self::solve_velocity`] and [`Self::solve_acceleration`],
+    /// with the same results, but the placements of the solved `q` (left by the position's
+    /// last residual) and the velocities are evaluated once, not once per step. Leaves the
+    /// kinematics of `(q, v)` in [`Self::kinematics`].
     pub fn complete(
         &mut self,
         model: &Model,
@@ -203,7 +259,16 @@ impl ClosedChain {
         a: &mut [f64],
     ) -> Result<(), ClosureError> {
         self.solve_position(model, contacts, q)?;
-        self.solve_velocity(model, contacts, q, v)?;
-        self.solve_acceleration(model, contacts, q, v, a)
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(ClosureError::NonFinite("v"));
+        }
+        // solve_position returns Ok only right after the residual of the returned q, whose
+        // placements are in the workspace.
+        self.velocity_from_placements(model, contacts, v)?;
+        if a.iter().any(|x| !x.is_finite()) {
+            return Err(ClosureError::NonFinite("a"));
+        }
+        velocity_pass(model, &mut self.data, v);
+        self.acceleration_from_velocities(model, contacts, a)
     }
 }

@@ -378,10 +378,41 @@ impl<T: Real> Se2<T> {
         self.rotate_f64(p) + self.translation
     }
 
+    /// A pure translation (angle 0, no sine or cosine to evaluate).
+    #[inline]
+    pub fn from_translation(translation: Vector2<T>) -> Self {
+        Se2 {
+            translation,
+            ..Se2::identity()
+        }
+    }
+
     /// Composition `self * other` (apply `other` first, then `self`).
+    ///
+    /// When `other` does not rotate (its angle exactly zero, as every fixed URDF placement of
+    /// the planar model and every prismatic joint), the sum's sine and cosine are `self`'s, so
+    /// none is evaluated: the same placement as [`Se2::new`] of the summed angle, up to the
+    /// sign of a zero.
     #[inline]
     pub fn compose(&self, other: &Se2<T>) -> Se2<T> {
-        Se2::new(self.angle + other.angle, self.act(other.translation))
+        let translation = self.act(other.translation);
+        if other.angle.is_zero() {
+            return Se2 {
+                angle: self.angle + other.angle,
+                cos: self.cos,
+                sin: self.sin,
+                translation,
+            };
+        }
+        Se2::new(self.angle + other.angle, translation)
+    }
+
+    /// `self` followed by a rotation by `angle` about the origin of its child frame: the
+    /// composition with `Se2::new(angle, 0)` without evaluating that factor's sine and cosine
+    /// (one `sin_cos` instead of two; the same placement up to the sign of a zero).
+    #[inline]
+    pub fn then_rotate(&self, angle: T) -> Se2<T> {
+        Se2::new(self.angle + angle, self.translation)
     }
 }
 

@@ -39,7 +39,7 @@ use aerobot_model::aerobot::{BASE_PITCH, HIP_FRAME, NQ, THIGH, TORSO, WHEEL};
 use aerobot_model::{
     ClosedChain, ClosureError, ContactModel, Data, Dual, Model, Real, acceleration_pass,
     center_of_mass_from_kinematics, contact_jacobian, contact_points, forward_kinematics,
-    forward_kinematics_with_acceleration, rnea_from_kinematics, velocity_pass, zmp,
+    rnea_from_kinematics, velocity_pass, zmp,
 };
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -77,7 +77,6 @@ pub fn n_outputs(model: &Model) -> usize {
 pub struct SampleEvaluator<const N: usize = NY> {
     model: Model,
     contacts: ContactModel,
-    data: Data,
     dual: Data<Dual<N>>,
     chain: ClosedChain,
     wheel: f64,
@@ -103,7 +102,6 @@ impl<const N: usize> SampleEvaluator<N> {
         SampleEvaluator {
             model: model.clone(),
             contacts: contacts.clone(),
-            data: Data::new(model),
             dual: Data::for_scalar(model),
             chain,
             wheel: q0[WHEEL],
@@ -170,20 +168,22 @@ impl<const N: usize> SampleEvaluator<N> {
         Ok(())
     }
 
+    /// The contact constraint's residual `c(q)` (m) of the last evaluation's closed `q`
+    /// ([`ClosedChain::last_residual`]).
+    pub fn contact_residual(&self) -> [f64; 3] {
+        self.chain.last_residual().into()
+    }
+
     /// Closes the chain for `y` and writes the outputs (length [`n_outputs`]).
     pub fn eval(&mut self, y: &[f64; NY], out: &mut [f64]) -> Result<(), ClosureError> {
         self.close(y)?;
         let (model, contacts) = (&self.model, &self.contacts);
-        forward_kinematics_with_acceleration(model, &mut self.data, &self.q, &self.v, &self.a);
+        // The chain's completion left the placements and velocities of (q, v) in its
+        // workspace: only the accelerations remain to be propagated.
+        let data = self.chain.kinematics_mut();
+        acceleration_pass(model, data, &self.v, &self.a);
         let mut put = |i: usize, x: f64| out[i] = x;
-        outputs(
-            model,
-            contacts,
-            &mut self.data,
-            &self.q,
-            self.hip_frame,
-            &mut put,
-        )
+        outputs(model, contacts, data, &self.q, self.hip_frame, &mut put)
     }
 
     /// [`Self::eval`] plus `jac = d out / d y · dy` (`n_outputs × N`): the outputs'
@@ -200,10 +200,9 @@ impl<const N: usize> SampleEvaluator<N> {
         self.close(y)?;
         let (model, contacts) = (&self.model, &self.contacts);
         // The base's derivative from the implicit-function theorem on c(q) = 0, whose
-        // Jacobian is J_c: dq_b = −J_b⁻¹ Σ_j J_c[:, j] dq_j.
-        forward_kinematics(model, &mut self.data, &self.q);
-        contact_jacobian(model, contacts, &mut self.data);
-        let jc = &self.data.jc;
+        // Jacobian is J_c: dq_b = −J_b⁻¹ Σ_j J_c[:, j] dq_j. J_c(q) is in the chain's
+        // workspace since its completion.
+        let jc = &self.chain.kinematics().jc;
         let jb = Matrix3::from_fn(|r, c| jc[(r, c)]).lu();
         let mut q = [Dual::<N>::constant(0.0); NQ];
         let mut v = q;

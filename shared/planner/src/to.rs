@@ -340,12 +340,10 @@ pub fn check_plan(
         max_speed_ratio: 0.0,
         max_contact_error: 0.0,
     };
-    let mut chain = ClosedChain::new(model, contacts, &plan.q0);
     for i in 0..=steps {
         let t = (i as f64 * dt).min(plan.duration);
         let y = plan.joint_state(t)?;
         ev.eval(&y, &mut out)?;
-        let (q, _, _) = ev.state();
         c.samples += 1;
         for (k, &j) in model.actuated.iter().enumerate() {
             c.max_torque_ratio = c
@@ -374,7 +372,7 @@ pub fn check_plan(
             c.max_limit_excess = c.max_limit_excess.max(y[k] - l.upper).max(l.lower - y[k]);
             c.max_speed_ratio = c.max_speed_ratio.max(y[NJ + k].abs() / l.velocity);
         }
-        let res = chain.residual(model, contacts, q);
+        let res = ev.contact_residual();
         c.max_contact_error = c.max_contact_error.max(res[0].abs()).max(res[2].abs());
         ev.predict_base(((i + 1) as f64 * dt).min(plan.duration) - t);
     }

@@ -31,14 +31,14 @@ pub fn forward_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
             JointKind::PrismaticX => {
                 let dir = frame.rotate(Vector2::new(one, zero));
                 (
-                    frame.compose(&Se2::new(zero, Vector2::new(q[i], zero))),
+                    frame.compose(&Se2::from_translation(Vector2::new(q[i], zero))),
                     Motion { w: zero, v: dir },
                 )
             }
             JointKind::PrismaticZ => {
                 let dir = frame.rotate(Vector2::new(zero, one));
                 (
-                    frame.compose(&Se2::new(zero, Vector2::new(zero, q[i]))),
+                    frame.compose(&Se2::from_translation(Vector2::new(zero, q[i]))),
                     Motion { w: zero, v: dir },
                 )
             }
@@ -46,7 +46,7 @@ pub fn forward_kinematics<T: Real>(model: &Model, data: &mut Data<T>, q: &[T]) {
                 let p = frame.translation;
                 let sign = T::from_f64(axis_sign);
                 (
-                    frame.compose(&Se2::new(sign * q[i], Vector2::new(zero, zero))),
+                    frame.then_rotate(sign * q[i]),
                     Motion {
                         w: sign,
                         v: y_cross(-p) * sign,
