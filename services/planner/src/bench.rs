@@ -4,10 +4,10 @@
 //! trajectory`) times the same problems with criterion's statistics; this one needs no
 //! toolchain and runs on the robot's computer.
 
-use crate::CliError;
+use crate::{CliError, HessianArg};
 use aerobot_planner::com_profile::ComQpMethod;
 use aerobot_planner::problems::{CHECKS_EVERY_5MS, Problem, StandardProblems};
-use aerobot_planner::to::ToObjective;
+use aerobot_planner::to::{ToObjective, ToSettings};
 use aerobot_process::{DEFAULT_URDF, load_aerobot};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -22,6 +22,9 @@ pub struct BenchArgs {
     /// Only the problems whose name contains this text (e.g. `re-plan`, `COM`).
     #[arg(long)]
     pub filter: Option<String>,
+    /// The TO SQP's Hessian model (as `solve --hessian`).
+    #[arg(long, value_enum, default_value = "gauss-newton-secant")]
+    pub hessian: HessianArg,
     /// Robot description.
     #[arg(long, default_value = DEFAULT_URDF)]
     pub urdf: PathBuf,
@@ -117,13 +120,15 @@ pub fn bench(args: &BenchArgs) -> Result<String, CliError> {
     }
     let (model, contacts) = load_aerobot(&args.urdf)?;
     let mut problems = StandardProblems::new(model, contacts).map_err(Box::new)?;
+    problems.set_sqp(args.hessian.apply(ToSettings::default().sqp));
     let cpus = std::thread::available_parallelism().map_or(0, usize::from);
     let mut out = format!(
         "aerobot-planner bench: {} timed runs of each problem after one warm-up; wall time; \
-         load average {} on {cpus} CPUs at the start\n\n\
+         TO Hessian {}; load average {} on {cpus} CPUs at the start\n\n\
          | problem | the paper | p50 | min | p90 | SQP iterations | goal |\n\
          |---|---|---|---|---|---|---|\n",
         args.runs,
+        args.hessian.name(),
         load_average(),
     );
     let mut times = Vec::with_capacity(args.runs);

@@ -28,6 +28,7 @@ pub use file::{
 pub use serve::{PlanServer, ServeError, ServeOutcome, describe_request, qos, summary};
 
 use aerobot_msgs::{MotionMethod, MotionTarget, PlanRequest, PlanStatus, ProfileName, topics};
+use aerobot_planner::sqp::{HessianApprox, SqpSettings};
 use aerobot_planner::to::ToObjective;
 use aerobot_process::{DEFAULT_URDF, LoadModelError, load_aerobot};
 use aerobot_transport::{
@@ -123,6 +124,50 @@ impl From<ObjectiveArg> for ToObjective {
     }
 }
 
+/// The SQP's Hessian model of the TO on the command line ([`HessianApprox`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum HessianArg {
+    /// Gauss-Newton with a structured secant correction and an adaptive Levenberg factor
+    /// (halved after each full step from 1e-5 with eq. 12): the TO's default.
+    #[default]
+    GaussNewtonSecant,
+    /// Plain Gauss-Newton with a fixed Levenberg factor (1e-5 with eq. 12): the TO's default
+    /// before 2026-12-17.
+    GaussNewton,
+    /// Powell-damped BFGS of the Lagrangian's Hessian, as the paper's fmincon SQP (fixed
+    /// Levenberg setting; BFGS does not use it).
+    DampedBfgs,
+}
+
+impl HessianArg {
+    /// The name on the command line ([`HessianApprox::name`]).
+    pub fn name(self) -> &'static str {
+        self.apply(SqpSettings::default()).hessian.name()
+    }
+
+    /// `sqp` (the TO's SQP settings) with this Hessian model: `gauss-newton-secant` leaves
+    /// them as given; the others set [`SqpSettings::hessian`] and a fixed Levenberg factor
+    /// (`levenberg_decrease` 1).
+    pub fn apply(self, sqp: SqpSettings) -> SqpSettings {
+        match self {
+            HessianArg::GaussNewtonSecant => SqpSettings {
+                hessian: HessianApprox::GaussNewtonSecant,
+                ..sqp
+            },
+            HessianArg::GaussNewton => SqpSettings {
+                hessian: HessianApprox::GaussNewton,
+                levenberg_decrease: 1.0,
+                ..sqp
+            },
+            HessianArg::DampedBfgs => SqpSettings {
+                hessian: HessianApprox::DampedBfgs,
+                levenberg_decrease: 1.0,
+                ..sqp
+            },
+        }
+    }
+}
+
 /// COM profile on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ProfileArg {
@@ -167,6 +212,10 @@ pub struct SolveArgs {
     /// constraints every 5 ms with 10 waypoints (181 points).
     #[arg(long, default_value_t = 4)]
     pub checks_per_interval: usize,
+    /// The TO SQP's Hessian model: `gauss-newton-secant` (the default), `gauss-newton` (the
+    /// default before 2026-12-17), `damped-bfgs` (as the paper's fmincon).
+    #[arg(long, value_enum, default_value = "gauss-newton-secant")]
+    pub hessian: HessianArg,
     /// Robot description.
     #[arg(long, default_value = DEFAULT_URDF)]
     pub urdf: PathBuf,
@@ -354,7 +403,7 @@ pub fn solve(args: &SolveArgs) -> Result<(aerobot_msgs::Plan, String), CliError>
 }
 
 /// The planner settings of `aerobot-planner solve`: the defaults with `--objective`,
-/// `--waypoints` (over the default horizon) and `--checks-per-interval`, checked.
+/// `--waypoints` (over the default horizon), `--checks-per-interval` and `--hessian`, checked.
 pub fn solve_settings(args: &SolveArgs) -> Result<PlannerSettings, CliError> {
     if args.waypoints < 2 {
         return Err(CliError::Flag {
@@ -378,6 +427,7 @@ pub fn solve_settings(args: &SolveArgs) -> Result<PlannerSettings, CliError> {
         settings.to.h = horizon / (args.waypoints - 1) as f64;
     }
     settings.to.checks_per_interval = args.checks_per_interval;
+    settings.to.sqp = args.hessian.apply(settings.to.sqp);
     Ok(settings)
 }
 

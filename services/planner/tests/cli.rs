@@ -201,6 +201,9 @@ fn to_density_and_objective_flags_plan_or_name_the_bad_flag() {
         &["--objective", "per-link"][..],
         &["--objective", "paper", "--checks-per-interval", "19"][..],
         &["--waypoints", "6", "--checks-per-interval", "9"][..],
+        &["--hessian", "gauss-newton"][..],
+        &["--hessian", "damped-bfgs"][..],
+        &["--hessian", "gauss-newton-secant"][..],
     ] {
         let args: Vec<&str> = to.iter().chain(extra).copied().collect();
         let o = solve(&args, &out);
@@ -221,6 +224,7 @@ fn to_density_and_objective_flags_plan_or_name_the_bad_flag() {
         ),
         (&["--waypoints", "two"][..], "--waypoints"),
         (&["--objective", "sum"][..], "--objective"),
+        (&["--hessian", "newton"][..], "--hessian"),
     ] {
         let args: Vec<&str> = to.iter().chain(extra).copied().collect();
         let o = solve(&args, &out);
@@ -262,6 +266,26 @@ fn bench_prints_every_problem_of_the_table_or_names_the_bad_flag() {
         .filter(|l| l.starts_with("| ") && l.contains("COM profile"))
         .count();
     assert_eq!(rows, 2);
+    // Another Hessian model: named in the heading, the same problems.
+    let out = planner(&[
+        "bench",
+        "--runs",
+        "1",
+        "--filter",
+        "re-plan",
+        "--hessian",
+        "gauss-newton",
+        "--urdf",
+        urdf,
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    assert!(table.contains("TO Hessian gauss-newton;"), "{table}");
+    assert_eq!(
+        table.lines().filter(|l| l.starts_with("| re-plan")).count(),
+        2,
+        "{table}"
+    );
     for (args, expected) in [
         (
             vec!["bench", "--runs", "0"],

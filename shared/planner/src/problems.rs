@@ -13,6 +13,7 @@ use crate::com_profile::{
     ComConfigError, ComProfileConfig, ComProfileKind, ComProfileSolver, ComQpMethod, ComSolveError,
 };
 use crate::final_pose::{FinalPoseError, FinalPoseSettings, PoseTarget, optimise_final_pose};
+use crate::sqp::SqpSettings;
 use crate::to::{PlanEvalError, ToError, ToObjective, ToRequest, ToSettings, plan_trajectory};
 
 /// Time into the first stand-up at which the re-plan starts (s): the `replan` experiment's.
@@ -115,6 +116,8 @@ pub struct StandardProblems {
     /// COM `(x, z)` sitting and standing.
     com: (f64, f64, f64),
     com_solver: ComProfileSolver,
+    /// The SQP settings of the timed TOs ([`Self::set_sqp`]).
+    sqp: SqpSettings,
 }
 
 impl StandardProblems {
@@ -152,7 +155,15 @@ impl StandardProblems {
             replan_state: (q, v, a),
             com: (c0.x, c0.y, c1.y),
             com_solver,
+            sqp: ToSettings::default().sqp,
         })
+    }
+
+    /// The SQP settings of the timed TOs (stand-ups and re-plan), e.g. another
+    /// [`crate::sqp::HessianApprox`]. Default: [`ToSettings::default`]'s. The re-plan's start
+    /// state stays that of the default stand-up, so every setting times the same request.
+    pub fn set_sqp(&mut self, sqp: SqpSettings) {
+        self.sqp = sqp;
     }
 
     /// Solves `problem` once; returns the SQP iterations of its TO (0 for the final pose and
@@ -187,6 +198,7 @@ impl StandardProblems {
                 let settings = ToSettings {
                     objective,
                     checks_per_interval,
+                    sqp: self.sqp,
                     ..ToSettings::default()
                 };
                 let solution = plan_trajectory(
@@ -214,6 +226,7 @@ impl StandardProblems {
                 };
                 let settings = ToSettings {
                     objective,
+                    sqp: self.sqp,
                     ..ToSettings::default()
                 };
                 Ok(plan_trajectory(model, contacts, &request, &settings)?
