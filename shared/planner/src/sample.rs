@@ -203,7 +203,7 @@ impl<const N: usize> SampleEvaluator<N> {
         // Jacobian is J_c: dq_b = −J_b⁻¹ Σ_j J_c[:, j] dq_j. J_c(q) is in the chain's
         // workspace since its completion.
         let jc = &self.chain.kinematics().jc;
-        let jb = Matrix3::from_fn(|r, c| jc[(r, c)]).lu();
+        let jb = Lu3::new(&Matrix3::from_fn(|r, c| jc[(r, c)]));
         let mut q = [Dual::<N>::constant(0.0); NQ];
         let mut v = q;
         let mut a = q;
@@ -333,7 +333,7 @@ impl Solve3 for f64 {
 impl<const N: usize> Solve3 for Dual<N> {
     /// `A x = b` with `A = A₀ + Σ Aₖ εₖ`: `x₀ = A₀⁻¹ b₀`, `xₖ = A₀⁻¹ (bₖ − Aₖ x₀)`.
     fn solve3(a: &Matrix3<Self>, b: &Vector3<Self>) -> Option<Vector3<Self>> {
-        let lu = a.map(|x| x.re).lu();
+        let lu = Lu3::new(&a.map(|x| x.re));
         let x0 = lu.solve(&b.map(|x| x.re))?;
         let mut x = x0.map(Dual::constant);
         for d in 0..N {
@@ -347,6 +347,52 @@ impl<const N: usize> Solve3 for Dual<N> {
             let xd = lu.solve(&rhs)?;
             for r in 0..3 {
                 x[r].eps[d] = xd[r];
+            }
+        }
+        Some(x)
+    }
+}
+
+/// nalgebra's LU of a 3 × 3 matrix with a solve that does the same floating-point operations
+/// in the same order as [`nalgebra::linalg::LU::solve`] (so the same results to the bit, which
+/// the tests check) without its generic views: the derivatives solve with one factorisation
+/// for each of up to 16 right-hand sides.
+struct Lu3 {
+    lu: nalgebra::linalg::LU<f64, nalgebra::U3, nalgebra::U3>,
+    /// The unit-lower factor's entries below the diagonal and the upper factor.
+    l: Matrix3<f64>,
+    u: Matrix3<f64>,
+}
+
+impl Lu3 {
+    fn new(a: &Matrix3<f64>) -> Self {
+        let lu = a.lu();
+        let (l, u) = (lu.l(), lu.u());
+        Lu3 { lu, l, u }
+    }
+
+    /// `A⁻¹ b`, `None` if `A` is singular (a zero pivot), as `LU::solve`.
+    #[inline]
+    fn solve(&self, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+        let mut x = *b;
+        self.lu.p().permute_rows(&mut x);
+        // Forward substitution with the unit diagonal (nalgebra divides by the diagonal 1 and
+        // updates with `y = (−c) x + y`: the same operations).
+        for i in 0..2 {
+            let c = x[i] / 1.0;
+            for r in i + 1..3 {
+                x[r] = -c * self.l[(r, i)] + x[r];
+            }
+        }
+        for i in (0..3).rev() {
+            let d = self.u[(i, i)];
+            if d == 0.0 {
+                return None;
+            }
+            let c = x[i] / d;
+            x[i] = c;
+            for r in 0..i {
+                x[r] = -c * self.u[(r, i)] + x[r];
             }
         }
         Some(x)
@@ -406,5 +452,43 @@ impl<T: Real> CloneFixed<T> for nalgebra::DVector<T> {
         let mut out = [T::zero(); NQ];
         out.copy_from_slice(self.as_slice());
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Lu3::solve` gives nalgebra's `LU::solve` to the bit, pivoting or not, and `None` where
+    /// it does.
+    #[test]
+    fn lu3_solve_is_nalgebras_to_the_bit() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for k in 0..20_000 {
+            let mut a = Matrix3::from_fn(|_, _| next() * 10f64.powi((k % 7) as i32 - 3));
+            if k % 97 == 0 {
+                // A singular one: two equal rows.
+                let row = a.row(0).into_owned();
+                a.set_row(2, &row);
+            }
+            let b = Vector3::new(next(), next(), next());
+            let expected = a.lu().solve(&b);
+            let got = Lu3::new(&a).solve(&b);
+            match (expected, got) {
+                (Some(e), Some(g)) => {
+                    for i in 0..3 {
+                        assert_eq!(e[i].to_bits(), g[i].to_bits(), "{a} {b}");
+                    }
+                }
+                (None, None) => {}
+                (e, g) => panic!("{a} {b}: nalgebra {e:?}, Lu3 {g:?}"),
+            }
+        }
     }
 }
