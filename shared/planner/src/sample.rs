@@ -403,6 +403,10 @@ impl Lu3 {
 /// contact-consistent inverse dynamics `S^T τ + J_c^T λ = M a + h`, split into the unactuated
 /// base rows (which give λ) and the actuated rows (which give τ); COM, ZMP, support segment,
 /// torso angle, hip height, link COM accelerations.
+///
+/// `data` must hold [`contact_jacobian`] of its placements and velocities (both callers
+/// compute it for the base's acceleration, after the velocity pass; the acceleration pass
+/// does not change it), so it is not evaluated a second time here.
 fn outputs<T: Solve3>(
     model: &Model,
     contacts: &ContactModel,
@@ -412,7 +416,7 @@ fn outputs<T: Solve3>(
     put: &mut impl FnMut(usize, T),
 ) -> Result<(), ClosureError> {
     let b = rnea_from_kinematics(model, data).clone_owned_fixed();
-    contact_jacobian(model, contacts, data);
+    // J_c is in `data` already (see above); RNEA does not touch it.
     let jb_t = Matrix3::from_fn(|r, c| data.jc[(c, r)]);
     let lambda = T::solve3(&jb_t, &Vector3::new(b[0], b[1], b[2])).ok_or(ClosureError::Singular)?;
     for (k, &j) in model.actuated.iter().enumerate() {
