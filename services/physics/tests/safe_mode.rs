@@ -47,6 +47,52 @@ fn the_first_sample_reports_the_start_contacts() {
     assert_eq!(s.contact_flags & both, 0);
 }
 
+/// `--safe-stop lock` stays the brake it was before 2026-12-17: its damper uses
+/// [`SafeModeConfig::LOCK_DAMPING`] (150 N m s/rad on stabiliser and thigh), not the ramp
+/// stop's two-band gains, which replaced the shared damping then. Checked on a moving robot
+/// (the sitting one is at rest, where the damper gives nothing).
+#[test]
+fn the_lock_brake_damps_a_moving_robot_with_its_own_gains() {
+    let (_, tau) = sitting();
+    let mut core = core_with(SafeModeConfig {
+        stop: SafeStop::Lock,
+        ..SafeModeConfig::default()
+    });
+    for _ in 0..100 {
+        tick(&mut core, Some(tau));
+    }
+    // Set stabiliser and thigh moving.
+    let mut push = tau;
+    push[1] += 40.0;
+    push[2] -= 40.0;
+    for _ in 0..30 {
+        tick(&mut core, Some(push));
+    }
+    for _ in 0..5 {
+        tick(&mut core, None);
+    }
+    let v = *core.sim().v();
+    tick(&mut core, None);
+    let s = core.sensor_sample();
+    assert_ne!(s.status_flags & sensor_status::SAFE_MODE, 0);
+    let cfg = SafeModeConfig::default();
+    assert_eq!(cfg.lock_damping, SafeModeConfig::LOCK_DAMPING);
+    for k in [1, 2] {
+        let expected = push[k] - cfg.lock_damping[k] * v[k + 3] / 20.0;
+        let with_ramp_gains = push[k] - cfg.damping[k] * v[k + 3] / 20.0;
+        assert!(
+            (expected - with_ramp_gains).abs() > 0.1,
+            "joint {k} barely moves ({} rad/s): the test would not tell the gains apart",
+            v[k + 3]
+        );
+        assert!(
+            (s.tau_applied[k] - expected).abs() < 1e-9 * (1.0 + expected.abs()),
+            "first safe tick, joint {k}: {} vs the lock brake's {expected} (the ramp's gains: {with_ramp_gains})",
+            s.tau_applied[k]
+        );
+    }
+}
+
 #[test]
 fn missing_commands_hold_then_ramp_to_the_lock_brake_which_keeps_the_robot_up() {
     let (q0, tau) = sitting();
@@ -78,7 +124,7 @@ fn missing_commands_hold_then_ramp_to_the_lock_brake_which_keeps_the_robot_up() 
     assert_ne!(s.status_flags & sensor_status::SAFE_MODE, 0);
     assert_eq!(s.header.source_seq, 0, "no command acts in safe mode");
     for k in 0..6 {
-        let expected = tau[k] - brake.damping[k] * v[k + 3] / 20.0;
+        let expected = tau[k] - brake.lock_damping[k] * v[k + 3] / 20.0;
         assert!(
             (s.tau_applied[k] - expected).abs() < 1e-9 * (1.0 + expected.abs()),
             "first safe tick: {:?} vs held {tau:?}",
@@ -117,7 +163,7 @@ fn missing_commands_hold_then_ramp_to_the_lock_brake_which_keeps_the_robot_up() 
     let s = core.sensor_sample();
     for k in 0..6 {
         let expected = tau[k] + brake.stiffness[k] * (q_lock[k] - q_before[k + 3])
-            - brake.damping[k] * v_before[k + 3];
+            - brake.lock_damping[k] * v_before[k + 3];
         assert!(
             (s.tau_applied[k] - expected).abs() < 1e-9 * (1.0 + expected.abs()),
             "tau[{k}] = {} vs brake {expected}",

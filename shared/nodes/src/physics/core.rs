@@ -45,8 +45,12 @@ pub struct SafeModeConfig {
     pub ramp_ticks: u64,
     /// Brake stiffness `K`, actuated order (N m / rad).
     pub stiffness: [f64; NU],
-    /// Brake damping `D` on the measured velocity, actuated order (N m s / rad).
+    /// [`SafeStop::Ramp`]: brake damping `D` on the measured velocity, actuated order
+    /// (N m s / rad).
     pub damping: [f64; NU],
+    /// [`SafeStop::Lock`]: brake damping `D`, actuated order (N m s / rad). Default
+    /// [`Self::LOCK_DAMPING`], the lock brake's own, unchanged since it was the default.
+    pub lock_damping: [f64; NU],
     /// [`SafeStop::Ramp`]: brake damping `D_slow` on the velocity low-passed at
     /// [`Self::slow_damping_hz`], actuated order (N m s / rad; see [`BrakePlan::torque`]).
     pub slow_damping: [f64; NU],
@@ -72,6 +76,9 @@ impl SafeModeConfig {
     /// up to 5.3 ms of loop delay (`services/physics/tests/safe_stop_plant.rs`; 6.3 ms
     /// oscillates).
     pub const DAMPING: [f64; NU] = [30.0, 80.0, 50.0, 70.0, 6.0, 6.0];
+    /// The lock brake's damping (N m s / rad): the single-band damping every stop had before
+    /// 2026-12-17, kept so that `--safe-stop lock` is the brake it was.
+    pub const LOCK_DAMPING: [f64; NU] = [30.0, 150.0, 150.0, 70.0, 6.0, 6.0];
     /// Damping on the velocity low-passed at [`Self::SLOW_DAMPING_HZ`] (N m s / rad): it
     /// damps the stop's slow motion (the torso's swing on the thigh, 0.2–0.5 s stops) as the
     /// joints' 150 did, while above the corner it acts as a spring (`D_slow · 2π f_c`, 1130
@@ -101,6 +108,7 @@ impl Default for SafeModeConfig {
             ramp_ticks: 20,
             stiffness: Self::STIFFNESS,
             damping: Self::DAMPING,
+            lock_damping: Self::LOCK_DAMPING,
             slow_damping: Self::SLOW_DAMPING,
             slow_damping_hz: Self::SLOW_DAMPING_HZ,
             stop: SafeStop::default(),
@@ -666,7 +674,10 @@ impl PhysicsCore {
         let (q, v) = (self.sensors.q(), self.sensors.v());
         let gains = BrakeGains {
             stiffness: c.stiffness,
-            damping: c.damping,
+            damping: match c.stop {
+                SafeStop::Ramp => c.damping,
+                SafeStop::Lock => c.lock_damping,
+            },
             slow_damping: c.slow_damping,
             ramp_ticks: c.ramp_ticks,
         };
