@@ -11,8 +11,9 @@
 //!   push's first 50 ms; with the default model limits the castor lifts 9-10 ms into the push),
 //!   survived by the three controllers standing: both contacts kept (the castor ≥ 5 N), no
 //!   tip, both motions done.
-//! * Ignored, because it fails: the physics' safe stop after an estimator kill while standing
-//!   keeps both contacts (it oscillates on this plant).
+//! * The physics' safe stop after an estimator kill while standing keeps both contacts, and
+//!   so does the restarted estimator and controller after it (ignored until 2026-12-17: the
+//!   stop oscillated on this plant, and the castor lifted 8 ms after the hand-back).
 //! * The 1 s push toward the castor (`to-push-sustained`, `--push-limits margin`): both
 //!   contacts kept with the braking wheel's friction cone at 0.7 of the model's μ (at the model's μ the wheel slipped on the
 //!   plant's 0.6 and lifted 0.4 s into the push).
@@ -176,15 +177,18 @@ fn a_sustained_push_toward_the_castor_keeps_both_contacts_on_the_realistic_plant
 /// Issue 19 × issue 17: the estimator killed while standing (TO stand-up at 0.2 s, kill at
 /// 2.0 s, restarted on failure) on the realistic plant with its IMU. Asserted: the physics'
 /// safe stop keeps both contacts (every sample, both normal forces > 0) from the kill until
-/// it hands the robot back to the restarted estimator and the controller; printed: the
-/// hand-back. Ignored until 2026-12-17: the ramp stop's damping (150 N m s/rad on stabiliser
+/// it hands the robot back to the restarted estimator and the controller, and after it to the
+/// end of the run. Ignored until 2026-12-17: the ramp stop's damping (150 N m s/rad on stabiliser
 /// and thigh) oscillated with this plant's delays in its loop (the castor 31-111 N 0.27 s
 /// after the entry, a period of ~11 ms; one stop of 0.41 s lifted the wheel). With the
 /// two-band damper (`SafeModeConfig::DAMPING`, `SLOW_DAMPING`) the castor stays at 61-68 N in
-/// the 0.152 s stop (47-78 N under the controller before the kill). Not asserted, still open:
-/// the castor lifts 7 ms after the hand-back (the controller's commands on the restarted
-/// estimator's estimates swing the stabiliser's torque between -93 and +57 N m from tick to
-/// tick before the hand-back already, docs/FAULTS.md).
+/// the 0.152 s stop (47-78 N under the controller before the kill). The hand-back, asserted
+/// since 2026-12-17: the controller's resynchronisation on the restarted estimator started its
+/// push detector afresh, which measured the noise floor again for 0.3 s and fed the raw,
+/// noisy observer estimate forward meanwhile (the stabiliser's torque swung between -93 and
+/// +57 N m from tick to tick); the castor lifted at 2.165 s, 8 ms after the hand-back. The
+/// resynchronised supervisor now keeps the measured floor (`Supervisor::inherit_noise_floor`):
+/// no contact opens to the end of the run.
 #[test]
 fn the_safe_stop_keeps_both_contacts_after_an_estimator_kill_on_the_realistic_plant() {
     use aerobot_msgs::{contact_flags, sensor_status};
@@ -254,6 +258,10 @@ fn the_safe_stop_keeps_both_contacts_after_an_estimator_kill_on_the_realistic_pl
         exit - entry
     );
     assert_eq!(open, 0, "{name}: a contact opened during the safe stop");
+    assert_eq!(
+        opened_after, None,
+        "{name}: a contact opened after the stop handed the robot back"
+    );
     assert!(
         wheel > 0.0 && castor > 0.0,
         "{name}: a normal force reached zero during the safe stop: wheel {wheel}, castor {castor}"

@@ -294,6 +294,20 @@ impl DisturbanceMonitor {
         }
     }
 
+    /// Takes `other`'s noise floor if it has measured one: its RMS and the thresholds raised
+    /// from it, so that this monitor neither measures again (no detection inside its window)
+    /// nor feeds the raw estimate forward meanwhile. The floor is the sensors' (the
+    /// observer's noise through the momentum), not the monitor's: a controller that starts
+    /// afresh on the same robot (a resynchronisation after an estimator restart) keeps it.
+    /// Nothing else is taken: the phase is `other`'s neither.
+    pub fn inherit_noise_floor(&mut self, other: &DisturbanceMonitor) {
+        if other.noise.is_measured() && !self.noise.is_measured() {
+            self.noise = other.noise;
+            self.detect = other.detect;
+            self.release = other.release;
+        }
+    }
+
     /// The detection and release thresholds in force (N): the fixed ones until the noise
     /// window has closed, then raised to the noise floor's multiples.
     pub fn thresholds(&self) -> (f64, f64) {

@@ -165,6 +165,61 @@ mod tests {
         }
     }
 
+    /// A monitor that replaces another on the same robot (the controller's resynchronisation
+    /// after an estimator restart) keeps the measured floor: it detects a push at once and
+    /// feeds the low-passed estimate forward, where a fresh one would measure for 0.3 s,
+    /// detecting nothing and feeding the raw, noisy estimate forward.
+    #[test]
+    fn a_replacing_monitor_inherits_the_measured_floor() {
+        let mut old = DisturbanceMonitor::new(BalanceSettings::ON);
+        let mut state = 7;
+        for k in 0..400 {
+            let mut ext = [0.0; 9];
+            ext[0] = noise(&mut state, 20.0);
+            old.update(k as f64 * 1e-3, &ext, 0.0);
+        }
+        assert!(old.thresholds().0 > 20.0, "raised: {:?}", old.thresholds());
+        let (mut fresh, mut heir) = (
+            DisturbanceMonitor::new(BalanceSettings::ON),
+            DisturbanceMonitor::new(BalanceSettings::ON),
+        );
+        heir.inherit_noise_floor(&old);
+        assert_eq!(heir.thresholds(), old.thresholds());
+        assert_eq!(heir.noise_rms(), old.noise_rms());
+        // 5 s later a 300 N push: the heir detects it, the fresh one is still measuring.
+        let mut ext = [0.0; 9];
+        ext[0] = 300.0;
+        for k in 0..20 {
+            let t = 5.0 + k as f64 * 1e-3;
+            assert_eq!(fresh.update(t, &ext, 0.0), DisturbancePhase::Nominal);
+            heir.update(t, &ext, 0.0);
+        }
+        assert_eq!(heir.phase(), DisturbancePhase::Pushed);
+        assert_eq!(heir.pushes, 1);
+        // Outside a push the heir feeds the estimate forward low-passed, the fresh one raw.
+        let (mut fresh, mut heir) = (
+            DisturbanceMonitor::new(BalanceSettings::ON),
+            DisturbanceMonitor::new(BalanceSettings::ON),
+        );
+        heir.inherit_noise_floor(&old);
+        let quiet = [0.0; 9];
+        fresh.update(5.0, &quiet, 0.0);
+        heir.update(5.0, &quiet, 0.0);
+        assert_eq!(fresh.feed_forward(5.0, &quiet), quiet);
+        assert_eq!(heir.feed_forward(5.0, &quiet), quiet);
+        let mut noisy = [0.0; 9];
+        noisy[0] = 40.0;
+        fresh.update(5.001, &noisy, 0.0);
+        heir.update(5.001, &noisy, 0.0);
+        assert_eq!(fresh.feed_forward(5.001, &noisy)[0], 40.0);
+        let fed = heir.feed_forward(5.001, &noisy)[0];
+        assert!(fed > 0.0 && fed < 2.0, "low-passed at 5 Hz: {fed}");
+        // A monitor that has measured its own floor keeps it.
+        let mut own = old;
+        own.inherit_noise_floor(&DisturbanceMonitor::new(BalanceSettings::ON));
+        assert_eq!(own.thresholds(), old.thresholds());
+    }
+
     #[test]
     fn on_noiseless_signals_the_fixed_thresholds_stay() {
         let mut m = DisturbanceMonitor::new(BalanceSettings::ON);

@@ -213,6 +213,13 @@ impl Supervisor {
         self.monitor.pushes
     }
 
+    /// Takes `other`'s measured noise floor of the push detector
+    /// ([`DisturbanceMonitor::inherit_noise_floor`]): for a supervisor that replaces `other`
+    /// on the same robot.
+    pub fn inherit_noise_floor(&mut self, other: &Supervisor) {
+        self.monitor.inherit_noise_floor(&other.monitor);
+    }
+
     /// The push detector's detection and release thresholds in force (N) and the noise RMS
     /// they were raised from (N; 0 until measured), see [`crate::noise_floor`].
     pub fn push_thresholds(&self) -> (f64, f64, f64) {

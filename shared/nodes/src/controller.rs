@@ -146,7 +146,17 @@ impl ControllerNode {
             }
         );
         // Allocates (the supervisor's workspaces): a fault path, not a tick of a healthy loop.
-        self.supervisor = Supervisor::new(&self.model, &self.contacts, &e.q, self.settings).ok();
+        // The push detector's noise floor is the sensors' and stays: a fresh one would measure
+        // for 0.3 s again, detecting nothing and feeding the raw observer estimate forward,
+        // which on noisy sensors swung the commanded torques from tick to tick (the
+        // stabiliser's between -93 and +57 N m) and lifted the castor 8 ms after the safe stop
+        // handed the robot back to a restarted estimator on the realistic plant
+        // (`tests/tests/realistic_plant.rs`, docs/FAULTS.md).
+        let mut fresh = Supervisor::new(&self.model, &self.contacts, &e.q, self.settings).ok();
+        if let (Some(new), Some(old)) = (fresh.as_mut(), self.supervisor.as_ref()) {
+            new.inherit_noise_floor(old);
+        }
+        self.supervisor = fresh;
         if self.awaiting.take().is_some() {
             self.failed_plans += 1;
         }
