@@ -94,17 +94,7 @@ pub const PREWAKE_POLL_US: u64 = 100;
 impl RtSpec {
     /// The `AEROBOT_RT` string.
     pub fn env_value(&self) -> String {
-        let mut parts = Vec::new();
-        if let Some(c) = self.cpu {
-            parts.push(format!("cpu={c}"));
-        }
-        if let Some(p) = self.fifo {
-            parts.push(format!("fifo={p}"));
-        }
-        if self.mlock {
-            parts.push("mlock".into());
-        }
-        parts.join(",")
+        aerobot_process::format_rt(&self.as_rt_config())
     }
 
     /// As [`RtConfig`].

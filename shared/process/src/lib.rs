@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 mod rt_env;
 pub mod tail;
 pub use rt_env::{
-    CPU_SET_CAPACITY, ENV_RT, RtEnvError, apply_rt_from_env, parse_rt, process_rt_var, rt_from_env,
+    CPU_SET_CAPACITY, ENV_RT, RtEnvError, apply_rt_from_env, format_rt, parse_rt, process_rt_var,
+    rt_from_env,
 };
 
 /// Default location of the robot description, relative to the repository root.
@@ -80,28 +81,27 @@ pub fn init_tracing() {
         .try_init();
 }
 
-/// `CLOCK_MONOTONIC` in nanoseconds: the wall-clock stamp of the samples.
-pub fn monotonic_ns() -> u64 {
+/// `clock` now, ns. Both clocks read here always exist on Linux, so the call cannot fail.
+fn clock_ns(clock: libc::clockid_t) -> u64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
-    // SAFETY: `ts` is a valid, writable timespec and CLOCK_MONOTONIC is always available.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    // SAFETY: `ts` is a valid, writable timespec; the callers pass CLOCK_MONOTONIC or
+    // CLOCK_PROCESS_CPUTIME_ID, which are always available on Linux.
+    unsafe { libc::clock_gettime(clock, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// `CLOCK_MONOTONIC` in nanoseconds: the wall-clock stamp of the samples.
+pub fn monotonic_ns() -> u64 {
+    clock_ns(libc::CLOCK_MONOTONIC)
 }
 
 /// CPU time this process has used so far (every thread, user + system), ns
 /// (`CLOCK_PROCESS_CPUTIME_ID`): what a process costs, independent of how loaded the machine is.
 pub fn process_cpu_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec and CLOCK_PROCESS_CPUTIME_ID is always
-    // available on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+    clock_ns(libc::CLOCK_PROCESS_CPUTIME_ID)
 }
 
 /// Sleeps until the absolute `CLOCK_MONOTONIC` time `deadline_ns` (no drift accumulates over a

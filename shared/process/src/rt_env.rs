@@ -167,6 +167,30 @@ pub fn parse_rt(var: &str, value: &str) -> Result<RtConfig, RtEnvError> {
     Ok(config)
 }
 
+/// The settings string of `config`, the inverse of [`parse_rt`]: `cpu=N,fifo=P,mlock`, absent
+/// settings left out (empty: none).
+///
+/// ```
+/// use aerobot_process::{RtConfig, format_rt, parse_rt};
+/// let c = RtConfig { cpu: Some(1), fifo_priority: Some(80), lock_memory: true };
+/// assert_eq!(format_rt(&c), "cpu=1,fifo=80,mlock");
+/// assert_eq!(parse_rt("AEROBOT_RT", &format_rt(&c)).unwrap(), c);
+/// assert_eq!(format_rt(&RtConfig::default()), "");
+/// ```
+pub fn format_rt(config: &RtConfig) -> String {
+    let mut parts = Vec::new();
+    if let Some(c) = config.cpu {
+        parts.push(format!("cpu={c}"));
+    }
+    if let Some(p) = config.fifo_priority {
+        parts.push(format!("fifo={p}"));
+    }
+    if config.lock_memory {
+        parts.push("mlock".to_string());
+    }
+    parts.join(",")
+}
+
 /// The process-specific variable of `process`: `AEROBOT_RT_` + upper case, `-` → `_`.
 ///
 /// ```
