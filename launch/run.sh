@@ -14,6 +14,9 @@
 #                                 results/plant-NAME/
 #   launch/run.sh --push-limits margin   the push response with margins for a plant that is
 #                                 not the model (aerobot-launch run --push-limits; default model)
+#   launch/run.sh --plan-start measured  motions from hold plan from the measured q̇, q̈ (before
+#                                 2026-12-17) instead of from rest (aerobot-launch run
+#                                 --plan-start; default rest)
 #
 # One progress line per experiment: name, success (both contacts kept, no tip), whether that is
 # the outcome the scenario documents (`expect`, default "survives"), hip height change of its
@@ -39,7 +42,11 @@ while [ $# -gt 0 ]; do
       [ $# -ge 2 ] || { echo "run.sh: --push-limits needs model or margin" >&2; exit 2; }
       case "$2" in model|margin) ;; *) echo "run.sh: --push-limits $2: expected model or margin" >&2; exit 2 ;; esac
       extra+=(--push-limits "$2"); shift 2 ;;
-    -h|--help) sed -n 2,21p "$0"; exit 0 ;;
+    --plan-start)
+      [ $# -ge 2 ] || { echo "run.sh: --plan-start needs measured or rest" >&2; exit 2; }
+      case "$2" in measured|rest) ;; *) echo "run.sh: --plan-start $2: expected measured or rest" >&2; exit 2 ;; esac
+      extra+=(--plan-start "$2"); shift 2 ;;
+    -h|--help) sed -n 2,24p "$0"; exit 0 ;;
     -*) echo "run.sh: unknown option $1" >&2; exit 2 ;;
     *) names+=("$1"); shift ;;
   esac

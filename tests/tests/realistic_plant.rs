@@ -18,6 +18,10 @@
 //!   contacts kept with the braking wheel's friction cone at 0.7 of the model's μ (at the model's μ the wheel slipped on the
 //!   plant's 0.6 and lifted 0.4 s into the push).
 //!
+//! * The TO follower's sit-down plan from rest (`--plan-start rest`, the default) on a plant of
+//!   the Monte-Carlo where the plan from the measured state is infeasible; and its sit-down
+//!   pushed toward the wheel, survived with the margins.
+//!
 //! Needs the release binaries next to this test's executable.
 use aerobot_analysis::Summary;
 mod common;
@@ -172,6 +176,60 @@ fn a_sustained_push_toward_the_castor_keeps_both_contacts_on_the_realistic_plant
     kept_and_upright(name, &s);
     let wheel = s.min_wheel_normal_force_n.value;
     assert!(wheel >= 20.0, "{name}: the wheel down to {wheel} N");
+}
+
+/// Issue 19: the TO follower's sit-down plan on a plant of the Monte-Carlo (`launch/mc.sh`'s
+/// plant 4, `tests/plants/mc-4.toml`). Planned from the measured standing state
+/// (`--plan-start measured`, the only behaviour before 2026-12-17) it is infeasible: the
+/// estimate's q̈ of the standing robot is sensor noise of up to ~3 rad/s² (-2.9 to +1.7 rad/s²
+/// in `to` on `launch/plants/realistic.toml`), and the plan must start with that acceleration;
+/// 6 of 10 plants lost a plan so (`launch/mc.sh --plants 10 --plan-start measured`). Planned from rest (the default,
+/// `rest`: a motion from `hold` starts with q̇ = q̈ = 0, the paper's static start pose), the
+/// robot stands up and sits down.
+#[test]
+fn the_to_follower_plans_its_sit_down_from_rest_on_a_monte_carlo_plant() {
+    let run = |plan_start: &str| {
+        let out = std::env::temp_dir().join(format!(
+            "aerobot-realistic-mc4-{plan_start}-{}",
+            std::process::id()
+        ));
+        let args = [
+            "--plant",
+            "tests/plants/mc-4.toml",
+            "--plan-start",
+            plan_start,
+        ];
+        run_experiment("to", &args, &out).1
+    };
+    let s = run("rest");
+    kept_and_upright("to (rest)", &s);
+    motions_done("to (rest)", &s);
+    let s = run("measured");
+    let sit = s.motions.get(1).expect("to: the sit-down motion");
+    assert!(
+        sit.started_at_s.is_none(),
+        "the sit-down planned from the measured state started (at {:?} s): the test no longer \
+         shows why plans start from rest",
+        sit.started_at_s
+    );
+}
+
+/// The TO follower pushed toward the wheel 0.3 s into its sit-down, with the push margins:
+/// detected, both contacts kept, no tip, the push survived. Measured as not survived earlier
+/// on 2026-12-17 (the castor at 0 N for one tick at 4.305 s); re-measured after the session's
+/// merges it survives with both plan starts (castor >= 11.0 N from the measured state, >= 3.3 N
+/// from rest, that minimum at the sit-down's start, before the push; not bisected).
+#[test]
+fn the_to_follower_survives_a_push_toward_the_wheel_mid_sit_down_on_the_realistic_plant() {
+    let name = "to-sitdown-push-fwd";
+    let (s, detections, _) = run_with_margins(name);
+    kept_and_upright(name, &s);
+    assert!(detections >= 1, "{name}: the push was not detected");
+    let p = s
+        .pushes
+        .first()
+        .unwrap_or_else(|| panic!("{name}: no push"));
+    assert!(p.survived, "{name}: push not survived: {p:?}");
 }
 
 /// Issue 19 × issue 17: the estimator killed while standing (TO stand-up at 0.2 s, kill at

@@ -36,7 +36,7 @@ use aerobot_transport::{
 use clap::{Parser, ValueEnum};
 use std::time::{Duration, Instant};
 
-pub use aerobot_nodes::controller::{ControllerNode, MOTION_QUEUE, RESYNC_GAP_NS};
+pub use aerobot_nodes::controller::{ControllerNode, MOTION_QUEUE, PlanStart, RESYNC_GAP_NS};
 pub use aerobot_service::{OnPhysicsLoss, PEER_CHECK};
 
 /// iceoryx2 node name of this process.
@@ -104,6 +104,13 @@ pub struct Args {
     /// plant that is not the model, issue 19, [`BalanceSettings::MARGINS`]).
     #[arg(long, value_enum, default_value_t = PushLimits::Model)]
     pub push_limits: PushLimits,
+    /// The state a plan request starts from: `rest` (a motion from `hold` with no push acting
+    /// starts with q̇ = q̈ = 0, the paper's static start pose; re-plans keep the measured
+    /// state: on noisy sensors the estimated q̈ of a standing robot is noise that can make a TO
+    /// plan infeasible; issue 19, [`PlanStart::Rest`]) or `measured` (the estimate's q, q̇ and
+    /// q̈ always; the only behaviour before 2026-12-17).
+    #[arg(long, value_enum, default_value_t = PlanStartArg::Rest)]
+    pub plan_start: PlanStartArg,
     /// The formulation the `tsid` method runs: `paper` (the paper's COM tasks plus joint
     /// damping and the wheel task, [`TsidSettings::paper`]) or `strict` (the paper's eqs. 15–17
     /// exactly, [`TsidSettings::strict`]).
@@ -167,6 +174,24 @@ pub enum PushLimits {
     Model,
     /// The margins for a plant that is not the model ([`BalanceSettings::MARGINS`]).
     Margin,
+}
+
+/// `--plan-start`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlanStartArg {
+    /// [`PlanStart::Measured`].
+    Measured,
+    /// [`PlanStart::Rest`] (the default).
+    Rest,
+}
+
+impl From<PlanStartArg> for PlanStart {
+    fn from(a: PlanStartArg) -> Self {
+        match a {
+            PlanStartArg::Measured => PlanStart::Measured,
+            PlanStartArg::Rest => PlanStart::Rest,
+        }
+    }
 }
 
 /// `--push-threshold`.
@@ -277,6 +302,8 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
         args.push_threshold
     );
     node.set_resync_gap_ns((args.resync_gap_ms * 1e6).round() as u64);
+    node.set_plan_start(args.plan_start.into());
+    tracing::info!("plan requests start from {:?}", args.plan_start);
     let shell_config =
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Controller);
     let mut shell = Shell::open(shell_config, peers(args.loss.on_physics_loss))?;
@@ -444,5 +471,6 @@ mod tests {
         let args = Args::parse_from(["aerobot-controller"]);
         let settings = args.settings().expect("the default command line is valid");
         assert_eq!(settings, aerobot_nodes::controller::default_settings());
+        assert_eq!(PlanStart::from(args.plan_start), PlanStart::default());
     }
 }

@@ -114,6 +114,9 @@ pub struct LaunchOptions {
     /// The controller's push limits replacing the scenario's `[controller] push_limits`
     /// (`aerobot-launch run --push-limits`).
     pub push_limits: Option<scenario::PushLimits>,
+    /// The controller's plan start state replacing the scenario's `[controller] plan_start`
+    /// (`aerobot-launch run --plan-start`).
+    pub plan_start: Option<scenario::PlanStart>,
 }
 
 /// Why a run failed.
@@ -252,6 +255,9 @@ pub fn run(opts: &LaunchOptions) -> Result<RunReport, LaunchError> {
     }
     if let Some(limits) = opts.push_limits {
         scenario.controller.push_limits = limits;
+    }
+    if let Some(start) = opts.plan_start {
+        scenario.controller.plan_start = start;
     }
     if let Some(file) = &opts.plant {
         let plant = Some(plant::PlantRef::File(file.clone()));

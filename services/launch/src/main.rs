@@ -61,6 +61,11 @@ enum Cmd {
         /// 50 ms, 0.7 μ: for a plant that is not the model).
         #[arg(long, value_enum)]
         push_limits: Option<aerobot_launch::scenario::PushLimits>,
+        /// The state a plan request starts from, replacing the scenario's `[controller]
+        /// plan_start`: `rest` (a motion from hold, no push acting, starts with q̇ = q̈ = 0)
+        /// or `measured` (the estimate's q, q̇, q̈ always, as before 2026-12-17).
+        #[arg(long, value_enum)]
+        plan_start: Option<aerobot_launch::scenario::PlanStart>,
     },
     /// List the running stacks: name, clock, simulated time, launcher pid, prefix,
     /// processes (address one with `aerobot-disturb --run NAME`, `aerobot-ctl --run NAME`).
@@ -125,6 +130,7 @@ fn main() -> ExitCode {
             live_rate_hz,
             plant,
             push_limits,
+            plan_start,
         } => {
             install_signal_handlers();
             let bin_dir = bin_dir
@@ -146,6 +152,7 @@ fn main() -> ExitCode {
                 live_rate_hz,
                 plant,
                 push_limits,
+                plan_start,
             };
             match run(&opts) {
                 Ok(report) => {

@@ -231,6 +231,9 @@ pub fn controller_args(
     if options.push_limits == crate::scenario::PushLimits::Margin {
         args.extend([s("--push-limits"), s("margin")]);
     }
+    if options.plan_start == crate::scenario::PlanStart::Measured {
+        args.extend([s("--plan-start"), s("measured")]);
+    }
     if options.tsid == TsidFormulation::Strict {
         args.extend([s("--tsid-formulation"), s("strict")]);
     }

@@ -31,6 +31,9 @@
 //! push_limits = "model"    # the yielding wheel's contact limits: "model" (25 N, the model's
 //!                          # mu) or "margin" (60 N over a push's first 50 ms, 0.7 mu: for a
 //!                          # plant that is not the model; `aerobot-launch run --push-limits`)
+//! plan_start = "rest"      # a plan request's start state: "rest" (from hold, no push:
+//!                          # v = a = 0, the paper's static start pose; re-plans: measured) or
+//!                          # "measured" (the estimate's q, v, a always; before 2026-12-17)
 //! tsid = "paper"           # what method "tsid" runs: "paper" (eqs. 15-17 + joint damping +
 //!                          # wheel task) or "strict" (eqs. 15-17 exactly)
 //! to_feedforward_hz = 500  # the TO follower's feed-forward rate (default: every tick)
@@ -206,17 +209,17 @@ impl Rt {
 
     /// The `AEROBOT_RT` value: `cpu=N,fifo=P,mlock`, absent settings left out (empty: none).
     pub fn env_value(&self) -> String {
-        let mut parts = Vec::new();
-        if let Some(c) = self.cpu {
-            parts.push(format!("cpu={c}"));
+        aerobot_process::format_rt(&self.as_rt_config())
+    }
+
+    /// As [`aerobot_process::RtConfig`]. A priority beyond `i32` (which the scenario check
+    /// refuses: 1..=99) becomes `i32::MAX`, which the process refuses in turn; it never wraps.
+    pub fn as_rt_config(&self) -> aerobot_process::RtConfig {
+        aerobot_process::RtConfig {
+            cpu: self.cpu.map(|c| c as usize),
+            fifo_priority: self.fifo.map(|p| i32::try_from(p).unwrap_or(i32::MAX)),
+            lock_memory: self.mlock == Some(true),
         }
-        if let Some(p) = self.fifo {
-            parts.push(format!("fifo={p}"));
-        }
-        if self.mlock == Some(true) {
-            parts.push("mlock".to_string());
-        }
-        parts.join(",")
     }
 }
 
@@ -455,6 +458,10 @@ pub struct ControllerOptions {
     /// Default `model`.
     #[serde(default)]
     pub push_limits: PushLimits,
+    /// The state a plan request starts from (`aerobot-controller --plan-start`). Default
+    /// `rest`.
+    #[serde(default)]
+    pub plan_start: PlanStart,
     /// The formulation the `tsid` method runs. Default `paper`.
     #[serde(default)]
     pub tsid: TsidFormulation,
@@ -469,6 +476,7 @@ impl Default for ControllerOptions {
             balance: true,
             push_threshold: PushThreshold::default(),
             push_limits: PushLimits::default(),
+            plan_start: PlanStart::default(),
             tsid: TsidFormulation::default(),
             to_feedforward_hz: None,
         }
@@ -496,6 +504,18 @@ pub enum PushLimits {
     /// Margins for a plant that is not the model: 60 N on each contact over a push's first
     /// 50 ms, 0.7 of the model's μ.
     Margin,
+}
+
+/// `[controller] plan_start`: `aerobot-controller --plan-start`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlanStart {
+    /// The estimate's q, q̇, q̈ always (before 2026-12-17).
+    Measured,
+    /// A motion from `hold`, no push acting, starts with q̇ = q̈ = 0 (the paper's static
+    /// start pose; re-plans keep the measured state; the default).
+    #[default]
+    Rest,
 }
 
 /// `[controller] tsid`: `aerobot-controller --tsid-formulation`.

@@ -437,6 +437,7 @@ mod tests {
             live_rate_hz: None,
             plant: None,
             push_limits: None,
+            plan_start: None,
         }
     }
 

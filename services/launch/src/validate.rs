@@ -357,6 +357,7 @@ mod tests {
             live_rate_hz: None,
             plant: None,
             push_limits: None,
+            plan_start: None,
         };
         let out = dir.join("out");
         let e = crate::run(&opts(nose, out.clone()))

@@ -20,6 +20,22 @@ const SAFE_MODE_HOLD_TOLERANCE: f64 = 0.01;
 /// Capacity of the queue of motion commands waiting for their start time.
 pub const MOTION_QUEUE: usize = 32;
 
+/// The state a plan request starts from (`aerobot-controller --plan-start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlanStart {
+    /// The estimate's `q`, `q̇` and `q̈`, whatever the robot is doing (the only behaviour
+    /// before 2026-12-17).
+    Measured,
+    /// The default: a motion that starts from `hold` with no push acting starts from rest,
+    /// the estimate's `q` with `q̇ = q̈ = 0` (the paper's static start pose). On noisy
+    /// sensors the estimated `q̈` of a standing robot is noise of a few rad/s², and a TO plan
+    /// forced to start with that acceleration can be infeasible (issue 19: 6 of 10 sit-down
+    /// plans in `launch/mc.sh --plants 10`). A motion due while another one runs, a re-plan
+    /// after a push and any request while a push acts keep the measured state.
+    #[default]
+    Rest,
+}
+
 /// The pure controller node.
 #[derive(Debug)]
 pub struct ControllerNode {
@@ -48,6 +64,7 @@ pub struct ControllerNode {
     /// `(header.seq, sim_time_ns)` of the previous estimate.
     last_estimate: Option<(u64, u64)>,
     resync_gap_ns: u64,
+    plan_start: PlanStart,
     /// Plans that came back with an error status.
     pub failed_plans: u64,
     /// Motion commands rejected (queue full or malformed).
@@ -92,6 +109,7 @@ impl ControllerNode {
             request_seq: 1,
             last_estimate: None,
             resync_gap_ns: RESYNC_GAP_NS,
+            plan_start: PlanStart::default(),
             failed_plans: 0,
             rejected_motions: 0,
             resyncs: 0,
@@ -101,6 +119,11 @@ impl ControllerNode {
     /// Sets the simulated-time jump between estimates that triggers a resynchronisation (ns).
     pub fn set_resync_gap_ns(&mut self, gap_ns: u64) {
         self.resync_gap_ns = gap_ns;
+    }
+
+    /// Sets the state plan requests start from (default [`PlanStart::Rest`]).
+    pub fn set_plan_start(&mut self, start: PlanStart) {
+        self.plan_start = start;
     }
 
     /// Gives up the awaited plan (its planner died); the robot keeps its current mode.
@@ -198,8 +221,8 @@ impl ControllerNode {
             return None;
         }
         let t = e.header.sim_time_ns;
-        let (m, target, qn) = match self.replan.take() {
-            Some((m, qn)) => (m, u32::from(aerobot_msgs::MotionTarget::Pose), qn),
+        let (m, target, qn, replan) = match self.replan.take() {
+            Some((m, qn)) => (m, u32::from(aerobot_msgs::MotionTarget::Pose), qn, true),
             None => {
                 // The earliest due motion (then the lowest id): the order in which the
                 // commands arrived does not matter.
@@ -211,8 +234,18 @@ impl ControllerNode {
                     .min_by_key(|(_, m)| (m.at_sim_ns, m.id))
                     .map(|(i, _)| i)?;
                 let m = self.queue.remove(idx);
-                (m, m.target, [0.0; 9])
+                (m, m.target, [0.0; 9], false)
             }
+        };
+        let at_rest = self.plan_start == PlanStart::Rest
+            && !replan
+            && self.supervisor.as_ref().is_some_and(|s| {
+                s.mode() == Mode::Hold && s.disturbance() == DisturbancePhase::Nominal
+            });
+        let (v0, a0) = if at_rest {
+            ([0.0; 9], [0.0; 9])
+        } else {
+            (e.v, e.a)
         };
         let id = self.next_request;
         self.next_request = self.next_request.wrapping_add(1);
@@ -224,8 +257,8 @@ impl ControllerNode {
             profile: m.profile,
             height: m.height,
             q0: e.q,
-            v0: e.v,
-            a0: e.a,
+            v0,
+            a0,
             qn,
             ..PlanRequest::default()
         };
@@ -490,6 +523,42 @@ mod tests {
         assert_eq!(node.resyncs, 1, "5 ms is within the gap");
         node.update(&estimate(4, 72, sagged)).unwrap();
         assert_eq!(node.resyncs, 2);
+    }
+
+    /// `PlanStart::Rest` (the default): a motion from `hold` asks for a plan from rest,
+    /// whatever noise the estimate's velocities and accelerations carry; a re-plan keeps the
+    /// measured state. `PlanStart::Measured` always sends the measured state.
+    #[test]
+    fn a_motion_from_hold_plans_from_rest_with_plan_start_rest() {
+        use aerobot_msgs::MotionTarget;
+        for start in [PlanStart::Measured, PlanStart::Rest] {
+            let (mut node, q) = node();
+            node.set_plan_start(start);
+            node.update(&estimate(1, 0, q)).unwrap();
+            let motion = MotionCommand {
+                id: 7,
+                target: MotionTarget::Stand.into(),
+                method: MotionMethod::To.into(),
+                at_sim_ns: 1_000_000,
+                ..MotionCommand::default()
+            };
+            node.queue_motion(motion);
+            let mut e = estimate(2, 1, q);
+            e.v[aerobot_msgs::idx::THIGH] = 0.004;
+            e.a[aerobot_msgs::idx::THIGH] = 2.5;
+            let r = node.due_request(&e).unwrap();
+            assert_eq!(r.q0, q, "{start:?}: the measured pose");
+            let (v0, a0) = match start {
+                PlanStart::Measured => (e.v, e.a),
+                PlanStart::Rest => ([0.0; 9], [0.0; 9]),
+            };
+            assert_eq!((r.v0, r.a0), (v0, a0), "{start:?}");
+            // A re-plan (after a push) starts from the moving state in either mode.
+            node.awaiting = None;
+            node.replan = Some((motion, q));
+            let r = node.due_request(&e).unwrap();
+            assert_eq!((r.v0, r.a0), (e.v, e.a), "{start:?}: a re-plan");
+        }
     }
 
     /// The status carries the references by name: holding, the desired configuration is the
