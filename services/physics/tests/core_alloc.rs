@@ -6,7 +6,7 @@
 mod common;
 
 use aerobot_msgs::{Disturbance, DisturbanceProfile, StartMode, sensor_status};
-use aerobot_physics::{CommandOutcome, CommandReject, SafeModeConfig, SafeStop};
+use aerobot_physics::{CommandOutcome, CommandReject, RampStop, SafeModeConfig, SafeStop};
 use aerobot_test_support::alloc::{Counting, allocations};
 use common::*;
 
@@ -70,9 +70,20 @@ fn ticks_do_not_allocate() {
 #[test]
 fn safe_mode_ticks_do_not_allocate() {
     let (_, tau) = sitting();
-    for stop in [SafeStop::Ramp, SafeStop::Lock] {
+    // The ramp also with the static preload on whatever the held torques (a sitting robot's
+    // are the statics): its per-tick static equilibrium runs too.
+    let always = RampStop {
+        static_preload_min_bend: 0.0,
+        ..RampStop::default()
+    };
+    for (stop, ramp) in [
+        (SafeStop::Ramp, RampStop::default()),
+        (SafeStop::Ramp, always),
+        (SafeStop::Lock, RampStop::default()),
+    ] {
         let mut core = core_with(SafeModeConfig {
             stop,
+            ramp,
             ..SafeModeConfig::default()
         });
         for k in 0..50u64 {

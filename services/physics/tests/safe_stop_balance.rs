@@ -152,3 +152,48 @@ fn a_push_toward_the_wheel_in_safe_mode_keeps_both_contacts_with_the_balancing_w
         "the damped wheel kept the castor at {castor_old:.1} N"
     );
 }
+
+#[test]
+fn the_static_torques_are_the_models_static_equilibrium_with_the_inertia_of_an_acceleration() {
+    let (model, contacts) = aerobot();
+    let (q, tau) = sitting();
+    let mut support = SupportModel::new(model.clone(), contacts.clone());
+    // At rest: `static_equilibrium`'s torques (the sitting helper's), the wheel's zero.
+    let at_rest = support.static_torques(&q, 0.0).unwrap();
+    for k in 0..6 {
+        assert!(
+            (at_rest[k] - tau[k]).abs() < 1e-6,
+            "joint {k}: {at_rest:?} {tau:?}"
+        );
+    }
+    // Accelerating at a_x as one rigid body: the torques and contact forces of
+    // `Sᵀ τ + J_cᵀ λ = g + M e_x a_x`, which hold the joints still (their rows of M q̈ + h − Sᵀ τ
+    // − J_cᵀ λ vanish with q̈ = e_x a_x).
+    let a_x = 0.3;
+    let braking = support.static_torques(&q, a_x).unwrap();
+    let mut data = aerobot_model::Data::new(&model);
+    let m = aerobot_model::crba(&model, &mut data, &q).clone();
+    let g = aerobot_model::generalized_gravity(&model, &mut data, &q).clone();
+    aerobot_model::contact_jacobian(&model, &contacts, &mut data);
+    let jc = data.jc.clone();
+    // λ from the base rows, as the drivers solve them; then every row must balance.
+    let base = [0usize, 1, 2];
+    let a = nalgebra::Matrix3::from_fn(|i, r| jc[(r, base[i])]);
+    let b = nalgebra::Vector3::from_fn(|i, _| g[base[i]] + m[(base[i], 0)] * a_x);
+    let lambda = a.lu().solve(&b).unwrap();
+    for (k, &j) in aerobot_model::aerobot::ACTUATED.iter().enumerate() {
+        let contact: f64 = (0..3).map(|r| jc[(r, j)] * lambda[r]).sum();
+        let residual = m[(j, 0)] * a_x + g[j] - braking[k] - contact;
+        assert!(residual.abs() < 1e-6, "joint {k}: {residual}");
+    }
+    // The braking changes the torques (the contact forces move to the castor), and a
+    // non-finite input gives none.
+    assert!(
+        (braking[1] - at_rest[1]).abs() > 0.1,
+        "{braking:?} {at_rest:?}"
+    );
+    assert!(support.static_torques(&q, f64::NAN).is_none());
+    let mut bad = q;
+    bad[2] = f64::INFINITY;
+    assert!(support.static_torques(&bad, 0.0).is_none());
+}

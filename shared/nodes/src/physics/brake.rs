@@ -35,6 +35,11 @@
 //!   model. A robot whose COM sinks at entry is stopped over at least `1.5 |ż| /`
 //!   [`RampStop::max_sink_decel`] (the COM's vertical deceleration loads the contacts).
 //!
+//!   A stop entered at rest whose held torques would bend the joints away from the model's
+//!   static equilibrium ([`RampStop::static_preload`], a push at entry) moves the preload
+//!   `τ_held` to the static torques at the measured pose once the reference is at rest, so
+//!   that the robot comes to rest in the pose of the entry, not bent by a load that has ended.
+//!
 //!   The drive wheel (actuated index 0) is damped toward its reference velocity only, and with
 //!   [`RampStop::balance_wheel`] its torque stays within the bounds of [`super::support`]: each
 //!   contact's normal force between a minimum and a multiple of its static load, from the
@@ -130,6 +135,37 @@ pub struct RampStop {
     /// stop at rest ended with the outage, 85 ticks after an estimator restart on a quiet
     /// machine).
     pub standstill_s: f64,
+    /// A stop entered at rest moves the joints' preload from the held command's torques to
+    /// the model's static equilibrium at the measured pose
+    /// ([`super::support::SupportModel::static_torques`], with the inertia of the base's
+    /// horizontal acceleration from the measured wheel force): once the reference is at rest,
+    /// over [`Self::static_preload_time_s`], `τ_pre = τ_held + (1 − φ((t − T)/T_pre))
+    /// (τ_static − τ_held)`. Entered at rest, what the held torques carry beyond the statics is
+    /// an external load, a push, that ends; held on after it, the difference bends each joint
+    /// by `Δτ / K` away from the stop's pose (measured, 2026-12-17: 0.036 rad on the stabiliser
+    /// after a 300 N push toward the castor, the robot then rested leaning forward, the castor
+    /// at 36 N instead of 80 N). Default true; the joints of a moving stop keep the held
+    /// torques (measured with the static preload blended in there from the entry: the castor
+    /// peaked at up to 1.96× its load at rest after a stop at the stand-up's peak speed, 1.57×
+    /// in the sit-down), and so do held torques within [`Self::static_preload_min_bend`] of
+    /// the statics.
+    pub static_preload: bool,
+    /// The time `T_pre` over which the preload moves (s). Default 1 (with 0.3 the braking of
+    /// the backward roll after the push toward the castor peaked at 1.46× the castor's load at
+    /// rest, with 0.5 and 1 at 1.42× and 1.41×, all beginning at `T`; measured).
+    pub static_preload_time_s: f64,
+    /// A stop counts as entered at rest if every joint but the wheel is slower than this at
+    /// entry (rad/s). Default 0.5 (the stand-up's and sit-down's peaks: 6.9 rad/s, the thigh
+    /// 3.1).
+    pub static_preload_max_speed: f64,
+    /// ... and only if the held torques at entry would bend a joint by at least this much
+    /// away from the static equilibrium at the entry pose, `max |τ_held − τ_static| / K`
+    /// (rad): held torques that are the statics up to the model's error and the sensors'
+    /// noise stay the preload. Default 0.01 (measured at entry: 0.0006–0.003 rad for the
+    /// robots at rest of `services/physics/tests/safe_stop_plant.rs`, where moving their
+    /// preload raised the realistic plant's joint speed at the end from 0.012 to 0.019 rad/s
+    /// with 2 ms more actuator delay; mid-push, the stabiliser's ~90 N m is 0.036 rad).
+    pub static_preload_min_bend: f64,
 }
 
 impl RampStop {
@@ -161,6 +197,10 @@ impl Default for RampStop {
             max_sink_decel: 1.5,
             max_sink_time_s: 0.5,
             standstill_s: 0.1,
+            static_preload: true,
+            static_preload_time_s: 1.0,
+            static_preload_max_speed: 0.5,
+            static_preload_min_bend: 0.01,
         }
     }
 }
@@ -189,7 +229,8 @@ pub struct BrakePlan {
     pub q0: [f64; NU],
     /// Joint velocities at entry (rad/s); zero for [`SafeStop::Lock`].
     pub v0: [f64; NU],
-    /// The held command's torques at entry: the preload (N m).
+    /// The held command's torques at entry: the preload (N m; see
+    /// [`RampStop::static_preload`]).
     pub tau_held: [f64; NU],
     /// Common stop time `T` (s); 0 for [`SafeStop::Lock`].
     pub stop_time_s: f64,
@@ -202,6 +243,10 @@ pub struct BrakePlan {
     /// [`RampStop::balance_wheel`]: the wheel's rest speed (rad/s) and the longest stop (s)
     /// that end the stop; `None`: the stop ends with its reference.
     pub wheel_rest: Option<(f64, f64)>,
+    /// [`RampStop::static_preload`]: the time (s) over which the preload moves to the static
+    /// torques once the reference is at rest; `None`: the held torques stay the preload (a
+    /// moving entry, [`SafeStop::Lock`]).
+    pub static_preload_s: Option<f64>,
 }
 
 /// `φ(σ) = 1 − 3σ² + 2σ³` on `[0, 1]`, 0 beyond, and its integral `σ − σ³ + σ⁴/2` (½ beyond 1).
@@ -267,6 +312,7 @@ impl BrakePlan {
                 standstill_s: 0.0,
                 wheel_damping: None,
                 wheel_rest: None,
+                static_preload_s: None,
             },
             SafeStop::Ramp => {
                 let mut t = ramp.min_time_s;
@@ -300,6 +346,18 @@ impl BrakePlan {
                         ramp.wheel_rest_speed,
                         ramp.max_roll_time_s.max(t + standstill),
                     )),
+                    // A NaN velocity is not at rest.
+                    static_preload_s: (ramp.static_preload
+                        && v[1..]
+                            .iter()
+                            .all(|x| x.abs() < ramp.static_preload_max_speed))
+                    .then(|| {
+                        if ramp.static_preload_time_s.is_finite() {
+                            ramp.static_preload_time_s.max(0.0)
+                        } else {
+                            ramp.min_time_s
+                        }
+                    }),
                 }
             }
         }
@@ -339,6 +397,56 @@ impl BrakePlan {
                         .is_none_or(|(rest, longest)| wheel_v.abs() < rest || t >= longest)
             }
         }
+    }
+
+    /// How far the held torques would bend the joints (not the wheel) away from the static
+    /// torques `tau_static` on the springs `stiffness`: `max_k |τ_held,k − τ_static,k| / K_k`
+    /// (rad; NaN if a value is not finite or a spring not positive).
+    pub fn preload_bend(&self, tau_static: &[f64; NU], stiffness: &[f64; NU]) -> f64 {
+        let mut bend: f64 = 0.0;
+        for k in 1..NU {
+            let b = (self.tau_held[k] - tau_static[k]).abs() / stiffness[k];
+            if !(b.is_finite() && stiffness[k] > 0.0) {
+                return f64::NAN;
+            }
+            bend = bend.max(b);
+        }
+        bend
+    }
+
+    /// [`Self::torque`] with the model's static-equilibrium torques at the measured pose,
+    /// `tau_static` ([`RampStop::static_preload`]; `None`: not known, the held torques stay
+    /// the preload). With [`Self::static_preload_s`], the preload of every joint but the wheel
+    /// moves from `τ_held` to `tau_static` after the reference has come to rest; without it,
+    /// or for the lock brake, this is [`Self::torque`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn torque_with_preload(
+        &self,
+        step: u64,
+        dt_s: f64,
+        gains: &BrakeGains,
+        effort: &[f64; NU],
+        q: &[f64; NU],
+        v: &[f64; NU],
+        v_slow: &[f64; NU],
+        wheel: Option<WheelBounds>,
+        tau_static: Option<&[f64; NU]>,
+    ) -> [f64; NU] {
+        let mut plan = *self;
+        if let (SafeStop::Ramp, Some(st), Some(blend)) =
+            (self.stop, tau_static, self.static_preload_s)
+        {
+            let t = step.saturating_sub(1) as f64 * dt_s;
+            let (phi, _) = profile((t - self.stop_time_s) / blend.max(f64::MIN_POSITIVE));
+            let b = 1.0 - phi;
+            // Not the wheel (index 0): it has no preload.
+            for ((pre, held), s) in plan.tau_held.iter_mut().zip(&self.tau_held).zip(st).skip(1) {
+                if s.is_finite() {
+                    *pre = held + b * (s - held);
+                }
+            }
+        }
+        plan.torque(step, dt_s, gains, effort, q, v, v_slow, wheel)
     }
 
     /// The torque of safe-mode step `step` (1 at entry) of period `dt_s`, with the joints at
@@ -660,6 +768,69 @@ mod tests {
         f.update(&step, f64::NAN, 1e-3);
         f.update(&step, -1.0, 1e-3);
         assert_eq!(f, before);
+    }
+
+    #[test]
+    fn a_stop_entered_at_rest_moves_its_preload_to_the_static_torques_once_at_rest() {
+        let (q, _, tau) = moving();
+        let ramp = RampStop::default();
+        let still = [0.0, 0.01, -0.02, 0.0, 0.0, 0.0];
+        let plan = BrakePlan::start(SafeStop::Ramp, &ramp, q, still, tau, 0.0);
+        assert_eq!(plan.static_preload_s, Some(ramp.static_preload_time_s));
+        let st = [5.0, 10.0, -100.0, 20.0, 1.0, 1.0];
+        let at = |t: f64| {
+            let step = 1 + (t / 1e-3).round() as u64;
+            let (q_ref, v_ref) = plan.reference(step.saturating_sub(1) as f64 * 1e-3);
+            plan.torque_with_preload(
+                step,
+                1e-3,
+                &GAINS,
+                &EFFORT,
+                &q_ref,
+                &v_ref,
+                &v_ref,
+                None,
+                Some(&st),
+            )
+        };
+        // On the reference: the held torques until the reference is at rest, the static ones
+        // after the preload time, the wheel untouched (damped only).
+        let big_t = plan.stop_time_s;
+        assert_eq!(at(0.0)[1..], tau[1..]);
+        assert_eq!(at(big_t)[1..], tau[1..]);
+        let end = at(big_t + ramp.static_preload_time_s);
+        assert_eq!(end[0], 0.0);
+        for k in 1..NU {
+            assert!((end[k] - st[k]).abs() < 1e-9, "joint {k}: {}", end[k]);
+        }
+        let mid = at(big_t + 0.5 * ramp.static_preload_time_s);
+        assert!((mid[2] - 0.5 * (tau[2] + st[2])).abs() < 1e-9, "{}", mid[2]);
+        // The bend of the held torques on the springs: the stabiliser's 30 N m on 2500 N m/rad.
+        let bend = plan.preload_bend(&st, &GAINS.stiffness);
+        assert!((bend - 30.0 / 2500.0).abs() < 1e-12, "{bend}");
+        assert!(
+            plan.preload_bend(&[f64::NAN; NU], &GAINS.stiffness)
+                .is_nan()
+        );
+        // Without static torques, the held ones.
+        let (q_ref, v_ref) = plan.reference(10.0);
+        let none = plan.torque_with_preload(
+            5000, 1e-3, &GAINS, &EFFORT, &q_ref, &v_ref, &v_ref, None, None,
+        );
+        assert_eq!(none[1..], tau[1..]);
+        // A moving entry, the lock brake, or the option off keep the held torques.
+        let (_, v, _) = moving();
+        let moving = BrakePlan::start(SafeStop::Ramp, &ramp, q, v, tau, 0.0);
+        let lock = BrakePlan::start(SafeStop::Lock, &ramp, q, still, tau, 0.0);
+        let off = RampStop {
+            static_preload: false,
+            ..ramp
+        };
+        let off = BrakePlan::start(SafeStop::Ramp, &off, q, still, tau, 0.0);
+        let nan = BrakePlan::start(SafeStop::Ramp, &ramp, q, [f64::NAN; NU], tau, 0.0);
+        for p in [moving, lock, off, nan] {
+            assert_eq!(p.static_preload_s, None);
+        }
     }
 
     #[test]

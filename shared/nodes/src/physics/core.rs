@@ -166,6 +166,9 @@ struct SafeState {
     plan: BrakePlan,
     /// The measured joint velocities, low-passed for the slow damping.
     v_slow: LowPass,
+    /// The last static-equilibrium torques of the drivers' model at the measured pose
+    /// ([`super::brake::RampStop::static_preload`]; kept when a tick has none).
+    tau_static: Option<[f64; NU]>,
 }
 
 /// Why a command was refused (the previous torques stay in force; counted in
@@ -605,25 +608,38 @@ impl PhysicsCore {
                     let (q, v) = (self.sensors.q(), self.sensors.v());
                     let com_vz = self.support.com_velocity(q, v)[1];
                     let c = &self.safe_config;
+                    let mut plan = BrakePlan::start(
+                        c.stop,
+                        &c.ramp,
+                        ACTUATED_Q.map(|j| q[j]),
+                        ACTUATED_Q.map(|j| v[j]),
+                        self.tau,
+                        com_vz,
+                    );
+                    if plan.static_preload_s.is_some() {
+                        // Held torques that are the statics (up to the model's error) stay.
+                        let bend = self
+                            .support
+                            .static_torques(q, 0.0)
+                            .map(|st| plan.preload_bend(&st, &c.stiffness));
+                        if !matches!(bend, Some(b) if b >= c.ramp.static_preload_min_bend) {
+                            plan.static_preload_s = None;
+                        }
+                    }
                     SafeState {
                         steps: 1,
                         v_slow: LowPass::start(&ACTUATED_Q.map(|j| v[j])),
-                        plan: BrakePlan::start(
-                            c.stop,
-                            &c.ramp,
-                            ACTUATED_Q.map(|j| q[j]),
-                            ACTUATED_Q.map(|j| v[j]),
-                            self.tau,
-                            com_vz,
-                        ),
+                        tau_static: None,
+                        plan,
                     }
                 }
             })
         } else {
             None
         };
-        let tau = match &safe {
-            Some(s) => self.safe_torque(*s),
+        let mut safe = safe;
+        let tau = match &mut safe {
+            Some(s) => self.safe_torque(s),
             None => self.tau,
         };
         let tau = self.actuators.apply(&tau);
@@ -656,7 +672,7 @@ impl PhysicsCore {
     /// The safe-mode torque of the latched stop (see [`super::brake`]), from what the drivers
     /// measure: the sensors' `q`, `v` and the last step's contact forces (the sensor sample's),
     /// never the simulated truth.
-    fn safe_torque(&mut self, s: SafeState) -> [f64; NU] {
+    fn safe_torque(&mut self, s: &mut SafeState) -> [f64; NU] {
         let out = self.sim.last_output();
         let measured = Measured {
             q: self.sensors.q(),
@@ -670,6 +686,18 @@ impl PhysicsCore {
             ramp.max_load_ratio,
             ramp.min_brake_decel,
         );
+        if s.plan.static_preload_s.is_some() {
+            // The base's horizontal acceleration from the measured wheel force (a push is not
+            // measured; with a contact open, the statics at rest).
+            let a_x = if measured.both_closed {
+                out.contact_force[1] / self.support.mass()
+            } else {
+                0.0
+            };
+            if let Some(t) = self.support.static_torques(self.sensors.q(), a_x) {
+                s.tau_static = Some(t);
+            }
+        }
         let c = &self.safe_config;
         let (q, v) = (self.sensors.q(), self.sensors.v());
         let gains = BrakeGains {
@@ -681,7 +709,7 @@ impl PhysicsCore {
             slow_damping: c.slow_damping,
             ramp_ticks: c.ramp_ticks,
         };
-        s.plan.torque(
+        s.plan.torque_with_preload(
             s.steps,
             self.dt_ns as f64 * 1e-9,
             &gains,
@@ -690,6 +718,7 @@ impl PhysicsCore {
             &ACTUATED_Q.map(|j| v[j]),
             &s.v_slow.value,
             wheel,
+            s.tau_static.as_ref(),
         )
     }
 

@@ -35,9 +35,19 @@
 
 use aerobot_model::{
     ContactModel, Data, Model, center_of_mass_from_kinematics, center_of_mass_position,
-    contact_points, forward_kinematics_with_velocity,
+    contact_jacobian, contact_points, crba_from_kinematics, forward_kinematics_with_velocity,
+    generalized_gravity,
 };
-use aerobot_sim::NQ;
+use aerobot_sim::{NQ, NU};
+
+/// Index in `q` of each actuated joint, actuated order; the other three are the floating base.
+const ACTUATED_Q: [usize; NU] = aerobot_model::aerobot::ACTUATED;
+/// The floating base's coordinates in `q` (x, z, pitch).
+const BASE_Q: [usize; 3] = [
+    aerobot_model::aerobot::BASE_X,
+    aerobot_model::aerobot::BASE_Z,
+    aerobot_model::aerobot::BASE_PITCH,
+];
 
 /// Bounds of the drive wheel's torque (N m) that keep both normal forces at or above the
 /// minimum, from the last tick's measurement.
@@ -85,6 +95,11 @@ impl SupportModel {
         }
     }
 
+    /// The mass of the model (kg).
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+
     /// The weight `m g` of the model (N).
     pub fn weight(&self) -> f64 {
         self.weight
@@ -96,6 +111,48 @@ impl SupportModel {
         center_of_mass_from_kinematics(&self.model, &mut self.data, true);
         let c = self.data.com[1];
         [c.x, c.y]
+    }
+
+    /// The joint torques (actuated order, N m) that hold the robot at `q` on both contacts
+    /// while it moves as one rigid body at the horizontal acceleration `a_x` (m/s²; 0: at
+    /// rest), from the drivers' model: `Sᵀ τ + J_cᵀ λ = g(q) + M e_x a_x`, the model's static
+    /// equilibrium with the inertia of a uniform acceleration (`M e_x`, the base-x column of
+    /// the mass matrix). The base's three rows give the contact forces `λ` (the robot on its
+    /// wheel and castor is statically determinate), the actuated rows then the torques. `None`
+    /// when the base rows are singular or a value is not finite. Allocation-free (the
+    /// workspace's `g`, `M` and `J_c`, a 3 × 3 solve).
+    pub fn static_torques(&mut self, q: &[f64; NQ], a_x: f64) -> Option<[f64; NU]> {
+        if q.iter().any(|x| !x.is_finite()) || !a_x.is_finite() {
+            return None;
+        }
+        generalized_gravity(&self.model, &mut self.data, q);
+        contact_jacobian(&self.model, &self.contacts, &mut self.data);
+        crba_from_kinematics(&self.model, &mut self.data);
+        let (g, jc, m) = (&self.data.g, &self.data.jc, &self.data.m);
+        let x = aerobot_model::aerobot::BASE_X;
+        let rhs = |i: usize| g[i] + m[(i, x)] * a_x;
+        // A[i][r] = J_c[r][base i], b[i] = rhs[base i]: A λ = b, by Cramer's rule.
+        let a: [[f64; 3]; 3] = BASE_Q.map(|i| [jc[(0, i)], jc[(1, i)], jc[(2, i)]]);
+        let b: [f64; 3] = BASE_Q.map(rhs);
+        let det3 = |m: &[[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let det = det3(&a);
+        if !(det.is_finite() && det.abs() > 1e-9) {
+            return None;
+        }
+        let mut lambda = [0.0; 3];
+        for (c, l) in lambda.iter_mut().enumerate() {
+            let mut m = a;
+            for (row, bi) in m.iter_mut().zip(&b) {
+                row[c] = *bi;
+            }
+            *l = det3(&m) / det;
+        }
+        let tau = ACTUATED_Q.map(|j| rhs(j) - (0..3).map(|r| jc[(r, j)] * lambda[r]).sum::<f64>());
+        tau.iter().all(|x| x.is_finite()).then_some(tau)
     }
 
     /// `(z_c, L, r, x_c)` at the measured pose: the COM height above the ground, the signed
