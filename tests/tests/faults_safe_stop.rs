@@ -4,10 +4,15 @@
 //! and toward the wheel — with the real processes in lockstep. The physics' safe mode
 //! (`--safe-stop ramp`, the default, with its balancing wheel) must bring the robot to rest
 //! without opening a contact, with the total normal force within 1.5× the weight (a landing
-//! shows there). Asserted for all six phases; the lock brake is reported by an ignored test.
-//! Each contact's peak against its static load at rest is reported, not asserted: the goal of
-//! 1.5× is not met after the push toward the castor (castor 3.4× of its load in the leaning
-//! pose the robot rests in), docs/FAULTS.md.
+//! shows there), and each contact's peak after the push has ended within 1.5× its static load
+//! at rest at the end (issue 17's goal). Asserted for all six phases; the lock brake is
+//! reported by an ignored test. The per-contact goal is asserted since the static preload
+//! (`RampStop::static_preload`, 2026-12-17): the robot killed mid-push toward the castor used
+//! to rest leaning forward on its castor (36 N) and the castor peaked at 3.3× that; it now
+//! rests upright (84 N) and peaks at 1.41–1.42× (119 N, at the push's release, 2.100–2.101 s),
+//! the wheel at 1.17×; the largest ratio elsewhere is the sit-down's castor, 1.34× (`cargo
+//! test --release --offline -p aerobot-tests --test faults_safe_stop -- --nocapture
+//! --test-threads 1`, 2026-12-17, docs/FAULTS.md).
 //!
 //! The kill times at peak speed come from the no-fault reference run of the same scenario,
 //! made first: the tick at which the joints' speed `‖q̇‖` (stabiliser, thigh, torso, arms)
@@ -366,6 +371,18 @@ fn check(victim: &str, phase: Phase, m: &Stop) {
         "{what}: total normal force {:.0} N > {MAX_LOAD_RATIO} × the weight {weight:.0} N",
         m.max_total
     );
+    // Issue 17: "landing forces stay ≤ 1.5× the static load", each contact against its own
+    // load at rest at the end, after the push has ended.
+    for (contact, peak, load) in [
+        ("wheel", m.max_wheel_unpushed, m.static_wheel),
+        ("castor", m.max_castor_unpushed, m.static_castor),
+    ] {
+        assert!(
+            peak <= MAX_LOAD_RATIO * load,
+            "{what}: the {contact} peaks at {peak:.0} N > {MAX_LOAD_RATIO} × its static load \
+             {load:.0} N"
+        );
+    }
     assert!(
         m.speed_at_end < REST_SPEED,
         "{what}: not at rest at the end ({:.3} rad/s)",
