@@ -8,6 +8,8 @@
 #   launch/push-sweep.sh                 the full map (≤ 327 runs, 2 at a time)
 #   launch/push-sweep.sh --quick         the machinery only: one cell, ≤ 3 runs (CI)
 #   launch/push-sweep.sh --out DIR       another output folder
+#   launch/push-sweep.sh --plant launch/plants/realistic.toml --push-limits margin --out DIR
+#                                        the map on another plant (issue 19), with the margins
 #   launch/push-sweep.sh --controller tsid:slow --jobs 1 ...   any aerobot-sweep option
 #                                        (launch/push-sweep.sh --help lists them)
 #
@@ -19,7 +21,7 @@ cd "$(dirname "$0")/.."
 bin="${CARGO_TARGET_DIR:-target}/release"
 case "${1:-}" in
   -h|--help)
-    sed -n 2,15p "$0"
+    sed -n 2,17p "$0"
     if [ -x "$bin/aerobot-sweep" ]; then echo; "$bin/aerobot-sweep" --help; fi
     exit 0 ;;
 esac

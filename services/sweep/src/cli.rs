@@ -103,6 +103,14 @@ pub struct Cli {
     /// Robot description.
     #[arg(long, value_name = "PATH", default_value = "launch/aerobot.urdf")]
     pub urdf: PathBuf,
+    /// The simulated robot of every trial: a plant file (`launch/plants/*.toml`,
+    /// `aerobot-launch run --plant`; default: the ideal plant, the URDF as it is).
+    #[arg(long, value_name = "FILE")]
+    pub plant: Option<PathBuf>,
+    /// The push response's contact limits of every trial (`aerobot-launch run --push-limits`):
+    /// `model` (the default) or `margin` (for a plant that is not the model).
+    #[arg(long, value_name = "LIMITS", value_parser = ["model", "margin"])]
+    pub push_limits: Option<String>,
     /// Wall-time limit of one trial's launcher run (s).
     #[arg(long, value_name = "S", default_value_t = 120.0)]
     pub trial_timeout_s: f64,
@@ -147,6 +155,9 @@ pub enum CliError {
         "{0} is missing: build the release binaries first (cargo build --release --locked --workspace --bins), or give --bin-dir"
     )]
     MissingBinary(PathBuf),
+    /// `--plant` names no file.
+    #[error("--plant {0}: no such file (expected a plant file, e.g. launch/plants/realistic.toml)")]
+    MissingPlant(PathBuf),
 }
 
 fn unique<T: PartialEq + std::fmt::Debug>(
@@ -231,9 +242,16 @@ impl Cli {
                 return Err(CliError::MissingBinary(p));
             }
         }
+        if let Some(p) = &self.plant
+            && !p.is_file()
+        {
+            return Err(CliError::MissingPlant(p.clone()));
+        }
         let runner = ProcessRunner {
             bin_dir,
             urdf: self.urdf.clone(),
+            plant: self.plant.clone(),
+            push_limits: self.push_limits.clone(),
             trials_dir: self.out.join("trials"),
             timeout_s: self.trial_timeout_s,
             keep_outputs: self.keep_recordings,
@@ -353,6 +371,7 @@ mod tests {
             r#"#!/bin/sh
 name=$(sed -n 's/^name = "\(.*\)"$/\1/p' "$2")
 touch "$4/$name/recording.mcap"
+echo "$@" > "$4/$name/launch.args"
 "#
         };
         // report REC --out DIR ...
@@ -492,5 +511,51 @@ echo "{\"success\": $ok, \"pushes\": [{\"id\": 1, \"survived\": $ok}]}" > "$4/su
             .resolve()
             .expect_err("missing");
         assert!(e.to_string().contains("aerobot-launch is missing"), "{e}");
+        let e = parse(&["--bin-dir", b, "--plant", "/nonexistent/plant.toml"])
+            .resolve()
+            .expect_err("no plant");
+        assert!(
+            e.to_string().contains("--plant /nonexistent/plant.toml"),
+            "{e}"
+        );
+        assert!(
+            Cli::try_parse_from(["aerobot-sweep", "--push-limits", "loose"]).is_err(),
+            "push limits are model or margin"
+        );
+    }
+
+    /// `--plant` and `--push-limits` reach every trial's `aerobot-launch run`; without them
+    /// the launcher gets neither (the ideal plant, the scenario's limits).
+    #[test]
+    fn the_plant_and_the_push_limits_reach_every_trial() {
+        let bins = fake_bins("fake-plant", false);
+        let plant = bins.join("plant.toml");
+        std::fs::write(&plant, "name = \"p\"\n").expect("plant");
+        for with in [true, false] {
+            let out = bins.join(format!("out-{with}"));
+            let mut args = vec![
+                "--quick".to_string(),
+                "--bin-dir".into(),
+                bins.to_str().expect("utf-8").into(),
+                "--out".into(),
+                out.to_str().expect("utf-8").into(),
+            ];
+            if with {
+                args.extend([
+                    "--plant".into(),
+                    plant.to_str().expect("utf-8").into(),
+                    "--push-limits".into(),
+                    "margin".into(),
+                ]);
+            }
+            let cli = parse(&args.iter().map(String::as_str).collect::<Vec<_>>());
+            execute(&cli, "test", &mut Vec::new()).expect("sweep");
+            let launched =
+                std::fs::read_to_string(out.join("trials/sw-1-1/launch.args")).expect("args");
+            let expected = format!("--plant {} --push-limits margin", plant.display());
+            assert_eq!(launched.contains(&expected), with, "{launched}");
+            assert_eq!(launched.contains("--plant"), with, "{launched}");
+        }
+        std::fs::remove_dir_all(&bins).expect("rm");
     }
 }

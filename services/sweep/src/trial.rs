@@ -156,6 +156,11 @@ pub struct ProcessRunner {
     pub bin_dir: PathBuf,
     /// Robot description (passed to the launcher and the report).
     pub urdf: PathBuf,
+    /// The plant file of every trial (`aerobot-launch run --plant`); `None`: the ideal plant.
+    pub plant: Option<PathBuf>,
+    /// The push limits of every trial (`aerobot-launch run --push-limits`); `None`: the
+    /// scenario's (`model`).
+    pub push_limits: Option<String>,
     /// Where the trial folders go.
     pub trials_dir: PathBuf,
     /// Wall-time limit of one launcher run (s).
@@ -185,7 +190,8 @@ impl ProcessRunner {
         let log = File::create(&log_path).map_err(prepare)?;
         let log_err = log.try_clone().map_err(prepare)?;
         let program = self.bin_dir.join("aerobot-launch");
-        let status = Command::new(&program)
+        let mut command = Command::new(&program);
+        command
             .arg("run")
             .arg(&scenario)
             .arg("--out")
@@ -195,7 +201,14 @@ impl ProcessRunner {
             .arg("--urdf")
             .arg(&self.urdf)
             .arg("--timeout")
-            .arg(self.timeout_s.to_string())
+            .arg(self.timeout_s.to_string());
+        if let Some(plant) = &self.plant {
+            command.arg("--plant").arg(plant);
+        }
+        if let Some(limits) = &self.push_limits {
+            command.arg("--push-limits").arg(limits);
+        }
+        let status = command
             .stdin(Stdio::null())
             .stdout(log)
             .stderr(log_err)
