@@ -330,7 +330,8 @@ impl DisturbanceMonitor {
 
     /// The external force to feed into the dynamics at time `t` for the estimate `external`
     /// (after [`DisturbanceMonitor::update`]): `external` itself, unless the noise floor has
-    /// raised the thresholds and no push is acting (`Nominal`, `Braking`), then its low-pass (see
+    /// raised the thresholds (or, while its window measures, would raise them at the RMS so
+    /// far) and no push is acting (`Nominal`, `Braking`), then its low-pass (see
     /// [`BalanceSettings::feed_forward_corner_hz`]).
     pub fn feed_forward(&mut self, t: f64, external: &[f64; 9]) -> [f64; 9] {
         let dt = t - self.slow_t;
@@ -346,7 +347,15 @@ impl DisturbanceMonitor {
         if dt > 0.0 || self.slow_t.is_nan() {
             self.slow_t = t;
         }
-        let noisy = self.detect > self.settings.detect_force;
+        // While the window measures the floor, its running RMS already shows noisy sensors:
+        // feeding the raw estimate forward there swung the joints' torques and opened the
+        // castor for 1-3 ticks in the first 0.3 s of the sitting robot on 8 of 50 plants of
+        // `launch/mc.sh` (measured 2026-12-17). On noiseless sensors the running RMS stays
+        // below `detect_force / detect_multiple` and the raw estimate is fed forward as before.
+        let s = &self.settings;
+        let measuring_noisy =
+            !self.noise.is_measured() && s.detect_multiple * self.noise.rms() > s.detect_force;
+        let noisy = self.detect > s.detect_force || measuring_noisy;
         match (noisy, self.phase) {
             (false, _) => *external,
             (true, DisturbancePhase::Pushed) => *external,

@@ -196,7 +196,8 @@ mod tests {
         }
         assert_eq!(heir.phase(), DisturbancePhase::Pushed);
         assert_eq!(heir.pushes, 1);
-        // Outside a push the heir feeds the estimate forward low-passed, the fresh one raw.
+        // Outside a push the heir feeds the estimate forward low-passed from its first tick;
+        // a fresh one feeds the raw estimate until its running RMS shows the noise.
         let (mut fresh, mut heir) = (
             DisturbanceMonitor::new(BalanceSettings::ON),
             DisturbanceMonitor::new(BalanceSettings::ON),
@@ -211,13 +212,46 @@ mod tests {
         noisy[0] = 40.0;
         fresh.update(5.001, &noisy, 0.0);
         heir.update(5.001, &noisy, 0.0);
-        assert_eq!(fresh.feed_forward(5.001, &noisy)[0], 40.0);
         let fed = heir.feed_forward(5.001, &noisy)[0];
         assert!(fed > 0.0 && fed < 2.0, "low-passed at 5 Hz: {fed}");
+        assert_eq!(fresh.feed_forward(5.001, &noisy)[0], fed, "its RMS shows the noise");
         // A monitor that has measured its own floor keeps it.
         let mut own = old;
         own.inherit_noise_floor(&DisturbanceMonitor::new(BalanceSettings::ON));
         assert_eq!(own.thresholds(), old.thresholds());
+    }
+
+    /// While the window measures, the estimate is fed forward raw on noiseless sensors and
+    /// low-passed as soon as the running RMS would raise the thresholds: the raw, noisy
+    /// estimate swung the torques of the sitting robot and opened the castor for 1-3 ticks in
+    /// the first 0.3 s on 8 of 50 Monte-Carlo plants (2026-12-17).
+    #[test]
+    fn a_measuring_monitor_feeds_noise_forward_low_passed_and_clean_signals_raw() {
+        let (mut clean, mut noisy) = (
+            DisturbanceMonitor::new(BalanceSettings::ON),
+            DisturbanceMonitor::new(BalanceSettings::ON),
+        );
+        let mut state = 7;
+        let (mut raw_fed, mut swing) = (0, 0.0_f64);
+        for k in 0..290 {
+            let t = k as f64 * 1e-3;
+            let c = [1e-3; 9];
+            clean.update(t, &c, 0.0);
+            assert_eq!(clean.feed_forward(t, &c), c, "noiseless: the raw estimate");
+            let mut n = [0.0; 9];
+            n[0] = noise(&mut state, 20.0);
+            noisy.update(t, &n, 0.0);
+            let fed = noisy.feed_forward(t, &n)[0];
+            if fed == n[0] {
+                raw_fed += 1;
+            }
+            if k >= 10 {
+                swing = swing.max(fed.abs());
+            }
+        }
+        assert!(!noisy.noise_rms().is_nan() && noisy.thresholds() == (10.0, 5.0));
+        assert!(raw_fed <= 2, "the raw estimate fed {raw_fed} times");
+        assert!(swing < 20.0, "the fed estimate swung to {swing} N (noise RMS 20 N)");
     }
 
     #[test]
