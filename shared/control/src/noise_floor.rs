@@ -214,7 +214,11 @@ mod tests {
         heir.update(5.001, &noisy, 0.0);
         let fed = heir.feed_forward(5.001, &noisy)[0];
         assert!(fed > 0.0 && fed < 2.0, "low-passed at 5 Hz: {fed}");
-        assert_eq!(fresh.feed_forward(5.001, &noisy)[0], fed, "its RMS shows the noise");
+        assert_eq!(
+            fresh.feed_forward(5.001, &noisy)[0],
+            fed,
+            "its RMS shows the noise"
+        );
         // A monitor that has measured its own floor keeps it.
         let mut own = old;
         own.inherit_noise_floor(&DisturbanceMonitor::new(BalanceSettings::ON));
@@ -251,7 +255,10 @@ mod tests {
         }
         assert!(!noisy.noise_rms().is_nan() && noisy.thresholds() == (10.0, 5.0));
         assert!(raw_fed <= 2, "the raw estimate fed {raw_fed} times");
-        assert!(swing < 20.0, "the fed estimate swung to {swing} N (noise RMS 20 N)");
+        assert!(
+            swing < 20.0,
+            "the fed estimate swung to {swing} N (noise RMS 20 N)"
+        );
     }
 
     #[test]
