@@ -131,10 +131,8 @@ fn a_standing_push_toward_the_wheel_is_detected_on_the_realistic_plant() {
     );
 }
 
-/// `name` (a standing push) keeps both contacts with at least `castor_n` on the castor, does
-/// not tip, survives the push and completes both motions (the sit within `sit_m` of its
-/// target).
-fn survived(name: &str, castor_n: f64, sit_m: f64) {
+/// `name` run with the margins: both contacts kept, no tip, the push detected and survived.
+fn pushed_with_margins_and_survived(name: &str) -> Summary {
     let (s, detections, _) = run_with_margins(name);
     kept_and_upright(name, &s);
     assert!(detections >= 1, "{name}: the push was not detected");
@@ -143,6 +141,14 @@ fn survived(name: &str, castor_n: f64, sit_m: f64) {
         .first()
         .unwrap_or_else(|| panic!("{name}: no push"));
     assert!(p.survived, "{name}: push not survived: {p:?}");
+    s
+}
+
+/// `name` (a standing push) keeps both contacts with at least `castor_n` on the castor, does
+/// not tip, survives the push and completes both motions (the sit within `sit_m` of its
+/// target).
+fn survived(name: &str, castor_n: f64, sit_m: f64) {
+    let s = pushed_with_margins_and_survived(name);
     let castor = s.min_castor_normal_force_n.value;
     assert!(
         castor >= castor_n,
@@ -221,15 +227,7 @@ fn the_to_follower_plans_its_sit_down_from_rest_on_a_monte_carlo_plant() {
 /// from rest, that minimum at the sit-down's start, before the push; not bisected).
 #[test]
 fn the_to_follower_survives_a_push_toward_the_wheel_mid_sit_down_on_the_realistic_plant() {
-    let name = "to-sitdown-push-fwd";
-    let (s, detections, _) = run_with_margins(name);
-    kept_and_upright(name, &s);
-    assert!(detections >= 1, "{name}: the push was not detected");
-    let p = s
-        .pushes
-        .first()
-        .unwrap_or_else(|| panic!("{name}: no push"));
-    assert!(p.survived, "{name}: push not survived: {p:?}");
+    pushed_with_margins_and_survived("to-sitdown-push-fwd");
 }
 
 /// Issue 19 × issue 17: the estimator killed while standing (TO stand-up at 0.2 s, kill at
