@@ -29,8 +29,8 @@ pub enum PlanStart {
     /// The default: a motion that starts from `hold` with no push acting starts from rest,
     /// the estimate's `q` with `q̇ = q̈ = 0` (the paper's static start pose). On noisy
     /// sensors the estimated `q̈` of a standing robot is noise of a few rad/s², and a TO plan
-    /// forced to start with that acceleration can be infeasible (issue 19: 6 of 10 sit-down
-    /// plans in `launch/mc.sh --plants 10`). A motion due while another one runs, a re-plan
+    /// forced to start with that acceleration can be infeasible (issue 19: on 6 of 10 plants of
+    /// `launch/mc.sh --plants 10` a TO plan failed, 5 of them the sit-down's). A motion due while another one runs, a re-plan
     /// after a push and any request while a push acts keep the measured state.
     #[default]
     Rest,
