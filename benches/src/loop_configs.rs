@@ -163,6 +163,17 @@ fn split_prewake(name: &str, description: &str, floor: bool) -> LoopConfig {
         loop_rt(LOOP_FIFO + 1, Wait::Prewake),
     );
     rt.insert("controller".to_string(), loop_rt(LOOP_FIFO, Wait::Prewake));
+    placed(name, description, rt, floor)
+}
+
+/// The configuration of the loop's placement `rt`, with recorder and planner on the other
+/// CPU unless it is the `floor` (which runs neither).
+fn placed(
+    name: &str,
+    description: &str,
+    mut rt: BTreeMap<String, RtSpec>,
+    floor: bool,
+) -> LoopConfig {
     if !floor {
         let other = RtSpec {
             cpu: Some(OTHER_CPU),
@@ -191,27 +202,11 @@ fn cross_placement(name: &str, description: &str, wait: Wait, floor: bool) -> Lo
         mlock: true,
         wait: Some(wait),
     };
-    let other = RtSpec {
-        cpu: Some(OTHER_CPU),
-        ..RtSpec::default()
-    };
     let mut rt = BTreeMap::new();
     rt.insert("physics".to_string(), loop_rt(OTHER_CPU, LOOP_FIFO));
     rt.insert("estimator".to_string(), loop_rt(LOOP_CPU, LOOP_FIFO + 1));
     rt.insert("controller".to_string(), loop_rt(LOOP_CPU, LOOP_FIFO));
-    if !floor {
-        rt.insert("planner".to_string(), other);
-        rt.insert("record".to_string(), other);
-    }
-    LoopConfig {
-        name: name.into(),
-        description: description.into(),
-        rt,
-        hog_cpu: None,
-        no_rt: false,
-        floor,
-        bridge: false,
-    }
+    placed(name, description, rt, floor)
 }
 
 /// The standard configurations, in run order. `default` is what the stack does without any
