@@ -140,12 +140,34 @@ pub struct FloorNodeArgs {
     /// mlockall.
     #[arg(long)]
     pub mlock: bool,
-    /// Pre-wake waits (else blocking).
-    #[arg(long)]
-    pub prewake: bool,
+    /// How to wait: block, prewake or timed (the physics then takes its commands once per
+    /// tick, as `aerobot-physics --wait timed`).
+    #[arg(long, value_enum, default_value_t = WaitArg::Block)]
+    pub wait: WaitArg,
     /// The planner thread's CPU (controller).
     #[arg(long)]
     pub planner_cpu: Option<usize>,
+}
+
+/// `--wait` of a floor node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WaitArg {
+    /// Blocking waits.
+    Block,
+    /// Pre-wake waits.
+    Prewake,
+    /// Timed waits, no notification.
+    Timed,
+}
+
+impl WaitArg {
+    fn strategy(self) -> WaitStrategy {
+        match self {
+            WaitArg::Block => WaitStrategy::Block,
+            WaitArg::Prewake => crate::full_loop::Wait::Prewake.strategy(),
+            WaitArg::Timed => crate::full_loop::Wait::Timed.strategy(),
+        }
+    }
 }
 
 /// Why the floor failed.
@@ -230,11 +252,7 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
         fifo_priority: args.fifo,
         lock_memory: args.mlock,
     });
-    let wait = if args.prewake {
-        crate::full_loop::Wait::Prewake.strategy()
-    } else {
-        WaitStrategy::Block
-    };
+    let wait = args.wait.strategy();
     let transport = Transport::open(&TransportConfig::new(role.name()).with_wait(wait))
         .map_err(|e| transport_err(role)(e.to_string()))?;
     let qos = PubSubQos::stack();
@@ -273,11 +291,16 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
                 .publisher(topics::SENSOR, &qos)
                 .map_err(|e| transport_err(role)(e.to_string()))?;
             let mut command: Subscriber<ActuatorCommand> = transport
-                .subscriber(topics::COMMAND, &qos)
+                .input_subscriber(topics::COMMAND, &qos)
                 .map_err(|e| transport_err(role)(e.to_string()))?;
             record.command.reserve_exact(ticks);
             ready(&args.dir, role)?;
-            physics_loop(
+            let run = if wait.is_timed() {
+                physics_loop_timed
+            } else {
+                physics_loop
+            };
+            run(
                 &mut core,
                 &mut sensor,
                 &mut command,
@@ -291,10 +314,9 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
             let (filters, observer) = aerobot_nodes::estimator::default_settings();
             let mut est = Estimator::new(model, contacts, &filters, observer)
                 .map_err(|e| setup(role)(e.to_string()))?;
-            let mut sensor: Subscriber<SensorSample> =
-                transport
-                    .subscriber(topics::SENSOR, &qos)
-                    .map_err(|e| transport_err(role)(e.to_string()))?;
+            let mut sensor: Subscriber<SensorSample> = transport
+                .input_subscriber(topics::SENSOR, &qos)
+                .map_err(|e| transport_err(role)(e.to_string()))?;
             let mut estimate: Publisher<StateEstimate> = transport
                 .publisher(topics::ESTIMATE, &qos)
                 .map_err(|e| transport_err(role)(e.to_string()))?;
@@ -324,7 +346,7 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
                 node.queue_motion(m);
             }
             let mut estimate: Subscriber<StateEstimate> = transport
-                .subscriber(topics::ESTIMATE, &qos)
+                .input_subscriber(topics::ESTIMATE, &qos)
                 .map_err(|e| transport_err(role)(e.to_string()))?;
             let mut command: Publisher<ActuatorCommand> = transport
                 .publisher(topics::COMMAND, &qos)
@@ -421,6 +443,56 @@ fn physics_loop(
             tick_start = now;
         } else if now < tick_start {
             sleep_until_ns(tick_start);
+        }
+    }
+    Ok(())
+}
+
+/// The stack's `--wait timed` realtime physics loop without its shell: at each tick take the
+/// commands published by the last sample's deadline, step, publish, sleep until the next tick
+/// (later commands are taken after the step).
+fn physics_loop_timed(
+    core: &mut PhysicsCore,
+    sensor: &mut Publisher<SensorSample>,
+    command: &mut Subscriber<ActuatorCommand>,
+    _wait: WaitStrategy,
+    ticks: usize,
+    record: &mut NodeRecord,
+) -> Result<(), String> {
+    let drain = PubSubQos::stack().subscriber_max_buffer_size;
+    let mut late: Vec<ActuatorCommand> = Vec::with_capacity(drain);
+    let mut tick_start = monotonic_ns();
+    for _ in 0..ticks {
+        sensor
+            .publish(&core.sensor_sample())
+            .map_err(|e| e.to_string())?;
+        core.sample_published();
+        let deadline = tick_start + COMMAND_TIMEOUT_NS;
+        tick_start += PERIOD_NS;
+        let now = monotonic_ns();
+        if now > tick_start + PERIOD_NS {
+            tick_start = now;
+        } else if now < tick_start {
+            sleep_until_ns(tick_start);
+        }
+        if aerobot_transport::stop_requested() {
+            return Ok(());
+        }
+        late.clear();
+        for _ in 0..drain {
+            let Some(c) = command.try_receive().map_err(|e| e.to_string())? else {
+                break;
+            };
+            push(&mut record.command, Stamp::of(&c.header, 0, 0));
+            if c.header.wall_ns <= deadline && late.is_empty() {
+                let _ = core.offer_command(&c);
+            } else {
+                late.push(c);
+            }
+        }
+        core.step().map_err(|e| e.to_string())?;
+        for c in &late {
+            let _ = core.offer_command(c);
         }
     }
     Ok(())
@@ -739,8 +811,10 @@ fn node_rt_args(spec: &RtSpec) -> Vec<String> {
     if spec.mlock {
         a.push("--mlock".to_string());
     }
-    if spec.wait == Some(crate::full_loop::Wait::Prewake) {
-        a.push("--prewake".to_string());
+    match spec.wait {
+        Some(crate::full_loop::Wait::Prewake) => a.extend(["--wait".into(), "prewake".into()]),
+        Some(crate::full_loop::Wait::Timed) => a.extend(["--wait".into(), "timed".into()]),
+        Some(crate::full_loop::Wait::Block) | None => {}
     }
     a
 }

@@ -62,6 +62,9 @@ pub enum Wait {
     Block,
     /// Block until shortly before the next sample is due, then poll.
     Prewake,
+    /// No notification: sleep on the clock until shortly before the next sample is due, then
+    /// poll; the physics takes its commands once per tick.
+    Timed,
 }
 
 impl Wait {
@@ -70,6 +73,7 @@ impl Wait {
         match self {
             Wait::Block => "block",
             Wait::Prewake => "prewake",
+            Wait::Timed => "timed",
         }
     }
 
@@ -78,6 +82,11 @@ impl Wait {
         match self {
             Wait::Block => aerobot_transport::WaitStrategy::Block,
             Wait::Prewake => aerobot_transport::WaitStrategy::PreWake {
+                period: Duration::from_nanos(PERIOD_NS),
+                lead: Duration::from_micros(PREWAKE_LEAD_US),
+                poll: Duration::from_micros(PREWAKE_POLL_US),
+            },
+            Wait::Timed => aerobot_transport::WaitStrategy::Timed {
                 period: Duration::from_nanos(PERIOD_NS),
                 lead: Duration::from_micros(PREWAKE_LEAD_US),
                 poll: Duration::from_micros(PREWAKE_POLL_US),
@@ -150,6 +159,19 @@ fn config(
 /// sample it waits for needs (the physics preempts both, the estimator the controller), and
 /// no wake-up crosses CPUs. Recorder and planner on the other CPU.
 fn split_prewake(name: &str, description: &str, floor: bool) -> LoopConfig {
+    split_chain(name, description, Wait::Block, Wait::Prewake, floor)
+}
+
+/// The loop on one CPU, SCHED_FIFO + mlock with the priorities falling along the chain
+/// (physics 82, estimator 81, controller 80): the physics waiting with `physics`, the
+/// estimator and the controller with `consumers`. Recorder and planner on the other CPU.
+fn split_chain(
+    name: &str,
+    description: &str,
+    physics: Wait,
+    consumers: Wait,
+    floor: bool,
+) -> LoopConfig {
     let loop_rt = |fifo, wait| RtSpec {
         cpu: Some(LOOP_CPU),
         fifo: Some(fifo),
@@ -157,12 +179,9 @@ fn split_prewake(name: &str, description: &str, floor: bool) -> LoopConfig {
         wait: Some(wait),
     };
     let mut rt = BTreeMap::new();
-    rt.insert("physics".to_string(), loop_rt(LOOP_FIFO + 2, Wait::Block));
-    rt.insert(
-        "estimator".to_string(),
-        loop_rt(LOOP_FIFO + 1, Wait::Prewake),
-    );
-    rt.insert("controller".to_string(), loop_rt(LOOP_FIFO, Wait::Prewake));
+    rt.insert("physics".to_string(), loop_rt(LOOP_FIFO + 2, physics));
+    rt.insert("estimator".to_string(), loop_rt(LOOP_FIFO + 1, consumers));
+    rt.insert("controller".to_string(), loop_rt(LOOP_FIFO, consumers));
     placed(name, description, rt, floor)
 }
 
@@ -235,11 +254,18 @@ pub fn standard_configs() -> Vec<LoopConfig> {
         ("record", o),
     ];
     vec![
+        split_chain(
+            "floor",
+            "the floor: the same chain over the same transport, each process only its pure compute (no heartbeat, watchdog, logging, recorder, planner process), placed and waiting as `split-fifo-timed` (the default)",
+            Wait::Timed,
+            Wait::Timed,
+            true,
+        ),
         LoopConfig {
-            name: "floor".into(),
-            description: "the floor: the same chain over the same transport, each process only its pure compute (no heartbeat, watchdog, logging, recorder, planner process), placed and waiting as `split-fifo` (the default)".into(),
+            name: "floor-block".into(),
+            description: "the floor placed and waiting as `split-fifo` (blocking waits; the default until 2026-12-17)".into(),
             floor: true,
-            ..config("floor", "", &split[..3], true, None)
+            ..config("floor-block", "", &split[..3], true, None)
         },
         cross_placement(
             "floor-cross-prewake",
@@ -249,7 +275,7 @@ pub fn standard_configs() -> Vec<LoopConfig> {
         ),
         LoopConfig {
             name: "default".into(),
-            description: "no [rt.*] tables: the launcher's default placement (today: as `split-fifo`)".into(),
+            description: "no [rt.*] tables: the launcher's default placement (today: as `split-fifo-timed`)".into(),
             rt: BTreeMap::new(),
             hog_cpu: None,
             no_rt: false,
@@ -326,6 +352,14 @@ pub fn standard_configs() -> Vec<LoopConfig> {
             "the floor placed and waiting as `split-fifo-prewake`",
             true,
         ),
+        split_chain(
+            "split-fifo-timed",
+            "the default placement: the loop on CPU 1, SCHED_FIFO + mlock, priorities falling along the chain (physics 82, estimator 81, controller 80), all three `--wait timed`: no notification, the physics takes its commands once per tick; recorder + planner on CPU 0",
+            Wait::Timed,
+            Wait::Timed,
+            false,
+        ),
+
         cross_placement(
             "cross-fifo-prewake",
             "physics on CPU 0, estimator (FIFO 81) + controller (FIFO 80) on CPU 1, SCHED_FIFO + mlock, all three `--wait prewake`",

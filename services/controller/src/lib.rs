@@ -308,7 +308,7 @@ pub fn run(args: &Args) -> Result<(), ControllerError> {
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Controller);
     let mut shell = Shell::open(shell_config, peers(args.loss.on_physics_loss))?;
     let mut ports = Ports {
-        estimates: shell.subscriber(topics::ESTIMATE)?,
+        estimates: shell.input_subscriber(topics::ESTIMATE)?,
         motions: shell.subscriber(topics::MOTION)?,
         plans: shell.subscriber(topics::PLAN)?,
         commands: shell.publisher(topics::COMMAND)?,

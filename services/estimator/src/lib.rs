@@ -153,7 +153,7 @@ pub fn run(args: &Args) -> Result<(), EstimatorError> {
     let shell_config =
         ShellConfig::new(NODE_NAME, &args.service).with_heartbeat(ProcessId::Estimator);
     let mut shell = Shell::open(shell_config, [Peer::physics(args.loss.on_physics_loss)])?;
-    let mut sensor = shell.subscriber::<SensorSample>(topics::SENSOR)?;
+    let mut sensor = shell.input_subscriber::<SensorSample>(topics::SENSOR)?;
     let mut estimate = shell.publisher::<StateEstimate>(topics::ESTIMATE)?;
     shell.ready()?;
     tracing::info!(

@@ -27,33 +27,36 @@ pub struct DefaultRt {
 }
 
 /// The default placement of a realtime run on a machine with two or more CPUs: the three loop
-/// processes on one CPU (the last the launcher may use) under SCHED_FIFO 80 with mlock and
-/// blocking waits, the recorder and the planner (SCHED_OTHER) on the other. On one CPU no
-/// wake-up of the chain crosses CPUs, and neither the recorder's writing nor a plan's
-/// computation can take the loop's CPU. Measured against the other configurations, pre-waking
-/// ones included, by `aerobot-bench loop` (README, "Latency"): the lowest loop CPU and the
+/// processes on one CPU (the last the launcher may use) under SCHED_FIFO with mlock, the
+/// priorities falling along the chain (physics 82, estimator 81, controller 80) and `--wait
+/// timed`; the recorder and the planner (SCHED_OTHER) on the other. On one CPU no wake-up of
+/// the chain crosses CPUs, and neither the recorder's writing nor a plan's computation can
+/// take the loop's CPU. With the priorities falling along the chain a producer always preempts
+/// its consumer, so a consumer whose timer fires early simply runs once its sample is out:
+/// nobody notifies anybody, and the physics wakes once per tick. Measured against the other
+/// configurations by `aerobot-bench loop` (README, "Latency"): the lowest loop CPU and the
 /// lowest p99 on this 2-vCPU machine.
 pub const DEFAULT: [DefaultRt; 5] = [
     DefaultRt {
         process: Process::Physics,
         loop_cpu: true,
-        fifo: Some(80),
+        fifo: Some(82),
         mlock: true,
-        wait: None,
+        wait: Some(RtWait::Timed),
     },
     DefaultRt {
         process: Process::Estimator,
         loop_cpu: true,
-        fifo: Some(80),
+        fifo: Some(81),
         mlock: true,
-        wait: None,
+        wait: Some(RtWait::Timed),
     },
     DefaultRt {
         process: Process::Controller,
         loop_cpu: true,
         fifo: Some(80),
         mlock: true,
-        wait: None,
+        wait: Some(RtWait::Timed),
     },
     DefaultRt {
         process: Process::Record,
@@ -161,7 +164,8 @@ pub fn placement(
             cpu: cpus.map(|(other, lp)| if d.loop_cpu { lp } else { other }),
             fifo: d.fifo.filter(|_| caps.fifo),
             mlock: Some(d.mlock && caps.mlock).filter(|&m| m),
-            // Polling only pays off, and is only safe, for pinned SCHED_FIFO processes.
+            // Timed waits need the chain pinned to one CPU under SCHED_FIFO (a producer must
+            // preempt its consumer); elsewhere the loop blocks.
             wait: d.wait.filter(|_| caps.fifo && cpus.is_some()),
             prewake_lead_us: None,
         };
@@ -265,14 +269,14 @@ mod tests {
     fn a_realtime_run_gets_the_default_placement_on_a_capable_machine() {
         let p = placement(&scenario(""), true, true, &caps(&[0, 1], true, true));
         assert!(p.warnings.is_empty(), "{:?}", p.warnings);
-        for name in ["physics", "estimator", "controller"] {
+        for (name, fifo) in [("physics", 82), ("estimator", 81), ("controller", 80)] {
             let r = &p.rt[name];
             assert_eq!(
                 (r.cpu, r.fifo, r.mlock),
-                (Some(1), Some(80), Some(true)),
+                (Some(1), Some(fifo), Some(true)),
                 "{name}"
             );
-            assert_eq!(r.wait, None, "{name} blocks");
+            assert_eq!(r.wait, Some(RtWait::Timed), "{name} waits timed");
         }
         assert_eq!((p.rt["record"].cpu, p.rt["record"].fifo), (Some(0), None));
         assert_eq!((p.rt["planner"].cpu, p.rt["planner"].fifo), (Some(0), None));
@@ -282,7 +286,8 @@ mod tests {
             p.summary
         );
         assert!(
-            p.summary.contains("physics cpu=1,fifo=80,mlock;"),
+            p.summary
+                .contains("physics cpu=1,fifo=82,mlock,wait=timed;"),
             "{}",
             p.summary
         );
@@ -306,7 +311,7 @@ mod tests {
         let p = placement(&scenario(""), true, true, &caps(&[0], true, true));
         assert!(p.warnings[0].contains("two CPUs"), "{:?}", p.warnings);
         assert!(p.rt.values().all(|r| r.cpu.is_none() && r.wait.is_none()));
-        assert_eq!(p.rt["physics"].fifo, Some(80));
+        assert_eq!(p.rt["physics"].fifo, Some(82));
     }
 
     #[test]

@@ -55,8 +55,8 @@
 //! cpu = 1                  # (all optional): "cpu=1,fifo=80,mlock"
 //! fifo = 80
 //! mlock = true
-//! wait = "prewake"         # physics/estimator/controller: --wait block|spin|busy|prewake
-//! prewake_lead_us = 20     # with wait = "prewake": poll from 20 µs before a sample is due
+//! wait = "prewake"         # physics/estimator/controller: --wait block|spin|busy|prewake|timed
+//! prewake_lead_us = 20     # with wait = "prewake"/"timed": poll from 20 µs before a sample is due
 //!                          # A realtime run without [rt.*] tables gets the default placement
 //!                          # (README, "Latency"); a scenario with any table gets only its own.
 //!
@@ -164,7 +164,7 @@ pub struct Rt {
     pub mlock: Option<bool>,
     /// How the process waits for its samples (`--wait`; loop processes only).
     pub wait: Option<RtWait>,
-    /// `--prewake-lead-us` of a `wait = "prewake"` process.
+    /// `--prewake-lead-us` of a `wait = "prewake"` or `"timed"` process.
     pub prewake_lead_us: Option<u64>,
 }
 
@@ -180,6 +180,9 @@ pub enum RtWait {
     Busy,
     /// Block until shortly before the next 1 kHz sample is due, then poll.
     Prewake,
+    /// No notification: sleep on the clock until shortly before the next 1 kHz sample is due,
+    /// then poll (a loop on one CPU, producers above their consumers).
+    Timed,
 }
 
 impl RtWait {
@@ -190,6 +193,7 @@ impl RtWait {
             RtWait::Spin => "spin",
             RtWait::Busy => "busy",
             RtWait::Prewake => "prewake",
+            RtWait::Timed => "timed",
         }
     }
 }
@@ -828,12 +832,12 @@ impl Scenario {
                 ));
             }
             if let Some(l) = rt.prewake_lead_us
-                && (rt.wait != Some(RtWait::Prewake) || l > 10_000)
+                && (!matches!(rt.wait, Some(RtWait::Prewake | RtWait::Timed)) || l > 10_000)
             {
                 return Err(err(
                     format!("rt.{name}.prewake_lead_us"),
                     l.to_string(),
-                    "0..=10000 µs, with wait = \"prewake\"",
+                    "0..=10000 µs, with wait = \"prewake\" or \"timed\"",
                 ));
             }
             if let Some(c) = rt.cpu
@@ -1008,7 +1012,7 @@ mod tests {
             ),
             (
                 "name = \"x\"\nduration = 1.0\n[rt.physics]\nwait = \"block\"\nprewake_lead_us = 20\n",
-                "rt.physics.prewake_lead_us = 20: expected 0..=10000 µs, with wait = \"prewake\"",
+                "rt.physics.prewake_lead_us = 20: expected 0..=10000 µs, with wait = \"prewake\" or \"timed\"",
             ),
             (
                 "name = \"x\"\nduration = 1.0\n[[kill]]\nat = 0.5\nprocess = \"launcher\"\n",

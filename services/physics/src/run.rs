@@ -255,7 +255,13 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
     let mut shell = Shell::open(shell_config, PEERS.map(Peer::watched))?;
     let mut ports = Ports {
         sensor: shell.publisher(topics::SENSOR)?,
-        command: shell.subscriber(topics::COMMAND)?,
+        // A realtime physics under `--wait timed` looks at its commands once per tick (see
+        // `realtime_timed`): nobody needs to notify it.
+        command: if config.clock == ClockMode::Realtime {
+            shell.input_subscriber(topics::COMMAND)?
+        } else {
+            shell.subscriber(topics::COMMAND)?
+        },
         disturbance: shell.subscriber(topics::DISTURBANCE)?,
     };
     shell.ready()?;
@@ -287,6 +293,9 @@ pub fn run(config: &RunConfig) -> Result<RunSummary, RunError> {
     let mut counts = Counts::default();
     let end = match config.clock {
         ClockMode::Lockstep => lockstep(&mut tick, config, &mut counts)?,
+        ClockMode::Realtime if tick.shell.wait_strategy().is_timed() => {
+            realtime_timed(&mut tick, config, &mut counts)?
+        }
         ClockMode::Realtime => realtime(&mut tick, config, &mut counts)?,
     };
     let summary = summary(&core, end, counts);
@@ -716,6 +725,71 @@ fn realtime(
             }
         } else {
             sleep_until_ns(tick_start);
+        }
+    }
+}
+
+/// Realtime under `--wait timed`: one wake-up per tick. At tick k+1 the physics takes the
+/// commands queued since sample k — those published by sample k's deadline (its tick plus the
+/// command timeout, by their `header.wall_ns`) before the step, as the answer to k; later
+/// ones after it, as [`realtime`] takes a command that misses its deadline — steps, publishes
+/// sample k+1 and sleeps until tick k+2. The state sequence and the deadline are
+/// [`realtime`]'s; nobody wakes the physics for a command, and each sample is published one
+/// step's compute after its tick instead of at it.
+fn realtime_timed(
+    tick: &mut Tick<'_>,
+    config: &RunConfig,
+    counts: &mut Counts,
+) -> Result<RunEnd, RunError> {
+    let period = config.period_ns;
+    let command_timeout = config.command_timeout.as_nanos() as u64;
+    // At most a queue's worth of commands per tick (more wait for the next), preallocated.
+    let drain = qos().subscriber_max_buffer_size;
+    let mut late: Vec<ActuatorCommand> = Vec::with_capacity(drain);
+    let mut tick_start = monotonic_ns();
+    tick.drain_disturbances()?;
+    loop {
+        tick.publish_current()?;
+        if config.ticks == Some(tick.core.steps()) {
+            return Ok(RunEnd::Duration);
+        }
+        if tick.shell.stop_requested() {
+            return Ok(RunEnd::Signal);
+        }
+        let deadline = tick_start + command_timeout;
+        tick_start += period;
+        let now = monotonic_ns();
+        if now > tick_start {
+            counts.overruns += 1;
+            if tick.throttles.overrun.hit() {
+                tracing::warn!(
+                    late_ns = now - tick_start,
+                    tick = tick.core.steps(),
+                    "tick overran its period"
+                );
+            }
+            if now > tick_start + period {
+                // More than a period behind: restart the schedule instead of bursting.
+                tick_start = now;
+            }
+        } else {
+            sleep_until_ns(tick_start);
+        }
+        late.clear();
+        for _ in 0..drain {
+            let Some(cmd) = tick.ports.command.try_receive()? else {
+                break;
+            };
+            if cmd.header.wall_ns <= deadline && late.is_empty() {
+                offer_command(tick.core, &cmd, tick.throttles);
+            } else {
+                late.push(cmd);
+            }
+        }
+        tick.drain_disturbances()?;
+        tick.step()?;
+        for cmd in &late {
+            offer_command(tick.core, cmd, tick.throttles);
         }
     }
 }

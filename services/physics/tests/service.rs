@@ -278,3 +278,86 @@ fn writes_the_ready_file_and_waits_for_the_start_file() {
     let _ = std::fs::remove_file(&go);
     finish(&prefix);
 }
+
+/// `--clock realtime --wait timed`: the physics looks at its commands once per tick. An answer
+/// published by its sample's deadline (the tick plus the 0.8 ms command timeout) is that
+/// tick's command; one published after it is missed, exactly as in the blocking loop.
+#[test]
+fn realtime_timed_takes_answers_by_their_deadline_and_misses_late_ones() {
+    let prefix = unique_prefix("rtt");
+    let config = run_config(
+        &prefix,
+        &[
+            "--clock",
+            "realtime",
+            "--wait",
+            "timed",
+            "--duration",
+            "0.4",
+        ],
+    );
+    let t = Transport::open(&TransportConfig::new("fake_controller").with_prefix(&prefix)).unwrap();
+    let qos = aerobot_physics::run::qos();
+    let mut sensor = t.subscriber::<SensorSample>(topics::SENSOR, &qos).unwrap();
+    let mut command = t
+        .publisher::<ActuatorCommand>(topics::COMMAND, &qos)
+        .unwrap();
+    let physics = std::thread::spawn(move || run(&config));
+    let (_, tau) = sitting();
+    // Every 10th sample is answered 0.95 ms after its publication (after its deadline).
+    let late = |seq: u64| seq % 10 == 5;
+    let mut samples = Vec::new();
+    while let Some(s) = sensor
+        .wait_for(Duration::from_secs(5), WaitStrategy::Block)
+        .unwrap()
+    {
+        samples.push(s);
+        if s.header.seq == 400 {
+            break;
+        }
+        if late(s.header.seq) {
+            let until = s.header.wall_ns + 950_000;
+            while aerobot_transport::monotonic_ns() < until {
+                std::hint::spin_loop();
+            }
+        }
+        command
+            .publish(&ActuatorCommand {
+                header: Header {
+                    seq: s.header.seq,
+                    sim_time_ns: s.header.sim_time_ns,
+                    source_seq: s.header.seq,
+                    wall_ns: 0,
+                },
+                tau,
+                ..ActuatorCommand::default()
+            })
+            .unwrap();
+    }
+    let summary = physics.join().unwrap().unwrap();
+    assert_eq!(summary.end, RunEnd::Duration);
+    let (mut late_missed, mut late_total, mut in_time_kept, mut in_time_total) = (0, 0, 0, 0);
+    for pair in samples.windows(2) {
+        let (answered, next) = (pair[0], pair[1]);
+        if next.header.seq != answered.header.seq + 1 || answered.header.seq < 20 {
+            continue;
+        }
+        let missed = next.status_flags & sensor_status::COMMAND_MISSING != 0;
+        if late(answered.header.seq) {
+            late_total += 1;
+            late_missed += usize::from(missed);
+        } else {
+            in_time_total += 1;
+            in_time_kept += usize::from(!missed && next.header.source_seq == answered.header.seq);
+        }
+    }
+    assert!(late_total >= 30, "{late_total} late answers seen");
+    assert_eq!(late_missed, late_total, "every late answer is a miss");
+    // Wall-clock bound: on a loaded machine an in-time answer can come late too.
+    assert!(
+        in_time_kept * 10 >= in_time_total * 9,
+        "{in_time_kept} of {in_time_total} in-time answers applied"
+    );
+    drop((sensor, command, t));
+    finish(&prefix);
+}

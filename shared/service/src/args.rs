@@ -23,6 +23,11 @@ pub enum Wait {
     /// For the 1 kHz samples: block until `--prewake-lead-us` before the next one is due,
     /// poll until `--prewake-poll-us` after, then block ([`WaitStrategy::PreWake`]).
     Prewake,
+    /// For the 1 kHz samples of a loop on one CPU whose producers preempt their consumers:
+    /// the awaited topic has no listener, so nobody notifies; sleep on the clock until
+    /// `--prewake-lead-us` before the next sample is due, poll until `--prewake-poll-us`
+    /// after, then look every 100 µs ([`WaitStrategy::Timed`]).
+    Timed,
 }
 
 /// Default of `--prewake-period-us`: the loop's period.
@@ -45,6 +50,11 @@ impl Wait {
             Wait::Spin => WaitStrategy::SpinThenBlock { spin: SPIN },
             Wait::Busy => WaitStrategy::BusyPoll,
             Wait::Prewake => WaitStrategy::PreWake {
+                period: Duration::from_micros(period_us),
+                lead: Duration::from_micros(lead_us),
+                poll: Duration::from_micros(poll_us),
+            },
+            Wait::Timed => WaitStrategy::Timed {
                 period: Duration::from_micros(period_us),
                 lead: Duration::from_micros(lead_us),
                 poll: Duration::from_micros(poll_us),
@@ -72,17 +82,19 @@ pub struct ServiceArgs {
     /// readiness check.
     #[arg(long)]
     pub ready_file: Option<PathBuf>,
-    /// How to wait for samples: block, spin (poll 200 µs, then block), busy (poll) or
-    /// prewake (block until shortly before the next periodic sample is due, then poll).
+    /// How to wait for samples: block, spin (poll 200 µs, then block), busy (poll), prewake
+    /// (block until shortly before the next periodic sample is due, then poll) or timed (no
+    /// notification: sleep on the clock until shortly before it is due, then poll).
     #[arg(long, value_enum, default_value_t = Wait::Block)]
     pub wait: Wait,
-    /// `--wait prewake`: the samples' period, µs.
+    /// `--wait prewake|timed`: the samples' period, µs.
     #[arg(long, default_value_t = PREWAKE_PERIOD_US, value_parser = clap::value_parser!(u64).range(100..=1_000_000))]
     pub prewake_period_us: u64,
-    /// `--wait prewake`: how long before a sample is due polling starts, µs.
+    /// `--wait prewake|timed`: how long before a sample is due polling starts, µs.
     #[arg(long, default_value_t = PREWAKE_LEAD_US, value_parser = clap::value_parser!(u64).range(0..=10_000))]
     pub prewake_lead_us: u64,
-    /// `--wait prewake`: how long after a sample is due polling goes on before blocking, µs.
+    /// `--wait prewake|timed`: how long after a sample is due polling goes on before blocking
+    /// (timed: before looking every 100 µs), µs.
     #[arg(long, default_value_t = PREWAKE_POLL_US, value_parser = clap::value_parser!(u64).range(0..=10_000))]
     pub prewake_poll_us: u64,
     /// Print the effective settings (the arguments after defaults and validation, and the
@@ -174,6 +186,17 @@ mod tests {
         );
         assert_eq!(c.loss.on_physics_loss, OnPhysicsLoss::Wait);
         assert_eq!(Wait::Busy.strategy(), WaitStrategy::BusyPoll);
+        assert_eq!(
+            Cli::try_parse_from(["x", "--wait", "timed", "--prewake-lead-us", "5"])
+                .unwrap()
+                .service
+                .wait_strategy(),
+            WaitStrategy::Timed {
+                period: Duration::from_micros(1000),
+                lead: Duration::from_micros(5),
+                poll: Duration::from_micros(100),
+            }
+        );
         let c = Cli::try_parse_from([
             "x",
             "--wait",

@@ -205,6 +205,16 @@ impl<const N: usize> Shell<N> {
         self.transport.subscriber(topic, &qos())
     }
 
+    /// The subscriber the service's loop waits on with its `--wait` strategy: without a
+    /// listener under [`WaitStrategy::Timed`] (nobody notifies it), else as
+    /// [`Self::subscriber`] ([`Transport::input_subscriber`]).
+    pub fn input_subscriber<T: WireMessage>(
+        &self,
+        topic: &'static str,
+    ) -> Result<Subscriber<T>, SubscriberError> {
+        self.transport.input_subscriber(topic, &qos())
+    }
+
     /// Writes the ready file, if one was asked for: call it once the service's ports are open.
     pub fn ready(&self) -> Result<(), ReadyFileError> {
         match &self.ready_file {

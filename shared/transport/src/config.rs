@@ -54,17 +54,50 @@ pub enum WaitStrategy {
         /// How long after the due time polling goes on before blocking.
         poll: Duration,
     },
+    /// For periodic samples on a subscriber that no publisher wakes
+    /// ([`crate::Transport::input_subscriber`] under this strategy): sleep on the clock
+    /// (`clock_nanosleep`) until `lead` before the next sample is due (the last sample's
+    /// publication time plus `period`), poll the queue until `poll` after it is due, then look
+    /// again every [`TIMED_RETRY`] (every [`crate::subscriber::POLLED_SLEEP`] after
+    /// [`TIMED_IDLE_AFTER`] without a sample). Neither side makes a system call for the sample:
+    /// no notification, no socket to drain, only the sleep. Meant for a loop whose producers
+    /// preempt their consumers (one CPU, SCHED_FIFO priorities falling along the chain): the
+    /// consumer's timer then fires while its producer still computes, and it runs as soon as
+    /// the producer has published and slept. On a subscriber with a listener it is
+    /// [`WaitStrategy::PreWake`] with the same timing.
+    Timed {
+        /// Expected period of the samples.
+        period: Duration,
+        /// How long before the due time the sleep ends.
+        lead: Duration,
+        /// How long after the due time polling goes on before the retries.
+        poll: Duration,
+    },
 }
 
+/// How often a [`WaitStrategy::Timed`] wait looks at its queue once a sample is overdue (and
+/// before the first one).
+pub const TIMED_RETRY: Duration = Duration::from_micros(100);
+
+/// Silence after which a [`WaitStrategy::Timed`] wait looks only every
+/// [`crate::subscriber::POLLED_SLEEP`] (a stopped producer).
+pub const TIMED_IDLE_AFTER: Duration = Duration::from_secs(1);
+
 impl WaitStrategy {
-    /// Short name, as in benchmark reports (`block`, `spin`, `busy`, `prewake`).
+    /// Short name, as in benchmark reports (`block`, `spin`, `busy`, `prewake`, `timed`).
     pub fn name(self) -> &'static str {
         match self {
             WaitStrategy::Block => "block",
             WaitStrategy::SpinThenBlock { .. } => "spin",
             WaitStrategy::BusyPoll => "busy",
             WaitStrategy::PreWake { .. } => "prewake",
+            WaitStrategy::Timed { .. } => "timed",
         }
+    }
+
+    /// `true` for [`WaitStrategy::Timed`]: the subscribers waited on with it need no listener.
+    pub fn is_timed(self) -> bool {
+        matches!(self, WaitStrategy::Timed { .. })
     }
 }
 

@@ -92,7 +92,7 @@ mod watch;
 pub use clock::monotonic_ns;
 pub use config::{
     EMBEDDED_CONFIG, ENV_CONFIG, ENV_PREFIX, ENV_ROOT, PubSubQos, STOP_POLL_PERIOD,
-    TransportConfig, WaitStrategy,
+    TIMED_IDLE_AFTER, TIMED_RETRY, TransportConfig, WaitStrategy,
 };
 pub use error::{
     NodeListError, OpenError, PublishError, PublisherError, ReceiveError, RemoveSegmentError,

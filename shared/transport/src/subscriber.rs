@@ -10,7 +10,9 @@ use iceoryx2::prelude::{FileDescriptorBased, PortFactory, ipc};
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 
 use crate::signal::{stop_latched, stop_requested};
-use crate::{ReceiveError, STOP_POLL_PERIOD, WaitError, WaitStrategy};
+use crate::{
+    ReceiveError, STOP_POLL_PERIOD, TIMED_IDLE_AFTER, TIMED_RETRY, WaitError, WaitStrategy,
+};
 
 /// How often a spinning wait consults the signal handler (between checks it only reads the
 /// latched flag).
@@ -41,6 +43,41 @@ pub struct Subscriber<T: WireMessage> {
     /// Publication time ([`aerobot_msgs::Header::wall_ns`]) of the newest sample received;
     /// 0 before the first. [`WaitStrategy::PreWake`] predicts the next one from it.
     pub(crate) last_publish_ns: u64,
+    /// [`WaitStrategy::Timed`]: the predicted publication time of the next sample (0: none
+    /// yet) and the `last_publish_ns` it was predicted from (see [`Schedule`]).
+    pub(crate) schedule: Schedule,
+}
+
+/// [`WaitStrategy::Timed`]'s prediction of the next publication. A periodic producer
+/// publishes on its schedule plus a lateness that jitters (its own wake-up, its compute); the
+/// next sample is expected one period after the *schedule*, not after the last sample, so a
+/// late sample does not make the consumer sleep past the next one. A sample earlier than
+/// predicted moves the prediction to it; a later one by a sixteenth of its lateness; one off by
+/// more than a quarter period re-anchors it (the producer's schedule restarted).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Schedule {
+    pub(crate) due_ns: u64,
+    pub(crate) from_ns: u64,
+}
+
+impl Schedule {
+    /// Takes the publication time `published_ns` of the newest sample (once per sample) and
+    /// returns the predicted next one.
+    pub(crate) fn next_due(&mut self, published_ns: u64, period_ns: u64) -> u64 {
+        if published_ns != self.from_ns {
+            let expected = self.due_ns;
+            self.due_ns = if expected == 0
+                || published_ns <= expected
+                || published_ns - expected > period_ns / 4
+            {
+                published_ns.saturating_add(period_ns)
+            } else {
+                expected + period_ns + (published_ns - expected) / 16
+            };
+            self.from_ns = published_ns;
+        }
+        self.due_ns
+    }
 }
 
 impl<T: WireMessage> fmt::Debug for Subscriber<T> {
@@ -86,6 +123,38 @@ fn poll_readable(fd: i32, timeout: Duration) -> Result<Poll, i32> {
             } else {
                 Err(errno)
             }
+        }
+    }
+}
+
+/// Sleeps until `until` on CLOCK_MONOTONIC (`clock_nanosleep(TIMER_ABSTIME)`, the clock of
+/// `Instant`). `true`: SIGINT/SIGTERM arrived (the sleep may end early for it).
+fn sleep_until(until: Instant) -> bool {
+    let now = Instant::now();
+    if until <= now {
+        return stop_latched();
+    }
+    let target_ns = crate::monotonic_ns().saturating_add(duration_ns(until - now));
+    let ts = libc::timespec {
+        tv_sec: libc::time_t::try_from(target_ns / 1_000_000_000).unwrap_or(libc::time_t::MAX),
+        tv_nsec: (target_ns % 1_000_000_000) as libc::c_long,
+    };
+    loop {
+        // SAFETY: `ts` is a valid timespec for the call; the remainder pointer may be null
+        // with TIMER_ABSTIME.
+        let r = unsafe {
+            libc::clock_nanosleep(
+                libc::CLOCK_MONOTONIC,
+                libc::TIMER_ABSTIME,
+                &ts,
+                core::ptr::null_mut(),
+            )
+        };
+        if r != libc::EINTR {
+            return stop_latched();
+        }
+        if stop_requested() {
+            return true;
         }
     }
 }
@@ -187,8 +256,67 @@ impl<T: WireMessage> Subscriber<T> {
                     return Ok(Some(s));
                 }
             }
+            WaitStrategy::Timed { period, lead, poll } => {
+                if self.listener.is_some() {
+                    if let Some(s) = self.pre_wake(start, deadline, (period, lead, poll), recv)? {
+                        return Ok(Some(s));
+                    }
+                } else {
+                    return self.timed(start, deadline, (period, lead, poll), recv);
+                }
+            }
         }
         self.block_until(deadline, recv)
+    }
+
+    /// [`WaitStrategy::Timed`] on a subscriber without a listener: sleep on the clock until
+    /// `lead` before the next sample is due, poll until `poll` after, then look every
+    /// [`TIMED_RETRY`] (every [`POLLED_SLEEP`] after [`TIMED_IDLE_AFTER`] of silence).
+    fn timed(
+        &mut self,
+        start: Instant,
+        deadline: Instant,
+        (period, lead, poll): (Duration, Duration, Duration),
+        recv: fn(&mut Self) -> Result<Option<T>, ReceiveError>,
+    ) -> Result<Option<T>, WaitError> {
+        // `Instant` is CLOCK_MONOTONIC, the clock of the header stamps (see `pre_wake`).
+        let now_ns = crate::monotonic_ns();
+        let at = |t_ns: u64| start + Duration::from_nanos(t_ns.saturating_sub(now_ns));
+        if self.last_publish_ns != 0 {
+            let due_ns = self
+                .schedule
+                .next_due(self.last_publish_ns, duration_ns(period));
+            let wake_ns = due_ns.saturating_sub(duration_ns(lead));
+            if wake_ns > now_ns {
+                let wake = at(wake_ns).min(deadline);
+                if sleep_until(wake) {
+                    return Err(WaitError::Interrupted);
+                }
+                if let Some(s) = recv(self)? {
+                    return Ok(Some(s));
+                }
+            }
+            let end = at(due_ns.saturating_add(duration_ns(poll))).min(deadline);
+            if let Some(s) = self.spin_until(Instant::now(), end, recv)? {
+                return Ok(Some(s));
+            }
+        }
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(None);
+            }
+            let idle = self.last_publish_ns != 0
+                && crate::monotonic_ns().saturating_sub(self.last_publish_ns)
+                    > duration_ns(TIMED_IDLE_AFTER);
+            let slice = if idle { POLLED_SLEEP } else { TIMED_RETRY };
+            if sleep_until((now + slice).min(deadline)) || stop_requested() {
+                return Err(WaitError::Interrupted);
+            }
+            if let Some(s) = recv(self)? {
+                return Ok(Some(s));
+            }
+        }
     }
 
     /// The first two phases of [`WaitStrategy::PreWake`]: block until `lead` before the next
@@ -290,6 +418,13 @@ impl<T: WireMessage> Subscriber<T> {
         self.topic
     }
 
+    /// `true` for a subscriber without a listener ([`crate::Transport::polled_subscriber`], or
+    /// [`crate::Transport::input_subscriber`] under [`WaitStrategy::Timed`]): no publisher
+    /// notifies it.
+    pub fn is_polled(&self) -> bool {
+        self.listener.is_none()
+    }
+
     /// Samples received (returned or dropped) so far.
     pub fn received(&self) -> u64 {
         self.received
@@ -314,5 +449,27 @@ impl<T: WireMessage> Subscriber<T> {
     /// `publisher_count() > 0`.
     pub fn has_publishers(&self) -> bool {
         self.publisher_count() > 0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Schedule;
+
+    const P: u64 = 1_000_000;
+
+    #[test]
+    fn the_schedule_follows_the_earliest_publication_not_the_last() {
+        let mut s = Schedule::default();
+        // On schedule (20 µs after each tick), then one sample 90 µs late.
+        assert_eq!(s.next_due(20_000, P), P + 20_000);
+        assert_eq!(s.next_due(P + 20_000, P), 2 * P + 20_000);
+        assert_eq!(s.next_due(2 * P + 110_000, P), 3 * P + 20_000 + 90_000 / 16);
+        // The same sample again changes nothing.
+        assert_eq!(s.next_due(2 * P + 110_000, P), 3 * P + 20_000 + 90_000 / 16);
+        // An earlier one moves the prediction to it.
+        assert_eq!(s.next_due(3 * P + 15_000, P), 4 * P + 15_000);
+        // Off by more than a quarter period: the producer restarted its schedule.
+        assert_eq!(s.next_due(4 * P + 600_000, P), 5 * P + 600_000);
     }
 }

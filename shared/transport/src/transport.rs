@@ -271,6 +271,18 @@ impl Transport {
         self.subscriber_impl(topic, qos, false)
     }
 
+    /// The subscriber a loop waits on with this transport's strategy
+    /// ([`Self::wait_strategy`]): [`Self::polled_subscriber`] under [`WaitStrategy::Timed`]
+    /// (its waits sleep on the clock, so nobody needs to notify them), else
+    /// [`Self::subscriber`].
+    pub fn input_subscriber<T: WireMessage>(
+        &self,
+        topic: &'static str,
+        qos: &PubSubQos,
+    ) -> Result<Subscriber<T>, SubscriberError> {
+        self.subscriber_impl(topic, qos, !self.wait.is_timed())
+    }
+
     fn subscriber_impl<T: WireMessage>(
         &self,
         topic: &'static str,
@@ -313,6 +325,7 @@ impl Transport {
             received: 0,
             dropped: 0,
             last_publish_ns: 0,
+            schedule: crate::subscriber::Schedule::default(),
         })
     }
 

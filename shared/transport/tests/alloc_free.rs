@@ -159,6 +159,21 @@ fn hot_path_heap_use_in_steady_state() {
                         .unwrap(),
                     None
                 );
+                // A timed wait on the polled subscriber: sleeps to the predicted time, polls,
+                // retries, times out.
+                assert_eq!(
+                    polled
+                        .wait_for(
+                            Duration::from_micros(300),
+                            WaitStrategy::Timed {
+                                period: Duration::from_micros(100),
+                                lead: Duration::from_micros(30),
+                                poll: Duration::from_micros(20),
+                            },
+                        )
+                        .unwrap(),
+                    None
+                );
                 let _ = sensor_sub.publisher_count();
                 let _ = sensor_pub.subscriber_count();
             });

@@ -655,3 +655,88 @@ fn a_polled_subscriber_gets_every_sample_and_waits_by_polling() {
     }
     env.finish();
 }
+
+/// `--wait timed`: the input subscriber has no listener; a sample on time is picked up by the
+/// poll, a late one by the retries, an early one at the latest when the timer ends, and a
+/// wait without a sample ends at its timeout. A subscriber with a listener stays one under
+/// the same transport, and the strategy falls back to a pre-wake there.
+#[test]
+fn a_timed_wait_needs_no_notification_and_gets_on_time_late_and_early_samples() {
+    let env = TestEnv::new("tw");
+    {
+        let strategy = WaitStrategy::Timed {
+            period: Duration::from_millis(20),
+            lead: Duration::from_millis(2),
+            poll: Duration::from_millis(2),
+        };
+        let t = Transport::open(&env.config("timed").with_wait(strategy)).unwrap();
+        let mut s = t
+            .input_subscriber::<SensorSample>(topics::SENSOR, &QOS)
+            .unwrap();
+        assert!(s.is_polled(), "no listener under --wait timed");
+        let listening = t.subscriber::<SensorSample>(topics::SENSOR, &QOS).unwrap();
+        assert!(!listening.is_polled());
+        drop(listening);
+        let plain = Transport::open(&env.config("plain")).unwrap();
+        let blocking = plain
+            .input_subscriber::<SensorSample>(topics::SENSOR, &QOS)
+            .unwrap();
+        assert!(!blocking.is_polled(), "a listener under --wait block");
+        drop(blocking);
+        // Before any sample: the retries run until the timeout.
+        let start = Instant::now();
+        assert_eq!(
+            s.wait_for(Duration::from_millis(3), strategy).unwrap(),
+            None
+        );
+        assert!(start.elapsed() >= Duration::from_millis(3));
+        let publisher_config = env.config("timed_pub");
+        std::thread::scope(|scope| {
+            let publisher = scope.spawn(move || {
+                let t = Transport::open(&publisher_config).unwrap();
+                let mut p = t.publisher::<SensorSample>(topics::SENSOR, &QOS).unwrap();
+                // On time (20 ms), late (60 ms), early (5 ms after the late one).
+                for (k, delay_ms) in [(1u64, 0u64), (2, 20), (3, 60), (4, 5)] {
+                    std::thread::sleep(Duration::from_millis(delay_ms));
+                    let mut m = SensorSample::default();
+                    m.header.seq = k;
+                    p.publish(&m).unwrap();
+                }
+            });
+            let mut pick_up = |seq| {
+                let got = s
+                    .wait_for(Duration::from_secs(2), strategy)
+                    .unwrap()
+                    .unwrap();
+                assert_eq!(got.header.seq, seq);
+                (
+                    monotonic_ns().saturating_sub(got.header.wall_ns),
+                    got.header.wall_ns,
+                )
+            };
+            pick_up(1);
+            let (late, _) = pick_up(2);
+            assert!(late < 5_000_000, "on-time sample picked up {late} ns late");
+            let (late, published) = pick_up(3);
+            assert!(late < 5_000_000, "late sample picked up {late} ns late");
+            // Early: the wait sleeps until `lead` before the predicted time (20 ms after the
+            // late sample, which re-anchored the prediction), then finds it at once.
+            let (late, _) = pick_up(4);
+            let asleep_until = published + 18_000_000;
+            assert!(
+                late < 20_000_000,
+                "early sample picked up {late} ns after publication"
+            );
+            assert!(monotonic_ns() >= asleep_until - 1_000_000);
+            publisher.join().unwrap();
+        });
+        // Nothing more: the wait ends at its timeout.
+        let start = Instant::now();
+        assert_eq!(
+            s.wait_for(Duration::from_millis(30), strategy).unwrap(),
+            None
+        );
+        assert!(start.elapsed() >= Duration::from_millis(30));
+    }
+    env.finish();
+}
