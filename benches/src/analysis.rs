@@ -78,6 +78,29 @@ pub struct LoopStats {
     pub applied_in_time_fraction: f64,
     /// Physics' `COMMAND_REJECTED` flags.
     pub rejected: u64,
+    /// The first [`LATE_TICKS_KEPT`] ticks whose command came after physics' deadline or not
+    /// at all, each taken apart by stage: where the time went.
+    #[serde(default)]
+    pub late_ticks: Vec<LateTick>,
+}
+
+/// How many [`LateTick`]s a run keeps.
+pub const LATE_TICKS_KEPT: usize = 256;
+
+/// One tick whose command missed physics' deadline, by stage (ns; `None`: no such sample
+/// recorded).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LateTick {
+    /// The sensor sample's seq.
+    pub seq: u64,
+    /// Its publication − its scheduled tick (physics' own lateness).
+    pub lateness_ns: u64,
+    /// Sensor publish → estimate publish.
+    pub sensor_to_estimate_ns: Option<u64>,
+    /// Estimate publish → command publish.
+    pub estimate_to_command_ns: Option<u64>,
+    /// The controller's compute for it (`solve_time_ns`).
+    pub solve_ns: Option<u64>,
 }
 
 /// Analyses one run. `period_ns` is the physics tick, `command_timeout_ns` physics' deadline
@@ -136,6 +159,7 @@ pub fn analyze_loop(
     // Tick lateness and jitter.
     let mut sched = first.header.wall_ns;
     let mut prev = *first;
+    let mut lateness_by_seq = vec![0u64; span];
     record(&mut h.tick_lateness, 0);
     for s in sensors.iter().skip(1) {
         let n = s.header.seq - prev.header.seq;
@@ -147,6 +171,7 @@ pub fn analyze_loop(
             sched = expected;
         }
         record(&mut h.tick_lateness, wall.saturating_sub(expected));
+        lateness_by_seq[(s.header.seq - seq0) as usize] = wall.saturating_sub(expected);
         if n == 1 {
             let dt = wall.saturating_sub(prev.header.wall_ns);
             record(&mut h.period_jitter, dt.abs_diff(period_ns));
@@ -175,6 +200,26 @@ pub fn analyze_loop(
         }
     }
 
+    let mut solve_by_seq: Vec<Option<u64>> = vec![None; span];
+    for s in status {
+        if s.header.seq > 0 && sensor_at(s.header.source_seq).is_some() {
+            solve_by_seq[(s.header.source_seq - seq0) as usize] = Some(s.solve_time_ns);
+        }
+    }
+    let late_tick = |idx: usize, command_ns: Option<u64>| {
+        let s = by_seq[idx]?;
+        let e = est_by_seq[idx];
+        Some(LateTick {
+            seq: s.header.seq,
+            lateness_ns: lateness_by_seq[idx],
+            sensor_to_estimate_ns: e.map(|e| e.header.wall_ns.saturating_sub(s.header.wall_ns)),
+            estimate_to_command_ns: e
+                .zip(command_ns)
+                .map(|(e, c)| c.saturating_sub(e.header.wall_ns)),
+            solve_ns: solve_by_seq[idx],
+        })
+    };
+    let mut late_ticks: Vec<LateTick> = Vec::new();
     let mut answered = vec![false; span];
     let mut applied = 0u64;
     let mut with_next = 0u64;
@@ -197,6 +242,11 @@ pub fn analyze_loop(
         let deadline = s.header.wall_ns + command_timeout_ns;
         if c.header.wall_ns > deadline {
             st.after_deadline += 1;
+            if late_ticks.len() < LATE_TICKS_KEPT
+                && let Some(t) = late_tick(idx, Some(c.header.wall_ns))
+            {
+                late_ticks.push(t);
+            }
         } else {
             record(&mut h.command_slack, deadline - c.header.wall_ns);
         }
@@ -215,8 +265,15 @@ pub fn analyze_loop(
         let q = seq0 + i as u64;
         if !a && sensor_at(q).is_some() && sensor_at(q + 1).is_some() {
             st.late_vs_next_tick += 1;
+            if late_ticks.len() < LATE_TICKS_KEPT
+                && let Some(t) = late_tick(i, None)
+            {
+                late_ticks.push(t);
+            }
         }
     }
+    late_ticks.sort_by_key(|t| t.seq);
+    st.late_ticks = late_ticks;
     st.applied_in_time_fraction = if with_next > 0 {
         applied as f64 / with_next as f64
     } else {
@@ -350,6 +407,26 @@ mod tests {
         assert!(stats.tick_lateness.p99_ns <= 1, "zero is recorded as 1 ns");
         assert!((stats.period_jitter.max_ns as f64 - 300_000.0).abs() < 500.0);
         assert!((stats.command_slack.p50_ns as f64 - 750_000.0).abs() < 1_000.0);
+        // Both late ticks taken apart by stage.
+        assert_eq!(
+            stats.late_ticks,
+            vec![
+                LateTick {
+                    seq: 500,
+                    lateness_ns: 0,
+                    sensor_to_estimate_ns: Some(20_000),
+                    estimate_to_command_ns: Some(1_180_000),
+                    solve_ns: Some(25_000),
+                },
+                LateTick {
+                    seq: 700,
+                    lateness_ns: 0,
+                    sensor_to_estimate_ns: Some(20_000),
+                    estimate_to_command_ns: None,
+                    solve_ns: None,
+                },
+            ]
+        );
     }
 
     #[test]

@@ -50,26 +50,52 @@ fn steal_ticks() -> Option<u64> {
     line.split_whitespace().nth(8)?.parse().ok()
 }
 
-/// Why the physics missed its deadline at some ticks.
+/// Why the physics missed its deadline at some ticks, by the definition of a host
+/// stall: a miss during which no loop process was preempted (no involuntary context switch in
+/// its [`SAMPLE_PERIOD`](crate::full_loop::SAMPLE_PERIOD) window) — the guest scheduler gave
+/// the loop its CPU, so the time was lost beneath it (the hypervisor, or interrupts) — and whose
+/// controller compute was not itself the long part. Until 2026-12-17 the report counted a
+/// preempted miss as attributed and one with neither preemption nor steal as unattributed; the
+/// issue's wording ("a host stall (no involuntary context switch of the process)") is the
+/// other way round for preemption, and a slow compute is ours, so both are now counted against
+/// the goal. README, "Latency", shows both readings.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct MissAttribution {
-    /// Misses in a [`SAMPLE_PERIOD`](crate::full_loop::SAMPLE_PERIOD) window where a loop
-    /// process was preempted (involuntary context switch): the host made it wait.
+    /// Misses in a window where a loop process was preempted (involuntary context switch):
+    /// the guest gave its CPU to another task. Not a host stall.
     pub preempted: u64,
-    /// Misses in a window where the hypervisor stole CPU time (no preemption seen inside).
-    pub steal: u64,
-    /// Misses with neither.
-    pub unattributed: u64,
+    /// Misses whose controller compute took more than [`SLOW_COMPUTE_FACTOR`] × the run's p99
+    /// (or whose stages were not recorded): ours, not the host's.
+    pub slow_compute: u64,
+    /// Host stalls: neither of the above.
+    pub host_stall: u64,
+    /// Of the host stalls, those whose window shows CPU time stolen by the hypervisor
+    /// (`/proc/stat`, 10 ms resolution, so a sub-millisecond stall rarely shows).
+    pub host_stall_with_steal: u64,
     /// Misses outside the sampled windows (the first and last tenth of a second).
     pub outside: u64,
 }
 
+/// A late tick's controller compute above this multiple of the run's p99 counts as a slow
+/// compute ([`MissAttribution::slow_compute`]).
+pub const SLOW_COMPUTE_FACTOR: u64 = 4;
+
+impl MissAttribution {
+    /// Misses not attributed to a host stall (what the zero-miss goal counts).
+    pub fn not_host_stalls(&self) -> u64 {
+        self.preempted + self.slow_compute + self.outside
+    }
+}
+
 impl CpuSamples {
     /// Attributes each miss (the sensor samples at which `missed_commands` grew) to what the
-    /// samples saw in its window.
+    /// samples saw in its window and to its stages (`late_ticks`, by the seq of the tick that
+    /// missed; `solve_p99_ns` the run's controller compute p99).
     pub(crate) fn attribute_misses(
         &self,
         sensor: &[aerobot_msgs::SensorSample],
+        late_ticks: &[crate::analysis::LateTick],
+        solve_p99_ns: u64,
     ) -> MissAttribution {
         let mut sorted: Vec<&aerobot_msgs::SensorSample> = sensor.iter().collect();
         sorted.sort_by_key(|s| s.header.seq);
@@ -87,11 +113,24 @@ impl CpuSamples {
                     })
             });
             let window = self.steal.windows(2).find(|p| p[0].0 <= t && t <= p[1].0);
+            // The tick whose answer was missed is the one before the sample that counts it.
+            let slow = late_ticks
+                .iter()
+                .find(|l| l.seq + 1 == w[1].header.seq)
+                .is_none_or(|l| {
+                    l.solve_ns
+                        .is_none_or(|s| s > SLOW_COMPUTE_FACTOR * solve_p99_ns.max(1))
+                });
             match window {
-                None if !preempted => out.outside += n,
-                _ if preempted => out.preempted += n,
-                Some(p) if p[1].1 > p[0].1 => out.steal += n,
-                _ => out.unattributed += n,
+                None => out.outside += n,
+                Some(_) if preempted => out.preempted += n,
+                Some(_) if slow => out.slow_compute += n,
+                Some(p) => {
+                    out.host_stall += n;
+                    if p[1].1 > p[0].1 {
+                        out.host_stall_with_steal += n;
+                    }
+                }
             }
         }
         out
@@ -183,5 +222,73 @@ mod tests {
         let (a, b) = window_cpu(&s, 150_000_000, 750_000_000).unwrap();
         assert_eq!((a.t_ns, b.t_ns), (200_000_000, 700_000_000));
         assert!(window_cpu(&s, 850_000_000, 900_000_000).is_none());
+    }
+
+    /// Windows of 100 ms from t = 0: the estimator is preempted in the second; steal moves in
+    /// the fourth. Misses (counted by the sample after the tick that missed) in each window.
+    #[test]
+    fn misses_are_preempted_slow_compute_or_host_stalls() {
+        const W: u64 = 100_000_000;
+        let cpu = |nonvoluntary: [u64; 6]| {
+            (0..6)
+                .map(|i| CpuSample {
+                    t_ns: i as u64 * W,
+                    cpu_ns: 0,
+                    nonvoluntary: nonvoluntary[i],
+                })
+                .collect::<Vec<_>>()
+        };
+        let mut samples = CpuSamples::default();
+        samples
+            .by_name
+            .insert("estimator".into(), (1, cpu([0, 0, 1, 1, 1, 1])));
+        samples
+            .by_name
+            .insert("record".into(), (2, cpu([0, 5, 10, 15, 20, 25])));
+        samples.steal = (0..6)
+            .map(|i| (i * W, if i >= 4 { 1 } else { 0 }))
+            .collect();
+        let sensor = |seq: u64, t_ns: u64, missed: u64| aerobot_msgs::SensorSample {
+            header: aerobot_msgs::Header {
+                seq,
+                wall_ns: t_ns,
+                ..Default::default()
+            },
+            missed_commands: missed,
+            ..Default::default()
+        };
+        let late = |seq: u64, solve_ns: u64| crate::analysis::LateTick {
+            seq,
+            solve_ns: Some(solve_ns),
+            ..Default::default()
+        };
+        let s = [
+            sensor(1, W / 2, 0),
+            sensor(2, W / 2 + 1, 1), // window 0: nothing seen, normal compute: host stall
+            sensor(3, 3 * W / 2, 2), // window 1: the estimator was preempted
+            sensor(4, 5 * W / 2, 3), // window 2: its compute took 10 × the p99
+            sensor(5, 7 * W / 2, 4), // window 3: steal moved: host stall with steal
+            sensor(6, 9 * W / 2, 5), // window 4: no stages recorded: not attributed
+            sensor(7, 6 * W, 6),     // after the last sample: outside
+        ];
+        let ticks = [
+            late(1, 30_000),
+            late(2, 30_000),
+            late(3, 400_000),
+            late(4, 30_000),
+            late(6, 1),
+        ];
+        let m = samples.attribute_misses(&s, &ticks, 40_000);
+        assert_eq!(
+            m,
+            MissAttribution {
+                preempted: 1,
+                slow_compute: 2,
+                host_stall: 2,
+                host_stall_with_steal: 1,
+                outside: 1,
+            }
+        );
+        assert_eq!(m.not_host_stalls(), 4);
     }
 }

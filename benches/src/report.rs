@@ -361,7 +361,7 @@ fn cpu_of(l: &LoopResult, p: &str) -> f64 {
 fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
     let _ = writeln!(
         md,
-        "| config | e2e p50 / floor | e2e p99 / floor | physics CPU / floor | estimator CPU / floor | controller CPU / floor | loop CPU / floor | misses: preempted / steal / unattributed / outside |"
+        "| config | e2e p50 / floor | e2e p99 / floor | physics CPU / floor | estimator CPU / floor | controller CPU / floor | loop CPU / floor | misses: preempted / slow compute / host stall (steal seen) / outside |"
     );
     let _ = writeln!(md, "|---|--:|--:|--:|--:|--:|--:|---|");
     let f = &floor.stats.sensor_to_command;
@@ -370,7 +370,7 @@ fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
         let m = &l.misses;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} / {} / {} / {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} / {} / {} ({}) / {} |",
             l.config.name,
             opt_ratio(ratio(e.p50_ns as f64, f.p50_ns as f64)),
             opt_ratio(ratio(e.p99_ns as f64, f.p99_ns as f64)),
@@ -379,8 +379,9 @@ fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
             opt_ratio(ratio(cpu_of(l, "controller"), cpu_of(floor, "controller"))),
             opt_ratio(ratio(l.loop_cpu_percent, floor.loop_cpu_percent)),
             m.preempted,
-            m.steal,
-            m.unattributed,
+            m.slow_compute,
+            m.host_stall,
+            m.host_stall_with_steal,
             m.outside,
         );
     }
@@ -456,8 +457,8 @@ fn verdict(md: &mut String, label: &str, l: &LoopResult, floor: Option<&LoopResu
         GOAL_E2E_P99_NS / 1000,
         ok(e2e <= GOAL_E2E_P99_NS),
         s.physics_missed,
-        l.misses.unattributed + l.misses.outside,
-        ok(s.physics_missed == 0 || l.misses.unattributed + l.misses.outside == 0),
+        l.misses.not_host_stalls(),
+        ok(s.physics_missed == 0 || l.misses.not_host_stalls() == 0),
         if s.wall_s + 1.0 < GOAL_SOAK_S {
             format!(" over this run (the goal asks for {GOAL_SOAK_S:.0} s)")
         } else {
@@ -467,7 +468,54 @@ fn verdict(md: &mut String, label: &str, l: &LoopResult, floor: Option<&LoopResu
         GOAL_LOOP_CPU_PERCENT,
         ok(l.loop_cpu_percent <= GOAL_LOOP_CPU_PERCENT)
     );
+    late_ticks(md, l);
 }
+
+/// The late ticks of a run, each by stage (at most [`LATE_TICKS_LISTED`]).
+fn late_ticks(md: &mut String, l: &LoopResult) {
+    let m = &l.misses;
+    if l.stats.late_ticks.is_empty() {
+        return;
+    }
+    let opt = |v: Option<u64>| v.map_or("–".to_string(), us);
+    let list: Vec<String> = l
+        .stats
+        .late_ticks
+        .iter()
+        .take(LATE_TICKS_LISTED)
+        .map(|t| {
+            format!(
+                "{}: {} / {} / {} / {}",
+                t.seq,
+                us(t.lateness_ns),
+                opt(t.sensor_to_estimate_ns),
+                opt(t.estimate_to_command_ns),
+                opt(t.solve_ns)
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "  - misses: {} preempted, {} slow compute, {} host stalls ({} with steal seen), {} outside the sampled windows. Late ticks (seq: physics lateness / sensor→estimate / estimate→command / controller compute, µs): {}{}.",
+        m.preempted,
+        m.slow_compute,
+        m.host_stall,
+        m.host_stall_with_steal,
+        m.outside,
+        list.join("; "),
+        if l.stats.late_ticks.len() > LATE_TICKS_LISTED {
+            format!(
+                "; and {} more",
+                l.stats.late_ticks.len() - LATE_TICKS_LISTED
+            )
+        } else {
+            String::new()
+        }
+    );
+}
+
+/// Late ticks a verdict lists.
+const LATE_TICKS_LISTED: usize = 20;
 
 /// Goal: lockstep runs step at least this many simulated seconds per wall second.
 pub const GOAL_LOCKSTEP_SPEED: f64 = 8.0;
@@ -605,8 +653,9 @@ pub fn markdown(r: &BenchReport) -> String {
         if let Some(f) = floor {
             let _ = writeln!(
                 md,
-                "\n### Against the floor\n\nRatios to `floor` measured in this run (< 1: below the floor). Misses are attributed from the CPU samples of their {} ms window: a loop process preempted (involuntary context switch), else CPU time stolen by the hypervisor, else unattributed.\n",
-                crate::full_loop::SAMPLE_PERIOD.as_millis()
+                "\n### Against the floor\n\nRatios to `floor` measured in this run (< 1: below the floor). Misses are attributed from the CPU samples of their {} ms window and the late tick's stages: a loop process preempted (involuntary context switch: the guest gave the CPU to another task), else the controller's compute over {} × its p99 (ours), else a host stall (the guest scheduler kept the loop on its CPU; the time was lost beneath it), with the hypervisor's steal counter moving in the window or not.\n",
+                crate::full_loop::SAMPLE_PERIOD.as_millis(),
+                crate::cpu_samples::SLOW_COMPUTE_FACTOR
             );
             floor_table(
                 &mut md,

@@ -49,7 +49,8 @@ pub enum ClockMode {
 #[derive(Debug, Clone, Parser)]
 #[command(name = "aerobot-physics", version, about)]
 pub struct Args {
-    /// `--urdf`, `--ready-file`, `--wait` (how to wait for commands).
+    /// `--urdf`, `--ready-file`, `--wait` (how to wait for commands; `--clock realtime --wait
+    /// timed`: no wake-up for them, each tick takes those published by its deadline).
     #[command(flatten)]
     pub service: ServiceArgs,
     /// Clock: `realtime` (wall-clock paced) or `lockstep` (waits for each command).
