@@ -68,6 +68,14 @@ pub struct LoopStats {
     pub physics_missed: u64,
     /// Recorded sensor samples flagged `COMMAND_MISSING`.
     pub flagged_missing: u64,
+    /// The first sample (seq > 1) not flagged `COMMAND_MISSING`: the chain's first answer in
+    /// time. The misses before it are the start-up's (the first samples connect the ports and
+    /// warm the nodes), not the running loop's.
+    #[serde(default)]
+    pub loop_closed_seq: u64,
+    /// Of [`Self::physics_missed`], those before [`Self::loop_closed_seq`].
+    #[serde(default)]
+    pub startup_missed: u64,
     /// Recorded ticks whose command was published after the next tick's sensor sample (or
     /// not at all): "not in by the next tick" measured from the stamps.
     pub late_vs_next_tick: u64,
@@ -177,6 +185,13 @@ pub fn analyze_loop(
             record(&mut h.period_jitter, dt.abs_diff(period_ns));
         }
         prev = s;
+    }
+    if let Some(closed) = sensors
+        .iter()
+        .find(|s| s.header.seq > 1 && s.status_flags & sensor_status::COMMAND_MISSING == 0)
+    {
+        st.loop_closed_seq = closed.header.seq;
+        st.startup_missed = closed.missed_commands.saturating_sub(first.missed_commands);
     }
     for s in &sensors {
         if s.status_flags & sensor_status::COMMAND_MISSING != 0 {
@@ -407,6 +422,8 @@ mod tests {
         assert!(stats.tick_lateness.p99_ns <= 1, "zero is recorded as 1 ns");
         assert!((stats.period_jitter.max_ns as f64 - 300_000.0).abs() < 500.0);
         assert!((stats.command_slack.p50_ns as f64 - 750_000.0).abs() < 1_000.0);
+        // The chain answered tick 1 in time: no start-up misses.
+        assert_eq!((stats.loop_closed_seq, stats.startup_missed), (2, 0));
         // Both late ticks taken apart by stage.
         assert_eq!(
             stats.late_ticks,

@@ -74,6 +74,11 @@ pub struct MissAttribution {
     pub host_stall_with_steal: u64,
     /// Misses outside the sampled windows (the first and last tenth of a second).
     pub outside: u64,
+    /// Misses before the chain's first answer in time (the start-up,
+    /// [`crate::analysis::LoopStats::loop_closed_seq`]): not the running loop's, listed apart
+    /// and not counted by [`Self::not_host_stalls`] (counted until 2026-12-17).
+    #[serde(default)]
+    pub startup: u64,
 }
 
 /// A late tick's controller compute above this multiple of the run's p99 counts as a slow
@@ -96,6 +101,7 @@ impl CpuSamples {
         sensor: &[aerobot_msgs::SensorSample],
         late_ticks: &[crate::analysis::LateTick],
         solve_p99_ns: u64,
+        loop_closed_seq: u64,
     ) -> MissAttribution {
         let mut sorted: Vec<&aerobot_msgs::SensorSample> = sensor.iter().collect();
         sorted.sort_by_key(|s| s.header.seq);
@@ -122,6 +128,7 @@ impl CpuSamples {
                         .is_none_or(|s| s > SLOW_COMPUTE_FACTOR * solve_p99_ns.max(1))
                 });
             match window {
+                _ if w[1].header.seq <= loop_closed_seq => out.startup += n,
                 None => out.outside += n,
                 Some(_) if preempted => out.preempted += n,
                 Some(_) if slow => out.slow_compute += n,
@@ -278,7 +285,7 @@ mod tests {
             late(4, 30_000),
             late(6, 1),
         ];
-        let m = samples.attribute_misses(&s, &ticks, 40_000);
+        let m = samples.attribute_misses(&s, &ticks, 40_000, 1);
         assert_eq!(
             m,
             MissAttribution {
@@ -287,8 +294,13 @@ mod tests {
                 host_stall: 2,
                 host_stall_with_steal: 1,
                 outside: 1,
+                startup: 0,
             }
         );
         assert_eq!(m.not_host_stalls(), 4);
+        // The chain closed at sample 3: the misses counted by samples 2 and 3 are the
+        // start-up's.
+        let m = samples.attribute_misses(&s, &ticks, 40_000, 3);
+        assert_eq!((m.startup, m.preempted, m.host_stall), (2, 0, 1));
     }
 }

@@ -457,7 +457,12 @@ fn analysed(
     let (cpu, loop_cpu_percent, cpu_window_s) = samples.summary(sensor);
     let (stages, syscalls, profile_note) = profile.finish(&cpu);
     LoopResult {
-        misses: samples.attribute_misses(sensor, &stats.late_ticks, stats.solve_time.p99_ns),
+        misses: samples.attribute_misses(
+            sensor,
+            &stats.late_ticks,
+            stats.solve_time.p99_ns,
+            stats.loop_closed_seq,
+        ),
         stages,
         syscalls,
         profile_note,

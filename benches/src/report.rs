@@ -449,7 +449,7 @@ fn verdict(md: &mut String, label: &str, l: &LoopResult, floor: Option<&LoopResu
     }
     let _ = writeln!(
         md,
-        "- **{label}** (`{}`, {:.0} s, {} ticks): end-to-end p99 {} µs — goal ≤ {} µs {}; {} deadline misses, {} of them not attributed to a host stall — zero-miss goal {}{}; loop CPU {:.1} % of a core — goal ≤ {:.0} % {}.",
+        "- **{label}** (`{}`, {:.0} s, {} ticks): end-to-end p99 {} µs — goal ≤ {} µs {}; {} deadline misses ({} at the start-up, before the chain's first answer in time), {} of the others not attributed to a host stall — zero-miss goal {}{}; loop CPU {:.1} % of a core — goal ≤ {:.0} % {}.",
         l.config.name,
         s.wall_s,
         s.ticks,
@@ -457,8 +457,9 @@ fn verdict(md: &mut String, label: &str, l: &LoopResult, floor: Option<&LoopResu
         GOAL_E2E_P99_NS / 1000,
         ok(e2e <= GOAL_E2E_P99_NS),
         s.physics_missed,
+        l.misses.startup,
         l.misses.not_host_stalls(),
-        ok(s.physics_missed == 0 || l.misses.not_host_stalls() == 0),
+        ok(s.physics_missed == l.misses.startup || l.misses.not_host_stalls() == 0),
         if s.wall_s + 1.0 < GOAL_SOAK_S {
             format!(" over this run (the goal asks for {GOAL_SOAK_S:.0} s)")
         } else {
@@ -496,7 +497,8 @@ fn late_ticks(md: &mut String, l: &LoopResult) {
         .collect();
     let _ = writeln!(
         md,
-        "  - misses: {} preempted, {} slow compute, {} host stalls ({} with steal seen), {} outside the sampled windows. Late ticks (seq: physics lateness / sensor→estimate / estimate→command / controller compute, µs): {}{}.",
+        "  - misses: {} at the start-up, {} preempted, {} slow compute, {} host stalls ({} with steal seen), {} outside the sampled windows. Late ticks (seq: physics lateness / sensor→estimate / estimate→command / controller compute, µs): {}{}.",
+        m.startup,
         m.preempted,
         m.slow_compute,
         m.host_stall,

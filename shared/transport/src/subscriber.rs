@@ -49,32 +49,52 @@ pub struct Subscriber<T: WireMessage> {
 }
 
 /// [`WaitStrategy::Timed`]'s prediction of the next publication. A periodic producer
-/// publishes on its schedule plus a lateness that jitters (its own wake-up, its compute); the
-/// next sample is expected one period after the *schedule*, not after the last sample, so a
-/// late sample does not make the consumer sleep past the next one. A sample earlier than
-/// predicted moves the prediction to it; a later one by a sixteenth of its lateness; one off by
-/// more than a quarter period re-anchors it (the producer's schedule restarted).
+/// publishes on its schedule plus a lateness that jitters (its own wake-up, its compute, a
+/// stall of the host); the next sample is expected one period after the *schedule*, not after
+/// the last sample, so one late sample does not make the consumer sleep past the next, on-time
+/// one (waking early costs a short poll; waking late costs the loop's latency). A sample
+/// earlier than predicted moves the prediction to it; a later one by a sixteenth of its
+/// lateness; one later by more than a quarter period keeps the schedule's phase (the next due
+/// time is the first tick of the old schedule after it), and [`RESTART_AFTER`] of those in a
+/// row re-anchor the schedule (the producer restarted its own).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub(crate) struct Schedule {
     pub(crate) due_ns: u64,
     pub(crate) from_ns: u64,
+    pub(crate) late_in_a_row: u32,
 }
+
+/// Samples in a row, each more than a quarter period late, after which [`Schedule`]
+/// re-anchors.
+const RESTART_AFTER: u32 = 3;
 
 impl Schedule {
     /// Takes the publication time `published_ns` of the newest sample (once per sample) and
     /// returns the predicted next one.
     pub(crate) fn next_due(&mut self, published_ns: u64, period_ns: u64) -> u64 {
-        if published_ns != self.from_ns {
-            let expected = self.due_ns;
-            self.due_ns = if expected == 0
-                || published_ns <= expected
-                || published_ns - expected > period_ns / 4
-            {
+        if published_ns == self.from_ns {
+            return self.due_ns;
+        }
+        self.from_ns = published_ns;
+        let expected = self.due_ns;
+        let period_ns = period_ns.max(1);
+        if expected == 0 || published_ns <= expected {
+            self.late_in_a_row = 0;
+            self.due_ns = published_ns.saturating_add(period_ns);
+            return self.due_ns;
+        }
+        let late = published_ns - expected;
+        if late <= period_ns / 4 {
+            self.late_in_a_row = 0;
+            self.due_ns = expected + period_ns + late / 16;
+        } else {
+            self.late_in_a_row += 1;
+            self.due_ns = if self.late_in_a_row >= RESTART_AFTER {
+                self.late_in_a_row = 0;
                 published_ns.saturating_add(period_ns)
             } else {
-                expected + period_ns + (published_ns - expected) / 16
+                expected + (late / period_ns + 1) * period_ns
             };
-            self.from_ns = published_ns;
         }
         self.due_ns
     }
@@ -469,7 +489,18 @@ mod tests {
         assert_eq!(s.next_due(2 * P + 110_000, P), 3 * P + 20_000 + 90_000 / 16);
         // An earlier one moves the prediction to it.
         assert_eq!(s.next_due(3 * P + 15_000, P), 4 * P + 15_000);
-        // Off by more than a quarter period: the producer restarted its schedule.
-        assert_eq!(s.next_due(4 * P + 600_000, P), 5 * P + 600_000);
+        // One 800 µs late (a stall): the next one is still expected on the old schedule, and
+        // one 1.3 periods late skips to the schedule's next tick after it.
+        assert_eq!(s.next_due(4 * P + 815_000, P), 5 * P + 15_000);
+        assert_eq!(s.next_due(6 * P + 315_000, P), 7 * P + 15_000);
+        // The third late one in a row re-anchors: the producer restarted its schedule.
+        assert_eq!(s.next_due(7 * P + 600_000, P), 8 * P + 600_000);
+        assert_eq!(s.next_due(8 * P + 600_000, P), 9 * P + 600_000);
+        // An on-time sample resets the count.
+        let mut s = Schedule::default();
+        s.next_due(20_000, P);
+        s.next_due(P + 700_000, P);
+        s.next_due(2 * P + 20_000, P);
+        assert_eq!(s.next_due(3 * P + 700_000, P), 4 * P + 20_000);
     }
 }
