@@ -64,9 +64,13 @@ pub struct MissAttribution {
     /// Misses in a window where a loop process was preempted (involuntary context switch):
     /// the guest gave its CPU to another task. Not a host stall.
     pub preempted: u64,
-    /// Misses whose controller compute took more than [`SLOW_COMPUTE_FACTOR`] × the run's p99
-    /// (or whose stages were not recorded): ours, not the host's.
+    /// Misses whose controller compute took more than [`SLOW_COMPUTE_FACTOR`] × the run's p99:
+    /// ours, not the host's.
     pub slow_compute: u64,
+    /// Misses whose tick's stages were not recorded (the recorder lost the samples, or more
+    /// late ticks than [`crate::analysis::LATE_TICKS_KEPT`]): not attributed.
+    #[serde(default)]
+    pub unrecorded: u64,
     /// Host stalls: neither of the above.
     pub host_stall: u64,
     /// Of the host stalls, those whose window shows CPU time stolen by the hypervisor
@@ -88,7 +92,7 @@ pub const SLOW_COMPUTE_FACTOR: u64 = 4;
 impl MissAttribution {
     /// Misses not attributed to a host stall (what the zero-miss goal counts).
     pub fn not_host_stalls(&self) -> u64 {
-        self.preempted + self.slow_compute + self.outside
+        self.preempted + self.slow_compute + self.unrecorded + self.outside
     }
 }
 
@@ -120,17 +124,16 @@ impl CpuSamples {
             });
             let window = self.steal.windows(2).find(|p| p[0].0 <= t && t <= p[1].0);
             // The tick whose answer was missed is the one before the sample that counts it.
-            let slow = late_ticks
-                .iter()
-                .find(|l| l.seq + 1 == w[1].header.seq)
-                .is_none_or(|l| {
-                    l.solve_ns
-                        .is_none_or(|s| s > SLOW_COMPUTE_FACTOR * solve_p99_ns.max(1))
-                });
+            let stages = late_ticks.iter().find(|l| l.seq + 1 == w[1].header.seq);
+            let slow = stages.is_some_and(|l| {
+                l.solve_ns
+                    .is_none_or(|s| s > SLOW_COMPUTE_FACTOR * solve_p99_ns.max(1))
+            });
             match window {
                 _ if w[1].header.seq <= loop_closed_seq => out.startup += n,
                 None => out.outside += n,
                 Some(_) if preempted => out.preempted += n,
+                Some(_) if stages.is_none() => out.unrecorded += n,
                 Some(_) if slow => out.slow_compute += n,
                 Some(p) => {
                     out.host_stall += n;
@@ -290,7 +293,8 @@ mod tests {
             m,
             MissAttribution {
                 preempted: 1,
-                slow_compute: 2,
+                slow_compute: 1,
+                unrecorded: 1,
                 host_stall: 2,
                 host_stall_with_steal: 1,
                 outside: 1,

@@ -322,7 +322,9 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
                 .map_err(|e| transport_err(role)(e.to_string()))?;
             record.sensor.reserve_exact(ticks);
             ready(&args.dir, role)?;
-            while !stop.exists() {
+            // The stop file is looked for only when no sample came (a stat per tick is a
+            // system call the stack's loop does not make).
+            loop {
                 match sensor.wait_for(IDLE, wait) {
                     Ok(Some(s)) => {
                         estimate
@@ -333,6 +335,7 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
                             Stamp::of(&s.header, s.missed_commands, s.status_flags),
                         );
                     }
+                    Ok(None) if stop.exists() => break,
                     Ok(None) => {}
                     Err(WaitError::Interrupted) => break,
                     Err(e) => return Err(transport_err(role)(e.to_string())),
@@ -358,9 +361,10 @@ pub fn run_floor_node(args: &FloorNodeArgs) -> Result<(), FloorError> {
             record.status.reserve_exact(ticks);
             let planner = planner.ok_or_else(|| setup(role)("no planner thread".into()))?;
             ready(&args.dir, role)?;
-            while !stop.exists() {
+            loop {
                 let e = match estimate.wait_for(IDLE, wait) {
                     Ok(Some(e)) => e,
+                    Ok(None) if stop.exists() => break,
                     Ok(None) => continue,
                     Err(WaitError::Interrupted) => break,
                     Err(e) => return Err(transport_err(role)(e.to_string())),

@@ -361,7 +361,7 @@ fn cpu_of(l: &LoopResult, p: &str) -> f64 {
 fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
     let _ = writeln!(
         md,
-        "| config | e2e p50 / floor | e2e p99 / floor | physics CPU / floor | estimator CPU / floor | controller CPU / floor | loop CPU / floor | misses: preempted / slow compute / host stall (steal seen) / outside |"
+        "| config | e2e p50 / floor | e2e p99 / floor | physics CPU / floor | estimator CPU / floor | controller CPU / floor | loop CPU / floor | misses: preempted / slow compute / unrecorded / host stall (steal seen) / outside |"
     );
     let _ = writeln!(md, "|---|--:|--:|--:|--:|--:|--:|---|");
     let f = &floor.stats.sensor_to_command;
@@ -370,7 +370,7 @@ fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
         let m = &l.misses;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} / {} / {} ({}) / {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} / {} / {} / {} ({}) / {} |",
             l.config.name,
             opt_ratio(ratio(e.p50_ns as f64, f.p50_ns as f64)),
             opt_ratio(ratio(e.p99_ns as f64, f.p99_ns as f64)),
@@ -380,6 +380,7 @@ fn floor_table(md: &mut String, loops: &[LoopResult], floor: &LoopResult) {
             opt_ratio(ratio(l.loop_cpu_percent, floor.loop_cpu_percent)),
             m.preempted,
             m.slow_compute,
+            m.unrecorded,
             m.host_stall,
             m.host_stall_with_steal,
             m.outside,
@@ -497,10 +498,11 @@ fn late_ticks(md: &mut String, l: &LoopResult) {
         .collect();
     let _ = writeln!(
         md,
-        "  - misses: {} at the start-up, {} preempted, {} slow compute, {} host stalls ({} with steal seen), {} outside the sampled windows. Late ticks (seq: physics lateness / sensor→estimate / estimate→command / controller compute, µs): {}{}.",
+        "  - misses: {} at the start-up, {} preempted, {} slow compute, {} with their stages not recorded, {} host stalls ({} with steal seen), {} outside the sampled windows. Late ticks (seq: physics lateness / sensor→estimate / estimate→command / controller compute, µs): {}{}.",
         m.startup,
         m.preempted,
         m.slow_compute,
+        m.unrecorded,
         m.host_stall,
         m.host_stall_with_steal,
         m.outside,
@@ -655,7 +657,7 @@ pub fn markdown(r: &BenchReport) -> String {
         if let Some(f) = floor {
             let _ = writeln!(
                 md,
-                "\n### Against the floor\n\nRatios to `floor` measured in this run (< 1: below the floor). Misses are attributed from the CPU samples of their {} ms window and the late tick's stages: a loop process preempted (involuntary context switch: the guest gave the CPU to another task), else the controller's compute over {} × its p99 (ours), else a host stall (the guest scheduler kept the loop on its CPU; the time was lost beneath it), with the hypervisor's steal counter moving in the window or not.\n",
+                "\n### Against the floor\n\nRatios to `floor` measured in this run (< 1: below the floor). Misses are attributed from the CPU samples of their {} ms window and the late tick's stages: a loop process preempted (involuntary context switch: the guest gave the CPU to another task), else the controller's compute over {} × its p99 (ours), else the tick's stages not recorded, else a host stall (the guest scheduler kept the loop on its CPU; the time was lost beneath it), with the hypervisor's steal counter moving in the window or not.\n",
                 crate::full_loop::SAMPLE_PERIOD.as_millis(),
                 crate::cpu_samples::SLOW_COMPUTE_FACTOR
             );
