@@ -708,24 +708,30 @@ fn realtime(
             }
         }
         tick.step()?;
-        tick_start += period;
-        let now = monotonic_ns();
-        if now > tick_start {
-            counts.overruns += 1;
-            if tick.throttles.overrun.hit() {
-                tracing::warn!(
-                    late_ns = now - tick_start,
-                    tick = tick.core.steps(),
-                    "tick overran its period"
-                );
-            }
-            if now > tick_start + period {
-                // More than a period behind: restart the schedule instead of bursting.
-                tick_start = now;
-            }
-        } else {
-            sleep_until_ns(tick_start);
+        pace(tick, counts, &mut tick_start, period);
+    }
+}
+
+/// Moves `tick_start` on by a period and sleeps until it; a tick that ended after it is an
+/// overrun (counted, logged with a throttle), and more than a period behind the schedule
+/// restarts at now instead of bursting.
+fn pace(tick: &mut Tick<'_>, counts: &mut Counts, tick_start: &mut u64, period: u64) {
+    *tick_start += period;
+    let now = monotonic_ns();
+    if now > *tick_start {
+        counts.overruns += 1;
+        if tick.throttles.overrun.hit() {
+            tracing::warn!(
+                late_ns = now - *tick_start,
+                tick = tick.core.steps(),
+                "tick overran its period"
+            );
         }
+        if now > *tick_start + period {
+            *tick_start = now;
+        }
+    } else {
+        sleep_until_ns(*tick_start);
     }
 }
 
@@ -757,24 +763,7 @@ fn realtime_timed(
             return Ok(RunEnd::Signal);
         }
         let deadline = tick_start + command_timeout;
-        tick_start += period;
-        let now = monotonic_ns();
-        if now > tick_start {
-            counts.overruns += 1;
-            if tick.throttles.overrun.hit() {
-                tracing::warn!(
-                    late_ns = now - tick_start,
-                    tick = tick.core.steps(),
-                    "tick overran its period"
-                );
-            }
-            if now > tick_start + period {
-                // More than a period behind: restart the schedule instead of bursting.
-                tick_start = now;
-            }
-        } else {
-            sleep_until_ns(tick_start);
-        }
+        pace(tick, counts, &mut tick_start, period);
         late.clear();
         for _ in 0..drain {
             let Some(cmd) = tick.ports.command.try_receive()? else {
