@@ -688,12 +688,8 @@ fn realtime(
     let mut tick_start = monotonic_ns();
     loop {
         tick.drain_disturbances()?;
-        tick.publish_current()?;
-        if config.ticks == Some(tick.core.steps()) {
-            return Ok(RunEnd::Duration);
-        }
-        if tick.shell.stop_requested() {
-            return Ok(RunEnd::Signal);
+        if let Some(end) = publish_or_end(tick, config)? {
+            return Ok(end);
         }
         let deadline = tick_start + command_timeout;
         while !tick.core.has_fresh_command() {
@@ -710,6 +706,19 @@ fn realtime(
         tick.step()?;
         pace(tick, counts, &mut tick_start, period);
     }
+}
+
+/// A realtime tick's start: publishes the current sample; the run's end if that was the last
+/// tick or a stop was asked for.
+fn publish_or_end(tick: &mut Tick<'_>, config: &RunConfig) -> Result<Option<RunEnd>, RunError> {
+    tick.publish_current()?;
+    if config.ticks == Some(tick.core.steps()) {
+        return Ok(Some(RunEnd::Duration));
+    }
+    if tick.shell.stop_requested() {
+        return Ok(Some(RunEnd::Signal));
+    }
+    Ok(None)
 }
 
 /// Moves `tick_start` on by a period and sleeps until it; a tick that ended after it is an
@@ -755,12 +764,8 @@ fn realtime_timed(
     let mut tick_start = monotonic_ns();
     tick.drain_disturbances()?;
     loop {
-        tick.publish_current()?;
-        if config.ticks == Some(tick.core.steps()) {
-            return Ok(RunEnd::Duration);
-        }
-        if tick.shell.stop_requested() {
-            return Ok(RunEnd::Signal);
+        if let Some(end) = publish_or_end(tick, config)? {
+            return Ok(end);
         }
         let deadline = tick_start + command_timeout;
         pace(tick, counts, &mut tick_start, period);
