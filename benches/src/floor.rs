@@ -408,6 +408,27 @@ fn ready(dir: &Path, role: Role) -> Result<(), FloorError> {
     std::fs::write(&p, b"ready\n").map_err(|e| file(&p)(e.to_string()))
 }
 
+/// Publishes the physics' current sample.
+fn publish(core: &mut PhysicsCore, sensor: &mut Publisher<SensorSample>) -> Result<(), String> {
+    sensor
+        .publish(&core.sensor_sample())
+        .map_err(|e| e.to_string())?;
+    core.sample_published();
+    Ok(())
+}
+
+/// The next tick of the stack's schedule: a period on, restarted at now when more than a
+/// period behind; sleeps until it.
+fn pace(tick_start: &mut u64) {
+    *tick_start += PERIOD_NS;
+    let now = monotonic_ns();
+    if now > *tick_start + PERIOD_NS {
+        *tick_start = now;
+    } else if now < *tick_start {
+        sleep_until_ns(*tick_start);
+    }
+}
+
 /// The stack's realtime physics loop without its shell: publish, wait for the answer until
 /// the command deadline, step, sleep until the next tick.
 fn physics_loop(
@@ -420,10 +441,7 @@ fn physics_loop(
 ) -> Result<(), String> {
     let mut tick_start = monotonic_ns();
     for _ in 0..ticks {
-        sensor
-            .publish(&core.sensor_sample())
-            .map_err(|e| e.to_string())?;
-        core.sample_published();
+        publish(core, sensor)?;
         let deadline = tick_start + COMMAND_TIMEOUT_NS;
         while !core.has_fresh_command() {
             let now = monotonic_ns();
@@ -441,13 +459,7 @@ fn physics_loop(
             }
         }
         core.step().map_err(|e| e.to_string())?;
-        tick_start += PERIOD_NS;
-        let now = monotonic_ns();
-        if now > tick_start + PERIOD_NS {
-            tick_start = now;
-        } else if now < tick_start {
-            sleep_until_ns(tick_start);
-        }
+        pace(&mut tick_start);
     }
     Ok(())
 }
@@ -467,18 +479,9 @@ fn physics_loop_timed(
     let mut late: Vec<ActuatorCommand> = Vec::with_capacity(drain);
     let mut tick_start = monotonic_ns();
     for _ in 0..ticks {
-        sensor
-            .publish(&core.sensor_sample())
-            .map_err(|e| e.to_string())?;
-        core.sample_published();
+        publish(core, sensor)?;
         let deadline = tick_start + COMMAND_TIMEOUT_NS;
-        tick_start += PERIOD_NS;
-        let now = monotonic_ns();
-        if now > tick_start + PERIOD_NS {
-            tick_start = now;
-        } else if now < tick_start {
-            sleep_until_ns(tick_start);
-        }
+        pace(&mut tick_start);
         if aerobot_transport::stop_requested() {
             return Ok(());
         }
