@@ -486,8 +486,8 @@ impl Supervisor<'_, '_> {
 /// recorder heartbeat whose `header.source_seq` (requests answered by a pass that began after
 /// them) goes up; at most [`RECORDER_DRAIN_WAIT`]. Once the recorder has taken a publisher's
 /// samples it can read the rest of them after that publisher is gone (killed, or exited at the
-/// end of the run); before, they are lost with it. `None`: no recorder running (or it has not
-/// beaten yet); `Ok(ms)` answered after `ms`, `Err(ms)` not within the wait.
+/// end of the run); before, they are lost with it. `None`: no recorder running; `Ok(ms)`
+/// answered after `ms`, `Err(ms)` not within the wait.
 pub(crate) fn drain_recorder(set: &mut ProcessSet, watch: &mut Watch) -> Option<Result<f64, f64>> {
     let p = set
         .procs
@@ -498,8 +498,13 @@ pub(crate) fn drain_recorder(set: &mut ProcessSet, watch: &mut Watch) -> Option<
     }
     let pid = p.child.id();
     watch.drain();
-    // No heartbeat yet: the recorder is still starting (its handler is set before that).
-    let answered = watch.last_heartbeat(Process::Record)?.header.source_seq;
+    // Requests answered so far. A ready recorder whose heartbeat the launcher has not seen yet
+    // (its first beats came before the launcher's subscriber, and it beats every 100 ms) has
+    // answered none from this launcher, which only asks after a beat: 0. SIGUSR1 is blocked in
+    // the recorder from its first instruction, so an early request waits for its handler.
+    let answered = watch
+        .last_heartbeat(Process::Record)
+        .map_or(0, |hb| hb.header.source_seq);
     let start = Instant::now();
     // SAFETY: kill(2) on our own child's pid; the recorder handles SIGUSR1.
     unsafe { libc::kill(pid as libc::pid_t, libc::SIGUSR1) };
