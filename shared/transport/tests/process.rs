@@ -54,6 +54,13 @@ fn strategy_from_name(s: &str) -> WaitStrategy {
             lead: Duration::from_micros(20),
             poll: Duration::from_micros(100),
         },
+        // A sample is due every 1 ms; none ever comes on the idle topic, so the wait
+        // retries every 100 µs, then every 1 ms.
+        "timed" => WaitStrategy::Timed {
+            period: Duration::from_millis(1),
+            lead: Duration::from_micros(20),
+            poll: Duration::from_micros(100),
+        },
         other => panic!("unknown strategy {other}"),
     }
 }
@@ -196,7 +203,12 @@ fn child_pong(env: &TestEnv, strategy: WaitStrategy) {
 /// Blocks in `wait_for` on a topic nobody publishes; must end through SIGINT/SIGTERM.
 fn child_block_wait(env: &TestEnv, strategy: WaitStrategy) {
     let t = Transport::open(&env.config("blocked")).unwrap();
-    let mut idle = t.subscriber::<Heartbeat>(IDLE, &QOS).unwrap();
+    // A timed wait's subscriber has no listener: only the clock and the signal end it.
+    let mut idle = if strategy.is_timed() {
+        t.polled_subscriber::<Heartbeat>(IDLE, &QOS).unwrap()
+    } else {
+        t.subscriber::<Heartbeat>(IDLE, &QOS).unwrap()
+    };
     println!("READY");
     match idle.wait_for(Duration::from_secs(60), strategy) {
         Err(WaitError::Interrupted) => println!("STOPPED"),
@@ -308,6 +320,9 @@ fn sigterm_and_sigint_end_a_blocked_wait_for_with_exit_code_0() {
         (Signal::Interrupt, WaitStrategy::Block),
         (Signal::Interrupt, strategy_from_name("spin")),
         (Signal::Terminate, WaitStrategy::BusyPoll),
+        // The timed waits: a stop must end their sleeps and polls without a notification.
+        (Signal::Terminate, strategy_from_name("timed")),
+        (Signal::Interrupt, strategy_from_name("prewake")),
     ];
     for (signal, strategy) in cases {
         let env = TestEnv::new("sg");
