@@ -23,7 +23,7 @@ use aerobot_msgs::{
 };
 use aerobot_nodes::controller::ControllerNode;
 use aerobot_nodes::estimator::Estimator;
-use aerobot_nodes::physics::PhysicsCore;
+use aerobot_nodes::physics::{DeadlineSort, PhysicsCore};
 use aerobot_nodes::planner::{Planner, PlannerSettings};
 use aerobot_process::{RtConfig, load_aerobot, monotonic_ns, sleep_until_ns};
 use aerobot_transport::{
@@ -31,7 +31,7 @@ use aerobot_transport::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::full_loop::{COMMAND_TIMEOUT_NS, LoopConfig, PERIOD_NS, RtSpec};
+use crate::full_loop::{COMMAND_TIMEOUT_NS, FIRST_ANSWER_WAIT_NS, LoopConfig, PERIOD_NS, RtSpec};
 
 /// A process of the floor chain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
@@ -429,6 +429,37 @@ fn pace(tick_start: &mut u64) {
     }
 }
 
+/// The stack's start-up handshake (`aerobot-physics --first-answer-wait-ms`): after the
+/// first sample, wait for its answer before the clock starts, then move `tick_start` to the
+/// last slot of the first sample's period grid. `Ok(false)`: a stop signal.
+fn first_answer(
+    core: &mut PhysicsCore,
+    command: &mut Subscriber<ActuatorCommand>,
+    wait: WaitStrategy,
+    tick_start: &mut u64,
+    record: &mut NodeRecord,
+) -> Result<bool, String> {
+    let until = *tick_start + FIRST_ANSWER_WAIT_NS;
+    while !core.has_fresh_command() {
+        let now = monotonic_ns();
+        if now >= until {
+            break;
+        }
+        match command.wait_for(Duration::from_nanos(until - now), wait) {
+            Ok(Some(c)) => {
+                let _ = core.offer_command(&c);
+                push(&mut record.command, Stamp::of(&c.header, 0, 0));
+            }
+            Ok(None) => break,
+            Err(WaitError::Interrupted) => return Ok(false),
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+    let behind = monotonic_ns().saturating_sub(*tick_start);
+    *tick_start += behind / PERIOD_NS * PERIOD_NS;
+    Ok(true)
+}
+
 /// The stack's realtime physics loop without its shell: publish, wait for the answer until
 /// the command deadline, step, sleep until the next tick.
 fn physics_loop(
@@ -440,8 +471,11 @@ fn physics_loop(
     record: &mut NodeRecord,
 ) -> Result<(), String> {
     let mut tick_start = monotonic_ns();
-    for _ in 0..ticks {
+    for k in 0..ticks {
         publish(core, sensor)?;
+        if k == 0 && !first_answer(core, command, wait, &mut tick_start, record)? {
+            return Ok(());
+        }
         let deadline = tick_start + COMMAND_TIMEOUT_NS;
         while !core.has_fresh_command() {
             let now = monotonic_ns();
@@ -471,34 +505,35 @@ fn physics_loop_timed(
     core: &mut PhysicsCore,
     sensor: &mut Publisher<SensorSample>,
     command: &mut Subscriber<ActuatorCommand>,
-    _wait: WaitStrategy,
+    wait: WaitStrategy,
     ticks: usize,
     record: &mut NodeRecord,
 ) -> Result<(), String> {
     let drain = PubSubQos::stack().subscriber_max_buffer_size;
-    let mut late: Vec<ActuatorCommand> = Vec::with_capacity(drain);
+    let mut sort = DeadlineSort::with_capacity(drain);
     let mut tick_start = monotonic_ns();
-    for _ in 0..ticks {
+    for k in 0..ticks {
         publish(core, sensor)?;
+        if k == 0 && !first_answer(core, command, wait, &mut tick_start, record)? {
+            return Ok(());
+        }
         let deadline = tick_start + COMMAND_TIMEOUT_NS;
         pace(&mut tick_start);
         if aerobot_transport::stop_requested() {
             return Ok(());
         }
-        late.clear();
+        sort.begin();
         for _ in 0..drain {
             let Some(c) = command.try_receive().map_err(|e| e.to_string())? else {
                 break;
             };
             push(&mut record.command, Stamp::of(&c.header, 0, 0));
-            if c.header.wall_ns <= deadline && late.is_empty() {
+            if sort.on_time(&c, deadline) {
                 let _ = core.offer_command(&c);
-            } else {
-                late.push(c);
             }
         }
         core.step().map_err(|e| e.to_string())?;
-        for c in &late {
+        for c in sort.late() {
             let _ = core.offer_command(c);
         }
     }

@@ -77,6 +77,13 @@ pub struct Args {
     /// error (ms).
     #[arg(long, default_value_t = 2000)]
     pub lockstep_timeout_ms: u64,
+    /// Realtime, start-up: the first sample waits this long for its answer before the clock
+    /// starts (the start-up handshake; ms). The clock then starts on the first sample's
+    /// period grid, so the chain runs in phase from tick 2. Past it the clock starts without
+    /// an answer (logged). 0: no handshake, the clock starts at the first sample (the
+    /// behaviour before 2026-12-18, whose first 2–4 ticks missed).
+    #[arg(long, default_value_t = 1000)]
+    pub first_answer_wait_ms: u64,
     /// Lockstep, after the first command: longest wall-clock wait for the answer to one sample
     /// while the peers (`estimator`, `controller`) are alive (ms). Longer than any plan the
     /// controller waits for (its `--plan-timeout-s`, 30 s: a TO re-plan from a pushed state has
@@ -146,6 +153,9 @@ pub struct RunConfig {
     pub command_timeout: Duration,
     /// Lockstep: longest wait for the first command.
     pub lockstep_timeout: Duration,
+    /// Realtime: longest wait for the first sample's answer before the clock starts (zero:
+    /// no handshake).
+    pub first_answer_wait: Duration,
     /// Lockstep: longest wait for one answer after the first, peers alive.
     pub lockstep_wait: Duration,
     /// Safe-mode settings (ticks of `period_ns`).
@@ -282,6 +292,7 @@ impl RunConfig {
             start_pose: StartPose::parse(&args.start_pose),
             command_timeout,
             lockstep_timeout: Duration::from_millis(args.lockstep_timeout_ms),
+            first_answer_wait: Duration::from_millis(args.first_answer_wait_ms),
             lockstep_wait: Duration::from_millis(args.lockstep_wait_ms),
             safe_mode: SafeModeConfig {
                 stop: args.safe_stop.into(),

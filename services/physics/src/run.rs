@@ -6,6 +6,7 @@ use crate::disturbance::DisturbanceReject;
 use crate::plant::{PlantLoadError, build_plant, load_plant, plant_sensors};
 use crate::pose::{StartPoseError, load_start_pose};
 use aerobot_msgs::{ActuatorCommand, Disturbance, SensorSample, topics};
+use aerobot_nodes::physics::DeadlineSort;
 use aerobot_plant::Actuators;
 use aerobot_process::{LoadModelError, load_aerobot, monotonic_ns, sleep_until_ns};
 use aerobot_service::{Next, Peer, ReadyFileError, Shell, ShellConfig, ShellOpenError};
@@ -686,11 +687,14 @@ fn realtime(
     let period = config.period_ns;
     let command_timeout = config.command_timeout.as_nanos() as u64;
     let mut tick_start = monotonic_ns();
+    tick.drain_disturbances()?;
+    if let Some(end) = publish_or_end(tick, config)? {
+        return Ok(end);
+    }
+    if let Some(end) = first_answer_handshake(tick, config, &mut tick_start)? {
+        return Ok(end);
+    }
     loop {
-        tick.drain_disturbances()?;
-        if let Some(end) = publish_or_end(tick, config)? {
-            return Ok(end);
-        }
         let deadline = tick_start + command_timeout;
         while !tick.core.has_fresh_command() {
             let now = monotonic_ns();
@@ -705,7 +709,59 @@ fn realtime(
         }
         tick.step()?;
         pace(tick, counts, &mut tick_start, period);
+        tick.drain_disturbances()?;
+        if let Some(end) = publish_or_end(tick, config)? {
+            return Ok(end);
+        }
     }
+}
+
+/// The last slot of the period grid through `start_ns` at or before `now_ns`.
+fn grid_slot(start_ns: u64, now_ns: u64, period_ns: u64) -> u64 {
+    start_ns + now_ns.saturating_sub(start_ns) / period_ns * period_ns
+}
+
+/// Realtime start-up: the clock starts when the chain has answered the first sample (just
+/// published, at `tick_start`), or after [`RunConfig::first_answer_wait`] without an answer
+/// (logged). Without it the first 2–4 ticks missed: the chain took 1–2 ms per hop to notice
+/// its first samples (an idle timed wait looks every 1 ms) and the controller's first compute
+/// 0.1–0.2 ms. The sample is republished every [`RESEND_PERIOD`] for a peer that subscribed
+/// late. `tick_start` moves on to the last slot of the first sample's period grid before now,
+/// so the next tick comes on that grid, in the phase the chain's timed waits have learnt.
+/// `Some(end)`: a stop signal.
+fn first_answer_handshake(
+    tick: &mut Tick<'_>,
+    config: &RunConfig,
+    tick_start: &mut u64,
+) -> Result<Option<RunEnd>, RunError> {
+    let wait = config.first_answer_wait;
+    if wait.is_zero() {
+        return Ok(None);
+    }
+    let start = Instant::now();
+    while !tick.core.has_fresh_command() {
+        let waited = start.elapsed();
+        if waited >= wait {
+            tracing::warn!(
+                waited_ms = waited.as_millis(),
+                "no answer to the first sensor sample: starting the clock without one"
+            );
+            break;
+        }
+        match tick.receive_command((wait - waited).min(RESEND_PERIOD))? {
+            Next::Sample(_) => {}
+            Next::Idle => {
+                tick.publish_current()?;
+            }
+            Next::Stop => return Ok(Some(RunEnd::Signal)),
+        }
+    }
+    *tick_start = grid_slot(*tick_start, monotonic_ns(), config.period_ns);
+    tracing::debug!(
+        first_answer_us = start.elapsed().as_micros(),
+        "the chain answered the first sample: clock started"
+    );
+    Ok(None)
 }
 
 /// A realtime tick's start: publishes the current sample; the run's end if that was the last
@@ -760,30 +816,52 @@ fn realtime_timed(
     let command_timeout = config.command_timeout.as_nanos() as u64;
     // At most a queue's worth of commands per tick (more wait for the next), preallocated.
     let drain = qos().subscriber_max_buffer_size;
-    let mut late: Vec<ActuatorCommand> = Vec::with_capacity(drain);
+    let mut sort = DeadlineSort::with_capacity(drain);
     let mut tick_start = monotonic_ns();
     tick.drain_disturbances()?;
+    if let Some(end) = publish_or_end(tick, config)? {
+        return Ok(end);
+    }
+    if let Some(end) = first_answer_handshake(tick, config, &mut tick_start)? {
+        return Ok(end);
+    }
     loop {
-        if let Some(end) = publish_or_end(tick, config)? {
-            return Ok(end);
-        }
         let deadline = tick_start + command_timeout;
         pace(tick, counts, &mut tick_start, period);
-        late.clear();
+        sort.begin();
         for _ in 0..drain {
             let Some(cmd) = tick.ports.command.try_receive()? else {
                 break;
             };
-            if cmd.header.wall_ns <= deadline && late.is_empty() {
+            if sort.on_time(&cmd, deadline) {
                 offer_command(tick.core, &cmd, tick.throttles);
-            } else {
-                late.push(cmd);
             }
         }
         tick.drain_disturbances()?;
         tick.step()?;
-        for cmd in &late {
+        for cmd in sort.late() {
             offer_command(tick.core, cmd, tick.throttles);
         }
+        if let Some(end) = publish_or_end(tick, config)? {
+            return Ok(end);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::grid_slot;
+
+    /// After the handshake the next tick (the slot + a period) comes on the first sample's
+    /// grid, in the phase the chain's timed waits learnt from it.
+    #[test]
+    fn the_clock_restarts_on_the_first_samples_grid() {
+        const P: u64 = 1_000_000;
+        assert_eq!(grid_slot(5_000_123, 5_000_123, P), 5_000_123);
+        assert_eq!(grid_slot(5_000_123, 5_999_999, P), 5_000_123);
+        assert_eq!(grid_slot(5_000_123, 8_400_000, P), 8_000_123);
+        assert_eq!(grid_slot(5_000_123, 8_000_123, P), 8_000_123);
+        // A clock read before the start (cannot happen, but is not an underflow).
+        assert_eq!(grid_slot(5_000_123, 4_000_000, P), 5_000_123);
     }
 }

@@ -219,7 +219,18 @@ fn lockstep_without_a_controller_fails_naming_the_peer() {
 #[test]
 fn realtime_without_a_controller_counts_every_tick_as_missed() {
     let prefix = unique_prefix("rt");
-    let config = run_config(&prefix, &["--clock", "realtime", "--duration", "0.05"]);
+    // The start-up handshake gives up after 20 ms; then the clock runs without answers.
+    let config = run_config(
+        &prefix,
+        &[
+            "--clock",
+            "realtime",
+            "--duration",
+            "0.05",
+            "--first-answer-wait-ms",
+            "20",
+        ],
+    );
     let start = Instant::now();
     let summary = run(&config).unwrap();
     let elapsed = start.elapsed();
@@ -227,8 +238,8 @@ fn realtime_without_a_controller_counts_every_tick_as_missed() {
     assert_eq!(summary.steps, 50);
     assert_eq!(summary.missed_commands, 50);
     assert!(
-        elapsed >= Duration::from_millis(50),
-        "paced by the wall clock: {elapsed:?}"
+        elapsed >= Duration::from_millis(70),
+        "the handshake's 20 ms, then paced by the wall clock: {elapsed:?}"
     );
     assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
     finish(&prefix);
@@ -360,4 +371,83 @@ fn realtime_timed_takes_answers_by_their_deadline_and_misses_late_ones() {
     );
     drop((sensor, command, t));
     finish(&prefix);
+}
+
+/// `--clock realtime`, both waits: the clock starts when the first sample is answered (the
+/// start-up handshake, `--first-answer-wait-ms`; its grid is `run::grid_slot`'s test), and that
+/// answer is tick 1's command: no miss for it. With the handshake off (0) the same slow first
+/// answer is a miss, as before 2026-12-18.
+#[test]
+fn realtime_starts_its_clock_when_the_first_sample_is_answered() {
+    const FIRST_ANSWER_AFTER: Duration = Duration::from_millis(25);
+    for (wait, handshake) in [("block", true), ("timed", true), ("timed", false)] {
+        let prefix = unique_prefix("hs");
+        let mut argv = vec!["--clock", "realtime", "--wait", wait, "--duration", "0.1"];
+        if !handshake {
+            argv.extend(["--first-answer-wait-ms", "0"]);
+        }
+        let config = run_config(&prefix, &argv);
+        let t =
+            Transport::open(&TransportConfig::new("fake_controller").with_prefix(&prefix)).unwrap();
+        let qos = aerobot_physics::run::qos();
+        let mut sensor = t.subscriber::<SensorSample>(topics::SENSOR, &qos).unwrap();
+        let mut command = t
+            .publisher::<ActuatorCommand>(topics::COMMAND, &qos)
+            .unwrap();
+        let physics = std::thread::spawn(move || run(&config));
+        let (_, tau) = sitting();
+        let mut samples: Vec<SensorSample> = Vec::new();
+        while let Some(s) = sensor
+            .wait_for(Duration::from_secs(5), WaitStrategy::Block)
+            .unwrap()
+        {
+            if samples.last().is_some_and(|l| l.header.seq == s.header.seq) {
+                continue; // a republished first sample
+            }
+            samples.push(s);
+            if s.header.seq == 100 {
+                break;
+            }
+            if s.header.seq == 1 {
+                std::thread::sleep(FIRST_ANSWER_AFTER);
+            }
+            command
+                .publish(&ActuatorCommand {
+                    header: Header {
+                        seq: s.header.seq,
+                        sim_time_ns: s.header.sim_time_ns,
+                        source_seq: s.header.seq,
+                        wall_ns: 0,
+                    },
+                    tau,
+                    ..ActuatorCommand::default()
+                })
+                .unwrap();
+        }
+        let summary = physics.join().unwrap().unwrap();
+        assert_eq!(summary.end, RunEnd::Duration, "{wait}");
+        let (first, second) = (samples[0], samples[1]);
+        assert_eq!((first.header.seq, second.header.seq), (1, 2), "{wait}");
+        let gap_ns = second.header.wall_ns - first.header.wall_ns;
+        let tick_1_missed = second.status_flags & sensor_status::COMMAND_MISSING != 0;
+        if handshake {
+            assert!(
+                gap_ns >= FIRST_ANSWER_AFTER.as_nanos() as u64,
+                "{wait}: tick 2 came {gap_ns} ns after tick 1, before tick 1's answer"
+            );
+            assert!(
+                !tick_1_missed,
+                "{wait}: the handshake's answer is tick 1's command"
+            );
+            assert_eq!(second.header.source_seq, 1, "{wait}");
+        } else {
+            assert!(gap_ns < 5_000_000, "no handshake: tick 2 after {gap_ns} ns");
+            assert!(
+                tick_1_missed,
+                "no handshake: the slow first answer is a miss"
+            );
+        }
+        drop((sensor, command, t));
+        finish(&prefix);
+    }
 }
