@@ -76,10 +76,17 @@ pub struct LoopStats {
     /// Of [`Self::physics_missed`], those before [`Self::loop_closed_seq`].
     #[serde(default)]
     pub startup_missed: u64,
+    /// Tick 1 is physics' start-up handshake (`--first-answer-wait-ms`): its clock starts
+    /// when the chain has answered it. That answer's latency (sensor 1 → its command, ns) is
+    /// this, and is in none of the histograms; the tick schedule is replayed from tick 2.
+    /// `None`: tick 1 not recorded, or not answered.
+    #[serde(default)]
+    pub first_answer_ns: Option<u64>,
     /// Recorded ticks whose command was published after the next tick's sensor sample (or
     /// not at all): "not in by the next tick" measured from the stamps.
     pub late_vs_next_tick: u64,
-    /// Commands published after physics' deadline (sensor publish + command timeout).
+    /// Commands published after physics' deadline (the tick's scheduled time, replayed from
+    /// the stamps, + command timeout).
     pub after_deadline: u64,
     /// Commands that physics applied in the tick they answer (next sensor sample's
     /// `source_seq` = the command's seq) / commands with a recorded next sample.
@@ -101,6 +108,9 @@ pub const LATE_TICKS_KEPT: usize = 256;
 pub struct LateTick {
     /// The sensor sample's seq.
     pub seq: u64,
+    /// Its publication stamp (`CLOCK_MONOTONIC`, ns), to line it up with a kernel trace
+    /// taken with `trace_clock` = `mono`.
+    pub sensor_wall_ns: u64,
     /// Its publication − its scheduled tick (physics' own lateness).
     pub lateness_ns: u64,
     /// Sensor publish → estimate publish.
@@ -164,12 +174,13 @@ pub fn analyze_loop(
         }
     };
 
-    // Tick lateness and jitter.
-    let mut sched = first.header.wall_ns;
-    let mut prev = *first;
+    // Tick lateness and jitter, from the first tick after the handshake (tick 1).
+    let after_handshake = usize::from(seq0 == 1 && sensors.len() > 1 && sensors[1].header.seq == 2);
+    let mut sched = sensors[after_handshake].header.wall_ns;
+    let mut prev = sensors[after_handshake];
     let mut lateness_by_seq = vec![0u64; span];
     record(&mut h.tick_lateness, 0);
-    for s in sensors.iter().skip(1) {
+    for s in sensors.iter().skip(after_handshake + 1) {
         let n = s.header.seq - prev.header.seq;
         let expected = sched + n * period_ns;
         let wall = s.header.wall_ns;
@@ -226,6 +237,7 @@ pub fn analyze_loop(
         let e = est_by_seq[idx];
         Some(LateTick {
             seq: s.header.seq,
+            sensor_wall_ns: s.header.wall_ns,
             lateness_ns: lateness_by_seq[idx],
             sensor_to_estimate_ns: e.map(|e| e.header.wall_ns.saturating_sub(s.header.wall_ns)),
             estimate_to_command_ns: e
@@ -247,6 +259,11 @@ pub fn analyze_loop(
         }
         answered[idx] = true;
         let e2e = c.header.wall_ns.saturating_sub(s.header.wall_ns);
+        if q == 1 {
+            // The handshake's answer: physics waited for it.
+            st.first_answer_ns = Some(e2e);
+            continue;
+        }
         record(&mut h.sensor_to_command, e2e);
         if let Some(e) = est_by_seq[idx] {
             record(
@@ -254,7 +271,10 @@ pub fn analyze_loop(
                 c.header.wall_ns.saturating_sub(e.header.wall_ns),
             );
         }
-        let deadline = s.header.wall_ns + command_timeout_ns;
+        // Physics' deadline runs from the tick's scheduled time, not from the sample's
+        // publication: a sample published late (a stall of the physics) leaves its answer
+        // less time (until 2026-12-18 this counted from the publication).
+        let deadline = s.header.wall_ns - lateness_by_seq[idx] + command_timeout_ns;
         if c.header.wall_ns > deadline {
             st.after_deadline += 1;
             if late_ticks.len() < LATE_TICKS_KEPT
@@ -409,14 +429,17 @@ mod tests {
         // Tick 500's command came after tick 501, tick 700 had none.
         assert_eq!(stats.late_vs_next_tick, 2);
         assert_eq!(stats.after_deadline, 1);
-        assert_eq!(stats.sensor_to_command.count, 999);
+        // Tick 1's answer is the start-up handshake's: apart, not in the histograms.
+        assert_eq!(stats.first_answer_ns, Some(50_000));
+        assert_eq!(stats.sensor_to_command.count, 998);
         assert!((stats.sensor_to_command.p50_ns as f64 - 50_000.0).abs() < 100.0);
         assert!((stats.sensor_to_command.max_ns as f64 - 1_200_000.0).abs() < 2_000.0);
         assert!((stats.sensor_to_estimate.p99_ns as f64 - 20_000.0).abs() < 50.0);
         assert!((stats.estimate_to_command.p50_ns as f64 - 30_000.0).abs() < 50.0);
         assert!((stats.solve_time.p50_ns as f64 - 25_000.0).abs() < 50.0);
-        // 998 commands have a next sample; 997 were applied (tick 500's was not).
-        assert!((stats.applied_in_time_fraction - 997.0 / 998.0).abs() < 1e-9);
+        // 997 commands after the handshake's have a next sample; 996 were applied (tick
+        // 500's was not).
+        assert!((stats.applied_in_time_fraction - 996.0 / 997.0).abs() < 1e-9);
         // Tick 10 was 300 µs late, the rest on time.
         assert!((stats.tick_lateness.max_ns as f64 - 300_000.0).abs() < 500.0);
         assert!(stats.tick_lateness.p99_ns <= 1, "zero is recorded as 1 ns");
@@ -430,6 +453,7 @@ mod tests {
             vec![
                 LateTick {
                     seq: 500,
+                    sensor_wall_ns: T0 + 499 * P,
                     lateness_ns: 0,
                     sensor_to_estimate_ns: Some(20_000),
                     estimate_to_command_ns: Some(1_180_000),
@@ -437,6 +461,7 @@ mod tests {
                 },
                 LateTick {
                     seq: 700,
+                    sensor_wall_ns: T0 + 699 * P,
                     lateness_ns: 0,
                     sensor_to_estimate_ns: Some(20_000),
                     estimate_to_command_ns: None,
@@ -455,12 +480,62 @@ mod tests {
         let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
         assert_eq!(stats.ticks, 180);
         assert!((stats.recorded_fraction - 0.9).abs() < 1e-9);
-        assert_eq!(stats.sensor_to_command.count, 180);
+        assert_eq!(
+            stats.sensor_to_command.count, 179,
+            "tick 1's answer is apart"
+        );
         assert_eq!(stats.late_vs_next_tick, 0);
         assert!(
             (stats.tick_lateness.max_ns as f64 - 300_000.0).abs() < 500.0,
             "only tick 10 is late"
         );
+    }
+
+    /// Physics' start-up handshake: tick 1 waits 2.5 ms for its answer, and the clock then
+    /// starts on tick 1's grid (tick 2 three periods after tick 1). Neither the wait nor the
+    /// grid slot is lateness or a late answer.
+    #[test]
+    fn the_handshake_tick_is_apart() {
+        let (mut s, e, mut c, st) = run(100, 0, 0);
+        for x in s.iter_mut().filter(|x| x.header.seq >= 2) {
+            x.header.wall_ns += 2 * P;
+        }
+        for x in c.iter_mut() {
+            x.header.wall_ns = if x.header.source_seq == 1 {
+                T0 + 2_500_000
+            } else {
+                x.header.wall_ns + 2 * P
+            };
+        }
+        let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
+        assert_eq!(stats.first_answer_ns, Some(2_500_000));
+        assert_eq!((stats.after_deadline, stats.late_vs_next_tick), (0, 0));
+        // The 2.5 ms is not in the histogram: every other answer took 50 µs.
+        assert!((stats.sensor_to_command.max_ns as f64 - 50_000.0).abs() < 100.0);
+        assert!(
+            (stats.tick_lateness.max_ns as f64 - 300_000.0).abs() < 500.0,
+            "only tick 10 is late: {:?}",
+            stats.tick_lateness
+        );
+        assert_eq!((stats.loop_closed_seq, stats.startup_missed), (2, 0));
+    }
+
+    /// Tick 20 published 0.7 ms late (a stall of the physics) and answered 0.15 ms after its
+    /// publication: 0.85 ms after its scheduled time, after physics' deadline.
+    #[test]
+    fn the_deadline_runs_from_the_scheduled_tick() {
+        let (mut s, e, mut c, st) = run(100, 0, 0);
+        for x in s.iter_mut().filter(|x| x.header.seq == 20) {
+            x.header.wall_ns += 700_000;
+        }
+        for x in c.iter_mut().filter(|x| x.header.source_seq == 20) {
+            x.header.wall_ns += 700_000 + 100_000;
+        }
+        let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
+        assert_eq!(stats.after_deadline, 1);
+        assert_eq!(stats.late_ticks.len(), 1);
+        let t = stats.late_ticks[0];
+        assert_eq!((t.seq, t.lateness_ns), (20, 700_000));
     }
 
     #[test]

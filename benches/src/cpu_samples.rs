@@ -146,6 +146,14 @@ impl CpuSamples {
         out
     }
 
+    /// The pids of the processes named `names` (their newest incarnations).
+    pub(crate) fn pids_of(&self, names: &[&str]) -> Vec<u32> {
+        names
+            .iter()
+            .filter_map(|n| self.by_name.get(*n).map(|(pid, _)| *pid))
+            .collect()
+    }
+
     /// Reads the CPU time and preemptions of each `(name, pid)` now.
     pub(crate) fn sample(&mut self, processes: &[(String, u32)]) {
         let now = monotonic_ns();

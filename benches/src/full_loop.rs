@@ -22,6 +22,7 @@ use crate::analysis::{LoopHistograms, LoopStats, analyze_loop};
 use crate::cpu::{CpuHog, children_of};
 use crate::cpu_samples::CpuSamples;
 pub use crate::cpu_samples::{MissAttribution, ProcessCpu};
+use crate::kernel_trace::KernelTrace;
 pub use crate::loop_configs::{
     BENCH_BRIDGE, LOOP_CPU, LOOP_FIFO, LoopConfig, OTHER_CPU, PREWAKE_LEAD_US, PREWAKE_POLL_US,
     RtSpec, Wait, standard_configs,
@@ -35,6 +36,9 @@ pub const LOOP_PROCESSES: [&str; 3] = ["physics", "estimator", "controller"];
 pub const PERIOD_NS: u64 = 1_000_000;
 /// Physics' command deadline after each sensor sample (its default: 80 % of the period), ns.
 pub const COMMAND_TIMEOUT_NS: u64 = 800_000;
+/// Physics' start-up handshake: the first sample's longest wait for its answer before the
+/// clock starts (its `--first-answer-wait-ms` default), ns.
+pub const FIRST_ANSWER_WAIT_NS: u64 = 1_000_000_000;
 /// How often the processes' CPU time is read.
 pub const SAMPLE_PERIOD: Duration = Duration::from_millis(100);
 /// The controller queues at most this many motions (`aerobot_controller::MOTION_QUEUE`).
@@ -56,6 +60,9 @@ pub struct LoopBenchOptions {
     /// Profile the loop processes with `perf` for this long in each run (s; `None`: no
     /// breakdown).
     pub profile_s: Option<f64>,
+    /// Record a kernel trace of the run and read its misses against it
+    /// ([`crate::kernel_trace`]).
+    pub kernel_trace: bool,
 }
 
 /// When profiling starts, wall s after a run's processes appear (past the launch and the
@@ -169,6 +176,9 @@ pub enum LoopBenchError {
     /// The floor chain failed.
     #[error("{0}")]
     Floor(String),
+    /// A kernel trace could not be read.
+    #[error("kernel trace: {0}")]
+    Trace(String),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> LoopBenchError + '_ {
@@ -217,6 +227,12 @@ pub struct LoopResult {
     /// Why there is no breakdown although one was asked for.
     #[serde(default)]
     pub profile_note: Option<String>,
+    /// The misses read against the run's kernel trace (`--kernel-trace`).
+    #[serde(default)]
+    pub kernel_trace: Option<crate::kernel_trace::TracedMisses>,
+    /// Why there is no kernel reading although one was asked for.
+    #[serde(default)]
+    pub kernel_trace_note: Option<String>,
     /// Histograms (not serialised).
     #[serde(skip)]
     pub histograms: Option<LoopHistograms>,
@@ -466,6 +482,8 @@ fn analysed(
         stages,
         syscalls,
         profile_note,
+        kernel_trace: None,
+        kernel_trace_note: None,
         config: meta.config,
         rt_via: meta.rt_via,
         scenario: meta.scenario,
@@ -564,6 +582,9 @@ pub fn run_loop_config(
     };
     let loadavg_before = loadavg();
     let hog = config.hog_cpu.map(CpuHog::start);
+    let trace = opts
+        .kernel_trace
+        .then(|| KernelTrace::start(trace_buffer_kb(opts.duration_s)));
     let started = Instant::now();
     let mut child = cmd.spawn().map_err(|source| LoopBenchError::Spawn {
         exe: exe.clone(),
@@ -601,6 +622,8 @@ pub fn run_loop_config(
     };
     drop(hog);
     let wall_s = started.elapsed().as_secs_f64();
+    let trace_path = run_dir.join("kernel-trace.txt");
+    let trace = trace.map(|t| t.and_then(|t| t.finish(&trace_path)));
     if !status.success() {
         return Err(LoopBenchError::Launch {
             config: config.name.clone(),
@@ -609,7 +632,8 @@ pub fn run_loop_config(
         });
     }
     let rec = aerobot_recording::read_recording(&run_dir.join("recording.mcap"))?;
-    Ok(analysed(
+    let loop_pids = samples.pids_of(&LOOP_PROCESSES);
+    let mut result = analysed(
         RunMeta {
             config: config.clone(),
             rt_via,
@@ -628,7 +652,88 @@ pub fn run_loop_config(
         ),
         &samples,
         profile,
-    ))
+    );
+    if let Some(trace) = trace {
+        match trace.and_then(|lost| {
+            read_trace(
+                &trace_path,
+                lost,
+                &loop_pids,
+                (&rec.sensor, &rec.command),
+                &result.stats,
+            )
+        }) {
+            Ok(t) => result.kernel_trace = Some(t),
+            Err(e) => result.kernel_trace_note = Some(e.to_string()),
+        }
+        let _ = std::fs::remove_file(&trace_path);
+    }
+    Ok(result)
+}
+
+/// The misses of the stack run in `run_dir` read against the kernel trace `trace` (the loop
+/// processes found in it by name): `aerobot-bench trace-misses`.
+pub fn trace_misses(
+    run_dir: &Path,
+    trace: &Path,
+) -> Result<crate::kernel_trace::TracedMisses, LoopBenchError> {
+    let rec = aerobot_recording::read_recording(&run_dir.join("recording.mcap"))?;
+    let (stats, _) = analyze_loop(
+        &rec.sensor,
+        &rec.estimate,
+        &rec.command,
+        &rec.controller_status,
+        PERIOD_NS,
+        COMMAND_TIMEOUT_NS,
+    );
+    let trace_err = |e: crate::kernel_trace::TraceError| LoopBenchError::Trace(e.to_string());
+    let pids = crate::kernel_trace::stack_pids_of(trace).map_err(trace_err)?;
+    let reading = crate::kernel_trace::dark_intervals_of(trace, &pids).map_err(trace_err)?;
+    let mut t = crate::kernel_trace::attribute(
+        &rec.sensor,
+        &rec.command,
+        &reading,
+        stats.loop_closed_seq,
+        COMMAND_TIMEOUT_NS,
+        stats.sensor_to_command.p99_ns,
+    );
+    t.excerpt = trace.to_path_buf();
+    Ok(t)
+}
+
+/// A kernel trace's ring buffer per CPU for a run of `duration_s`: 1 MB per second (measured:
+/// the loop CPU filled 420 MB in ~550 s of a soak), at least 16 MB.
+fn trace_buffer_kb(duration_s: f64) -> u64 {
+    ((duration_s.max(0.0) * 1000.0) as u64).max(16_384)
+}
+
+/// The misses of a run against its kernel trace at `path` (then cut down to an excerpt
+/// around each miss, `kernel-trace-misses.txt` beside it).
+fn read_trace(
+    path: &Path,
+    lost_events: u64,
+    loop_pids: &[u32],
+    (sensor, command): (
+        &[aerobot_msgs::SensorSample],
+        &[aerobot_msgs::ActuatorCommand],
+    ),
+    stats: &LoopStats,
+) -> Result<crate::kernel_trace::TracedMisses, crate::kernel_trace::TraceError> {
+    let reading = crate::kernel_trace::dark_intervals_of(path, loop_pids)?;
+    let mut t = crate::kernel_trace::attribute(
+        sensor,
+        command,
+        &reading,
+        stats.loop_closed_seq,
+        COMMAND_TIMEOUT_NS,
+        stats.sensor_to_command.p99_ns,
+    );
+    t.lost_events = lost_events;
+    let times: Vec<u64> = t.by_miss.iter().map(|m| m.sensor_wall_ns).collect();
+    let excerpt = path.with_file_name("kernel-trace-misses.txt");
+    crate::kernel_trace::excerpt(path, &times, 3_000_000, &excerpt)?;
+    t.excerpt = excerpt;
+    Ok(t)
 }
 
 #[cfg(test)]
@@ -735,6 +840,7 @@ mod tests {
                     urdf: "x".into(),
                     duration_s: f64::NAN,
                     profile_s: None,
+                    kernel_trace: false,
                 },
                 &standard_configs()[0],
                 false

@@ -15,6 +15,7 @@
 //!   system calls per cycle.
 //! * [`lockstep`] — simulated seconds per wall second of deterministic runs.
 //! * [`cpu_samples`] — the CPU time of a run's processes from `/proc`, misses attributed.
+//! * [`kernel_trace`] — a kernel trace of a run: which misses a host stall explains.
 //! * [`report`] — `bench.json`, `report.md` and `latency.svg` (drawn by [`figure`]).
 //!
 //! Percentiles come from [`hdrhistogram`] histograms in ns ([`stats`]).
@@ -26,6 +27,7 @@ pub mod cpu_samples;
 pub mod figure;
 pub mod floor;
 pub mod full_loop;
+pub mod kernel_trace;
 pub mod lockstep;
 pub mod loop_configs;
 pub mod profile;

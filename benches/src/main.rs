@@ -71,6 +71,17 @@ enum Cmd {
         #[command(flatten)]
         full: LoopOpts,
     },
+    /// Reads a stack run's misses against a kernel trace of it (`loop --kernel-trace` keeps
+    /// the lines around each miss, `kernel-trace-misses.txt`, in the run's folder).
+    TraceMisses {
+        /// The run's folder (`<out>/loop/bench-<config>`, with `recording.mcap`).
+        #[arg(long)]
+        run: PathBuf,
+        /// The trace (text, `trace_clock` = `mono`; default: the run's
+        /// `kernel-trace-misses.txt`).
+        #[arg(long)]
+        trace: Option<PathBuf>,
+    },
     /// One process of the full loop's floor chain (started by `loop`).
     #[command(hide = true)]
     FloorNode(aerobot_benches::floor::FloorNodeArgs),
@@ -220,6 +231,11 @@ struct LoopOpts {
     /// Configurations to profile.
     #[arg(long, value_delimiter = ',', default_value = "floor,default")]
     profile_configs: Vec<String>,
+    /// Record a kernel trace (tracefs; root) of the soak run and read each of its misses
+    /// against it: the report then says which misses a host stall explains (the loop CPU dark
+    /// while it owed the loop work). Costs the loop a few µs per cycle.
+    #[arg(long)]
+    kernel_trace: bool,
     /// Folder of the aerobot-* binaries (default: this binary's folder).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
@@ -387,6 +403,7 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
         urdf: l.urdf.clone(),
         duration_s: duration,
         profile_s: None,
+        kernel_trace: false,
     };
     #[derive(PartialEq)]
     enum Kind {
@@ -410,6 +427,7 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
         let o = LoopBenchOptions {
             duration_s: d,
             profile_s: (kind == Kind::Profile).then_some(l.profile),
+            kernel_trace: kind == Kind::Soak && l.kernel_trace,
             ..opts.clone()
         };
         eprintln!(
@@ -486,6 +504,46 @@ fn main() -> ExitCode {
         ..BenchReport::default()
     };
     match cli.command {
+        Cmd::TraceMisses { run, trace } => {
+            let trace = trace.unwrap_or_else(|| run.join("kernel-trace-misses.txt"));
+            match aerobot_benches::full_loop::trace_misses(&run, &trace) {
+                Ok(t) => {
+                    use std::io::Write as _;
+                    let mut out = std::io::stdout().lock();
+                    let _ = writeln!(
+                        out,
+                        "{} misses of the running loop, {} explained by a host stall, {} outside the trace; {} dark stretches, {:.1} ms, the longest {:.0} µs; {} waits behind an unpreempted task, the longest {:.0} µs",
+                        t.misses,
+                        t.host_stall,
+                        t.untraced,
+                        t.dark_count,
+                        t.dark_total_ms,
+                        t.dark_max_us,
+                        t.behind_count,
+                        t.behind_max_us
+                    );
+                    for m in &t.by_miss {
+                        let _ = writeln!(
+                            out,
+                            "  tick {}: answer {} µs after its tick, dark {:.0} µs{}",
+                            m.seq,
+                            m.answer_us.map_or("–".into(), |a| format!("{a:.0}")),
+                            m.dark_us,
+                            match (m.traced, m.host_stall) {
+                                (false, _) => " (outside the trace)",
+                                (true, false) => " (not explained)",
+                                (true, true) => "",
+                            }
+                        );
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("aerobot-bench trace-misses: error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Cmd::FloorNode(args) => match aerobot_benches::floor::run_floor_node(&args) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => {

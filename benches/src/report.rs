@@ -38,6 +38,35 @@ pub struct MachineInfo {
     pub loadavg_end: String,
     /// `kernel.sched_rt_runtime_us` (RT throttling; 950000 = 95 %).
     pub sched_rt_runtime_us: String,
+    /// The unbound workqueues' cpumask (`launch/rt-host.sh apply` keeps the loop CPU out).
+    #[serde(default)]
+    pub workqueue_cpumask: String,
+    /// IRQs whose affinity includes the last CPU (the loop's), of all IRQs.
+    #[serde(default)]
+    pub irqs_on_loop_cpu: (usize, usize),
+}
+
+/// How many IRQs may be delivered to `cpu` (their `smp_affinity` has it), of all.
+fn irqs_on_cpu(cpu: usize) -> (usize, usize) {
+    let Ok(dir) = std::fs::read_dir("/proc/irq") else {
+        return (0, 0);
+    };
+    let (mut on, mut all) = (0, 0);
+    for e in dir.flatten() {
+        let Ok(mask) = std::fs::read_to_string(e.path().join("smp_affinity")) else {
+            continue;
+        };
+        all += 1;
+        // Comma-separated 32-bit hex words, the highest first.
+        let words: Vec<&str> = mask.trim().split(',').collect();
+        let (word, bit) = (cpu / 32, cpu % 32);
+        if let Some(w) = words.len().checked_sub(word + 1).and_then(|i| words.get(i))
+            && u32::from_str_radix(w, 16).is_ok_and(|v| v >> bit & 1 == 1)
+        {
+            on += 1;
+        }
+    }
+    (on, all)
 }
 
 impl MachineInfo {
@@ -66,6 +95,8 @@ impl MachineInfo {
             loadavg_start: read("/proc/loadavg"),
             loadavg_end: String::new(),
             sched_rt_runtime_us: read("/proc/sys/kernel/sched_rt_runtime_us"),
+            workqueue_cpumask: read("/sys/devices/virtual/workqueue/cpumask"),
+            irqs_on_loop_cpu: irqs_on_cpu(crate::cpu::online_cpus().saturating_sub(1)),
         }
     }
 
@@ -471,6 +502,68 @@ fn verdict(md: &mut String, label: &str, l: &LoopResult, floor: Option<&LoopResu
         ok(l.loop_cpu_percent <= GOAL_LOOP_CPU_PERCENT)
     );
     late_ticks(md, l);
+    kernel_trace(md, l);
+}
+
+/// The misses of a run read against its kernel trace (`--kernel-trace`).
+fn kernel_trace(md: &mut String, l: &LoopResult) {
+    if let Some(note) = &l.kernel_trace_note {
+        let _ = writeln!(md, "  - kernel trace: none ({note}).");
+    }
+    let Some(t) = &l.kernel_trace else {
+        return;
+    };
+    let list: Vec<String> = t
+        .by_miss
+        .iter()
+        .take(LATE_TICKS_LISTED)
+        .map(|m| {
+            format!(
+                "{}: {:.0}{}",
+                m.seq,
+                m.dark_us,
+                match (m.traced, m.host_stall) {
+                    (false, _) => " (outside the trace)",
+                    (true, false) => " (not explained)",
+                    (true, true) => "",
+                }
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "  - kernel trace: {} misses of the running loop, {} explained by a host stall (a CPU dark — no event at all, not even its timer interrupt — while it owed the loop work, for long enough that the answer would have been in time without it), {} outside the trace — by this reading the zero-miss goal is {}. The run had {} dark stretches owed to the loop, {:.1} ms in all, the longest {:.0} µs, and {} waits of a loop process behind a task the guest did not preempt (≥ 0.2 ms, the longest {:.0} µs); {} events lost{}. Dark µs per miss (seq: µs): {}{}. Excerpt: `{}` (`aerobot-bench trace-misses --run DIR` reads it again).",
+        t.misses,
+        t.host_stall,
+        t.untraced,
+        if t.host_stall == t.misses && t.lost_events == 0 {
+            "met"
+        } else {
+            "NOT met"
+        },
+        t.dark_count,
+        t.dark_total_ms,
+        t.dark_max_us,
+        t.behind_count,
+        t.behind_max_us,
+        t.lost_events,
+        if t.lost_events > 0 {
+            " (a gap with lost events is never counted dark)"
+        } else {
+            ""
+        },
+        if list.is_empty() {
+            "–".to_string()
+        } else {
+            list.join("; ")
+        },
+        if t.by_miss.len() > LATE_TICKS_LISTED {
+            format!("; and {} more", t.by_miss.len() - LATE_TICKS_LISTED)
+        } else {
+            String::new()
+        },
+        t.excerpt.display()
+    );
 }
 
 /// The late ticks of a run, each by stage (at most [`LATE_TICKS_LISTED`]).
@@ -581,14 +674,22 @@ pub fn markdown(r: &BenchReport) -> String {
     let _ = writeln!(md, "# Aerobot latency benchmark\n");
     let _ = writeln!(
         md,
-        "Measured at unix time {} on {} CPU(s) ({}), kernel {}, RT throttling {} µs/s. Load average at start `{}`, at end `{}` (other work on the machine shares these cores).\n",
+        "Measured at unix time {} on {} CPU(s) ({}), kernel {}, RT throttling {} µs/s. Load average at start `{}`, at end `{}` (other work on the machine shares these cores). Kernel work on the loop CPU (the last): unbound workqueues on cpumask `{}`, {} of {} IRQs may use it ({}).\n",
         m.unix_time_s,
         m.cpus,
         m.cpu_model,
         m.kernel,
         m.sched_rt_runtime_us,
         m.loadavg_start,
-        m.loadavg_end
+        m.loadavg_end,
+        m.workqueue_cpumask,
+        m.irqs_on_loop_cpu.0,
+        m.irqs_on_loop_cpu.1,
+        if std::path::Path::new("/run/aerobot-rt-host.state").exists() {
+            "`launch/rt-host.sh apply` in effect"
+        } else {
+            "`launch/rt-host.sh` not applied"
+        }
     );
     if let Some(t) = &r.transport {
         let _ = writeln!(md, "## Transport round trips (µs)\n");
