@@ -14,6 +14,8 @@
 #   launch/bench.sh --no-build       use the binaries already in target/release
 # Any other option is passed to `aerobot-bench all` (see aerobot-bench all --help), e.g.
 #   launch/bench.sh --configs default,split-fifo --samples sensor
+#   launch/bench.sh --kernel-trace   (root) read each soak miss against a kernel trace; with
+#                                    launch/rt-host.sh apply first, the loop CPU kept for the loop
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -30,7 +32,7 @@ while [ $# -gt 0 ]; do
     --duration) duration="$2"; shift 2 ;;
     --soak) soak="$2"; shift 2 ;;
     --no-build) build=0; shift ;;
-    -h|--help) sed -n 2,14p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,18p "$0"; exit 0 ;;
     *) extra+=("$1"); shift ;;
   esac
 done
