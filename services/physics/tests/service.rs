@@ -333,16 +333,7 @@ fn realtime_timed_takes_answers_by_their_deadline_and_misses_late_ones() {
             }
         }
         command
-            .publish(&ActuatorCommand {
-                header: Header {
-                    seq: s.header.seq,
-                    sim_time_ns: s.header.sim_time_ns,
-                    source_seq: s.header.seq,
-                    wall_ns: 0,
-                },
-                tau,
-                ..ActuatorCommand::default()
-            })
+            .publish(&common::command(s.header.seq, s.header.seq, tau))
             .unwrap();
     }
     let summary = physics.join().unwrap().unwrap();
@@ -412,16 +403,7 @@ fn realtime_starts_its_clock_when_the_first_sample_is_answered() {
                 std::thread::sleep(FIRST_ANSWER_AFTER);
             }
             command
-                .publish(&ActuatorCommand {
-                    header: Header {
-                        seq: s.header.seq,
-                        sim_time_ns: s.header.sim_time_ns,
-                        source_seq: s.header.seq,
-                        wall_ns: 0,
-                    },
-                    tau,
-                    ..ActuatorCommand::default()
-                })
+                .publish(&common::command(s.header.seq, s.header.seq, tau))
                 .unwrap();
         }
         let summary = physics.join().unwrap().unwrap();
