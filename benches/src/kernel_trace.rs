@@ -2,19 +2,21 @@
 //!
 //! A tracefs instance of its own ([`KernelTrace`]) records every CPU's scheduling, timer and
 //! interrupt events while the run goes, stamped with `CLOCK_MONOTONIC` (the samples' clock).
-//! [`dark_intervals`] then finds the stretches in which a CPU owed work to a loop process — the
-//! process was running or runnable there, or a timer it armed was due — and the trace shows
-//! nothing at all on that CPU: no interrupt, no timer, no switch. A running guest cannot do
-//! that: the timer interrupt alone would show. Only the hypervisor taking the virtual CPU away
-//! does (or the kernel running with interrupts off for as long, which is a fault of the guest
-//! kernel, not of the stack, and would be seen on a bare machine as well). A miss is then
-//! *explained* by a host stall when the dark time between its sample and the next covers the
-//! loop's slack ([`explained`]).
+//! [`dark_intervals`] then finds the stretches in which a CPU owed work to a loop process and
+//! the trace shows nothing at all on that CPU ([`Owed`]): the process was running there (ours
+//! make an event within microseconds), or was runnable with the CPU idle, or a timer was due
+//! and its interrupt did not come. A running guest does not do that; the hypervisor taking
+//! the virtual CPU away does (so would the guest kernel with interrupts off for as long, not
+//! the stack either way). A loop process runnable behind a task that merely went on running
+//! is not dark: the guest did not preempt that task ([`Owed::Behind`], reported apart).
+//! [`attribute`] then calls a miss a host stall when the dark time accounts for it.
 //!
-//! Found on 2026-12-18 with a full trace (all events, every system call) of a 600 s soak on
-//! this machine: every miss of the running loop coincided with the loop CPU dark for
-//! 0.6–1.3 ms, often with the other CPU dark at the same time, and the guest's steal time
-//! (`/proc/stat`) grows by about 0.5 % of the wall time.
+//! Found on 2026-12-18 with a full trace (every event, every system call) of a 600 s soak
+//! here: the misses looked at came with the loop CPU dark for 0.6–1.8 ms (once in the middle
+//! of the estimator's own `clock_nanosleep` entry), often with the other CPU dark at the same
+//! time, or with the loop waiting behind DAMON's `kdamond` or an unbound kworker for up to
+//! 1.6 ms (`launch/rt-host.sh` moves those off the loop CPU). The guest's steal time
+//! (`/proc/stat`) was 0.56 % of the loop CPU's time since boot.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -249,7 +251,10 @@ pub struct Reading {
 /// CPU owed work to one of `pids`: each CPU's gaps between consecutive events of at least
 /// `min_ns`. A `[LOST n EVENTS]` mark on a CPU ends its gap without counting it.
 pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Reading {
+    // Each CPU's first and last event (an excerpt break or a lost-events mark resets the
+    // gap, not these).
     let mut first: Vec<Option<u64>> = Vec::new();
+    let mut last_seen: Vec<u64> = Vec::new();
     let mut cpus: Vec<CpuState> = Vec::new();
     // Pending timers: (hrtimer, cpu, hard expiry, pid of the loop process that armed it or 0).
     let mut timers: Vec<(u64, u32, u64, u32)> = Vec::new();
@@ -283,8 +288,10 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
         }
         if first.len() <= c {
             first.resize(c + 1, None);
+            last_seen.resize(c + 1, 0);
         }
         first[c].get_or_insert(l.t_ns);
+        last_seen[c] = l.t_ns;
         let s = &mut cpus[c];
         if let Some(last) = s.last_ns {
             // The earliest timer of this CPU that should have fired by now, and the loop
@@ -374,8 +381,7 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
         }
     }
     let starts = first.iter().flatten().max().copied();
-    // A CPU whose last gap was cut by a lost-events mark still counts from its last event.
-    let ends = cpus.iter().filter_map(|s| s.last_ns).min();
+    let ends = last_seen.iter().copied().filter(|&t| t > 0).min();
     Reading {
         dark: out,
         covered: starts.zip(ends),
@@ -452,6 +458,18 @@ pub struct TracedMiss {
     pub traced: bool,
     /// Explained by a host stall ([`attribute`]).
     pub host_stall: bool,
+}
+
+impl TracedMiss {
+    /// How the report marks it: `""` (a host stall), `" (not explained)"` or
+    /// `" (outside the trace)"`.
+    pub fn mark(&self) -> &'static str {
+        match (self.traced, self.host_stall) {
+            (false, _) => " (outside the trace)",
+            (true, false) => " (not explained)",
+            (true, true) => "",
+        }
+    }
 }
 
 /// A run's misses read against its kernel trace.

@@ -529,11 +529,7 @@ fn main() -> ExitCode {
                             m.seq,
                             m.answer_us.map_or("–".into(), |a| format!("{a:.0}")),
                             m.dark_us,
-                            match (m.traced, m.host_stall) {
-                                (false, _) => " (outside the trace)",
-                                (true, false) => " (not explained)",
-                                (true, true) => "",
-                            }
+                            m.mark()
                         );
                     }
                     ExitCode::SUCCESS

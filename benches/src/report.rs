@@ -517,18 +517,7 @@ fn kernel_trace(md: &mut String, l: &LoopResult) {
         .by_miss
         .iter()
         .take(LATE_TICKS_LISTED)
-        .map(|m| {
-            format!(
-                "{}: {:.0}{}",
-                m.seq,
-                m.dark_us,
-                match (m.traced, m.host_stall) {
-                    (false, _) => " (outside the trace)",
-                    (true, false) => " (not explained)",
-                    (true, true) => "",
-                }
-            )
-        })
+        .map(|m| format!("{}: {:.0}{}", m.seq, m.dark_us, m.mark()))
         .collect();
     let _ = writeln!(
         md,
