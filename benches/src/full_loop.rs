@@ -625,6 +625,8 @@ pub fn run_loop_config(
     let trace_path = run_dir.join("kernel-trace.txt");
     let trace = trace.map(|t| t.and_then(|t| t.finish(&trace_path)));
     if !status.success() {
+        // The trace (up to a GB) is of no use without the run's recording.
+        let _ = std::fs::remove_file(&trace_path);
         return Err(LoopBenchError::Launch {
             config: config.name.clone(),
             status: status.to_string(),

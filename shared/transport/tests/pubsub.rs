@@ -714,20 +714,30 @@ fn a_timed_wait_needs_no_notification_and_gets_on_time_late_and_early_samples() 
                     got.header.wall_ns,
                 )
             };
-            pick_up(1);
+            let (_, first) = pick_up(1);
             let (late, _) = pick_up(2);
             assert!(late < 5_000_000, "on-time sample picked up {late} ns late");
-            let (late, published) = pick_up(3);
+            let (late, _) = pick_up(3);
             assert!(late < 5_000_000, "late sample picked up {late} ns late");
-            // Early: the wait sleeps until `lead` before the predicted time (20 ms after the
-            // late sample, which re-anchored the prediction), then finds it at once.
+            // Early: one late sample keeps the schedule's phase (`Schedule`), so the wait
+            // sleeps until `lead` before the schedule's next tick after the late sample — 100 ms
+            // after sample 1, however late the publisher's sleeps made samples 2 and 3 — and
+            // then finds the early sample at once. (Until 2026-12-18 this measured from sample
+            // 3's publication, as if it had re-anchored the schedule: it failed once in CI when
+            // the publisher's sleep overshot by more than 1 ms.)
             let (late, _) = pick_up(4);
-            let asleep_until = published + 18_000_000;
+            let asleep_until = first + 100_000_000 - 2_000_000;
             assert!(
                 late < 20_000_000,
                 "early sample picked up {late} ns after publication"
             );
-            assert!(monotonic_ns() >= asleep_until - 1_000_000);
+            // 0.1 ms for the wait's conversion between `Instant` and the stamps' clock.
+            let now = monotonic_ns() + 100_000;
+            assert!(
+                now >= asleep_until,
+                "woke {} ns before the schedule's tick less the lead",
+                asleep_until - now
+            );
             publisher.join().unwrap();
         });
         // Nothing more: the wait ends at its timeout.
