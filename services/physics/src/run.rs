@@ -493,10 +493,15 @@ impl Pauses<'_> {
             self.next += 1;
             let Some(dir) = self.dir else { continue };
             let paused = dir.join(format!("paused-{i}"));
-            std::fs::write(&paused, format!("{now}\n")).map_err(|source| RunError::PauseFile {
-                path: paused.clone(),
-                source,
-            })?;
+            // Written aside and renamed: whoever sees `paused-<i>` reads it whole (a reader
+            // polling for it once read it empty, between the create and the write).
+            let aside = dir.join(format!(".paused-{i}.tmp"));
+            std::fs::write(&aside, format!("{now}\n"))
+                .and_then(|()| std::fs::rename(&aside, &paused))
+                .map_err(|source| RunError::PauseFile {
+                    path: paused.clone(),
+                    source,
+                })?;
             tracing::info!(sim_time_s = now as f64 * 1e-9, pause = i, "paused");
             if !tick.await_file(&dir.join(format!("resume-{i}")))? {
                 return Ok(false);
