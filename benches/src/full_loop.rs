@@ -63,6 +63,8 @@ pub struct LoopBenchOptions {
     /// Record a kernel trace of the run and read its misses against it
     /// ([`crate::kernel_trace`]).
     pub kernel_trace: bool,
+    /// Stalls to inject on the loop CPU during the run ([`crate::stall`]; `None`: none).
+    pub stalls: Option<crate::stall::StallPlan>,
 }
 
 /// When profiling starts, wall s after a run's processes appear (past the launch and the
@@ -233,6 +235,12 @@ pub struct LoopResult {
     /// Why there is no kernel reading although one was asked for.
     #[serde(default)]
     pub kernel_trace_note: Option<String>,
+    /// What the stalls injected on the loop CPU cost the run (`--inject-stall-ms`).
+    #[serde(default)]
+    pub stall_recovery: Option<crate::stall::StallRecovery>,
+    /// Why no stalls were injected although they were asked for.
+    #[serde(default)]
+    pub stall_note: Option<String>,
     /// Histograms (not serialised).
     #[serde(skip)]
     pub histograms: Option<LoopHistograms>,
@@ -396,6 +404,7 @@ fn run_floor_config(
     let exe = opts.bin_dir.join("aerobot-bench");
     let floor_err = |e: crate::floor::FloorError| LoopBenchError::Floor(e.to_string());
     let loadavg_before = loadavg();
+    let stalls = Stalls::start(opts);
     let started = Instant::now();
     let mut run = crate::floor::FloorRun::start(
         &exe,
@@ -420,7 +429,7 @@ fn run_floor_config(
     }
     let (rec, rt_warnings) = run.finish().map_err(floor_err)?;
     let wall_s = started.elapsed().as_secs_f64();
-    Ok(analysed(
+    let mut result = analysed(
         RunMeta {
             config: config.clone(),
             rt_via: "aerobot-bench floor-node arguments".into(),
@@ -434,7 +443,67 @@ fn run_floor_config(
         (&rec.sensor, &rec.estimate, &rec.command, &rec.status),
         &samples,
         profile,
-    ))
+    );
+    stalls.finish(&mut result, (&rec.sensor, &rec.estimate, &rec.command));
+    Ok(result)
+}
+
+/// The stall injector of one run ([`crate::stall`]), if the options ask for one.
+struct Stalls {
+    plan: Option<crate::stall::StallPlan>,
+    injector: Option<Result<crate::stall::StallInjector, crate::stall::StallError>>,
+}
+
+impl Stalls {
+    /// Starts injecting on the loop CPU (the last), if asked to.
+    fn start(opts: &LoopBenchOptions) -> Stalls {
+        let cpu = crate::cpu::online_cpus().saturating_sub(1);
+        Stalls {
+            plan: opts.stalls,
+            injector: opts
+                .stalls
+                .map(|p| crate::stall::StallInjector::start(cpu, p)),
+        }
+    }
+
+    /// Stops injecting and reads the run against the stalls made.
+    fn finish(
+        self,
+        result: &mut LoopResult,
+        samples: (
+            &[aerobot_msgs::SensorSample],
+            &[aerobot_msgs::StateEstimate],
+            &[aerobot_msgs::ActuatorCommand],
+        ),
+    ) {
+        let (Some(plan), Some(injector)) = (self.plan, self.injector) else {
+            return;
+        };
+        match injector.and_then(crate::stall::StallInjector::finish) {
+            Ok(stalls) => {
+                // For a reader to line the run up with its stalls.
+                let list: String = stalls
+                    .iter()
+                    .map(|s| format!("{} {}\n", s.from_ns, s.to_ns))
+                    .collect();
+                let path = result.run_dir.join(crate::stall::STALLS_FILE);
+                if let Err(e) = std::fs::write(&path, list) {
+                    tracing::warn!(path = %path.display(), error = %e, "cannot write the stall list");
+                }
+                let cpu = crate::cpu::online_cpus().saturating_sub(1) as u32;
+                result.stall_recovery = Some(crate::stall::recovery(
+                    plan,
+                    &stalls,
+                    cpu,
+                    samples,
+                    result.stats.loop_closed_seq,
+                    COMMAND_TIMEOUT_NS,
+                    result.stats.sensor_to_command.p99_ns,
+                ));
+            }
+            Err(e) => result.stall_note = Some(e.to_string()),
+        }
+    }
 }
 
 /// What identifies a run, beside its samples.
@@ -484,6 +553,8 @@ fn analysed(
         profile_note,
         kernel_trace: None,
         kernel_trace_note: None,
+        stall_recovery: None,
+        stall_note: None,
         config: meta.config,
         rt_via: meta.rt_via,
         scenario: meta.scenario,
@@ -582,6 +653,7 @@ pub fn run_loop_config(
     };
     let loadavg_before = loadavg();
     let hog = config.hog_cpu.map(CpuHog::start);
+    let stalls = Stalls::start(opts);
     let trace = opts
         .kernel_trace
         .then(|| KernelTrace::start(trace_buffer_kb(opts.duration_s)));
@@ -670,6 +742,7 @@ pub fn run_loop_config(
         }
         let _ = std::fs::remove_file(&trace_path);
     }
+    stalls.finish(&mut result, (&rec.sensor, &rec.estimate, &rec.command));
     Ok(result)
 }
 
@@ -843,6 +916,7 @@ mod tests {
                     duration_s: f64::NAN,
                     profile_s: None,
                     kernel_trace: false,
+                    stalls: None,
                 },
                 &standard_configs()[0],
                 false

@@ -503,17 +503,96 @@ pub struct TracedMisses {
     pub excerpt: PathBuf,
 }
 
-/// Reads each miss of `sensor` (a sample whose `missed_commands` grew counts a miss of the
-/// tick before it) after the chain's first answer in time (`loop_closed_seq`) against the
-/// trace. The tick's scheduled time is taken as 1.1 periods before the next sample (the next
-/// tick's step and wake-up are under 0.1 period), or its own sample if earlier: a stall that
-/// made the physics publish the sample late counts, as it ate the same deadline. A miss is
-/// explained by a host stall when, without the dark time in its window, it would have been in
-/// time:
-/// - its answer recorded (the first command of `command` answering it): the answer's latency
+/// The window of one miss of the running loop: the tick whose answer missed, from its
+/// scheduled time to the next sample (`CLOCK_MONOTONIC`, ns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MissWindow {
+    /// The seq of the tick whose answer missed.
+    pub seq: u64,
+    /// The tick's scheduled time: 1.1 periods before the next sample (the next tick's step
+    /// and wake-up are under 0.1 period), or its own sample if earlier — a stall that made
+    /// the physics publish the sample late counts, as it ate the same deadline.
+    pub tick_ns: u64,
+    /// The next sample's publication.
+    pub next_ns: u64,
+    /// Misses counted there (the growth of `missed_commands`).
+    pub count: u64,
+}
+
+/// The misses of `sensor` after the chain's first answer in time (`loop_closed_seq`): a
+/// sample whose `missed_commands` grew counts a miss of the tick before it.
+pub fn miss_windows(
+    sensor: &[aerobot_msgs::SensorSample],
+    loop_closed_seq: u64,
+) -> Vec<MissWindow> {
+    let mut sorted: Vec<&aerobot_msgs::SensorSample> = sensor.iter().collect();
+    sorted.sort_by_key(|s| s.header.seq);
+    let mut out = Vec::new();
+    for w in sorted.windows(2) {
+        let count = w[1].missed_commands.saturating_sub(w[0].missed_commands);
+        if count == 0 || w[1].header.seq <= loop_closed_seq {
+            continue;
+        }
+        let seq = w[1].header.seq - 1;
+        let next_ns = w[1].header.wall_ns;
+        let scheduled = next_ns.saturating_sub(crate::full_loop::PERIOD_NS * 11 / 10);
+        let tick_ns = if w[0].header.seq == seq {
+            w[0].header.wall_ns.min(scheduled)
+        } else {
+            scheduled
+        };
+        out.push(MissWindow {
+            seq,
+            tick_ns,
+            next_ns,
+            count,
+        });
+    }
+    out
+}
+
+/// The first answer (command publication, ns) to each sample seq of `command`.
+pub fn first_answers(
+    command: &[aerobot_msgs::ActuatorCommand],
+) -> std::collections::HashMap<u64, u64> {
+    let mut answers = std::collections::HashMap::new();
+    for c in command {
+        let a = answers
+            .entry(c.header.source_seq)
+            .or_insert(c.header.wall_ns);
+        *a = (*a).min(c.header.wall_ns);
+    }
+    answers
+}
+
+/// The verdict on one miss against the `dark` stretches: (end of its window, dark time in
+/// it, explained). Explained when, without the dark time in its window, it would have been
+/// in time:
+/// - its answer recorded (`answer_ns`, the first command answering it): the answer's latency
 ///   from the tick, less the dark time between the two, is within `deadline_ns`;
 /// - no answer recorded (the chain answered a later sample): the dark time between the tick
 ///   and the next sample covers the loop's slack ([`explained`]).
+pub fn verdict(
+    m: &MissWindow,
+    answer_ns: Option<u64>,
+    dark: &[Dark],
+    deadline_ns: u64,
+    e2e_p99_ns: u64,
+) -> (u64, u64, bool) {
+    match answer_ns.map(|a| a.saturating_sub(m.tick_ns)) {
+        Some(latency) => {
+            let d = dark_within(dark, m.tick_ns, m.tick_ns + latency);
+            let to = (m.tick_ns + latency).max(m.next_ns);
+            (to, d, d > 0 && latency.saturating_sub(d) <= deadline_ns)
+        }
+        None => {
+            let d = dark_within(dark, m.tick_ns, m.next_ns);
+            (m.next_ns, d, explained(d, deadline_ns, e2e_p99_ns))
+        }
+    }
+}
+
+/// Reads each miss of `sensor` ([`miss_windows`]) against the trace ([`verdict`]).
 pub fn attribute(
     sensor: &[aerobot_msgs::SensorSample],
     command: &[aerobot_msgs::ActuatorCommand],
@@ -523,16 +602,7 @@ pub fn attribute(
     e2e_p99_ns: u64,
 ) -> TracedMisses {
     let dark = &reading.dark;
-    // The first answer to each sample.
-    let mut answers: std::collections::HashMap<u64, u64> = std::collections::HashMap::new();
-    for c in command {
-        let a = answers
-            .entry(c.header.source_seq)
-            .or_insert(c.header.wall_ns);
-        *a = (*a).min(c.header.wall_ns);
-    }
-    let mut sorted: Vec<&aerobot_msgs::SensorSample> = sensor.iter().collect();
-    sorted.sort_by_key(|s| s.header.seq);
+    let answers = first_answers(command);
     let behind = |d: &&Dark| matches!(d.owed, Owed::Behind(_));
     let len = |d: &Dark| d.to_ns - d.from_ns;
     let mut out = TracedMisses {
@@ -549,44 +619,23 @@ pub fn attribute(
         behind_max_us: dark.iter().filter(behind).map(len).max().unwrap_or(0) as f64 * 1e-3,
         ..TracedMisses::default()
     };
-    for w in sorted.windows(2) {
-        let n = w[1].missed_commands.saturating_sub(w[0].missed_commands);
-        if n == 0 || w[1].header.seq <= loop_closed_seq {
-            continue;
-        }
-        let seq = w[1].header.seq - 1;
-        let next = w[1].header.wall_ns;
-        let scheduled = next.saturating_sub(crate::full_loop::PERIOD_NS * 11 / 10);
-        let tick = if w[0].header.seq == seq {
-            w[0].header.wall_ns.min(scheduled)
-        } else {
-            scheduled
-        };
-        let answered = answers.get(&seq).map(|&a| a.saturating_sub(tick));
-        let (to, d, host) = match answered {
-            Some(latency) => {
-                let d = dark_within(dark, tick, tick + latency);
-                let to = (tick + latency).max(next);
-                (to, d, d > 0 && latency.saturating_sub(d) <= deadline_ns)
-            }
-            None => {
-                let d = dark_within(dark, tick, next);
-                (next, d, explained(d, deadline_ns, e2e_p99_ns))
-            }
-        };
-        let from = tick;
-        let traced = reading.covered.is_some_and(|(a, b)| a <= from && to <= b);
-        out.misses += n;
+    for m in miss_windows(sensor, loop_closed_seq) {
+        let answer = answers.get(&m.seq).copied();
+        let (to, d, host) = verdict(&m, answer, dark, deadline_ns, e2e_p99_ns);
+        let traced = reading
+            .covered
+            .is_some_and(|(a, b)| a <= m.tick_ns && to <= b);
+        out.misses += m.count;
         if !traced {
-            out.untraced += n;
+            out.untraced += m.count;
         } else if host {
-            out.host_stall += n;
+            out.host_stall += m.count;
         }
         if out.by_miss.len() < crate::analysis::LATE_TICKS_KEPT {
             out.by_miss.push(TracedMiss {
-                seq,
-                sensor_wall_ns: from,
-                answer_us: answered.map(|t| t as f64 * 1e-3),
+                seq: m.seq,
+                sensor_wall_ns: m.tick_ns,
+                answer_us: answer.map(|a| a.saturating_sub(m.tick_ns) as f64 * 1e-3),
                 dark_us: d as f64 * 1e-3,
                 traced,
                 host_stall: traced && host,

@@ -16,6 +16,7 @@
 //! * [`lockstep`] — simulated seconds per wall second of deterministic runs.
 //! * [`cpu_samples`] — the CPU time of a run's processes from `/proc`, misses attributed.
 //! * [`kernel_trace`] — a kernel trace of a run: which misses a host stall explains.
+//! * [`stall`] — stalls injected on the loop CPU: what one costs, and the recovery.
 //! * [`report`] — `bench.json`, `report.md` and `latency.svg` (drawn by [`figure`]).
 //!
 //! Percentiles come from [`hdrhistogram`] histograms in ns ([`stats`]).
@@ -32,6 +33,7 @@ pub mod lockstep;
 pub mod loop_configs;
 pub mod profile;
 pub mod report;
+pub mod stall;
 pub mod stats;
 pub mod transport;
 

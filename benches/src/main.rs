@@ -236,6 +236,15 @@ struct LoopOpts {
     /// while it owed the loop work). Costs the loop a few µs per cycle.
     #[arg(long)]
     kernel_trace: bool,
+    /// Inject stalls of this many ms (0 < MS ≤ 50) on the loop CPU in every run: a thread at
+    /// SCHED_FIFO 99 spins there (root), as the host stops the virtual CPU. The report then
+    /// says how many misses each stall costs, which of them it explains and how long the loop
+    /// takes to recover; the goals are not judged on such runs.
+    #[arg(long)]
+    inject_stall_ms: Option<f64>,
+    /// Mean interval between injected stalls, s (each drawn in 0.5–1.5 × this).
+    #[arg(long, default_value_t = 1.0)]
+    inject_every_s: f64,
     /// Folder of the aerobot-* binaries (default: this binary's folder).
     #[arg(long)]
     bin_dir: Option<PathBuf>,
@@ -386,6 +395,28 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
         None
     };
     std::fs::create_dir_all(&common.out).map_err(|e| format!("{}: {e}", common.out.display()))?;
+    let stalls = match l.inject_stall_ms {
+        None => None,
+        Some(ms) => {
+            if !(ms.is_finite() && ms > 0.0 && ms <= 50.0) {
+                return Err(format!("--inject-stall-ms {ms}: expected ms in (0, 50]"));
+            }
+            if !(l.inject_every_s.is_finite() && l.inject_every_s > 0.0 && l.inject_every_s <= 60.0)
+            {
+                return Err(format!(
+                    "--inject-every-s {}: expected seconds in (0, 60]",
+                    l.inject_every_s
+                ));
+            }
+            let plan = aerobot_benches::stall::StallPlan {
+                stall: Duration::from_secs_f64(ms * 1e-3),
+                every: Duration::from_secs_f64(l.inject_every_s),
+            };
+            plan.validate()
+                .map_err(|e| format!("--inject-stall-ms / --inject-every-s: {e}"))?;
+            Some(plan)
+        }
+    };
     let rt_table = launcher_has_rt_table(&bin_dir, &common.out);
     eprintln!(
         "== full loop: {} configurations x {duration} s; per-process settings via {}",
@@ -404,6 +435,7 @@ fn run_loops(common: &Common, l: &LoopOpts, report: &mut BenchReport) -> Result<
         duration_s: duration,
         profile_s: None,
         kernel_trace: false,
+        stalls,
     };
     #[derive(PartialEq)]
     enum Kind {

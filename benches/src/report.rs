@@ -555,6 +555,79 @@ fn kernel_trace(md: &mut String, l: &LoopResult) {
     );
 }
 
+/// What the injected stalls cost each run (`--inject-stall-ms`, [`crate::stall`]).
+fn stall_section(md: &mut String, runs: &[&LoopResult]) {
+    let plan = runs
+        .iter()
+        .find_map(|l| l.stall_recovery.as_ref().and_then(|s| s.plan));
+    let _ = writeln!(
+        md,
+        "\n### Injected stalls\n\nA thread at SCHED_FIFO {} on the loop CPU spins {}, at intervals drawn in 0.5–1.5 × {}, from {} s into each run: the CPU taken from the loop as the host takes it. A miss whose tick falls in a stall or the {} ms after it is near it; it is explained by the stall when, without the stall's time, its answer would have been in time (the kernel trace's rule). A miss near a stall that it does not explain is the loop's recovery; misses elsewhere are the host's own. After = ticks published within {} ms of a stall's end.\n",
+        crate::stall::STALL_PRIORITY,
+        plan.map_or("–".into(), |p| format!(
+            "{:.1} ms",
+            p.stall.as_secs_f64() * 1e3
+        )),
+        plan.map_or("–".into(), |p| format!("{:.1} s", p.every.as_secs_f64())),
+        crate::stall::FIRST_STALL_AFTER.as_secs(),
+        crate::stall::RECOVERY_WINDOW_NS / 1_000_000,
+        crate::stall::RECOVERY_WINDOW_NS / 1_000_000,
+    );
+    let _ = writeln!(
+        md,
+        "| config | stalls | mean stall µs | misses near a stall | explained by it | not explained | misses elsewhere | e2e p50 / p99 after | e2e p50 / p99 elsewhere | sensor→estimate p99 after / elsewhere |\n|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|"
+    );
+    for l in runs {
+        if let Some(note) = &l.stall_note {
+            let _ = writeln!(md, "| {} | none: {note} | | | | | | | | |", l.config.name);
+        }
+        let Some(s) = &l.stall_recovery else { continue };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {} / {} | {} / {} | {} / {} |",
+            l.config.name,
+            s.stalls,
+            s.stall_mean_us,
+            s.misses_near,
+            s.explained,
+            s.misses_near - s.explained,
+            s.misses_elsewhere,
+            us(s.e2e_after.p50_ns),
+            us(s.e2e_after.p99_ns),
+            us(s.e2e_elsewhere.p50_ns),
+            us(s.e2e_elsewhere.p99_ns),
+            us(s.sensor_to_estimate_after.p99_ns),
+            us(s.sensor_to_estimate_elsewhere.p99_ns),
+        );
+    }
+    for l in runs {
+        let Some(s) = &l.stall_recovery else { continue };
+        if s.not_explained.is_empty() {
+            continue;
+        }
+        let list: Vec<String> = s
+            .not_explained
+            .iter()
+            .take(LATE_TICKS_LISTED)
+            .map(|m| match m.answer_us {
+                Some(a) => format!("{}: answer {a:.0} µs after its tick", m.seq),
+                None => format!("{}: no answer", m.seq),
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "\n- `{}`: not explained: {}{}.",
+            l.config.name,
+            list.join("; "),
+            if s.not_explained.len() > LATE_TICKS_LISTED {
+                format!("; and {} more", s.not_explained.len() - LATE_TICKS_LISTED)
+            } else {
+                String::new()
+            }
+        );
+    }
+}
+
 /// The late ticks of a run, each by stage (at most [`LATE_TICKS_LISTED`]).
 fn late_ticks(md: &mut String, l: &LoopResult) {
     let m = &l.misses;
@@ -765,15 +838,28 @@ pub fn markdown(r: &BenchReport) -> String {
             );
             stage_table(&mut md, &r.profiles);
         }
+        let injected = all
+            .iter()
+            .any(|l| l.stall_recovery.is_some() || l.stall_note.is_some());
+        if injected {
+            stall_section(&mut md, &all);
+        }
         let _ = writeln!(md, "\n## Goals\n");
-        if let Some(d) = r.loops.iter().find(|l| l.config.name == "default") {
-            verdict(&mut md, "default", d, floor);
-        }
-        if let Some(b) = best_loop(&r.loops) {
-            verdict(&mut md, "best", b, floor);
-        }
-        if let Some(s) = &r.soak {
-            verdict(&mut md, "soak", s, floor);
+        if injected {
+            let _ = writeln!(
+                md,
+                "Stalls were injected in these runs (`--inject-stall-ms`): they measure the loop's recovery, and the goals are not judged on them."
+            );
+        } else {
+            if let Some(d) = r.loops.iter().find(|l| l.config.name == "default") {
+                verdict(&mut md, "default", d, floor);
+            }
+            if let Some(b) = best_loop(&r.loops) {
+                verdict(&mut md, "best", b, floor);
+            }
+            if let Some(s) = &r.soak {
+                verdict(&mut md, "soak", s, floor);
+            }
         }
     }
     if !r.lockstep.is_empty() {
