@@ -53,10 +53,20 @@ pub struct Subscriber<T: WireMessage> {
 /// stall of the host); the next sample is expected one period after the *schedule*, not after
 /// the last sample, so one late sample does not make the consumer sleep past the next, on-time
 /// one (waking early costs a short poll; waking late costs the loop's latency). A sample
-/// earlier than predicted moves the prediction to it; a later one by a sixteenth of its
-/// lateness; one later by more than a quarter period keeps the schedule's phase (the next due
-/// time is the first tick of the old schedule after it), and [`RESTART_AFTER`] of those in a
-/// row re-anchor the schedule (the producer restarted its own).
+/// earlier than predicted moves the prediction to it; one later by at most [`LATE_AFTER`] of a
+/// period (jitter) moves it by a sixteenth of its lateness; one later than that keeps the
+/// schedule's phase (the next due time is the first tick of the old schedule after it, or the
+/// next period for a lateness under a quarter period). [`RESTART_AFTER`] of those in a row
+/// re-anchor the schedule at the last: the producer restarted its own (a physics more than a
+/// period behind restarts at now, in any phase).
+///
+/// Until 2026-12-18 it took three in a row, each more than a quarter period late, and a
+/// lateness under a quarter period never re-anchored. A consumer does not see every sample's
+/// time (after a stall it finds two queued and predicts from the newest), so after the physics
+/// restarted its schedule in a phase under a quarter period later, the prediction crept
+/// towards it by a sixteenth per tick; for ~10 ticks the samples came after the poll window
+/// and waited for the next retry (measured with `aerobot-bench loop --inject-stall-ms 3`:
+/// sensor → estimate p99 92.7 µs in the 50 ms after a stall against 46.0 µs elsewhere).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub(crate) struct Schedule {
     pub(crate) due_ns: u64,
@@ -64,9 +74,14 @@ pub(crate) struct Schedule {
     pub(crate) late_in_a_row: u32,
 }
 
-/// Samples in a row, each more than a quarter period late, after which [`Schedule`]
-/// re-anchors.
-const RESTART_AFTER: u32 = 3;
+/// Samples in a row, each late by more than [`LATE_AFTER`] of a period, after which
+/// [`Schedule`] re-anchors.
+const RESTART_AFTER: u32 = 2;
+
+/// A sample later than its prediction by more than this fraction of the period (1/16: 62.5 µs
+/// at 1 kHz, above the producers' wake-up and compute jitter, under the poll window) counts as
+/// late, not jitter.
+const LATE_AFTER: u64 = 16;
 
 impl Schedule {
     /// Takes the publication time `published_ns` of the newest sample (once per sample) and
@@ -84,18 +99,20 @@ impl Schedule {
             return self.due_ns;
         }
         let late = published_ns - expected;
-        if late <= period_ns / 4 {
+        if late <= period_ns / LATE_AFTER {
             self.late_in_a_row = 0;
             self.due_ns = expected + period_ns + late / 16;
-        } else {
-            self.late_in_a_row += 1;
-            self.due_ns = if self.late_in_a_row >= RESTART_AFTER {
-                self.late_in_a_row = 0;
-                published_ns.saturating_add(period_ns)
-            } else {
-                expected + (late / period_ns + 1) * period_ns
-            };
+            return self.due_ns;
         }
+        self.late_in_a_row += 1;
+        self.due_ns = if self.late_in_a_row >= RESTART_AFTER {
+            self.late_in_a_row = 0;
+            published_ns.saturating_add(period_ns)
+        } else if late <= period_ns / 4 {
+            expected + period_ns + late / 16
+        } else {
+            expected + (late / period_ns + 1) * period_ns
+        };
         self.due_ns
     }
 }
@@ -489,18 +506,42 @@ mod tests {
         assert_eq!(s.next_due(2 * P + 110_000, P), 3 * P + 20_000 + 90_000 / 16);
         // An earlier one moves the prediction to it.
         assert_eq!(s.next_due(3 * P + 15_000, P), 4 * P + 15_000);
-        // One 800 µs late (a stall): the next one is still expected on the old schedule, and
-        // one 1.3 periods late skips to the schedule's next tick after it.
-        assert_eq!(s.next_due(4 * P + 815_000, P), 5 * P + 15_000);
-        assert_eq!(s.next_due(6 * P + 315_000, P), 7 * P + 15_000);
-        // The third late one in a row re-anchors: the producer restarted its schedule.
-        assert_eq!(s.next_due(7 * P + 600_000, P), 8 * P + 600_000);
-        assert_eq!(s.next_due(8 * P + 600_000, P), 9 * P + 600_000);
+        // Jitter (up to P/16 late) moves it by a sixteenth, and counts nothing.
+        assert_eq!(s.next_due(4 * P + 75_000, P), 5 * P + 15_000 + 60_000 / 16);
+        assert_eq!(s.next_due(5 * P + 15_000, P), 6 * P + 15_000);
+        // One 800 µs late (a stall): the next one is still expected on the old schedule...
+        assert_eq!(s.next_due(6 * P + 815_000, P), 7 * P + 15_000);
+        // ... and the next on it resets the count: the producer kept its schedule.
+        assert_eq!(s.next_due(7 * P + 15_000, P), 8 * P + 15_000);
+        // One 1.3 periods late skips to the schedule's next tick after it.
+        assert_eq!(s.next_due(9 * P + 315_000, P), 10 * P + 15_000);
+        // The second late one in a row re-anchors: the producer restarted its schedule.
+        assert_eq!(s.next_due(10 * P + 600_000, P), 11 * P + 600_000);
+        assert_eq!(s.next_due(11 * P + 600_000, P), 12 * P + 600_000);
         // An on-time sample resets the count.
         let mut s = Schedule::default();
         s.next_due(20_000, P);
         s.next_due(P + 700_000, P);
         s.next_due(2 * P + 20_000, P);
         assert_eq!(s.next_due(3 * P + 700_000, P), 4 * P + 20_000);
+    }
+
+    /// As measured after a 3 ms stall: the consumer finds the physics' late sample and its
+    /// restarted one queued, predicts from the newest (late, so on the old schedule), and the
+    /// next sample comes 150 µs after the old phase, on the physics' new schedule. The one
+    /// after it is expected on the new schedule, not crept towards it by a sixteenth per tick.
+    #[test]
+    fn a_restarted_schedule_under_a_quarter_period_later_is_taken_at_once() {
+        let mut s = Schedule::default();
+        for k in 0..5 {
+            s.next_due(k * P + 20_000, P);
+        }
+        // The stall: samples 5 (late) and 6 (restarted at 8.17 ms) found together.
+        assert_eq!(s.next_due(8 * P + 170_000, P), 9 * P + 20_000);
+        assert_eq!(s.next_due(9 * P + 170_000, P), 10 * P + 170_000);
+        assert_eq!(
+            s.next_due(10 * P + 171_000, P),
+            11 * P + 170_000 + 1_000 / 16
+        );
     }
 }

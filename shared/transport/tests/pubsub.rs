@@ -724,7 +724,9 @@ fn a_timed_wait_needs_no_notification_and_gets_on_time_late_and_early_samples() 
             // after sample 1, however late the publisher's sleeps made samples 2 and 3 — and
             // then finds the early sample at once. (Until 2026-12-18 this measured from sample
             // 3's publication, as if it had re-anchored the schedule: it failed once in CI when
-            // the publisher's sleep overshot by more than 1 ms.)
+            // the publisher's sleep overshot by more than 1 ms.) Should that overshoot make
+            // sample 2 late too (over a sixteenth of the period), the two in a row re-anchor
+            // at sample 3 instead, which wakes later still: the bound below holds either way.
             let (late, _) = pick_up(4);
             let asleep_until = first + 100_000_000 - 2_000_000;
             assert!(
