@@ -125,10 +125,21 @@ pub struct LateTick {
 /// after each sensor publication (80 % of the period by default). Samples may come in any
 /// order and with gaps (recorder drops); unmatched ones are skipped.
 ///
-/// Tick lateness: physics schedules tick `k + 1` at tick `k`'s scheduled time + period and
-/// re-anchors the schedule when it falls more than a period behind. The same rule is replayed
-/// on the stamps: the first sample is on time (lateness 0), each later one is compared with the
-/// previous scheduled time + period × (seq difference); more than a period late re-anchors.
+/// Tick lateness: physics schedules tick `k + 1` at tick `k`'s scheduled time + period and,
+/// when it finds itself more than a period behind that (checked before it sleeps, right after
+/// publishing sample `k`), restarts the schedule at now. The same rule is replayed on the
+/// stamps: the first sample is on time (lateness 0); each later one is compared with the
+/// previous scheduled time + period × (seq difference); the one after a sample more than two
+/// periods late is a restart (scheduled at its own publication), and a sample before its
+/// expected time shows the replay behind the physics (which never publishes before its tick)
+/// and moves the schedule to it. Across a gap in the recording (samples the recorder lost)
+/// a sample more than a period late is taken as the restart.
+///
+/// Until 2026-12-18 a sample more than a period late was itself taken as the restart. The
+/// physics keeps such a sample's tick (it was late out of its sleep: a stall) and restarts
+/// the next one only past two periods, so the replay's schedule fell behind the physics' by
+/// the stall for the rest of the run: the lateness and the deadline of every later tick came
+/// out short by it (a tick 2.4 ms late reported 0.64 ms late, after a 1.76 ms stall).
 pub fn analyze_loop(
     sensor: &[SensorSample],
     estimate: &[StateEstimate],
@@ -178,19 +189,24 @@ pub fn analyze_loop(
     let after_handshake = usize::from(seq0 == 1 && sensors.len() > 1 && sensors[1].header.seq == 2);
     let mut sched = sensors[after_handshake].header.wall_ns;
     let mut prev = sensors[after_handshake];
+    let mut prev_late = 0u64;
     let mut lateness_by_seq = vec![0u64; span];
     record(&mut h.tick_lateness, 0);
     for s in sensors.iter().skip(after_handshake + 1) {
         let n = s.header.seq - prev.header.seq;
         let expected = sched + n * period_ns;
         let wall = s.header.wall_ns;
-        if wall > expected + period_ns {
-            sched = wall; // physics restarted its schedule
+        let restarted = if n == 1 {
+            prev_late > 2 * period_ns
         } else {
-            sched = expected;
-        }
-        record(&mut h.tick_lateness, wall.saturating_sub(expected));
-        lateness_by_seq[(s.header.seq - seq0) as usize] = wall.saturating_sub(expected);
+            wall > expected + period_ns
+        };
+        // Physics restarted its schedule, or the replay was behind it.
+        sched = if restarted { wall } else { expected.min(wall) };
+        let late = wall - sched;
+        record(&mut h.tick_lateness, late);
+        lateness_by_seq[(s.header.seq - seq0) as usize] = late;
+        prev_late = late;
         if n == 1 {
             let dt = wall.saturating_sub(prev.header.wall_ns);
             record(&mut h.period_jitter, dt.abs_diff(period_ns));
@@ -543,6 +559,78 @@ mod tests {
         let (stats, _) = analyze_loop(&[], &[], &[], &[], P, P);
         assert_eq!(stats.ticks, 0);
         assert_eq!(stats.sensor_to_command.count, 0);
+    }
+
+    /// The physics' schedule after a stall, as measured (`aerobot-bench loop
+    /// --inject-stall-ms 3`): the sample out of the stalled sleep keeps its tick; the next one
+    /// is a restart (more than two periods late) or comes at once on the old schedule (between
+    /// one and two); either way the ticks after it are measured against the physics' schedule.
+    #[test]
+    fn the_replayed_schedule_is_the_physics_after_a_stall() {
+        // Tick 20 2.4 ms late, tick 21 restarted 20 µs after it, the rest on its schedule;
+        // tick 40 0.3 ms late.
+        let (mut s, e, c, st) = run(100, 0, 0);
+        for x in s.iter_mut() {
+            match x.header.seq {
+                20 => x.header.wall_ns += 2_400_000,
+                21.. => x.header.wall_ns += 1_420_000,
+                _ => {}
+            }
+            if x.header.seq == 40 {
+                x.header.wall_ns += 300_000;
+            }
+        }
+        let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
+        let late = |seq| stats_lateness(&s, &e, &c, &st, seq);
+        assert_eq!(late(20), 2_400_000);
+        assert_eq!(late(21), 0);
+        assert_eq!(late(22), 0);
+        assert_eq!(late(40), 300_000);
+        assert_eq!(stats.tick_lateness.max_ns / 1000, 2_400_000 / 1000);
+        // Tick 20 1.5 ms late, tick 21 at once after it (0.52 ms after its tick), tick 22 on
+        // the old schedule, tick 40 0.3 ms late.
+        let (mut s, e, c, st) = run(100, 0, 0);
+        for x in s.iter_mut() {
+            match x.header.seq {
+                20 => x.header.wall_ns += 1_500_000,
+                21 => x.header.wall_ns += 520_000,
+                40 => x.header.wall_ns += 300_000,
+                _ => {}
+            }
+        }
+        let late = |seq| stats_lateness(&s, &e, &c, &st, seq);
+        assert_eq!(late(20), 1_500_000);
+        assert_eq!(late(21), 520_000);
+        assert_eq!(late(22), 0);
+        assert_eq!(late(40), 300_000);
+    }
+
+    /// The replayed lateness of tick `seq`, read back through a command answering it 0.9 ms
+    /// after its publication (so the tick is late and listed).
+    fn stats_lateness(
+        s: &[SensorSample],
+        e: &[StateEstimate],
+        c: &[ActuatorCommand],
+        st: &[ControllerStatus],
+        seq: u64,
+    ) -> u64 {
+        let wall = s
+            .iter()
+            .find(|x| x.header.seq == seq)
+            .unwrap()
+            .header
+            .wall_ns;
+        let mut c = c.to_vec();
+        for x in c.iter_mut().filter(|x| x.header.source_seq == seq) {
+            x.header.wall_ns = wall + 900_000;
+        }
+        let (stats, _) = analyze_loop(s, e, &c, st, P, P * 4 / 5);
+        stats
+            .late_ticks
+            .iter()
+            .find(|t| t.seq == seq)
+            .map(|t| t.lateness_ns)
+            .unwrap()
     }
 
     #[test]
