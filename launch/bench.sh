@@ -16,6 +16,9 @@
 #   launch/bench.sh --configs default,split-fifo --samples sensor
 #   launch/bench.sh --kernel-trace   (root) read each soak miss against a kernel trace; with
 #                                    launch/rt-host.sh apply first, the loop CPU kept for the loop
+#   launch/bench.sh --configs floor,default --duration 60 --inject-stall-ms 3
+#                                    (root) stall the loop CPU 3 ms about every second: what a
+#                                    host stall costs the loop and how fast it recovers
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -562,7 +562,7 @@ fn stall_section(md: &mut String, runs: &[&LoopResult]) {
         .find_map(|l| l.stall_recovery.as_ref().and_then(|s| s.plan));
     let _ = writeln!(
         md,
-        "\n### Injected stalls\n\nA thread at SCHED_FIFO {} on the loop CPU spins {}, at intervals drawn in 0.5–1.5 × {}, from {} s into each run: the CPU taken from the loop as the host takes it. A miss whose tick falls in a stall or the {} ms after it is near it; it is explained by the stall when, without the stall's time, its answer would have been in time (the kernel trace's rule). A miss near a stall that it does not explain is the loop's recovery; misses elsewhere are the host's own. After = ticks published within {} ms of a stall's end.\n",
+        "\n### Injected stalls\n\nA thread at SCHED_FIFO {} on the loop CPU spins {}, at intervals drawn in 0.5–1.5 × {}, from {} s into each run: the CPU taken from the loop as the host takes it. A miss whose tick falls in a stall or the {} ms after it is near it; it is explained by the stall when, without the stall's time, its answer would have been in time (the kernel trace's rule). A miss near a stall that it does not explain is the loop's recovery, or one of the host's own falling there by chance (the expected number of those is the misses elsewhere times the time near a stall over the time elsewhere). After = ticks published within {} ms of a stall's end.\n",
         crate::stall::STALL_PRIORITY,
         plan.map_or("–".into(), |p| format!(
             "{:.1} ms",
@@ -575,16 +575,16 @@ fn stall_section(md: &mut String, runs: &[&LoopResult]) {
     );
     let _ = writeln!(
         md,
-        "| config | stalls | mean stall µs | misses near a stall | explained by it | not explained | misses elsewhere | e2e p50 / p99 after | e2e p50 / p99 elsewhere | sensor→estimate p99 after / elsewhere |\n|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|"
+        "| config | stalls | mean stall µs | misses near a stall | explained by it | not explained | misses elsewhere | of those, expected near a stall by chance | e2e p50 / p99 after | e2e p50 / p99 elsewhere | sensor→estimate p99 after / elsewhere |\n|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|--:|"
     );
     for l in runs {
         if let Some(note) = &l.stall_note {
-            let _ = writeln!(md, "| {} | none: {note} | | | | | | | | |", l.config.name);
+            let _ = writeln!(md, "| {} | none: {note} | | | | | | | | | |", l.config.name);
         }
         let Some(s) = &l.stall_recovery else { continue };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.0} | {} | {} | {} | {} | {} / {} | {} / {} | {} / {} |",
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {:.1} | {} / {} | {} / {} | {} / {} |",
             l.config.name,
             s.stalls,
             s.stall_mean_us,
@@ -592,6 +592,7 @@ fn stall_section(md: &mut String, runs: &[&LoopResult]) {
             s.explained,
             s.misses_near - s.explained,
             s.misses_elsewhere,
+            s.chance_near,
             us(s.e2e_after.p50_ns),
             us(s.e2e_after.p99_ns),
             us(s.e2e_elsewhere.p50_ns),

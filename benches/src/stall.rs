@@ -210,6 +210,11 @@ pub struct StallRecovery {
     pub explained: u64,
     /// Misses elsewhere: the host's own stalls, beside the injected ones.
     pub misses_elsewhere: u64,
+    /// The host's own misses expected near a stall by chance: the misses elsewhere times the
+    /// time near a stall over the time elsewhere (a miss near a stall that it does not explain
+    /// may be one of these).
+    #[serde(default)]
+    pub chance_near: f64,
     /// The misses near a stall that it does not explain (at most
     /// [`crate::analysis::LATE_TICKS_KEPT`]): the loop's recovery, ours to mend.
     pub not_explained: Vec<TracedMiss>,
@@ -296,6 +301,25 @@ pub fn recovery(
                 traced: true,
                 host_stall: false,
             });
+        }
+    }
+    // The host's rate of misses elsewhere, over the time near the stalls.
+    let walls = sensor
+        .iter()
+        .filter(|s| s.header.seq > loop_closed_seq)
+        .map(|s| s.header.wall_ns);
+    if let (Some(first), Some(last)) = (walls.clone().min(), walls.max()) {
+        let near_ns: u64 = stalls
+            .iter()
+            .map(|s| {
+                let from = s.from_ns.saturating_sub(period).max(first);
+                let to = (s.to_ns + RECOVERY_WINDOW_NS).min(last);
+                to.saturating_sub(from)
+            })
+            .sum();
+        let elsewhere_ns = (last - first).saturating_sub(near_ns);
+        if elsewhere_ns > 0 {
+            out.chance_near = out.misses_elsewhere as f64 * near_ns as f64 / elsewhere_ns as f64;
         }
     }
     // Latencies by window, from the first answer to each sample after the loop closed.
@@ -431,6 +455,15 @@ mod tests {
         );
         assert_eq!(r.not_explained.len(), 1);
         assert_eq!(r.not_explained[0].seq, 113);
+        // Near the stall: a period before it to 50 ms after, 54 ms of the span from tick 2 to
+        // tick 399; the one miss elsewhere is spread over the rest.
+        let span = (stall.to_ns + 30_000 + 297 * P) - (T0 + 2 * P + 10_000);
+        let chance = 54e6 / (span as f64 - 54e6);
+        assert!(
+            (r.chance_near - chance).abs() < 1e-9,
+            "{} vs {chance}",
+            r.chance_near
+        );
         // The 50 ms after the stall hold ticks 101..=152 (tick 113's 0.9 ms among them).
         assert_eq!(r.e2e_after.count, 51);
         assert_eq!(r.e2e_after.max_ns / 1000, 900);
