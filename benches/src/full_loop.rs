@@ -428,6 +428,7 @@ fn run_floor_config(
         std::thread::sleep(SAMPLE_PERIOD);
     }
     let (rec, rt_warnings) = run.finish().map_err(floor_err)?;
+    let stalls = stalls.stop();
     let wall_s = started.elapsed().as_secs_f64();
     let mut result = analysed(
         RunMeta {
@@ -444,14 +445,22 @@ fn run_floor_config(
         &samples,
         profile,
     );
-    stalls.finish(&mut result, (&rec.sensor, &rec.estimate, &rec.command));
+    stalls.read(&mut result, (&rec.sensor, &rec.estimate, &rec.command));
     Ok(result)
 }
 
 /// The stall injector of one run ([`crate::stall`]), if the options ask for one.
 struct Stalls {
     plan: Option<crate::stall::StallPlan>,
+    cpu: usize,
     injector: Option<Result<crate::stall::StallInjector, crate::stall::StallError>>,
+}
+
+/// The stalls a run got, once its processes have exited.
+struct StallsMade {
+    plan: Option<crate::stall::StallPlan>,
+    cpu: usize,
+    made: Option<Result<Vec<crate::stall::Stall>, crate::stall::StallError>>,
 }
 
 impl Stalls {
@@ -460,14 +469,28 @@ impl Stalls {
         let cpu = crate::cpu::online_cpus().saturating_sub(1);
         Stalls {
             plan: opts.stalls,
+            cpu,
             injector: opts
                 .stalls
                 .map(|p| crate::stall::StallInjector::start(cpu, p)),
         }
     }
 
-    /// Stops injecting and reads the run against the stalls made.
-    fn finish(
+    /// Stops injecting (the run is over).
+    fn stop(self) -> StallsMade {
+        StallsMade {
+            plan: self.plan,
+            cpu: self.cpu,
+            made: self
+                .injector
+                .map(|i| i.and_then(crate::stall::StallInjector::finish)),
+        }
+    }
+}
+
+impl StallsMade {
+    /// Reads the run against the stalls made (and lists them in its folder).
+    fn read(
         self,
         result: &mut LoopResult,
         samples: (
@@ -476,10 +499,10 @@ impl Stalls {
             &[aerobot_msgs::ActuatorCommand],
         ),
     ) {
-        let (Some(plan), Some(injector)) = (self.plan, self.injector) else {
+        let (Some(plan), Some(made)) = (self.plan, self.made) else {
             return;
         };
-        match injector.and_then(crate::stall::StallInjector::finish) {
+        match made {
             Ok(stalls) => {
                 // For a reader to line the run up with its stalls.
                 let list: String = stalls
@@ -490,11 +513,10 @@ impl Stalls {
                 if let Err(e) = std::fs::write(&path, list) {
                     tracing::warn!(path = %path.display(), error = %e, "cannot write the stall list");
                 }
-                let cpu = crate::cpu::online_cpus().saturating_sub(1) as u32;
                 result.stall_recovery = Some(crate::stall::recovery(
                     plan,
                     &stalls,
-                    cpu,
+                    self.cpu as u32,
                     samples,
                     result.stats.loop_closed_seq,
                     COMMAND_TIMEOUT_NS,
@@ -693,6 +715,7 @@ pub fn run_loop_config(
         std::thread::sleep(SAMPLE_PERIOD);
     };
     drop(hog);
+    let stalls = stalls.stop();
     let wall_s = started.elapsed().as_secs_f64();
     let trace_path = run_dir.join("kernel-trace.txt");
     let trace = trace.map(|t| t.and_then(|t| t.finish(&trace_path)));
@@ -742,7 +765,7 @@ pub fn run_loop_config(
         }
         let _ = std::fs::remove_file(&trace_path);
     }
-    stalls.finish(&mut result, (&rec.sensor, &rec.estimate, &rec.command));
+    stalls.read(&mut result, (&rec.sensor, &rec.estimate, &rec.command));
     Ok(result)
 }
 

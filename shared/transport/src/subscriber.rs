@@ -56,9 +56,11 @@ pub struct Subscriber<T: WireMessage> {
 /// earlier than predicted moves the prediction to it; one later by at most [`LATE_AFTER`] of a
 /// period (jitter) moves it by a sixteenth of its lateness; one later than that keeps the
 /// schedule's phase (the next due time is the first tick of the old schedule after it, or the
-/// next period for a lateness under a quarter period). [`RESTART_AFTER`] of those in a row
-/// re-anchor the schedule at the last: the producer restarted its own (a physics more than a
-/// period behind restarts at now, in any phase).
+/// next period for a lateness under a quarter period). [`RESTART_AFTER`] of those in a row,
+/// published a whole number of periods apart (within [`LATE_AFTER`]: on one schedule, not the
+/// old one), re-anchor the schedule at the last: the producer restarted its own (a physics
+/// more than a period behind restarts at now, in any phase). A late sample off both schedules
+/// (a stall's) is the first of a new count.
 ///
 /// Until 2026-12-18 it took three in a row, each more than a quarter period late, and a
 /// lateness under a quarter period never re-anchored. A consumer does not see every sample's
@@ -66,12 +68,17 @@ pub struct Subscriber<T: WireMessage> {
 /// restarted its schedule in a phase under a quarter period later, the prediction crept
 /// towards it by a sixteenth per tick; for ~10 ticks the samples came after the poll window
 /// and waited for the next retry (measured with `aerobot-bench loop --inject-stall-ms 3`:
-/// sensor → estimate p99 92.7 µs in the 50 ms after a stall against 46.0 µs elsewhere).
+/// sensor → estimate p99 92.7 µs in the 50 ms after a stall against 46.0 µs elsewhere). The
+/// same day's first fix took any two late samples in a row for a restart; a soak's kernel
+/// trace showed it re-anchoring on a stall's late sample after a jittered one, 0.7 ms off the
+/// physics' schedule, and the chain missing the next two ticks: hence the whole periods.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub(crate) struct Schedule {
     pub(crate) due_ns: u64,
     pub(crate) from_ns: u64,
     pub(crate) late_in_a_row: u32,
+    /// Publication of the last late sample counted in `late_in_a_row`.
+    pub(crate) late_from_ns: u64,
 }
 
 /// Samples in a row, each late by more than [`LATE_AFTER`] of a period, after which
@@ -104,7 +111,13 @@ impl Schedule {
             self.due_ns = expected + period_ns + late / 16;
             return self.due_ns;
         }
-        self.late_in_a_row += 1;
+        // On one schedule with the last late sample: a whole number of periods after it.
+        let gap = published_ns.saturating_sub(self.late_from_ns);
+        let off = (gap % period_ns).min(period_ns - gap % period_ns);
+        let on_one =
+            self.late_in_a_row > 0 && gap >= period_ns / 2 && off <= period_ns / LATE_AFTER;
+        self.late_in_a_row = if on_one { self.late_in_a_row + 1 } else { 1 };
+        self.late_from_ns = published_ns;
         self.due_ns = if self.late_in_a_row >= RESTART_AFTER {
             self.late_in_a_row = 0;
             published_ns.saturating_add(period_ns)
@@ -515,9 +528,15 @@ mod tests {
         assert_eq!(s.next_due(7 * P + 15_000, P), 8 * P + 15_000);
         // One 1.3 periods late skips to the schedule's next tick after it.
         assert_eq!(s.next_due(9 * P + 315_000, P), 10 * P + 15_000);
-        // The second late one in a row re-anchors: the producer restarted its schedule.
-        assert_eq!(s.next_due(10 * P + 600_000, P), 11 * P + 600_000);
-        assert_eq!(s.next_due(11 * P + 600_000, P), 12 * P + 600_000);
+        // The next one late too, but off both schedules (a stall): the old one is kept.
+        assert_eq!(s.next_due(10 * P + 600_000, P), 11 * P + 15_000);
+        // Late again, a whole period after the last late one: the producer restarted its
+        // schedule at 0.6 ms; the prediction follows it.
+        assert_eq!(s.next_due(11 * P + 590_000, P), 12 * P + 590_000);
+        assert_eq!(
+            s.next_due(12 * P + 600_000, P),
+            13 * P + 590_000 + 10_000 / 16
+        );
         // An on-time sample resets the count.
         let mut s = Schedule::default();
         s.next_due(20_000, P);
@@ -526,16 +545,34 @@ mod tests {
         assert_eq!(s.next_due(3 * P + 700_000, P), 4 * P + 20_000);
     }
 
+    /// A schedule that has seen samples 0–4, each 20 µs after its tick.
+    fn on_schedule() -> Schedule {
+        let mut s = Schedule::default();
+        for k in 0..5 {
+            s.next_due(k * P + 20_000, P);
+        }
+        s
+    }
+
+    /// As the soak's kernel trace showed it: a sample 80 µs late (jitter beyond a sixteenth),
+    /// then one 724 µs late out of a stall. The second is no restart (it is not a whole period
+    /// after the first): the next sample is still expected on the schedule, 0.7 ms before the
+    /// late one's publication plus a period.
+    #[test]
+    fn a_stalls_late_sample_after_a_jittered_one_keeps_the_schedule() {
+        let mut s = on_schedule();
+        assert_eq!(s.next_due(5 * P + 100_000, P), 6 * P + 20_000 + 80_000 / 16);
+        assert_eq!(s.next_due(6 * P + 750_000, P), 7 * P + 25_000);
+        assert_eq!(s.next_due(7 * P + 20_000, P), 8 * P + 20_000);
+    }
+
     /// As measured after a 3 ms stall: the consumer finds the physics' late sample and its
     /// restarted one queued, predicts from the newest (late, so on the old schedule), and the
     /// next sample comes 150 µs after the old phase, on the physics' new schedule. The one
     /// after it is expected on the new schedule, not crept towards it by a sixteenth per tick.
     #[test]
     fn a_restarted_schedule_under_a_quarter_period_later_is_taken_at_once() {
-        let mut s = Schedule::default();
-        for k in 0..5 {
-            s.next_due(k * P + 20_000, P);
-        }
+        let mut s = on_schedule();
         // The stall: samples 5 (late) and 6 (restarted at 8.17 ms) found together.
         assert_eq!(s.next_due(8 * P + 170_000, P), 9 * P + 20_000);
         assert_eq!(s.next_due(9 * P + 170_000, P), 10 * P + 170_000);
