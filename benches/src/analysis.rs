@@ -129,11 +129,13 @@ pub struct LateTick {
 /// when it finds itself more than a period behind that (checked before it sleeps, right after
 /// publishing sample `k`), restarts the schedule at now. The same rule is replayed on the
 /// stamps: the first sample is on time (lateness 0); each later one is compared with the
-/// previous scheduled time + period × (seq difference); the one after a sample more than two
-/// periods late is a restart (scheduled at its own publication), and a sample before its
-/// expected time shows the replay behind the physics (which never publishes before its tick)
-/// and moves the schedule to it. Across a gap in the recording (samples the recorder lost)
-/// a sample more than a period late is taken as the restart.
+/// previous scheduled time + period × (seq difference). A sample more than a period late is
+/// either late on its tick (a stall in the physics' sleep: the physics is behind, so the next
+/// sample comes at once, within half a period) or itself the restart (a stall between the
+/// physics' publication and its sleep: the next one comes a period later); the one after a
+/// sample late on its tick by more than two periods is the restart. A restart is scheduled at
+/// its own publication. A sample before its expected time shows the replay behind the
+/// physics (which never publishes before its tick) and moves the schedule to it.
 ///
 /// Until 2026-12-18 a sample more than a period late was itself taken as the restart. The
 /// physics keeps such a sample's tick (it was late out of its sleep: a stall) and restarts
@@ -192,14 +194,19 @@ pub fn analyze_loop(
     let mut prev_late = 0u64;
     let mut lateness_by_seq = vec![0u64; span];
     record(&mut h.tick_lateness, 0);
-    for s in sensors.iter().skip(after_handshake + 1) {
+    for (i, s) in sensors.iter().enumerate().skip(after_handshake + 1) {
         let n = s.header.seq - prev.header.seq;
         let expected = sched + n * period_ns;
         let wall = s.header.wall_ns;
-        let restarted = if n == 1 {
-            prev_late > 2 * period_ns
+        let restarted = if n == 1 && prev_late > 2 * period_ns {
+            true
+        } else if wall > expected + period_ns {
+            // A restart unless the next sample came at once (the physics behind).
+            sensors.get(i + 1).is_none_or(|next| {
+                next.header.seq != s.header.seq + 1 || next.header.wall_ns >= wall + period_ns / 2
+            })
         } else {
-            wall > expected + period_ns
+            false
         };
         // Physics restarted its schedule, or the replay was behind it.
         sched = if restarted { wall } else { expected.min(wall) };
@@ -587,6 +594,23 @@ mod tests {
         assert_eq!(late(22), 0);
         assert_eq!(late(40), 300_000);
         assert_eq!(stats.tick_lateness.max_ns / 1000, 2_400_000 / 1000);
+        // A stall between the physics' publication of tick 20 and its sleep: tick 21 is the
+        // restart, 2.5 ms after tick 20, and the schedule goes on from it; tick 40 0.3 ms late.
+        let (mut s, e, c, st) = run(100, 0, 0);
+        for x in s.iter_mut() {
+            match x.header.seq {
+                21.. => x.header.wall_ns += 1_500_000,
+                _ => {}
+            }
+            if x.header.seq == 40 {
+                x.header.wall_ns += 300_000;
+            }
+        }
+        let late = |seq| stats_lateness(&s, &e, &c, &st, seq);
+        assert_eq!(late(20), 0);
+        assert_eq!(late(21), 0);
+        assert_eq!(late(22), 0);
+        assert_eq!(late(40), 300_000);
         // Tick 20 1.5 ms late, tick 21 at once after it (0.52 ms after its tick), tick 22 on
         // the old schedule, tick 40 0.3 ms late.
         let (mut s, e, c, st) = run(100, 0, 0);
@@ -636,12 +660,15 @@ mod tests {
     #[test]
     fn a_schedule_restart_is_not_counted_forever() {
         let (mut s, e, c, st) = run(100, 0, 0);
-        // From tick 50 on, physics fell 5 ms behind and re-anchored.
+        // From tick 50 on, physics fell 5 ms behind and re-anchored: tick 50 is its restart
+        // (the next a period on), so no tick is late after it; the gap is period jitter. (Until
+        // 2026-12-18 the restart was taken to be late by the gap.)
         for x in s.iter_mut().filter(|x| x.header.seq >= 50) {
             x.header.wall_ns += 5_000_000;
         }
         let (stats, _) = analyze_loop(&s, &e, &c, &st, P, P * 4 / 5);
-        assert!(stats.tick_lateness.max_ns >= 4_900_000);
+        assert!(stats.period_jitter.max_ns >= 4_900_000);
+        assert!(stats.tick_lateness.max_ns < 301_000, "tick 10, 0.3 ms late");
         assert!(stats.tick_lateness.p90_ns <= 1, "{:?}", stats.tick_lateness);
     }
 }
