@@ -597,11 +597,8 @@ mod tests {
         // A stall between the physics' publication of tick 20 and its sleep: tick 21 is the
         // restart, 2.5 ms after tick 20, and the schedule goes on from it; tick 40 0.3 ms late.
         let (mut s, e, c, st) = run(100, 0, 0);
-        for x in s.iter_mut() {
-            match x.header.seq {
-                21.. => x.header.wall_ns += 1_500_000,
-                _ => {}
-            }
+        for x in s.iter_mut().filter(|x| x.header.seq >= 21) {
+            x.header.wall_ns += 1_500_000;
             if x.header.seq == 40 {
                 x.header.wall_ns += 300_000;
             }
