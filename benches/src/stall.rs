@@ -256,19 +256,13 @@ pub fn recovery(
             .collect(),
         covered: Some((0, u64::MAX)),
     };
-    // Stalls are in time order: the one whose window holds `t`, if any.
-    let near = |t: u64| {
+    // Stalls are in time order: the first whose recovery window has not ended by `t`.
+    let next_stall = |t: u64| {
         let i = stalls.partition_point(|s| s.to_ns + RECOVERY_WINDOW_NS < t);
-        stalls
-            .get(i)
-            .is_some_and(|s| t + period >= s.from_ns && t <= s.to_ns + RECOVERY_WINDOW_NS)
+        stalls.get(i)
     };
-    let after = |t: u64| {
-        let i = stalls.partition_point(|s| s.to_ns + RECOVERY_WINDOW_NS < t);
-        stalls
-            .get(i)
-            .is_some_and(|s| t >= s.to_ns && t <= s.to_ns + RECOVERY_WINDOW_NS)
-    };
+    let near = |t: u64| next_stall(t).is_some_and(|s| t + period >= s.from_ns);
+    let after = |t: u64| next_stall(t).is_some_and(|s| t >= s.to_ns);
     let mut out = StallRecovery {
         plan: Some(plan),
         stalls: stalls.len() as u64,
