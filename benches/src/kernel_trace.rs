@@ -245,6 +245,33 @@ pub struct Reading {
     /// The span every CPU's events cover: from the latest first event to the earliest last
     /// one (a full buffer stops one CPU's trace early; its silence after that is not dark).
     pub covered: Option<(u64, u64)>,
+    /// Every involuntary context switch of a loop process, in the order they began.
+    pub preemptions: Vec<Preemption>,
+}
+
+/// An involuntary context switch of a loop process (a `sched_switch` away from it with
+/// `prev_state` R: it could have run on, and the guest gave its CPU to another task) and how
+/// long it waited for the CPU again (ns, `CLOCK_MONOTONIC`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Preemption {
+    /// The loop process.
+    pub pid: u32,
+    /// The task the CPU went to.
+    pub by: u32,
+    /// That task is a loop process too (the chain's own priorities: a producer preempts its
+    /// consumer).
+    pub by_loop: bool,
+    /// The switch away from it.
+    pub from_ns: u64,
+    /// The switch back to it (`None`: not in the trace, or cut by an excerpt break).
+    pub to_ns: Option<u64>,
+}
+
+impl Preemption {
+    /// It overlaps `[from_ns, to_ns]` (one whose end is unknown counts from its start only).
+    pub fn overlaps(&self, from_ns: u64, to_ns: u64) -> bool {
+        self.from_ns <= to_ns && self.to_ns.unwrap_or(self.from_ns) >= from_ns
+    }
 }
 
 /// The dark stretches of a text trace (`trace` of tracefs, `trace_clock` = `mono`) in which a
@@ -259,6 +286,9 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
     // Pending timers: (hrtimer, cpu, hard expiry, pid of the loop process that armed it or 0).
     let mut timers: Vec<(u64, u32, u64, u32)> = Vec::new();
     let mut out = Vec::new();
+    let mut preemptions: Vec<Preemption> = Vec::new();
+    // The preemptions not yet ended: indices into `preemptions`.
+    let mut open: Vec<usize> = Vec::new();
     for line in trace.lines() {
         let Ok(line) = line else { break };
         if line.starts_with(EXCERPT_BREAK) {
@@ -266,6 +296,7 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
                 *s = CpuState::default();
             }
             timers.clear();
+            open.clear();
             continue;
         }
         if let Some(rest) = line.strip_prefix("CPU:")
@@ -339,7 +370,22 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
                 let preempted = field(l.fields, "prev_state").is_some_and(|v| v.starts_with('R'));
                 if preempted && pids.contains(&(prev as u32)) {
                     s.runnable.push(prev as u32);
+                    open.push(preemptions.len());
+                    preemptions.push(Preemption {
+                        pid: prev as u32,
+                        by: next,
+                        by_loop: pids.contains(&next),
+                        from_ns: l.t_ns,
+                        to_ns: None,
+                    });
                 }
+                open.retain(|&i| {
+                    let ends = preemptions[i].pid == next;
+                    if ends {
+                        preemptions[i].to_ns = Some(l.t_ns);
+                    }
+                    !ends
+                });
                 s.runnable.retain(|&p| p != next);
                 s.current = next;
             }
@@ -385,6 +431,7 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
     Reading {
         dark: out,
         covered: starts.zip(ends),
+        preemptions,
     }
 }
 
@@ -458,6 +505,10 @@ pub struct TracedMiss {
     pub traced: bool,
     /// Explained by a host stall ([`attribute`]).
     pub host_stall: bool,
+    /// A loop process preempted between its tick and its deadline ([`preempted_before`]):
+    /// one by a task outside the loop if there was one, else the first.
+    #[serde(default)]
+    pub preempted: Option<Preemption>,
 }
 
 impl TracedMiss {
@@ -468,6 +519,16 @@ impl TracedMiss {
             (false, _) => " (outside the trace)",
             (true, false) => " (not explained)",
             (true, true) => "",
+        }
+    }
+
+    /// How the report marks a preemption before its deadline: `""` (none), `", preempted
+    /// in the loop"` (by another loop process) or `", preempted by pid N"`.
+    pub fn preempted_mark(&self) -> String {
+        match self.preempted {
+            None => String::new(),
+            Some(p) if p.by_loop => ", preempted in the loop".to_string(),
+            Some(p) => format!(", preempted by pid {}", p.by),
         }
     }
 }
@@ -484,6 +545,18 @@ pub struct TracedMisses {
     /// Of them, outside what the trace covers (a full buffer ends a CPU's trace early).
     #[serde(default)]
     pub untraced: u64,
+    /// Of the traced ones, those with a loop process preempted between the tick and its
+    /// deadline ([`preempted_before`]): not host stalls by the issue's definition ("no
+    /// involuntary context switch of the process"), read in the miss's own window.
+    #[serde(default)]
+    pub preempted: u64,
+    /// Of those, the ones with a loop process preempted by a task outside the loop.
+    #[serde(default)]
+    pub preempted_by_other: u64,
+    /// Involuntary context switches of a loop process over the trace: all, and by a task
+    /// outside the loop.
+    #[serde(default)]
+    pub preemptions: (u64, u64),
     /// Dark stretches owed to a loop process over the whole run.
     pub dark_count: u64,
     /// Total dark time, ms.
@@ -592,7 +665,24 @@ pub fn verdict(
     }
 }
 
-/// Reads each miss of `sensor` ([`miss_windows`]) against the trace ([`verdict`]).
+/// The preemptions of a loop process that overlap a miss's window up to its deadline: from
+/// the tick ([`MissWindow::tick_ns`]) to `deadline_ns` after the tick before the next sample
+/// (the next sample's publication less a period: its tick plus the physics' step). A
+/// preemption that begins after the deadline — the physics taking its next tick from a chain
+/// that a stall left behind — cannot have made the miss. The window's ends lean late: a stall
+/// in the physics' next step moves the end on, and more preemptions count.
+pub fn preempted_before<'a>(
+    m: &MissWindow,
+    preemptions: &'a [Preemption],
+    deadline_ns: u64,
+) -> impl Iterator<Item = &'a Preemption> {
+    let end = (m.next_ns + deadline_ns).saturating_sub(crate::full_loop::PERIOD_NS);
+    let from = m.tick_ns;
+    preemptions.iter().filter(move |p| p.overlaps(from, end))
+}
+
+/// Reads each miss of `sensor` ([`miss_windows`]) against the trace ([`verdict`],
+/// [`preempted_before`]).
 pub fn attribute(
     sensor: &[aerobot_msgs::SensorSample],
     command: &[aerobot_msgs::ActuatorCommand],
@@ -617,6 +707,10 @@ pub fn attribute(
             * 1e-3,
         behind_count: dark.iter().filter(behind).count() as u64,
         behind_max_us: dark.iter().filter(behind).map(len).max().unwrap_or(0) as f64 * 1e-3,
+        preemptions: (
+            reading.preemptions.len() as u64,
+            reading.preemptions.iter().filter(|p| !p.by_loop).count() as u64,
+        ),
         ..TracedMisses::default()
     };
     for m in miss_windows(sensor, loop_closed_seq) {
@@ -625,11 +719,22 @@ pub fn attribute(
         let traced = reading
             .covered
             .is_some_and(|(a, b)| a <= m.tick_ns && to <= b);
+        let mut before = preempted_before(&m, &reading.preemptions, deadline_ns);
+        let first = before.next().copied();
+        let preempted = first.map(|f| before.find(|p| !p.by_loop).copied().unwrap_or(f));
         out.misses += m.count;
         if !traced {
             out.untraced += m.count;
-        } else if host {
-            out.host_stall += m.count;
+        } else {
+            if host {
+                out.host_stall += m.count;
+            }
+            if let Some(p) = preempted {
+                out.preempted += m.count;
+                if !p.by_loop {
+                    out.preempted_by_other += m.count;
+                }
+            }
         }
         if out.by_miss.len() < crate::analysis::LATE_TICKS_KEPT {
             out.by_miss.push(TracedMiss {
@@ -639,6 +744,7 @@ pub fn attribute(
                 dark_us: d as f64 * 1e-3,
                 traced,
                 host_stall: traced && host,
+                preempted: preempted.filter(|_| traced),
             });
         }
     }
@@ -802,6 +908,7 @@ mod tests {
                 dark(1, 748.471, 748.671),
             ],
             covered: Some((ms(700.0), ms(800.0))),
+            preemptions: Vec::new(),
         };
         let ticks = [answer(26719, 747.371, 0.9), answer(26721, 749.371, 1.1)];
         let t = attribute(&s, &ticks, &reading, 2, 800_000, 89_000);
@@ -829,6 +936,130 @@ mod tests {
         };
         let t = attribute(&s, &ticks, &short, 2, 800_000, 89_000);
         assert_eq!((t.misses, t.host_stall, t.untraced), (5, 2, 2));
+    }
+
+    /// A miss is preempted by the issue's definition when a loop process was switched away
+    /// from involuntarily between its tick and its deadline. Ticks 1, 3 and 5 miss (times in ms
+    /// past 100 s): the physics takes the controller's CPU at 2.010, after tick 1's deadline
+    /// (its next tick, not a cause); a kworker (pid 99) takes it at 3.300, inside tick 3's
+    /// window; the physics takes the estimator's at 5.400, inside tick 5's, with no switch back
+    /// in the trace.
+    #[test]
+    fn a_preemption_counts_against_a_miss_only_before_its_deadline() {
+        let ms = |x: f64| 100_000_000_000 + (x * 1e6).round() as u64;
+        let at = |x: f64| format!("{:.6}", ms(x) as f64 * 1e-9);
+        let switch = |x: f64, prev: (&str, u32), state: &str, next: (&str, u32)| {
+            format!(
+                " {}-{}    [001] d..2. {}: sched_switch: prev_comm={} prev_pid={} prev_prio=19 prev_state={} ==> next_comm={} next_pid={} next_prio=17\n",
+                prev.0,
+                prev.1,
+                at(x),
+                prev.0,
+                prev.1,
+                state,
+                next.0,
+                next.1
+            )
+        };
+        let (physics, estimator, controller, kworker, idle) = (
+            ("aerobot-physics", 1),
+            ("aerobot-estimat", 2),
+            ("aerobot-control", 3),
+            ("kworker/1:2H", 99),
+            ("swapper/1", 0),
+        );
+        let trace = [
+            switch(0.0, idle, "R", controller),
+            switch(2.010, controller, "R", physics),
+            switch(2.060, physics, "S", controller),
+            switch(2.100, controller, "S", idle),
+            switch(3.200, idle, "R", controller),
+            switch(3.300, controller, "R+", kworker),
+            switch(3.500, kworker, "S", controller),
+            switch(3.550, controller, "S", idle),
+            switch(5.300, idle, "R", estimator),
+            switch(5.400, estimator, "R", physics),
+            switch(5.450, physics, "S", idle),
+            switch(7.0, idle, "R", physics),
+        ]
+        .concat();
+        let reading = dark_intervals(trace.as_bytes(), &[1, 2, 3], MIN_DARK_NS);
+        assert_eq!(
+            reading.preemptions,
+            [
+                Preemption {
+                    pid: 3,
+                    by: 1,
+                    by_loop: true,
+                    from_ns: ms(2.010),
+                    to_ns: Some(ms(2.060)),
+                },
+                Preemption {
+                    pid: 3,
+                    by: 99,
+                    by_loop: false,
+                    from_ns: ms(3.300),
+                    to_ns: Some(ms(3.500)),
+                },
+                Preemption {
+                    pid: 2,
+                    by: 1,
+                    by_loop: true,
+                    from_ns: ms(5.400),
+                    to_ns: None,
+                },
+            ]
+        );
+        let sensor = |seq: u64, missed: u64| aerobot_msgs::SensorSample {
+            header: aerobot_msgs::Header {
+                seq,
+                wall_ns: ms(seq as f64 + 0.050),
+                ..Default::default()
+            },
+            missed_commands: missed,
+            ..Default::default()
+        };
+        let s = [
+            sensor(0, 0),
+            sensor(1, 0),
+            sensor(2, 1),
+            sensor(3, 1),
+            sensor(4, 2),
+            sensor(5, 2),
+            sensor(6, 3),
+        ];
+        let t = attribute(&s, &[], &reading, 0, 800_000, 89_000);
+        let by: Vec<(u64, String)> = t
+            .by_miss
+            .iter()
+            .map(|m| (m.seq, m.preempted_mark()))
+            .collect();
+        assert_eq!(
+            by,
+            [
+                (1, String::new()),
+                (3, ", preempted by pid 99".to_string()),
+                (5, ", preempted in the loop".to_string()),
+            ]
+        );
+        assert_eq!(
+            (t.misses, t.untraced, t.preempted, t.preempted_by_other),
+            (3, 0, 2, 1)
+        );
+        assert_eq!(t.preemptions, (3, 1));
+        // The window ends at the deadline: 0.8 ms after the tick before the next sample.
+        let m = miss_windows(&s, 0)[0];
+        assert_eq!((m.tick_ns, m.next_ns), (ms(0.950), ms(2.050)));
+        let just = |from: f64| Preemption {
+            from_ns: ms(from),
+            to_ns: Some(ms(from + 0.01)),
+            ..reading.preemptions[0]
+        };
+        assert_eq!(preempted_before(&m, &[just(1.845)], 800_000).count(), 1);
+        assert_eq!(preempted_before(&m, &[just(1.855)], 800_000).count(), 0);
+        // One that began before the tick counts while it lasts into the window.
+        assert_eq!(preempted_before(&m, &[just(0.945)], 800_000).count(), 1);
+        assert_eq!(preempted_before(&m, &[just(0.935)], 800_000).count(), 0);
     }
 
     /// The 2026-12-18 soak without `launch/rt-host.sh`: DAMON's kdamond ran on the loop CPU

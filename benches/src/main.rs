@@ -544,10 +544,14 @@ fn main() -> ExitCode {
                     let mut out = std::io::stdout().lock();
                     let _ = writeln!(
                         out,
-                        "{} misses of the running loop, {} explained by a host stall, {} outside the trace; {} dark stretches, {:.1} ms, the longest {:.0} µs; {} waits behind an unpreempted task, the longest {:.0} µs",
+                        "{} misses of the running loop, {} explained by a host stall, {} outside the trace; {} with a loop process preempted before their deadline ({} by a task outside the loop); {} preemptions of a loop process in the trace ({} by a task outside the loop); {} dark stretches, {:.1} ms, the longest {:.0} µs; {} waits behind an unpreempted task, the longest {:.0} µs",
                         t.misses,
                         t.host_stall,
                         t.untraced,
+                        t.preempted,
+                        t.preempted_by_other,
+                        t.preemptions.0,
+                        t.preemptions.1,
                         t.dark_count,
                         t.dark_total_ms,
                         t.dark_max_us,
@@ -557,11 +561,13 @@ fn main() -> ExitCode {
                     for m in &t.by_miss {
                         let _ = writeln!(
                             out,
-                            "  tick {}: answer {} µs after its tick, dark {:.0} µs{}",
+                            "  tick {} at {:.6} s: answer {} µs after its tick, dark {:.0} µs{}{}",
                             m.seq,
+                            m.sensor_wall_ns as f64 * 1e-9,
                             m.answer_us.map_or("–".into(), |a| format!("{a:.0}")),
                             m.dark_us,
-                            m.mark()
+                            m.mark(),
+                            m.preempted_mark()
                         );
                     }
                     ExitCode::SUCCESS

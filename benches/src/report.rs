@@ -517,7 +517,15 @@ fn kernel_trace(md: &mut String, l: &LoopResult) {
         .by_miss
         .iter()
         .take(LATE_TICKS_LISTED)
-        .map(|m| format!("{}: {:.0}{}", m.seq, m.dark_us, m.mark()))
+        .map(|m| {
+            format!(
+                "{}: {:.0}{}{}",
+                m.seq,
+                m.dark_us,
+                m.mark(),
+                m.preempted_mark()
+            )
+        })
         .collect();
     let _ = writeln!(
         md,
@@ -552,6 +560,21 @@ fn kernel_trace(md: &mut String, l: &LoopResult) {
             String::new()
         },
         t.excerpt.display()
+    );
+    let traced = t.misses - t.untraced;
+    let _ = writeln!(
+        md,
+        "  - kernel trace, the issue's definition (a host stall: no involuntary context switch of a loop process) read in each miss's own window, from its tick to its deadline: {} of the {} traced misses had a loop process preempted there, {} of them by a task outside the loop — by this reading the zero-miss goal is {}. The trace has {} preemptions of a loop process in all, {} by a task outside the loop (the others: a producer taking its next sample from a consumer that a stall left behind, as the chain's priorities make it).",
+        t.preempted,
+        traced,
+        t.preempted_by_other,
+        if t.preempted == 0 && t.untraced == 0 && t.lost_events == 0 {
+            "met"
+        } else {
+            "NOT met"
+        },
+        t.preemptions.0,
+        t.preemptions.1,
     );
 }
 

@@ -255,6 +255,7 @@ pub fn recovery(
             })
             .collect(),
         covered: Some((0, u64::MAX)),
+        preemptions: Vec::new(),
     };
     // Stalls are in time order: the first whose recovery window has not ended by `t`.
     let next_stall = |t: u64| {
@@ -294,6 +295,7 @@ pub fn recovery(
                 dark_us: d as f64 * 1e-3,
                 traced: true,
                 host_stall: false,
+                preempted: None,
             });
         }
     }
