@@ -827,7 +827,11 @@ fn read_trace(
         stats.sensor_to_command.p99_ns,
     );
     t.lost_events = lost_events;
-    let times: Vec<u64> = t.by_miss.iter().map(|m| m.sensor_wall_ns).collect();
+    // Every miss's window, not only the listed ones: `trace-misses` reads them all again.
+    let times: Vec<u64> = crate::kernel_trace::miss_windows(sensor, stats.loop_closed_seq)
+        .iter()
+        .map(|m| m.tick_ns)
+        .collect();
     let excerpt = path.with_file_name("kernel-trace-misses.txt");
     crate::kernel_trace::excerpt(path, &times, 3_000_000, &excerpt)?;
     t.excerpt = excerpt;

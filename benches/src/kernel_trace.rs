@@ -553,8 +553,9 @@ pub struct TracedMisses {
     /// Of those, the ones with a loop process preempted by a task outside the loop.
     #[serde(default)]
     pub preempted_by_other: u64,
-    /// Involuntary context switches of a loop process over the trace: all, and by a task
-    /// outside the loop.
+    /// Involuntary context switches of a loop process in the running loop (from the sample
+    /// after the chain's first answer in time to the last; the start-up has its own, while
+    /// the controller sets up): all, and by a task outside the loop.
     #[serde(default)]
     pub preemptions: (u64, u64),
     /// Dark stretches owed to a loop process over the whole run.
@@ -695,6 +696,16 @@ pub fn attribute(
     let answers = first_answers(command);
     let behind = |d: &&Dark| matches!(d.owed, Owed::Behind(_));
     let len = |d: &Dark| d.to_ns - d.from_ns;
+    let running = sensor
+        .iter()
+        .filter(|s| s.header.seq > loop_closed_seq)
+        .map(|s| s.header.wall_ns);
+    let (first, last) = (running.clone().min(), running.max());
+    let in_loop: Vec<&Preemption> = reading
+        .preemptions
+        .iter()
+        .filter(|p| first.zip(last).is_some_and(|(a, b)| (a..=b).contains(&p.from_ns)))
+        .collect();
     let mut out = TracedMisses {
         dark_count: dark.iter().filter(|d| !behind(d)).count() as u64,
         dark_total_ms: dark.iter().filter(|d| !behind(d)).map(len).sum::<u64>() as f64 * 1e-6,
@@ -708,8 +719,8 @@ pub fn attribute(
         behind_count: dark.iter().filter(behind).count() as u64,
         behind_max_us: dark.iter().filter(behind).map(len).max().unwrap_or(0) as f64 * 1e-3,
         preemptions: (
-            reading.preemptions.len() as u64,
-            reading.preemptions.iter().filter(|p| !p.by_loop).count() as u64,
+            in_loop.len() as u64,
+            in_loop.iter().filter(|p| !p.by_loop).count() as u64,
         ),
         ..TracedMisses::default()
     };
@@ -763,13 +774,20 @@ pub fn excerpt(
     margin_ns: u64,
     out: &Path,
 ) -> Result<(), TraceError> {
+    let mut times = times_ns.to_vec();
+    times.sort_unstable();
+    // The first time not more than `margin_ns` before `t`: the only one that can be near it.
+    let near = |t: u64| {
+        let i = times.partition_point(|&x| x.saturating_add(margin_ns) < t);
+        times.get(i).is_some_and(|&x| x <= t.saturating_add(margin_ns))
+    };
     let f = std::fs::File::open(trace).map_err(io(trace))?;
     let mut to = std::io::BufWriter::new(std::fs::File::create(out).map_err(io(out))?);
     let mut skipped = false;
     for line in BufReader::with_capacity(1 << 20, f).lines() {
         let Ok(line) = line else { break };
         let Some(l) = parse(&line) else { continue };
-        if times_ns.iter().any(|&t| l.t_ns.abs_diff(t) <= margin_ns) {
+        if near(l.t_ns) {
             if skipped {
                 writeln!(to, "{EXCERPT_BREAK}").map_err(io(out))?;
                 skipped = false;
@@ -943,7 +961,8 @@ mod tests {
     /// past 100 s): the physics takes the controller's CPU at 2.010, after tick 1's deadline
     /// (its next tick, not a cause); a kworker (pid 99) takes it at 3.300, inside tick 3's
     /// window; the physics takes the estimator's at 5.400, inside tick 5's, with no switch back
-    /// in the trace.
+    /// in the trace. The physics' preemption at 0.500 is the start-up's (before the chain's
+    /// first answer, tick 0's): not counted in the running loop.
     #[test]
     fn a_preemption_counts_against_a_miss_only_before_its_deadline() {
         let ms = |x: f64| 100_000_000_000 + (x * 1e6).round() as u64;
@@ -970,6 +989,8 @@ mod tests {
         );
         let trace = [
             switch(0.0, idle, "R", controller),
+            switch(0.500, controller, "R", physics),
+            switch(0.600, physics, "S", controller),
             switch(2.010, controller, "R", physics),
             switch(2.060, physics, "S", controller),
             switch(2.100, controller, "S", idle),
@@ -984,8 +1005,9 @@ mod tests {
         ]
         .concat();
         let reading = dark_intervals(trace.as_bytes(), &[1, 2, 3], MIN_DARK_NS);
+        assert_eq!(reading.preemptions.len(), 4);
         assert_eq!(
-            reading.preemptions,
+            reading.preemptions[1..],
             [
                 Preemption {
                     pid: 3,
@@ -1053,13 +1075,49 @@ mod tests {
         let just = |from: f64| Preemption {
             from_ns: ms(from),
             to_ns: Some(ms(from + 0.01)),
-            ..reading.preemptions[0]
+            ..reading.preemptions[1]
         };
         assert_eq!(preempted_before(&m, &[just(1.845)], 800_000).count(), 1);
         assert_eq!(preempted_before(&m, &[just(1.855)], 800_000).count(), 0);
         // One that began before the tick counts while it lasts into the window.
         assert_eq!(preempted_before(&m, &[just(0.945)], 800_000).count(), 1);
         assert_eq!(preempted_before(&m, &[just(0.935)], 800_000).count(), 0);
+    }
+
+    /// An excerpt keeps the lines within the margin of any time (given in any order), with a
+    /// break mark where it skipped some, and drops the lines that are not events.
+    #[test]
+    fn an_excerpt_keeps_the_lines_near_each_time() {
+        let dir = std::env::temp_dir().join(format!("aerobot-excerpt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let line = |t: &str| {
+            format!(" aerobot-physics-1    [001] d.h.. {t}: local_timer_entry: vector=236\n")
+        };
+        let trace = ["# tracer: nop\n".to_string()]
+            .into_iter()
+            .chain(
+                [
+                    "10.000000", "10.002000", "10.004000", "10.009000", "10.012000",
+                    "10.013000", "10.020000",
+                ]
+                .map(line),
+            )
+            .collect::<String>();
+        let (from, to) = (dir.join("trace"), dir.join("excerpt"));
+        std::fs::write(&from, trace).unwrap();
+        let ms = |x: u64| 10_000_000_000 + x * 1_000_000;
+        excerpt(&from, &[ms(12), ms(1)], 2_000_000, &to).unwrap();
+        let kept = std::fs::read_to_string(&to).unwrap();
+        let expected = [
+            line("10.000000"),
+            line("10.002000"),
+            format!("{EXCERPT_BREAK}\n"),
+            line("10.012000"),
+            line("10.013000"),
+        ]
+        .concat();
+        assert_eq!(kept, expected);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// The 2026-12-18 soak without `launch/rt-host.sh`: DAMON's kdamond ran on the loop CPU
