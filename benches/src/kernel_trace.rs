@@ -704,7 +704,11 @@ pub fn attribute(
     let in_loop: Vec<&Preemption> = reading
         .preemptions
         .iter()
-        .filter(|p| first.zip(last).is_some_and(|(a, b)| (a..=b).contains(&p.from_ns)))
+        .filter(|p| {
+            first
+                .zip(last)
+                .is_some_and(|(a, b)| (a..=b).contains(&p.from_ns))
+        })
         .collect();
     let mut out = TracedMisses {
         dark_count: dark.iter().filter(|d| !behind(d)).count() as u64,
@@ -779,7 +783,9 @@ pub fn excerpt(
     // The first time not more than `margin_ns` before `t`: the only one that can be near it.
     let near = |t: u64| {
         let i = times.partition_point(|&x| x.saturating_add(margin_ns) < t);
-        times.get(i).is_some_and(|&x| x <= t.saturating_add(margin_ns))
+        times
+            .get(i)
+            .is_some_and(|&x| x <= t.saturating_add(margin_ns))
     };
     let f = std::fs::File::open(trace).map_err(io(trace))?;
     let mut to = std::io::BufWriter::new(std::fs::File::create(out).map_err(io(out))?);
@@ -1097,8 +1103,13 @@ mod tests {
             .into_iter()
             .chain(
                 [
-                    "10.000000", "10.002000", "10.004000", "10.009000", "10.012000",
-                    "10.013000", "10.020000",
+                    "10.000000",
+                    "10.002000",
+                    "10.004000",
+                    "10.009000",
+                    "10.012000",
+                    "10.013000",
+                    "10.020000",
                 ]
                 .map(line),
             )
