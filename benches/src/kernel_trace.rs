@@ -247,6 +247,8 @@ pub struct Reading {
     pub covered: Option<(u64, u64)>,
     /// Every involuntary context switch of a loop process, in the order they began.
     pub preemptions: Vec<Preemption>,
+    /// The names (`comm`) of the tasks that took a loop process's CPU, by pid.
+    pub preemptors: std::collections::BTreeMap<u32, String>,
 }
 
 /// An involuntary context switch of a loop process (a `sched_switch` away from it with
@@ -287,6 +289,7 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
     let mut timers: Vec<(u64, u32, u64, u32)> = Vec::new();
     let mut out = Vec::new();
     let mut preemptions: Vec<Preemption> = Vec::new();
+    let mut preemptors = std::collections::BTreeMap::new();
     // The preemptions not yet ended: indices into `preemptions`.
     let mut open: Vec<usize> = Vec::new();
     for line in trace.lines() {
@@ -371,6 +374,9 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
                 if preempted && pids.contains(&(prev as u32)) {
                     s.runnable.push(prev as u32);
                     open.push(preemptions.len());
+                    preemptors
+                        .entry(next)
+                        .or_insert_with(|| field(l.fields, "next_comm").unwrap_or("").to_string());
                     preemptions.push(Preemption {
                         pid: prev as u32,
                         by: next,
@@ -432,6 +438,7 @@ pub fn dark_intervals<R: BufRead>(trace: R, pids: &[u32], min_ns: u64) -> Readin
         dark: out,
         covered: starts.zip(ends),
         preemptions,
+        preemptors,
     }
 }
 
@@ -558,6 +565,10 @@ pub struct TracedMisses {
     /// the controller sets up): all, and by a task outside the loop.
     #[serde(default)]
     pub preemptions: (u64, u64),
+    /// The tasks outside the loop behind [`Self::preemptions`]' second count: `(comm, pid,
+    /// preemptions)`, the most first.
+    #[serde(default)]
+    pub preemptors: Vec<(String, u32, u64)>,
     /// Dark stretches owed to a loop process over the whole run.
     pub dark_count: u64,
     /// Total dark time, ms.
@@ -575,6 +586,21 @@ pub struct TracedMisses {
     pub by_miss: Vec<TracedMiss>,
     /// The trace's lines within 3 ms of each miss.
     pub excerpt: PathBuf,
+}
+
+impl TracedMisses {
+    /// `": kworker/1:2H (pid 99) 3, ..."` ([`Self::preemptors`]), or `""` for none.
+    pub fn preemptors_list(&self) -> String {
+        if self.preemptors.is_empty() {
+            return String::new();
+        }
+        let by: Vec<String> = self
+            .preemptors
+            .iter()
+            .map(|(name, pid, n)| format!("{name} (pid {pid}) {n}"))
+            .collect();
+        format!(": {}", by.join(", "))
+    }
 }
 
 /// The window of one miss of the running loop: the tick whose answer missed, from its
@@ -726,6 +752,21 @@ pub fn attribute(
             in_loop.len() as u64,
             in_loop.iter().filter(|p| !p.by_loop).count() as u64,
         ),
+        preemptors: {
+            let mut by: std::collections::BTreeMap<u32, u64> = Default::default();
+            for p in in_loop.iter().filter(|p| !p.by_loop) {
+                *by.entry(p.by).or_default() += 1;
+            }
+            let mut v: Vec<(String, u32, u64)> = by
+                .into_iter()
+                .map(|(pid, n)| {
+                    let name = reading.preemptors.get(&pid).cloned().unwrap_or_default();
+                    (name, pid, n)
+                })
+                .collect();
+            v.sort_by(|a, b| b.2.cmp(&a.2).then(a.1.cmp(&b.1)));
+            v
+        },
         ..TracedMisses::default()
     };
     for m in miss_windows(sensor, loop_closed_seq) {
@@ -933,6 +974,7 @@ mod tests {
             ],
             covered: Some((ms(700.0), ms(800.0))),
             preemptions: Vec::new(),
+            preemptors: Default::default(),
         };
         let ticks = [answer(26719, 747.371, 0.9), answer(26721, 749.371, 1.1)];
         let t = attribute(&s, &ticks, &reading, 2, 800_000, 89_000);
@@ -1075,6 +1117,8 @@ mod tests {
             (3, 0, 2, 1)
         );
         assert_eq!(t.preemptions, (3, 1));
+        assert_eq!(t.preemptors, [("kworker/1:2H".to_string(), 99, 1)]);
+        assert_eq!(t.preemptors_list(), ": kworker/1:2H (pid 99) 1");
         // The window ends at the deadline: 0.8 ms after the tick before the next sample.
         let m = miss_windows(&s, 0)[0];
         assert_eq!((m.tick_ns, m.next_ns), (ms(0.950), ms(2.050)));

@@ -544,7 +544,7 @@ fn main() -> ExitCode {
                     let mut out = std::io::stdout().lock();
                     let _ = writeln!(
                         out,
-                        "{} misses of the running loop, {} explained by a host stall, {} outside the trace; {} with a loop process preempted before their deadline ({} by a task outside the loop); {} preemptions of a loop process in the trace ({} by a task outside the loop); {} dark stretches, {:.1} ms, the longest {:.0} µs; {} waits behind an unpreempted task, the longest {:.0} µs",
+                        "{} misses of the running loop, {} explained by a host stall, {} outside the trace; {} with a loop process preempted before their deadline ({} by a task outside the loop); {} preemptions of a loop process in the running loop ({} by a task outside the loop{}); {} dark stretches, {:.1} ms, the longest {:.0} µs; {} waits behind an unpreempted task, the longest {:.0} µs",
                         t.misses,
                         t.host_stall,
                         t.untraced,
@@ -552,6 +552,7 @@ fn main() -> ExitCode {
                         t.preempted_by_other,
                         t.preemptions.0,
                         t.preemptions.1,
+                        t.preemptors_list(),
                         t.dark_count,
                         t.dark_total_ms,
                         t.dark_max_us,

@@ -564,7 +564,7 @@ fn kernel_trace(md: &mut String, l: &LoopResult) {
     let traced = t.misses - t.untraced;
     let _ = writeln!(
         md,
-        "  - kernel trace, the issue's definition (a host stall: no involuntary context switch of a loop process) read in each miss's own window, from its tick to its deadline: {} of the {} traced misses had a loop process preempted there, {} of them by a task outside the loop — by this reading the zero-miss goal is {}. The running loop had {} preemptions of a loop process in all (from the trace), {} of them by a task outside the loop.",
+        "  - kernel trace, the issue's definition (a host stall: no involuntary context switch of a loop process) read in each miss's own window, from its tick to its deadline: {} of the {} traced misses had a loop process preempted there, {} of them by a task outside the loop — by this reading the zero-miss goal is {}. The running loop had {} preemptions of a loop process in all (from the trace), {} of them by a task outside the loop{}.",
         t.preempted,
         traced,
         t.preempted_by_other,
@@ -575,6 +575,7 @@ fn kernel_trace(md: &mut String, l: &LoopResult) {
         },
         t.preemptions.0,
         t.preemptions.1,
+        t.preemptors_list(),
     );
 }
 

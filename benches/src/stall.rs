@@ -256,6 +256,7 @@ pub fn recovery(
             .collect(),
         covered: Some((0, u64::MAX)),
         preemptions: Vec::new(),
+        preemptors: Default::default(),
     };
     // Stalls are in time order: the first whose recovery window has not ended by `t`.
     let next_stall = |t: u64| {
