@@ -8,11 +8,18 @@
 #   launch/rt-host.sh status [--cpu N]  what may still run on CPU N
 #
 # `apply` moves, to the other CPUs: the unbound workqueues (their cpumask), every IRQ whose
-# affinity may be set, and every kernel thread that may run on CPU N and on others (per-CPU
-# threads, bound to CPU N alone, stay). Needs root. Found on 2026-12-18 with a kernel trace of
+# affinity may be set, and every task that may run on CPU N and on others, kernel threads and
+# user processes' threads alike (per-CPU kernel threads and a loop already pinned to CPU N
+# alone stay; what starts later inherits its parent's CPUs, and the launcher pins the loop to
+# CPU N itself). It also has each block device complete its requests on the CPU that issued
+# them (rq_affinity 2): the disk's one interrupt may be fixed on CPU N (a managed IRQ), and
+# with the CPUs sharing a cache the kernel would complete there. Needs root. Found on 2026-12-18 with a kernel trace of
 # a 600 s soak (`aerobot-bench loop --kernel-trace`): DAMON's kdamond and the unbound kworkers
 # ran on the loop CPU for up to 1.6 ms at a time in non-preemptible kernel code, with the
 # physics (SCHED_FIFO 82) woken and waiting, and the block device's interrupts landed there.
+# User processes were added on 2026-12-18 (later): a soak's 3 unexplained misses were the
+# loop waiting 1.1–1.7 ms behind a python3 process on CPU N, whose disk I/O completed in
+# softirqs on CPU N in its context, with the physics woken and waiting.
 # The previous settings are kept in $AEROBOT_RT_HOST_STATE (default
 # /run/aerobot-rt-host.state) for `undo`. Exit status: 0 done, 1 failed, 2 bad arguments.
 set -euo pipefail
@@ -64,6 +71,23 @@ kernel_threads() {
     ps -eo pid=,ppid= | awk '$1 == 2 || $2 == 2 { print $1 }'
 }
 
+# Every task (thread) of every process: `<tid> kernel` or `<tid> user`.
+tasks() {
+    local k
+    k=" $(kernel_threads | tr '\n' ' ') "
+    local d pid
+    for d in /proc/[0-9]*/task/[0-9]*; do
+        pid=${d#/proc/}
+        pid=${pid%%/*}
+        if [[ $k == *" $pid "* ]]; then echo "${d##*/} kernel"; else echo "${d##*/} user"; fi
+    done
+}
+
+# The CPU mask of task $1 (hex), or nothing if it is gone.
+mask_of() {
+    { taskset -p "$1" 2>/dev/null || true; } | awk '{ print $NF }'
+}
+
 status() {
     echo "loop CPU $cpu; the others: mask $housekeeping"
     [ -r "$WQ" ] && echo "unbound workqueues: cpumask $(cat "$WQ")"
@@ -73,17 +97,23 @@ status() {
         has_cpu "$(cat "$f")" && on=$((on + 1))
     done
     echo "IRQs that may use CPU $cpu: $on of $n"
-    local movable=0 bound=0 pid mask
-    for pid in $(kernel_threads); do
-        mask=$(taskset -p "$pid" 2>/dev/null | awk '{ print $NF }') || continue
-        has_cpu "$mask" || continue
+    local movable=0 bound=0 user=0 user_bound=0 tid kind mask
+    while read -r tid kind; do
+        mask=$(mask_of "$tid")
+        [ -n "$mask" ] && has_cpu "$mask" || continue
         if [ "$((16#${mask//,/}))" -eq "$((1 << cpu))" ]; then
-            bound=$((bound + 1))
-        else
+            if [ "$kind" = kernel ]; then bound=$((bound + 1)); else user_bound=$((user_bound + 1)); fi
+        elif [ "$kind" = kernel ]; then
             movable=$((movable + 1))
+        else
+            user=$((user + 1))
         fi
-    done
+    done < <(tasks)
     echo "kernel threads on CPU $cpu: $movable that may also run elsewhere, $bound bound to it"
+    echo "user threads on CPU $cpu: $user that may also run elsewhere, $user_bound pinned to it"
+    for f in /sys/block/*/queue/rq_affinity; do
+        [ -r "$f" ] && echo "$f: $(cat "$f")"
+    done
     if [ -e "$STATE" ]; then echo "applied: $STATE"; else echo "not applied"; fi
 }
 
@@ -98,7 +128,9 @@ apply() {
     fi
     local tmp
     tmp=$(mktemp "${STATE}.XXXXXX")
-    local irqs=0 irqs_kept=0 threads=0 threads_kept=0 f old pid mask
+    # Whatever happens from here, what was changed is kept for `undo`.
+    trap 'mv -f "$tmp" "$STATE"' EXIT
+    local irqs=0 irqs_kept=0 threads=0 threads_kept=0 user=0 user_kept=0 queues=0 f old tid kind mask
     if [ -w "$WQ" ]; then
         old=$(cat "$WQ")
         echo "wq $old" >>"$tmp"
@@ -114,21 +146,34 @@ apply() {
             irqs_kept=$((irqs_kept + 1))
         fi
     done
-    for pid in $(kernel_threads); do
-        mask=$(taskset -p "$pid" 2>/dev/null | awk '{ print $NF }') || continue
-        has_cpu "$mask" || continue
+    while read -r tid kind; do
+        mask=$(mask_of "$tid")
+        [ -n "$mask" ] && has_cpu "$mask" || continue
         [ "$((16#${mask//,/}))" -ne "$((1 << cpu))" ] || continue
-        if taskset -p "$housekeeping" "$pid" >/dev/null 2>&1; then
-            echo "task $pid $mask" >>"$tmp"
-            threads=$((threads + 1))
-        else
+        if taskset -p "$housekeeping" "$tid" >/dev/null 2>&1; then
+            echo "task $tid $mask" >>"$tmp"
+            if [ "$kind" = kernel ]; then threads=$((threads + 1)); else user=$((user + 1)); fi
+        elif [ "$kind" = kernel ]; then
             threads_kept=$((threads_kept + 1))
+        else
+            user_kept=$((user_kept + 1))
+        fi
+    done < <(tasks)
+    for f in /sys/block/*/queue/rq_affinity; do
+        [ -w "$f" ] || continue
+        old=$(cat "$f")
+        [ "$old" != 2 ] || continue
+        if echo 2 >"$f" 2>/dev/null; then
+            echo "rq $f $old" >>"$tmp"
+            queues=$((queues + 1))
         fi
     done
     mv "$tmp" "$STATE"
+    trap - EXIT
     echo "rt-host: CPU $cpu kept for the loop: unbound workqueues on mask $housekeeping," \
         "$irqs IRQs moved ($irqs_kept refused), $threads kernel threads moved" \
-        "($threads_kept refused); 'launch/rt-host.sh undo' restores"
+        "($threads_kept refused), $user user threads moved ($user_kept refused)," \
+        "$queues block queues completing on the issuing CPU; 'launch/rt-host.sh undo' restores"
 }
 
 undo() {
@@ -140,7 +185,7 @@ undo() {
     while read -r kind a b; do
         case $kind in
         wq) echo "$a" >"$WQ" || failed=$((failed + 1)) ;;
-        irq) echo "$b" >"$a" 2>/dev/null || failed=$((failed + 1)) ;;
+        irq | rq) echo "$b" >"$a" 2>/dev/null || failed=$((failed + 1)) ;;
         # A thread that has exited since is not a failure.
         task) [ -d "/proc/$a" ] && { taskset -p "$b" "$a" >/dev/null 2>&1 || failed=$((failed + 1)); } ;;
         esac

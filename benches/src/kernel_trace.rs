@@ -726,15 +726,11 @@ pub fn attribute(
         .iter()
         .filter(|s| s.header.seq > loop_closed_seq)
         .map(|s| s.header.wall_ns);
-    let (first, last) = (running.clone().min(), running.max());
+    let span = running.clone().min().zip(running.max());
     let in_loop: Vec<&Preemption> = reading
         .preemptions
         .iter()
-        .filter(|p| {
-            first
-                .zip(last)
-                .is_some_and(|(a, b)| (a..=b).contains(&p.from_ns))
-        })
+        .filter(|p| span.is_some_and(|(a, b)| (a..=b).contains(&p.from_ns)))
         .collect();
     let mut out = TracedMisses {
         dark_count: dark.iter().filter(|d| !behind(d)).count() as u64,
@@ -776,8 +772,8 @@ pub fn attribute(
             .covered
             .is_some_and(|(a, b)| a <= m.tick_ns && to <= b);
         let mut before = preempted_before(&m, &reading.preemptions, deadline_ns);
-        let first = before.next().copied();
-        let preempted = first.map(|f| before.find(|p| !p.by_loop).copied().unwrap_or(f));
+        let earliest = before.next().copied();
+        let preempted = earliest.map(|e| before.find(|p| !p.by_loop).copied().unwrap_or(e));
         out.misses += m.count;
         if !traced {
             out.untraced += m.count;

@@ -81,8 +81,9 @@ pub(crate) struct Schedule {
     pub(crate) late_from_ns: u64,
 }
 
-/// Samples in a row, each late by more than [`LATE_AFTER`] of a period, after which
-/// [`Schedule`] re-anchors.
+/// Samples in a row, each late by more than [`LATE_AFTER`] of a period and published a whole
+/// number of periods after the one before (within [`LATE_AFTER`]), after which [`Schedule`]
+/// re-anchors.
 const RESTART_AFTER: u32 = 2;
 
 /// A sample later than its prediction by more than this fraction of the period (1/16: 62.5 µs
