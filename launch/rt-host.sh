@@ -8,18 +8,18 @@
 #   launch/rt-host.sh status [--cpu N]  what may still run on CPU N
 #
 # `apply` moves, to the other CPUs: the unbound workqueues (their cpumask), every IRQ whose
-# affinity may be set, and every task that may run on CPU N and on others, kernel threads and
-# user processes' threads alike (per-CPU kernel threads and a loop already pinned to CPU N
-# alone stay; what starts later inherits its parent's CPUs, and the launcher pins the loop to
-# CPU N itself). It also has each block device complete its requests on the CPU that issued
-# them (rq_affinity 2): the disk's one interrupt may be fixed on CPU N (a managed IRQ), and
-# with the CPUs sharing a cache the kernel would complete there. Needs root. Found on 2026-12-18 with a kernel trace of
-# a 600 s soak (`aerobot-bench loop --kernel-trace`): DAMON's kdamond and the unbound kworkers
-# ran on the loop CPU for up to 1.6 ms at a time in non-preemptible kernel code, with the
-# physics (SCHED_FIFO 82) woken and waiting, and the block device's interrupts landed there.
-# User processes were added on 2026-12-18 (later): a soak's 3 unexplained misses were the
-# loop waiting 1.1–1.7 ms behind a python3 process on CPU N, whose disk I/O completed in
-# softirqs on CPU N in its context, with the physics woken and waiting.
+# affinity may be set, and every kernel thread that may run on CPU N and on others (per-CPU
+# threads, bound to CPU N alone, stay). It also has each block device complete its requests
+# on the CPU that issued them (rq_affinity 2): the disk's one interrupt may be fixed on CPU N
+# (a managed IRQ), and with the CPUs sharing a cache the kernel completes there (measured:
+# a 200 MB direct write from CPU 0 ran its ~800 block softirqs on CPU 1 with rq_affinity 1,
+# on CPU 0 with 2; the hard interrupts stay on CPU 1). User processes stay where they are:
+# moved off CPU N, a shell's children (the launcher among them) would see one CPU, and the
+# launcher's default placement would fall back to unpinned (a soak showed it). Needs root.
+# Found on 2026-12-18 with a kernel trace of a 600 s soak (`aerobot-bench loop
+# --kernel-trace`): DAMON's kdamond and the unbound kworkers ran on the loop CPU for up to
+# 1.6 ms at a time in non-preemptible kernel code, with the physics (SCHED_FIFO 82) woken and
+# waiting, and the block device's interrupts landed there.
 # The previous settings are kept in $AEROBOT_RT_HOST_STATE (default
 # /run/aerobot-rt-host.state) for `undo`. Exit status: 0 done, 1 failed, 2 bad arguments.
 set -euo pipefail
@@ -71,18 +71,6 @@ kernel_threads() {
     ps -eo pid=,ppid= | awk '$1 == 2 || $2 == 2 { print $1 }'
 }
 
-# Every task (thread) of every process: `<tid> kernel` or `<tid> user`.
-tasks() {
-    local k
-    k=" $(kernel_threads | tr '\n' ' ') "
-    local d pid
-    for d in /proc/[0-9]*/task/[0-9]*; do
-        pid=${d#/proc/}
-        pid=${pid%%/*}
-        if [[ $k == *" $pid "* ]]; then echo "${d##*/} kernel"; else echo "${d##*/} user"; fi
-    done
-}
-
 # The CPU mask of task $1 (hex), or nothing if it is gone.
 mask_of() {
     { taskset -p "$1" 2>/dev/null || true; } | awk '{ print $NF }'
@@ -97,20 +85,17 @@ status() {
         has_cpu "$(cat "$f")" && on=$((on + 1))
     done
     echo "IRQs that may use CPU $cpu: $on of $n"
-    local movable=0 bound=0 user=0 user_bound=0 tid kind mask
-    while read -r tid kind; do
-        mask=$(mask_of "$tid")
+    local movable=0 bound=0 pid mask
+    for pid in $(kernel_threads); do
+        mask=$(mask_of "$pid")
         [ -n "$mask" ] && has_cpu "$mask" || continue
         if [ "$((16#${mask//,/}))" -eq "$((1 << cpu))" ]; then
-            if [ "$kind" = kernel ]; then bound=$((bound + 1)); else user_bound=$((user_bound + 1)); fi
-        elif [ "$kind" = kernel ]; then
-            movable=$((movable + 1))
+            bound=$((bound + 1))
         else
-            user=$((user + 1))
+            movable=$((movable + 1))
         fi
-    done < <(tasks)
+    done
     echo "kernel threads on CPU $cpu: $movable that may also run elsewhere, $bound bound to it"
-    echo "user threads on CPU $cpu: $user that may also run elsewhere, $user_bound pinned to it"
     for f in /sys/block/*/queue/rq_affinity; do
         [ -r "$f" ] && echo "$f: $(cat "$f")"
     done
@@ -126,11 +111,10 @@ apply() {
         echo "rt-host.sh: apply needs root" >&2
         exit 1
     fi
-    local tmp
+    # Global, for the trap: whatever happens from here, what was changed is kept for `undo`.
     tmp=$(mktemp "${STATE}.XXXXXX")
-    # Whatever happens from here, what was changed is kept for `undo`.
     trap 'mv -f "$tmp" "$STATE"' EXIT
-    local irqs=0 irqs_kept=0 threads=0 threads_kept=0 user=0 user_kept=0 queues=0 f old tid kind mask
+    local irqs=0 irqs_kept=0 threads=0 threads_kept=0 queues=0 f old pid mask
     if [ -w "$WQ" ]; then
         old=$(cat "$WQ")
         echo "wq $old" >>"$tmp"
@@ -146,19 +130,17 @@ apply() {
             irqs_kept=$((irqs_kept + 1))
         fi
     done
-    while read -r tid kind; do
-        mask=$(mask_of "$tid")
+    for pid in $(kernel_threads); do
+        mask=$(mask_of "$pid")
         [ -n "$mask" ] && has_cpu "$mask" || continue
         [ "$((16#${mask//,/}))" -ne "$((1 << cpu))" ] || continue
-        if taskset -p "$housekeeping" "$tid" >/dev/null 2>&1; then
-            echo "task $tid $mask" >>"$tmp"
-            if [ "$kind" = kernel ]; then threads=$((threads + 1)); else user=$((user + 1)); fi
-        elif [ "$kind" = kernel ]; then
-            threads_kept=$((threads_kept + 1))
+        if taskset -p "$housekeeping" "$pid" >/dev/null 2>&1; then
+            echo "task $pid $mask" >>"$tmp"
+            threads=$((threads + 1))
         else
-            user_kept=$((user_kept + 1))
+            threads_kept=$((threads_kept + 1))
         fi
-    done < <(tasks)
+    done
     for f in /sys/block/*/queue/rq_affinity; do
         [ -w "$f" ] || continue
         old=$(cat "$f")
@@ -172,8 +154,7 @@ apply() {
     trap - EXIT
     echo "rt-host: CPU $cpu kept for the loop: unbound workqueues on mask $housekeeping," \
         "$irqs IRQs moved ($irqs_kept refused), $threads kernel threads moved" \
-        "($threads_kept refused), $user user threads moved ($user_kept refused)," \
-        "$queues block queues completing on the issuing CPU; 'launch/rt-host.sh undo' restores"
+        "($threads_kept refused), $queues block queues completing on the issuing CPU; 'launch/rt-host.sh undo' restores"
 }
 
 undo() {

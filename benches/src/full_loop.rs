@@ -593,6 +593,29 @@ fn analysed(
     }
 }
 
+/// What the launcher's events (the run's `events.jsonl`) say of the real-time settings it
+/// applied: its `rt` event (e.g. the default placement it chose), and its warnings (a
+/// placement it fell back from, a privilege it lacks).
+fn launcher_placement(events: &str) -> (Option<String>, Vec<String>) {
+    let mut applied = None;
+    let mut warnings = Vec::new();
+    for line in events.lines() {
+        let Ok(e) = serde_json::from_str::<serde_json::Value>(line) else {
+            continue;
+        };
+        if e["process"] != "launch" {
+            continue;
+        }
+        let detail = e["detail"].as_str().unwrap_or_default().to_string();
+        match e["event"].as_str() {
+            Some("rt") => applied = applied.or(Some(detail)),
+            Some("warning") => warnings.push(format!("launch: {detail}")),
+            _ => {}
+        }
+    }
+    (applied, warnings)
+}
+
 fn rt_warnings(logs: &Path) -> Vec<String> {
     let mut out = Vec::new();
     let Ok(entries) = std::fs::read_dir(logs) else {
@@ -730,12 +753,22 @@ pub fn run_loop_config(
     }
     let rec = aerobot_recording::read_recording(&run_dir.join("recording.mcap"))?;
     let loop_pids = samples.pids_of(&LOOP_PROCESSES);
+    // The launcher's own account: a default placement it could not apply (one CPU, no
+    // SCHED_FIFO) is said there, not in the processes' logs.
+    let (applied, mut warnings) = launcher_placement(
+        &std::fs::read_to_string(run_dir.join("events.jsonl")).unwrap_or_default(),
+    );
+    warnings.extend(rt_warnings(&run_dir.join("logs")));
+    let rt_via = match applied {
+        Some(a) if config.rt.is_empty() => a,
+        _ => rt_via,
+    };
     let mut result = analysed(
         RunMeta {
             config: config.clone(),
             rt_via,
             scenario,
-            rt_warnings: rt_warnings(&run_dir.join("logs")),
+            rt_warnings: warnings,
             run_dir,
             motions,
             loadavg_before,
@@ -844,6 +877,35 @@ mod tests {
     use super::*;
 
     const TEMPLATE: &str = include_str!("../../launch/bench/standsit.toml");
+
+    /// The 2026-12-18 soak started from a shell kept off the loop CPU: the launcher saw one
+    /// CPU and fell back, which its events say and the report must too.
+    #[test]
+    fn the_launchers_placement_and_its_warnings_come_from_its_events() {
+        let log = r#"{"detail":"default real-time placement (no [rt.*] tables): controller fifo=80,mlock; physics fifo=82,mlock","event":"rt","process":"launch","sim_s":null,"wall_s":0.036}
+{"detail":"the default placement needs two CPUs, the launcher may use [0]: processes stay unpinned","event":"warning","process":"launch","sim_s":null,"wall_s":0.036}
+{"detail":"pid 2310","event":"started","process":"record","sim_s":null,"wall_s":0.036}
+{"detail":"a warning of another process","event":"warning","process":"physics","sim_s":null,"wall_s":0.1}
+not json
+"#;
+        let (applied, warnings) = launcher_placement(log);
+        assert_eq!(
+            applied.as_deref(),
+            Some(
+                "default real-time placement (no [rt.*] tables): controller fifo=80,mlock; physics fifo=82,mlock"
+            )
+        );
+        assert_eq!(
+            warnings,
+            [
+                "launch: the default placement needs two CPUs, the launcher may use [0]: processes stay unpinned"
+            ]
+        );
+        assert_eq!(
+            launcher_placement("record: started pid 1\n"),
+            (None, vec![])
+        );
+    }
 
     #[test]
     fn template_motions_are_repeated_within_the_queue() {
